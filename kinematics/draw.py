@@ -48,6 +48,11 @@ def _colour(part: str) -> str:
     return "#888888"
 
 
+def part_colour(part: str) -> str:
+    """A body part's colour in every picture (``PART_COLOURS`` by the part's ending, else grey)."""
+    return _colour(part)
+
+
 def figure(width: float, height: float, dpi: float = 100) -> Figure:
     """A matplotlib Figure of ``width`` x ``height`` inches, made without pyplot."""
     from matplotlib.figure import Figure
