@@ -1,9 +1,11 @@
 """One self-contained HTML page that tells a designer what a run found.
 
 ``write_report(result)`` writes ``out/report.html``: it loads nothing from anywhere. The PNG
-plots of :mod:`moo.plots` are embedded as base64 data URIs, the interactive front is made with
-plotly and carries the whole of plotly.js inline (no CDN), and the style sheet is inline. The
-page holds
+plots of :mod:`moo.plots` are embedded as base64 data URIs (in 256 colours when that is
+smaller, :func:`moo.embed.page_png`), the interactive front is made with plotly and carries the
+whole of plotly.js inline (no CDN; each design's hover text once, :func:`moo.embed.front_html`),
+the knee's 3-D replay carries its small WebGL viewer inline (:mod:`moo.replay3d`), and the
+style sheet is inline. Nothing is embedded twice. The page holds
 
 * a summary: study, description, seed, population, tasks, objectives (with their sense),
   design variables, NSGA-II settings, evaluations, front size, hypervolume, run time, versions;
@@ -12,6 +14,8 @@ page holds
 * the plots: scatter matrix, parallel coordinates, 2-D fronts, hypervolume by generation;
 * the selected designs (the knee and the extremes, ``moo.plots.select_designs``) with their
   pictures, re-planned with the study seed;
+* the 3-D replay of the knee design: its scene and its people playing their planned
+  trajectories (timeline, play/pause, one person or all, one task or all, orbit and zoom);
 * every front design: its variables, objectives and the breakdown per (mannequin, task): who
   did not reach and why, RULA and the body part that drove it, the joint that fatigued most,
   whether the target was seen, which interventions fired.
@@ -44,6 +48,7 @@ from ergo.objectives import spec
 from ergo.rula import ACTION_LEVEL_TEXT
 from kinematics.errors import fail
 
+from .embed import front_html, page_png
 from .faults import incidents_html
 from .indicators import HV_REFERENCE, hypervolume, minimised
 from .plots import (
@@ -58,6 +63,7 @@ from .plots import (
     sense,
     variable_label,
 )
+from .replay3d import make_replay, replay_html
 from .results import StudyResult, result_from_archive, versions
 from .space import VariableKind
 from .study import Study
@@ -139,6 +145,11 @@ details { margin: 6px 0 12px; border: 1px solid var(--line); border-radius: 6px;
 details > summary { cursor: pointer; font-weight: 600; padding: 4px 0; }
 .why { margin: 4px 0 6px; }
 .why li { margin: 1px 0; }
+.cedo-replay canvas { display: block; width: 100%; height: 540px; border: 1px solid var(--line); border-radius: 4px;
+                      touch-action: none; cursor: grab; }
+.cedo-replay-controls { display: flex; flex-wrap: wrap; align-items: center; gap: 6px 12px; margin: 8px 0 4px; }
+.cedo-replay-frame { flex: 1 1 260px; }
+.cedo-replay-legend { font-size: 12px; }
 footer { color: var(--muted); font-size: 12px; text-align: center; padding: 12px; }
 </style>"""
 
@@ -154,7 +165,7 @@ def _with_unit(value, unit: str) -> str:
 
 
 def _img(path: Path, alt: str) -> str:
-    data = base64.b64encode(Path(path).read_bytes()).decode("ascii")
+    data = base64.b64encode(page_png(path)).decode("ascii")
     return f'<img src="data:image/png;base64,{data}" alt="{esc(alt)}">'
 
 
@@ -506,6 +517,23 @@ def _selected_section(result, files: dict) -> str:
     return "".join(parts)
 
 
+def _replay_section(result, replay: Path | None) -> str:
+    parts = ['<section id="replay"><h2>3-D replay of the knee design</h2>']
+    if replay is None:
+        why = ("the run has no Pareto front" if not len(result.front) else
+               "the results folder holds no replay, and drawing one re-plans the design, which needs the study's "
+               "code (cedo report --study FILE_OR_NAME)")
+        parts.append(f'<p class="note">No replay: {esc(why)}.</p>')
+    else:
+        parts.append('<p class="note">The knee design re-planned with the study seed, as in its picture: the scene '
+                     "(see-through) and each person playing the planned trajectory, the effector's path so far, the "
+                     "targets and the lines of sight. Choose one person or everyone, one task or all; drag to orbit, "
+                     "shift-drag or right-drag to pan, the wheel zooms, a double-click resets the view. Drawn in the "
+                     "page (WebGL), with nothing loaded.</p>" + replay_html(replay))
+    parts.append("</section>")
+    return "".join(parts)
+
+
 def _front_section(result) -> str:
     study = result.study
     groups = labels_by_design(select_designs(result))
@@ -548,18 +576,14 @@ def _front_section(result) -> str:
 
 
 # --------------------------------------------------------------------------- the page
-def render_html(result: StudyResult, plots: Sequence[Path]) -> str:
-    """The report page for a result and its PNG plots (files named as ``moo.plots.make_plots`` names them)."""
+def render_html(result: StudyResult, plots: Sequence[Path], replay: Path | None = None) -> str:
+    """The report page for a result, its PNG plots (files named as ``moo.plots.make_plots``
+    names them) and the knee's replay file (``moo.replay3d.make_replay``), if any."""
     import plotly
-    import plotly.io as pio
 
     study = result.study
     files = {Path(p).name: Path(p) for p in plots}
-    fig = interactive_front(result)
-    interactive = pio.to_html(fig, include_plotlyjs=True, full_html=False, default_width="100%",
-                              div_id="cedo-interactive-front",
-                              config={"displaylogo": False, "responsive": True,
-                                      "toImageButtonOptions": {"filename": _slug(study.name) + "_front"}})
+    interactive = front_html(interactive_front(result), _slug(study.name) + "_front")
     hv = result.history[-1]["hypervolume"] if result.history else None
     facts = [f"seed {result.seed}", f"{len(result.X)} evaluations", f"front of {len(result.front)} designs"]
     if hv is not None:
@@ -575,7 +599,8 @@ def render_html(result: StudyResult, plots: Sequence[Path]) -> str:
         f"<header><h1>{esc(study.name)}</h1><p>{esc(study.description or '')}</p>"
         f'<p class="facts">' + "".join(f"<span>{esc(f)}</span>" for f in facts) + "</p></header>",
         '<nav><a href="#summary">Summary</a><a href="#interactive">Interactive front</a><a href="#plots">Plots</a>'
-        '<a href="#selected">Selected designs</a><a href="#front">Pareto front and breakdowns</a></nav>',
+        '<a href="#selected">Selected designs</a><a href="#replay">3-D replay</a>'
+        '<a href="#front">Pareto front and breakdowns</a></nav>',
         "<main>",
         _summary(result),
         '<section id="interactive"><h2>Interactive front</h2>'
@@ -583,6 +608,7 @@ def render_html(result: StudyResult, plots: Sequence[Path]) -> str:
         "zoom, double-click to reset.</p>" + interactive + "</section>",
         _plots_section(result, files),
         _selected_section(result, files),
+        _replay_section(result, replay),
         _front_section(result),
         incidents_html(result.out),
         "</main>",
@@ -603,6 +629,9 @@ def write_report(result: StudyResult, path: str | Path | None = None, *, plots: 
     plots : the PNG files of ``moo.plots.make_plots`` if already made; by default they are made
         into ``plots/`` beside the report
     pairs : objective pairs for the 2-D fronts (see ``make_plots``), when the plots are made here
+
+    The knee's replay (``moo.replay3d.make_replay``) is written into ``plots/`` beside the
+    report, or kept from there when the result has no study code.
     """
     if path is None:
         if result.out is None:
@@ -614,7 +643,8 @@ def write_report(result: StudyResult, path: str | Path | None = None, *, plots: 
     path.parent.mkdir(parents=True, exist_ok=True)
     if plots is None:
         plots = make_plots(result, path.parent / "plots", pairs=pairs)
-    path.write_text(render_html(result, plots), encoding="utf-8")
+    replay = make_replay(result, path.parent / "plots")
+    path.write_text(render_html(result, plots, replay), encoding="utf-8")
     return path
 
 
