@@ -300,7 +300,7 @@ def replay_html(path: str | Path, *, script: bool = True) -> str:
     element of its own type, never run) and, with ``script``, the viewer."""
     text = Path(path).read_text(encoding="utf-8")
     payload: dict[str, Any] = json.loads(text)
-    safe = text.replace("</", "<\\/")                   # the JSON cannot close its script element
+    safe = text.replace("<", "\\u003c")                # the JSON cannot close its script element
     tasks = payload.get("tasks", [])
     return (
         '<div class="cedo-replay">'

@@ -12,6 +12,7 @@ import pytest
 from moo.archive import ARCHIVE, read_snapshot
 from moo.cli import main
 from moo.definition import PARTS, fingerprint
+from moo.embed import page_png
 from moo.loader import load_study
 from tests.moo.trust_files import cli, one_line_error, study_file
 
@@ -92,10 +93,13 @@ def test_the_report_keeps_the_runs_pictures_and_redraws_them_with_study(tiny_run
     tiny, out = tiny_run
     folder = _copy(out, tmp_path / "again")
     knee = folder / "plots" / "design_knee.png"
-    data = base64.b64encode(knee.read_bytes()).decode("ascii")
+    data = base64.b64encode(page_png(knee)).decode("ascii")
+    replay = (folder / "plots" / "replay_knee.json").read_text(encoding="utf-8")
     (folder / "report.html").unlink()
     assert main(["report", str(folder)]) == 0
-    assert data in (folder / "report.html").read_text(encoding="utf-8")     # embedded as the run drew it
+    page = (folder / "report.html").read_text(encoding="utf-8")
+    assert data in page                                                       # embedded as the run drew it
+    assert replay.replace("<", "\\u003c") in page                               # and its 3-D replay
     knee.unlink()
     assert main(["report", str(folder)]) == 0
     assert "(cedo report --study FILE_OR_NAME)" in (folder / "report.html").read_text(encoding="utf-8")
