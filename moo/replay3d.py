@@ -64,11 +64,21 @@ def _colour(name: str) -> str:
 
 # --------------------------------------------------------------------------- arrays
 class _Blobs:
-    """Distinct arrays as base64, each stored once."""
+    """Distinct arrays as base64, and distinct geometries, each stored once."""
 
     def __init__(self) -> None:
         self.items: list[str] = []
         self._index: dict[str, int] = {}
+        self.geometries: list[dict] = []
+        self._geometry_index: dict[str, int] = {}
+
+    def geometry(self, mesh: Mesh) -> int:
+        """The index of a mesh's geometry, added unless an equal one is there."""
+        g = _geometry(self, mesh)
+        k = self._geometry_index.setdefault(json.dumps(g), len(self.geometries))
+        if k == len(self.geometries):
+            self.geometries.append(g)
+        return k
 
     def ref(self, array: np.ndarray, dtype: str) -> dict:
         a = np.ascontiguousarray(array, dtype=np.dtype(dtype).newbyteorder("<"))
@@ -128,14 +138,6 @@ def _geometry(blobs: _Blobs, mesh: Mesh) -> dict:
             "box": box.round(6).tolist()}
 
 
-def _geometries(blobs: _Blobs, out: list, mesh: Mesh) -> int:
-    """The index of a mesh's geometry in ``out``, added unless an equal one is there."""
-    g = _geometry(blobs, mesh)
-    if g not in out:
-        out.append(g)
-    return out.index(g)
-
-
 # --------------------------------------------------------------------------- the payload
 def kept_frames(length: int, stride: int) -> np.ndarray:
     """The planner steps a trajectory of ``length`` postures keeps: every stride-th and the last."""
@@ -158,7 +160,7 @@ def replay_payload(scene: Scene, cases: Sequence[Case], *, title: str = "") -> d
         ``box`` (2, 3) [m], ``floor`` [m], ``blobs``, ``geometries``, ``scene``, ``markers``,
         ``marker``, ``people``, ``tasks``, ``cases`` (see the module's description)
     """
-    blobs, geometries = _Blobs(), []
+    blobs = _Blobs()
     longest = max((len(c.result.path) for c in cases), default=1)
     stride = max(1, math.ceil((longest - 1) / (MAX_FRAMES - 1)))
     meshes = [bounded_mesh(m) for m in scene_meshes(scene)]
@@ -193,7 +195,7 @@ def replay_payload(scene: Scene, cases: Sequence[Case], *, title: str = "") -> d
         shapes = []
         for shape in c.model.body.shapes:
             colour = COLOURS[person % len(COLOURS)] if planar else draw.part_colour(shape.part)
-            shapes.append({"name": shape.name, "geometry": _geometries(blobs, geometries, shape_mesh(shape)),
+            shapes.append({"name": shape.name, "geometry": blobs.geometry(shape_mesh(shape)),
                            "colour": colour})
         quats = np.array([[wxyz(p[:3, :3]) for p in frame] for frame in poses])
         quats *= np.where(quats[..., :1] < 0, -1.0, 1.0)                    # w >= 0: one sign per rotation
@@ -208,15 +210,15 @@ def replay_payload(scene: Scene, cases: Sequence[Case], *, title: str = "") -> d
             "gaze": None if c.gaze_target is None else np.asarray(c.gaze_target, float).tolist(),
             "target": np.asarray(c.target, float).tolist(),
         })
-    scene_items = [{"name": m.name, "geometry": _geometries(blobs, geometries, m), "colour": draw.SCENE_COLOUR}
+    scene_items = [{"name": m.name, "geometry": blobs.geometry(m), "colour": draw.SCENE_COLOUR}
                    for m in meshes]
     sphere = trimesh.creation.icosphere(subdivisions=2, radius=MARKER_RADIUS)
-    marker = _geometries(blobs, geometries, Mesh("marker", np.asarray(sphere.vertices), np.asarray(sphere.faces)))
+    marker = blobs.geometry(Mesh("marker", np.asarray(sphere.vertices), np.asarray(sphere.faces)))
     return {
         "format": FORMAT, "title": title, "fps": FPS, "stride": stride,
         "n_frames": max((len(kept_frames(len(c.result.path), stride)) for c in cases), default=1),
         "box": box.round(6).tolist(), "floor": float(min(0.0, box[0, 2] + 0.05)),
-        "blobs": blobs.items, "geometries": geometries, "scene": scene_items, "markers": markers,
+        "blobs": blobs.items, "geometries": blobs.geometries, "scene": scene_items, "markers": markers,
         "marker": marker, "people": people, "tasks": list(dict.fromkeys(c.task for c in cases)),
         "trace_colour": _colour(draw.TRACE_COLOUR), "gaze_colour": _colour(draw.GAZE_COLOUR), "cases": out_cases,
         "legend": _legend(out_cases, scene_items, markers),
