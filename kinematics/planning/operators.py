@@ -26,7 +26,7 @@ from kinematics.planning.contracts import PlannerState, Proposal
 from kinematics.planning.guidance import MotionCaptureGuidance
 from kinematics.planning.motion import free_prefix, interpolate
 
-COMMANDS = "step DQ | joint J DELTA | mocap FILE | auto | abort"
+COMMANDS = "step DQ | joint J DELTA | posture J=Q ... | mocap FILE | auto | abort"
 
 
 class Command(str, enum.Enum):
@@ -34,6 +34,7 @@ class Command(str, enum.Enum):
 
     STEP = "step"      # a new joint step
     JOINT = "joint"    # move one joint
+    POSTURE = "posture"  # move to a posture: some joints to given values
     MOCAP = "mocap"    # follow a motion capture file
     AUTO = "auto"      # leave the minimum to the automatic agents
     ABORT = "abort"    # end the plan
@@ -69,7 +70,9 @@ class OperatorView:
 
 def parse_decision(text: str, joint_names: Sequence[str]) -> tuple:
     """Parse an operator command into a tuple led by its :class:`Command`: (STEP, dq),
-    (JOINT, index, delta), (MOCAP, path), (AUTO,), (ABORT,). Joints are numbered from 1 or named.
+    (JOINT, index, delta), (POSTURE, ((index, value), ...)), (MOCAP, path), (AUTO,), (ABORT,).
+    Joints are numbered from 1 or named; a posture gives joint values [rad], ``J=Q`` each, the
+    joints not named keep theirs.
 
     The verbs compare equal to their strings: ``parse_decision("auto", names) == ("auto",)``.
     """
@@ -82,14 +85,13 @@ def parse_decision(text: str, joint_names: Sequence[str]) -> tuple:
         if command is Command.STEP and len(args) == 1:
             return (Command.STEP, check_finite_number("step", float(args[0]), low=0.0, low_open=True))
         if command is Command.JOINT and len(args) == 2:
-            ref = args[0]
-            if ref in joint_names:
-                j = list(joint_names).index(ref)
-            else:
-                j = int(ref) - 1
-                if not 0 <= j < len(joint_names):
-                    raise fail("joint", ref, f"expected a joint number 1..{len(joint_names)} or a joint name")
-            return (Command.JOINT, j, check_finite_number("delta", float(args[1])))
+            return (Command.JOINT, _joint(args[0], joint_names), check_finite_number("delta", float(args[1])))
+        if command is Command.POSTURE and args and all(a.count("=") == 1 for a in args):
+            values = {}
+            for a in args:
+                ref, value = a.split("=")
+                values[_joint(ref, joint_names)] = check_finite_number(f"joint {ref}", float(value))
+            return (Command.POSTURE, tuple(sorted(values.items())))
         if command is Command.MOCAP and len(args) == 1:
             return (Command.MOCAP, args[0])
         if command in (Command.AUTO, Command.ABORT) and not args:
@@ -99,6 +101,25 @@ def parse_decision(text: str, joint_names: Sequence[str]) -> tuple:
             raise
         raise fail("decision", text, f"allowed: {COMMANDS}") from None
     raise fail("decision", text, f"allowed: {COMMANDS}")
+
+
+def _joint(ref: str, joint_names: Sequence[str]) -> int:
+    """A joint's index from its name or its number (from 1)."""
+    if ref in joint_names:
+        return list(joint_names).index(ref)
+    j = int(ref) - 1
+    if not 0 <= j < len(joint_names):
+        raise fail("joint", ref, f"expected a joint number 1..{len(joint_names)} or a joint name")
+    return j
+
+
+def posture_decision(q: np.ndarray, q_now: np.ndarray, joint_names: Sequence[str]) -> str:
+    """The ``posture`` command that moves from ``q_now`` to ``q`` (n,) [rad]: the joints that
+    differ, by name, their values written exactly (``repr``), so a replay lands bitwise on q."""
+    moved = [f"{joint_names[j]}={float(q[j])!r}" for j in range(len(q)) if q[j] != q_now[j]]
+    if not moved:
+        raise fail("posture", "the current posture", "change at least one joint")
+    return "posture " + " ".join(moved)
 
 
 class Operator:
@@ -171,6 +192,13 @@ class Operator:
             goal[j] += delta
             moves = free_prefix(state, interpolate(state.q, goal, state.dq))
             return Proposal(postures=moves, detail=f"operator: joint {j + 1} {delta:+g} ({len(moves)} postures)")
+        if kind is Command.POSTURE:
+            goal = state.q.copy()
+            for j, value in decision[1]:
+                goal[j] = value
+            moves = free_prefix(state, interpolate(state.q, goal, state.dq))
+            return Proposal(postures=moves, detail=f"operator: posture of {len(decision[1])} joints "
+                                                   f"({len(moves)} postures)")
         loader = self.demonstration_loader or _load_demonstration
         demo = loader(decision[1], state.model)
         proposal = MotionCaptureGuidance(demo, label=Path(decision[1]).name).propose(state)

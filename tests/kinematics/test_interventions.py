@@ -25,7 +25,7 @@ from kinematics.planning import (
     plan,
 )
 from kinematics.planning.motion import interpolate
-from kinematics.planning.operators import Command, parse_decision
+from kinematics.planning.operators import Command, parse_decision, posture_decision
 from kinematics.scene import CollisionChecker, Scene
 
 # The trap of the paper's Figs. 11-12 (as in studies/rrr_paper.py): the (20, 20, 40) cm RRR with
@@ -50,6 +50,7 @@ CHECKER = CollisionChecker(trap_scene(), ROBOT.body)
 TERMS = [Reach("tip", GOAL)]
 SETTINGS = PlannerSettings(step=0.08, eps=EPS)
 STUCK_AT = plan(ROBOT, CHECKER, START, TERMS, settings=SETTINGS).n_steps
+STUCK_Q = plan(ROBOT, CHECKER, START, TERMS, settings=SETTINGS).path[-1]
 
 
 def run(*agents, seed=0, settings=SETTINGS):
@@ -238,6 +239,22 @@ def test_terminal_operator_log_and_replay_give_the_identical_trajectory(tmp_path
     assert [e.agent for e in replay.interventions] == [e.agent for e in live.interventions]
 
 
+def test_a_posture_decision_moves_there_in_steps_and_replays_bitwise(tmp_path):
+    goal = STUCK_Q.copy()
+    goal[[0, 2]] += np.array([0.1, -0.3]) / 3          # values whose decimal form is long
+    text = posture_decision(goal, STUCK_Q, ROBOT.tree.names)
+    assert text.startswith("posture q1=") and "q2" not in text and float(text.split("q3=")[1]) == goal[2]
+    with pytest.raises(InputError, match="change at least one joint"):
+        posture_decision(STUCK_Q, STUCK_Q, ROBOT.tree.names)
+    log = tmp_path / "posture.json"
+    live = run(Operator(lambda v: text if v.step == STUCK_AT else "auto", log=log), StepEscalation())
+    k = len(interpolate(STUCK_Q, goal, SETTINGS.step))
+    assert np.array_equal(live.path[STUCK_AT + k], goal) and live.interventions[0].agent == "operator"
+    assert np.abs(np.diff(live.path[STUCK_AT:STUCK_AT + k + 1], axis=0)).max() <= SETTINGS.step + 1e-12
+    replay = run(ReplayOperator(log), StepEscalation())
+    assert np.array_equal(live.path, replay.path) and live.status is replay.status
+
+
 def test_terminal_operator_end_of_input_aborts():
     op = TerminalOperator(stdin=io.StringIO(""), stdout=io.StringIO())
     r = plan(ROBOT, CHECKER, START, TERMS, settings=SETTINGS, policy=CooperationPolicy([op]))
@@ -265,7 +282,9 @@ def test_parse_decision():
     assert parse_decision("mocap arm.bvh", names) == ("mocap", "arm.bvh")
     assert parse_decision(" AUTO ", names) == ("auto",)
     assert parse_decision("abort", names) == (Command.ABORT,) and parse_decision("step 0.1", names)[0] is Command.STEP
-    for bad in ("", "step", "step -1", "step nan", "joint 4 0.1", "joint 1 x", "fly away", "abort now"):
+    assert parse_decision("posture q3=0.5 1=-0.25", names) == ("posture", ((0, -0.25), (2, 0.5)))
+    for bad in ("", "step", "step -1", "step nan", "joint 4 0.1", "joint 1 x", "fly away", "abort now",
+                "posture", "posture q1", "posture q4=0.1", "posture q1=inf", "posture q1=0.1=2"):
         with pytest.raises(InputError):
             parse_decision(bad, names)
 
