@@ -27,6 +27,7 @@ from kinematics.scene import Scene
 from ..results import StudyResult, result_from_archive
 from ..study import Study, plan_design
 from .geometry import effector_trace, eye_point, scene_meshes, shape_mesh, shape_poses, wxyz
+from .operator import OperatorSession, log_path
 
 ALL = "all"
 FPS = 20.0                     # playback: frames (planner steps) per second
@@ -95,6 +96,7 @@ class Viewer:
         self._people: list[list] = []           # per case: its shapes' mesh handles
         self._gaze: list = []                   # per case: its gaze line's handle, or None
         self._gui: dict = {}
+        self.session: OperatorSession | None = None      # the latest re-plan with a person as operator
 
     # ----------------------------------------------------------------- the front
     @property
@@ -232,6 +234,7 @@ class Viewer:
                                         label=f"cedo view: {self.study.name}", verbose=False)
         self.server.scene.add_grid("/grid", 4.0, 4.0, cell_size=0.1, section_size=0.5)
         self._build_gui()
+        self._build_operator_gui()
         self.choose_design(0)
         self._thread = threading.Thread(target=self._playback, name="cedo-view-playback", daemon=True)
         self._thread.start()
@@ -242,8 +245,10 @@ class Viewer:
         return f"http://127.0.0.1:{self.server.get_port()}/"
 
     def stop(self) -> None:
-        """Stop playback and the server."""
+        """Stop playback, an operator session (its open minimum is answered abort) and the server."""
         self._stopped.set()
+        if self.session is not None:
+            self.session.stop()
         if self._thread is not None:
             self._thread.join(timeout=5)
         if self.server is not None:
@@ -274,6 +279,55 @@ class Viewer:
         self._gui["frame"].on_update(lambda e: self.set_frame(e.target.value))
         self._gui["play"].on_click(lambda _: self.toggle())
         self._gui["eyes"].on_click(lambda _: self.look_through_eyes())
+
+    # ----------------------------------------------------------------- the operator (paper Fig. 12)
+    def case_labels(self) -> list[str]:
+        """"person / task" of each case, in the order of ``cases`` (members, then tasks)."""
+        return [f"{m.label} / {t.name}" for m in self.study.members for t in self.study.tasks]
+
+    def operate(self, ci: int) -> OperatorSession:
+        """Re-plan case ci of the chosen design with the person in the browser as operator,
+        from the archive's seed, in a background thread; the decisions go to
+        ``OUT/operator/design<k>-<person>-<task>.json``. When the plan ends, the case and its
+        breakdown row are the new plan's and the timeline plays it."""
+        if self.session is not None and self.session.running:
+            raise fail("operator", "a session is running", "finish it (or end its plan) first")
+        if not (isinstance(ci, int) and 0 <= ci < len(self.cases)):
+            raise fail("case", ci, f"a case index 0..{len(self.cases) - 1}")
+        with self._lock:
+            if self.session is not None:
+                self.session.panel.detach()
+            design, case = self.design, self.cases[ci]
+            for h in self._people[ci] if ci < len(self._people) else ():
+                h.visible = False                  # the panel draws this person now
+            self.session = OperatorSession(self.study, self.result.X[self.front[design]], self.seed, case,
+                                           log_path(self.out, design, case.label, case.task),
+                                           on_done=lambda new: self._operated(design, ci, new))
+        return self.session.start(self.server)
+
+    def _operated(self, design: int, ci: int, case: Case) -> None:
+        with self._lock:
+            if design != self.design:
+                return                             # another design is shown now
+            self.cases[ci] = case
+            self.scores[ci] = score_case(case, self.scene, self.study.evaluation)
+            self.frame = 0
+            if self.server is not None:
+                self._draw_design()
+
+    def _build_operator_gui(self) -> None:
+        gui = self.server.gui
+        with gui.add_folder("Operator at the local minima"):
+            self._gui["case"] = gui.add_dropdown("Case", self.case_labels())
+            self._gui["operate"] = gui.add_button("Re-plan with me as operator")
+        self._gui["operate"].on_click(lambda _: self._operate_from_gui())
+
+    def _operate_from_gui(self) -> None:
+        try:
+            self.operate(self.case_labels().index(self._gui["case"].value))
+        except InputError as exc:                  # a session runs: say so in the panel
+            if self.session is not None:
+                self.session.panel.say(f"refused: {exc}")
 
     def _sync(self, control: str, value: Any) -> None:
         """Show a value a method set in its GUI control (whose callback then finds it unchanged)."""

@@ -8,7 +8,6 @@ import subprocess
 import sys
 import time
 import urllib.request
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,10 +20,10 @@ from moo.study import plan_design
 from moo.view import Viewer, body_meshes, scene_meshes, shape_mesh, shape_poses
 from moo.view.app import INSTALL
 from tests.moo import small_study
+from tests.moo.browser import CHROMIUM, render
 from tests.moo.trust_files import ROOT, env
 
 STUDY_REF = "tests.moo.small_study:STUDY"
-CHROMIUM = Path("/usr/bin/chromium")
 
 
 @pytest.fixture(scope="module")
@@ -235,15 +234,6 @@ def test_cedo_view_of_a_folder_without_its_study_asks_for_it(folder, capsys):
 # --------------------------------------------------------------------------- in a browser
 @pytest.mark.skipif(not CHROMIUM.exists(), reason="headless Chromium (/usr/bin/chromium) is not installed")
 def test_the_page_renders_in_headless_chromium(viewer, tmp_path):
-    from PIL import Image
-
-    flags = ["--headless=new", "--no-sandbox", "--use-gl=swiftshader", "--enable-unsafe-swiftshader",
-             "--virtual-time-budget=15000", "--window-size=1000,700", f"--user-data-dir={tmp_path / 'profile'}"]
-    dom = subprocess.run([str(CHROMIUM), *flags, "--dump-dom", viewer.url], capture_output=True, text=True,
-                         timeout=120)
-    assert re.search(r'<canvas [^>]*data-engine="three\.js', dom.stdout), dom.stderr[-2000:]
-    shot = tmp_path / "viewer.png"
-    subprocess.run([str(CHROMIUM), *flags, f"--screenshot={shot}", viewer.url], capture_output=True, timeout=120,
-                   cwd=tmp_path)
-    pixels = np.asarray(Image.open(shot).convert("RGB"))
+    dom, pixels = render(viewer.url, tmp_path)
+    assert re.search(r'<canvas [^>]*data-engine="three\.js', dom), dom[-2000:]
     assert len(np.unique(pixels.reshape(-1, 3), axis=0)) > 50        # a rendered scene and panel, not blank
