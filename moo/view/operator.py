@@ -20,6 +20,7 @@ import dataclasses
 import math
 import re
 import threading
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -41,6 +42,9 @@ STUCK_RGB = (220, 20, 60)       # the posture at the minimum (crimson, transluce
 PREVIEW_RGB = (46, 139, 87)     # the posture the person is making (sea green)
 TARGET_RGB = (0, 128, 0)
 SLIDER_STEP_DEG = 0.5
+# IPOPT from the stuck posture can stall against a joint limit (an arm behind the back dragged
+# to the front did); a few restarts from random in-limit postures find the reach then.
+IK_RESTARTS = 4
 
 
 @dataclass(frozen=True, eq=False)
@@ -158,6 +162,7 @@ class OperatorPanel:
         self.server: Any = None
         self.prefix = "/operator"
         self._lock = threading.RLock()
+        self._shown = threading.Condition(self._lock)
         self._gui: dict = {}
         self._sliders: dict[int, Any] = {}
         self._nodes: dict = {}
@@ -174,8 +179,15 @@ class OperatorPanel:
                 v = minimum.view
                 self.step_value, self.draft, self.last = float(v.dq), v.q.copy(), None
                 self.say(f"local minimum at step {v.step}: D = {v.distance:.4f} m (best {v.best_distance:.4f}), "
-                          f"step {v.dq:.4g} rad")
+                         f"step {v.dq:.4g} rad")
             self._redraw()
+            self._shown.notify_all()
+
+    def wait_for_minimum(self, timeout: float | None = None) -> Minimum | None:
+        """Block until the panel shows a local minimum, drawn (or ``timeout`` seconds pass: None)."""
+        with self._shown:
+            self._shown.wait_for(lambda: self.minimum is not None, timeout)
+            return self.minimum
 
     def distance(self, q: np.ndarray | None = None) -> float:
         """D of a posture (default the draft) by the plan's objective [m]."""
@@ -210,22 +222,27 @@ class OperatorPanel:
             if name not in self.names or self.names.index(name) not in self.active:
                 raise fail("joint", name, "allowed: " + ", ".join(self.names[j] for j in self.active))
             j = self.names.index(name)
-            lo, hi = self.tree.qlim[j]
-            self.draft[j] = check_finite_number(f"joint {name}", value, low=float(lo), high=float(hi))
+            value = check_finite_number(f"joint {name}", value)
+            if not self.tree.qlim[j, 0] <= value <= self.tree.qlim[j, 1]:
+                self._refuse_limits(j, value)
+            self.draft[j] = value
             self.last = "posture"
             self._preview()
             return self.draft.copy()
 
     def drag_hand(self, position: Sequence[float]) -> np.ndarray:
         """(b) The hand dragged to ``position`` (3,) [m]: casadi IK of the active joints from the
-        stuck posture (moving as little as it can) gives the draft; returns it. A point the hand
+        stuck posture (moving as little as it can; ``IK_RESTARTS`` seeded restarts when it
+        stalls) gives the draft; returns it. A point the hand
         cannot reach gives the nearest posture found, and the message says how far off it is."""
         with self._lock:
             m = self._need()
             target = check_finite_array("hand position", position, (3,))
             if self._ik is None:
-                self._ik = IKSolver(self.tree, self.model.effector(self.effector), active=self.active, tol=1e-3)
-            result = self._ik.solve(target, m.view.q)
+                self._ik = IKSolver(self.tree, self.model.effector(self.effector), active=self.active, tol=1e-3,
+                                    n_restarts=IK_RESTARTS)
+            # A fixed seed: the same drag gives the same posture (the log holds the posture anyway).
+            result = self._ik.solve(target, m.view.q, rng=np.random.default_rng(0))
             self.draft, self.last = np.array(result.q, dtype=float), "posture"
             self._preview(None if result.success else
                           f"the hand cannot reach there: the nearest posture is {1000 * result.residual:.0f} mm off")
@@ -245,11 +262,9 @@ class OperatorPanel:
             lo, hi = self.tree.qlim[:, 0], self.tree.qlim[:, 1]
             out = [j for j in range(self.tree.n) if not lo[j] <= q[j] <= hi[j]]
             if out:
-                j = out[0]
-                self._refuse(f"joint {self.names[j]}", f"{math.degrees(q[j]):.1f} deg",
-                             f"outside its limits [{math.degrees(lo[j]):.0f}, {math.degrees(hi[j]):.0f}] deg")
+                self._refuse_limits(out[0], q[out[0]])
             if not m.state.free(q)[0]:
-                self._refuse("posture", "the draft", "is in collision with the scene or the body itself: "
+                self._refuse("posture", "the draft", "in collision with the scene or with the body itself: "
                                                      "move it clear, then apply")
             if np.array_equal(q, m.view.q):
                 self._refuse("posture", "the stuck posture", "change at least one joint, then apply")
@@ -302,6 +317,11 @@ class OperatorPanel:
         error = fail(field, value, why)
         self.say(f"refused: {error}")
         raise error
+
+    def _refuse_limits(self, j: int, value: float) -> None:
+        lo, hi = np.degrees(self.tree.qlim[j])
+        self._refuse(f"joint {self.names[j]}", f"{math.degrees(value):.1f} deg",
+                     f"outside its limits [{lo:.0f}, {hi:.0f}] deg")
 
     def say(self, text: str) -> None:
         """Show a line in the panel (and keep it in ``message``)."""
@@ -512,6 +532,16 @@ class OperatorSession:
     @property
     def running(self) -> bool:
         return self.thread.is_alive()
+
+    def wait_for_minimum(self, timeout: float | None = None) -> Minimum | None:
+        """Block until the panel shows a local minimum; None when the plan ends first (or
+        ``timeout`` seconds pass)."""
+        end = None if timeout is None else time.monotonic() + timeout
+        while self.thread.is_alive() and (end is None or time.monotonic() < end):
+            m = self.panel.wait_for_minimum(0.05)
+            if m is not None:
+                return m
+        return self.panel.minimum
 
     def join(self, timeout: float | None = None) -> Case | None:
         """Wait for the plan to end; the new case (None while running or after a failure)."""
