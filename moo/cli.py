@@ -509,7 +509,8 @@ def build_parser() -> argparse.ArgumentParser:
     view = sub.add_parser("view", help="serve a 3-D viewer of a results folder's front on 127.0.0.1",
                           description="Serve a local 3-D viewer (viser) of a results folder: the front's designs "
                                       "with their objectives; the chosen design re-planned from the archive's seed, "
-                                      "its scene and its people playing their trajectories, and its breakdown.")
+                                      "its scene and its people playing their trajectories, and its breakdown; a "
+                                      "case re-planned with you as the operator at its local minima.")
     view.add_argument("dir", metavar="RESULTS", help="the run's results folder")
     view.add_argument("--port", type=_port, default=None, metavar="N", help="the port (default: a free one)")
     view.add_argument("--study", default=None, metavar="FILE_OR_NAME",
