@@ -300,10 +300,11 @@ class Viewer:
             design, case = self.design, self.cases[ci]
             for h in self._people[ci] if ci < len(self._people) else ():
                 h.visible = False                  # the panel draws this person now
-            self.session = OperatorSession(self.study, self.result.X[self.front[design]], self.seed, case,
-                                           log_path(self.out, design, case.label, case.task),
-                                           on_done=lambda new: self._operated(design, ci, new))
-        return self.session.start(self.server)
+            session = OperatorSession(self.study, self.result.X[self.front[design]], self.seed, case,
+                                      log_path(self.out, design, case.label, case.task),
+                                      on_done=lambda new: self._operated(design, ci, new))
+            self.session = session.start(self.server)         # shown once it runs
+        return session
 
     def _operated(self, design: int, ci: int, case: Case) -> None:
         with self._lock:

@@ -1,11 +1,15 @@
 """Headless Chromium for the viewer's tests: the page's DOM and a screenshot of it."""
 
 import subprocess
+import threading
+import time
 from pathlib import Path
 
 import numpy as np
 
 CHROMIUM = Path("/usr/bin/chromium")
+# [s] per Chromium run: 15 s of virtual time took over 120 s of real time on a loaded 2-core machine
+TIMEOUT = 300
 
 
 def render(url: str, tmp_path: Path) -> tuple[str, np.ndarray]:
@@ -15,8 +19,74 @@ def render(url: str, tmp_path: Path) -> tuple[str, np.ndarray]:
 
     flags = ["--headless=new", "--no-sandbox", "--use-gl=swiftshader", "--enable-unsafe-swiftshader",
              "--virtual-time-budget=15000", "--window-size=1000,700", f"--user-data-dir={tmp_path / 'profile'}"]
-    dom = subprocess.run([str(CHROMIUM), *flags, "--dump-dom", url], capture_output=True, text=True, timeout=120)
+    dom = subprocess.run([str(CHROMIUM), *flags, "--dump-dom", url], capture_output=True, text=True, timeout=TIMEOUT)
     shot = tmp_path / "page.png"
-    subprocess.run([str(CHROMIUM), *flags, f"--screenshot={shot}", url], capture_output=True, timeout=120,
+    subprocess.run([str(CHROMIUM), *flags, f"--screenshot={shot}", url], capture_output=True, timeout=TIMEOUT,
                    cwd=tmp_path)
     return dom.stdout + dom.stderr[-2000:], np.asarray(Image.open(shot).convert("RGB"))
+
+
+class WireClient:
+    """A client of a viser server over its real websocket, sending the messages a browser sends
+    when a person clicks a button, sets an input or drags a transform gizmo; what the server
+    sends back is read and dropped."""
+
+    def __init__(self, server):
+        import viser
+        from websockets.sync.client import connect
+
+        before = len(server.get_clients())
+        self.ws = connect(f"ws://127.0.0.1:{server.get_port()}", subprotocols=[f"viser-v{viser.__version__}"],
+                          max_size=None)
+        self._reader = threading.Thread(target=self._drain, daemon=True)
+        self._reader.start()
+        # viser counts a client as connected (and runs its GUI callbacks) from its first camera message
+        from viser._messages import ViewerCameraMessage
+
+        self.send(ViewerCameraMessage((1.0, 0.0, 0.0, 0.0), (1.0, 1.0, 1.0), 1.0, 0.01, 100.0, 700, 1000,
+                                      (0.0, 0.0, 0.0), (0.0, 0.0, 1.0)))
+        until(lambda: len(server.get_clients()) > before)
+
+    def _drain(self):
+        try:
+            while True:
+                self.ws.recv()
+        except Exception:      # the connection closed
+            pass
+
+    def send(self, message) -> None:
+        import msgspec
+
+        self.ws.send(msgspec.msgpack.encode(message.as_serializable_dict()))
+
+    def set(self, handle, value) -> None:
+        """What the browser sends when an input changes (a button: value True)."""
+        from viser._messages import GuiUpdateMessage
+
+        self.send(GuiUpdateMessage(handle._impl.uuid, {"value": value}))
+
+    def click(self, button) -> None:
+        self.set(button, True)
+
+    def drag(self, gizmo, position) -> None:
+        """Grab a transform gizmo, move it to ``position`` and let go."""
+        from viser import _messages as m
+
+        name = gizmo._impl.name
+        self.send(m.TransformControlsDragStartMessage(name))
+        self.send(m.TransformControlsUpdateMessage(name, (1.0, 0.0, 0.0, 0.0), tuple(float(p) for p in position)))
+        self.send(m.TransformControlsDragEndMessage(name))
+
+    def close(self) -> None:
+        self.ws.close()
+
+
+def until(condition, timeout: float = 30.0):
+    """Poll ``condition()`` until it is truthy (returned) or ``timeout`` seconds pass (AssertionError)."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        value = condition()
+        if value:
+            return value
+        time.sleep(0.01)
+    raise AssertionError("timed out waiting for the browser's message to take effect")

@@ -21,7 +21,7 @@ from moo.view import Viewer, free_port, shape_poses
 from moo.view.operator import BrowserOperator, OperatorPanel, log_path, replay_case
 from tests.kinematics.test_interventions import CHECKER, GOAL, ROBOT, SETTINGS, START, STUCK_AT, TERMS
 from tests.moo import small_study
-from tests.moo.browser import CHROMIUM, render
+from tests.moo.browser import CHROMIUM, WireClient, render, until
 
 WAIT = 30.0              # [s] the most a plan of these small cases may take to reach its next minimum
 STUDY_REF = "tests.moo.small_study:STUDY"
@@ -251,6 +251,33 @@ def test_an_interactive_session_replays_to_the_identical_path(server, tmp_path):
     s.panel.detach()
 
 
+def test_a_session_driven_over_the_websocket_as_a_browser_drives_it(server, tmp_path):
+    """The messages a browser sends (the gizmo dragged and released, a slider moved, the
+    buttons clicked) reach the panel's methods through viser; the log replays bitwise."""
+    log = tmp_path / "wire.json"
+    s = Session(log, server)
+    client = WireClient(server)
+    try:
+        m = s.minimum()
+        point = np.array([-0.12, 0.36, 0.0])
+        client.drag(s.panel._nodes["gizmo"], point)                 # released: IK moves the arm there
+        until(lambda: s.panel.draft is not None and np.linalg.norm(s.panel.hand() - point) < 1e-3)
+        assert s.panel.message.startswith("previewed posture")
+        client.click(s.panel._gui["apply_posture"])
+        until(lambda: log.exists() and decisions(log))
+        assert decisions(log)[0].startswith("posture q1=") and s.panel.minimum is not m
+        while (m := s.minimum()) is not None:
+            n = len(decisions(log))
+            client.click(s.panel._gui["hand_over"])
+            until(lambda n=n: len(decisions(log)) > n)
+        live = s.finish()
+    finally:
+        client.close()
+    assert all(d == "auto" for d in decisions(log)[1:])
+    assert_same_plan(live, s.replay(log))
+    s.panel.detach()
+
+
 # --------------------------------------------------------------------------- in cedo view
 @pytest.fixture(scope="module")
 def folder(tmp_path_factory):
@@ -265,10 +292,11 @@ def test_the_viewer_replans_a_case_with_me_as_operator(folder, tmp_path, capsys)
     try:
         assert v.case_labels() == ["RRR(20,20,25) / pick"] and v._gui["case"].value == v.case_labels()[0]
         session = None
+        client = WireClient(v.server)
         for k in range(len(v.front)):             # a front design whose case meets a local minimum
             v.choose_design(k)
-            v._operate_from_gui()                  # the button's handler
-            session = v.session
+            client.click(v._gui["operate"])        # the button, clicked as a browser clicks it
+            session = until(lambda prev=session: v.session is not prev and v.session)
             if session.wait_for_minimum(WAIT) is not None:
                 break
             session.join(WAIT)
@@ -300,6 +328,7 @@ def test_the_viewer_replans_a_case_with_me_as_operator(folder, tmp_path, capsys)
         _, again = plan_design(small_study.STUDY, x, v.seed)
         assert len(again) == 1                     # the archive's own plan is untouched
     finally:
+        client.close()
         v.stop()
 
 
