@@ -24,14 +24,22 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 
 from ergo.evaluate import Case
 from kinematics.errors import InputError, check_finite_array, check_finite_number, fail
 from kinematics.model import ArticulatedModel, IKSolver, PlanarRobot
-from kinematics.planning import Operator, OperatorView, PlannerState, Reach, ReplayOperator, default_policy
+from kinematics.planning import (
+    Operator,
+    OperatorView,
+    PlannerState,
+    Proposal,
+    Reach,
+    ReplayOperator,
+    default_policy,
+)
 from kinematics.planning.motion import interpolate
 from kinematics.planning.operators import parse_decision, posture_decision
 
@@ -84,7 +92,7 @@ class BrowserOperator(Operator):
         with self._cond:
             return self._pending
 
-    def propose(self, state: PlannerState) -> Any:
+    def propose(self, state: PlannerState) -> Proposal | None:
         self._state = state           # the callback sees the view; the panel also needs the state
         try:
             return super().propose(state)
@@ -313,12 +321,12 @@ class OperatorPanel:
         self._need()
         return self.draft
 
-    def _refuse(self, field: str, value: Any, why: str) -> None:
+    def _refuse(self, field: str, value: Any, why: str) -> NoReturn:
         error = fail(field, value, why)
         self.say(f"refused: {error}")
         raise error
 
-    def _refuse_limits(self, j: int, value: float) -> None:
+    def _refuse_limits(self, j: int, value: float) -> NoReturn:
         lo, hi = np.degrees(self.tree.qlim[j])
         self._refuse(f"joint {self.names[j]}", f"{math.degrees(value):.1f} deg",
                      f"outside its limits [{lo:.0f}, {hi:.0f}] deg")
@@ -506,7 +514,7 @@ class OperatorSession:
         self.panel = OperatorPanel(self.operator, case.model, case.effector, case.active)
         self.on_done = on_done
         self.case: Case | None = None
-        self.error: BaseException | None = None
+        self.error: Exception | None = None
         self.thread = threading.Thread(target=self._run, name="cedo-operator-plan", daemon=True)
 
     def start(self, server: Any = None) -> OperatorSession:
@@ -525,7 +533,7 @@ class OperatorSession:
                             f"{len(self.operator.decisions)} decisions; log: {self.log}")
             if self.on_done is not None:
                 self.on_done(self.case)
-        except BaseException as exc:        # shown in the panel; the viewer goes on
+        except Exception as exc:            # shown in the panel; the viewer goes on
             self.error = exc
             self.panel.say(f"the plan failed: {exc}")
 
