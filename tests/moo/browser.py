@@ -12,18 +12,24 @@ CHROMIUM = Path("/usr/bin/chromium")
 TIMEOUT = 300
 
 
-def render(url: str, tmp_path: Path) -> tuple[str, np.ndarray]:
+def render(url: str, tmp_path: Path, attempts: int = 1) -> tuple[str, np.ndarray]:
     """(the DOM after the page ran, the screenshot's RGB pixels) of ``url`` in headless Chromium
-    (software WebGL, 15 s of virtual time, 1000 x 700)."""
+    (software WebGL, 15 s of virtual time, 1000 x 700). A screenshot of one colour is taken
+    again, up to ``attempts`` times: on a loaded machine Chromium now and then shoots the page
+    before its script has drawn anything (seen as a white page whose DOM run was complete)."""
     from PIL import Image
 
     flags = ["--headless=new", "--no-sandbox", "--use-gl=swiftshader", "--enable-unsafe-swiftshader",
              "--virtual-time-budget=15000", "--window-size=1000,700", f"--user-data-dir={tmp_path / 'profile'}"]
     dom = subprocess.run([str(CHROMIUM), *flags, "--dump-dom", url], capture_output=True, text=True, timeout=TIMEOUT)
     shot = tmp_path / "page.png"
-    subprocess.run([str(CHROMIUM), *flags, f"--screenshot={shot}", url], capture_output=True, timeout=TIMEOUT,
-                   cwd=tmp_path)
-    return dom.stdout + dom.stderr[-2000:], np.asarray(Image.open(shot).convert("RGB"))
+    for _ in range(attempts):
+        subprocess.run([str(CHROMIUM), *flags, f"--screenshot={shot}", url], capture_output=True, timeout=TIMEOUT,
+                       cwd=tmp_path)
+        pixels = np.asarray(Image.open(shot).convert("RGB"))
+        if len(np.unique(pixels.reshape(-1, 3)[::97], axis=0)) > 1:
+            break
+    return dom.stdout + dom.stderr[-2000:], pixels
 
 
 class WireClient:
