@@ -1,8 +1,11 @@
-"""The 3-D viewer of a results folder (``cedo view``), on viser: :mod:`moo.view.geometry`
-(scenes and bodies as triangle meshes, plain numpy) and :mod:`moo.view.app` (the server and its
-callbacks)."""
+"""The 3-D browser tools on viser: :mod:`moo.view.geometry` (scenes and bodies as triangle
+meshes, plain numpy), :mod:`moo.view.stage` (a design's scene and people on the server, the
+playback and the breakdown, shared by the tools), :mod:`moo.view.app` (``cedo view``, the
+viewer of a results folder) and :mod:`moo.view.design` (``cedo design``, the live design
+session)."""
 
 from .app import Viewer, free_port
 from .geometry import Mesh, body_meshes, scene_meshes, shape_mesh, shape_poses
+from .stage import Stage
 
-__all__ = ["Mesh", "Viewer", "body_meshes", "free_port", "scene_meshes", "shape_mesh", "shape_poses"]
+__all__ = ["Mesh", "Stage", "Viewer", "body_meshes", "free_port", "scene_meshes", "shape_mesh", "shape_poses"]

@@ -1,68 +1,33 @@
 """The viewer of a results folder (``cedo view``): a viser server on 127.0.0.1 showing a front
 design's scene and its population playing their planned trajectories.
 
-:class:`Viewer` holds the state; its callbacks are plain methods (:meth:`Viewer.choose_design`,
-:meth:`Viewer.set_frame`, :meth:`Viewer.play`, :meth:`Viewer.pause`, :meth:`Viewer.show_person`)
-that the GUI's handles call and that tests call directly. The front and its objectives come
-from the archive alone; choosing a design re-plans it with ``moo.study.plan_design`` from the
-archive's seed, so the trajectories are the run's own. viser is an optional dependency
-(``pip install "cedo[view]"``), imported when a server starts.
+:class:`Viewer` is a :class:`moo.view.stage.Stage` (the scene, the people, the playback and the
+breakdown) with a panel of the front; its callbacks are plain methods
+(:meth:`Viewer.choose_design`, and the stage's :meth:`~Stage.set_frame`, :meth:`~Stage.play`,
+:meth:`~Stage.pause`, :meth:`~Stage.show_person`) that the GUI's handles call and that tests
+call directly. The front and its objectives come from the archive alone; choosing a design
+re-plans it with ``moo.study.plan_design`` from the archive's seed, so the trajectories are the
+run's own. viser is an optional dependency (``pip install "cedo[view]"``), imported when a
+server starts.
 """
 
 from __future__ import annotations
 
-import socket
-import threading
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
-from ergo.evaluate import Case, CaseScore, score_case
-from kinematics.draw import MODEL_COLOUR, PART_COLOURS, SCENE_COLOUR, TARGET_COLOUR, TRACE_COLOUR
-from kinematics.errors import InputError, fail
-from kinematics.model import PlanarRobot
-from kinematics.scene import Scene
+from ergo.evaluate import score_case
+from kinematics.errors import fail
 
 from ..results import StudyResult, result_from_archive
 from ..study import Study, plan_design
-from .geometry import effector_trace, eye_point, scene_meshes, shape_mesh, shape_poses, wxyz
+from .stage import ALL, FPS, GAZE_COLOUR, INSTALL, TARGET_RADIUS, Stage, fmt, free_port
 
-ALL = "all"
-FPS = 20.0                     # playback: frames (planner steps) per second
-GAZE_COLOUR = (128, 0, 128)
-TARGET_RADIUS = 0.02           # [m]
-INSTALL = 'cedo view needs viser, an optional dependency: pip install "cedo[view]"'
+__all__ = ["ALL", "FPS", "GAZE_COLOUR", "INSTALL", "TARGET_RADIUS", "Viewer", "free_port"]
 
 
-def _rgb(colour: str) -> tuple[int, int, int]:
-    """(r, g, b) 0-255 of a "#rrggbb" colour or one of the few names kinematics.draw uses."""
-    named = {"green": "#008000", "crimson": "#dc143c", "purple": "#800080"}
-    text = named.get(colour, colour).lstrip("#")
-    return tuple(int(text[i:i + 2], 16) for i in (0, 2, 4))
-
-
-def _part_rgb(part: str, planar: bool) -> tuple[int, int, int]:
-    if planar:
-        return _rgb(MODEL_COLOUR)
-    for key, colour in PART_COLOURS.items():
-        if part.endswith(key):
-            return _rgb(colour)
-    return (136, 136, 136)
-
-
-def free_port(host: str = "127.0.0.1") -> int:
-    """A TCP port free on ``host`` now (the kernel's choice)."""
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.bind((host, 0))
-        return int(s.getsockname()[1])
-
-
-def _fmt(value: Any) -> str:
-    return f"{value:.4g}" if isinstance(value, float) else str(value)
-
-
-class Viewer:
+class Viewer(Stage):
     """A results folder's front, one design's scene and its population's trajectories.
 
     Parameters
@@ -73,35 +38,16 @@ class Viewer:
     """
 
     def __init__(self, out: str | Path, study: Study) -> None:
+        super().__init__(study)
         self.out = Path(out)
-        self.study = study
         self.result: StudyResult = result_from_archive(study, self.out)
         self.seed = self.result.seed
         F = self.result.F[self.result.front]
         # The front in the order of its first objective, then the others: a stable listing.
         self.front = [int(self.result.front[k]) for k in np.lexsort(F.T[::-1])]
         self.design: int | None = None          # index into self.front
-        self.scene: Scene | None = None
-        self.cases: list[Case] = []
-        self.scores: list[CaseScore] = []
-        self.frame = 0
-        self.person = ALL
-        self.playing = False
-        self.server: Any = None
-        self._lock = threading.RLock()
-        self._stopped = threading.Event()
-        self._thread: threading.Thread | None = None
-        self._scene_handles: list = []
-        self._people: list[list] = []           # per case: its shapes' mesh handles
-        self._gaze: list = []                   # per case: its gaze line's handle, or None
-        self._gui: dict = {}
 
     # ----------------------------------------------------------------- the front
-    @property
-    def n_frames(self) -> int:
-        """Frames on the timeline: the longest trajectory of the chosen design's cases."""
-        return max((len(c.result.path) for c in self.cases), default=1)
-
     def front_rows(self) -> list[dict]:
         """One dict per front design, in the listing's order: variables, then objectives."""
         rows = []
@@ -113,22 +59,14 @@ class Viewer:
 
     def front_labels(self) -> list[str]:
         """The dropdown's text of each front design: its number and objectives."""
-        return [f"#{k + 1}: " + ", ".join(f"{o} {_fmt(row[o])}" for o in self.study.objectives)
+        return [f"#{k + 1}: " + ", ".join(f"{o} {fmt(row[o])}" for o in self.study.objectives)
                 for k, row in enumerate(self.front_rows())]
 
     def front_markdown(self) -> str:
         names = list(self.study.space.names) + list(self.study.objectives)
         lines = ["| # | " + " | ".join(names) + " |", "|" + "---|" * (len(names) + 1)]
         for k, row in enumerate(self.front_rows()):
-            lines.append(f"| {k + 1} | " + " | ".join(_fmt(row[n]) for n in names) + " |")
-        return "\n".join(lines)
-
-    def breakdown_markdown(self) -> str:
-        """The chosen design's breakdown per (person, task): status, reached, RULA, fatigue."""
-        lines = ["| person | task | status | reached | RULA | fatigue |", "|---|---|---|---|---|---|"]
-        for s in self.scores:
-            lines.append(f"| {s.label} | {s.task} | {s.status} | {'yes' if s.reached else 'no'} | {s.rula} | "
-                         f"{s.fatigue:.3g} |")
+            lines.append(f"| {k + 1} | " + " | ".join(fmt(row[n]) for n in names) + " |")
         return "\n".join(lines)
 
     # ----------------------------------------------------------------- callbacks
@@ -140,216 +78,27 @@ class Viewer:
         with self._lock:
             x = self.result.X[self.front[k]]
             scene, cases = plan_design(self.study, x, self.seed)
-            self.design, self.scene, self.cases = k, scene, cases
+            self.design = k
             self._sync("design", self.front_labels()[k])
-            self.scores = [score_case(c, scene, self.study.evaluation) for c in cases]
-            self.frame = 0
-            if self.server is not None:
-                self._draw_design()
-
-    def set_frame(self, frame: int) -> None:
-        """Move every person to the posture of ``frame`` (a person whose trajectory is shorter
-        holds its last posture)."""
-        with self._lock:
-            self.frame = int(np.clip(int(frame), 0, self.n_frames - 1))
-            if self.server is None:
-                return
-            for ci in range(len(self.cases)):
-                self._place(ci)
-            self._sync("frame", self.frame)
-
-    def tick(self) -> None:
-        """One frame on, back to the start after the last."""
-        with self._lock:
-            self.set_frame((self.frame + 1) % self.n_frames)
-
-    def play(self) -> None:
-        self.playing = True
-        self._label_play()
-
-    def pause(self) -> None:
-        self.playing = False
-        self._label_play()
-
-    def toggle(self) -> None:
-        """Play when paused, pause when playing (the play/pause button)."""
-        (self.pause if self.playing else self.play)()
-
-    def show_person(self, label: str) -> None:
-        """Show one person (by label) or everyone (``"all"``)."""
-        labels = [m.label for m in self.study.members]
-        if label != ALL and label not in labels:
-            raise fail("person", label, "allowed: " + ", ".join([ALL, *labels]))
-        with self._lock:
-            self.person = label
-            self._sync("person", label)
-            for ci in range(len(self.cases)):
-                shown = self.visible(ci)
-                for h in self._people[ci] if ci < len(self._people) else ():
-                    h.visible = shown
-                if ci < len(self._gaze) and self._gaze[ci] is not None:
-                    self._gaze[ci].visible = shown
-
-    def visible(self, ci: int) -> bool:
-        """Whether case ci's person is shown."""
-        return self.person == ALL or self.cases[ci].label == self.person
-
-    def posture(self, ci: int) -> np.ndarray:
-        """Case ci's posture (n,) [rad] at the current frame."""
-        path = self.cases[ci].result.path
-        return path[min(self.frame, len(path) - 1)]
-
-    def eye_camera(self, ci: int) -> tuple[np.ndarray, np.ndarray] | None:
-        """(position, look-at) of a camera through case ci's eyes at the current frame, looking
-        at its gaze target (else its target); None for a model without eyes."""
-        case = self.cases[ci]
-        eye = eye_point(case.model, self.posture(ci))
-        if eye is None:
-            return None
-        return eye, (case.gaze_target if case.gaze_target is not None else case.target)
-
-    def look_through_eyes(self) -> None:
-        """Every connected browser's camera through the eyes of the first shown person."""
-        shown = [ci for ci in range(len(self.cases)) if self.visible(ci) and self.eye_camera(ci) is not None]
-        if not shown or self.server is None:
-            return
-        eye, at = self.eye_camera(shown[0])
-        for client in self.server.get_clients().values():
-            client.camera.position = tuple(eye)
-            client.camera.look_at = tuple(at)
+            self.show(scene, cases, [score_case(c, scene, self.study.evaluation) for c in cases])
 
     # ----------------------------------------------------------------- the server
     def start(self, port: int | None = None) -> int:
         """Serve the viewer on 127.0.0.1 (``port``, or a free one); show the first front
         design. Returns the port. InputError naming the install command without viser."""
-        try:
-            import viser
-        except ModuleNotFoundError as exc:
-            if exc.name != "viser":
-                raise
-            raise InputError(INSTALL) from None
-        self.server = viser.ViserServer(host="127.0.0.1", port=free_port() if port is None else int(port),
-                                        label=f"cedo view: {self.study.name}", verbose=False)
-        self.server.scene.add_grid("/grid", 4.0, 4.0, cell_size=0.1, section_size=0.5)
+        self._open_server(port, f"cedo view: {self.study.name}")
         self._build_gui()
         self.choose_design(0)
-        self._thread = threading.Thread(target=self._playback, name="cedo-view-playback", daemon=True)
-        self._thread.start()
+        self._start_playback()
         return int(self.server.get_port())
-
-    @property
-    def url(self) -> str:
-        return f"http://127.0.0.1:{self.server.get_port()}/"
-
-    def stop(self) -> None:
-        """Stop playback and the server."""
-        self._stopped.set()
-        if self._thread is not None:
-            self._thread.join(timeout=5)
-        if self.server is not None:
-            self.server.stop()
-
-    def _playback(self) -> None:
-        while not self._stopped.wait(1.0 / FPS):
-            if self.playing:
-                self.tick()
 
     def _build_gui(self) -> None:
         gui = self.server.gui
         with gui.add_folder("Front"):
             self._gui["design"] = gui.add_dropdown("Design", self.front_labels())
             gui.add_markdown(self.front_markdown())
-        with gui.add_folder("Playback"):
-            self._gui["person"] = gui.add_dropdown("Person", [ALL, *[m.label for m in self.study.members]])
-            self._gui["frame"] = gui.add_slider("Frame", 0, 1, 1, 0)
-            self._gui["play"] = gui.add_button("Play")
-            self._gui["eyes"] = gui.add_button("Through the eyes")
-        with gui.add_folder("Breakdown"):
-            self._gui["breakdown"] = gui.add_markdown("")
+        self._build_playback_gui()
         labels = self.front_labels()
         self._gui["design"].on_update(
             lambda e: None if labels.index(e.target.value) == self.design else self.choose_design(
                 labels.index(e.target.value)))
-        self._gui["person"].on_update(lambda e: self.show_person(e.target.value))
-        self._gui["frame"].on_update(lambda e: self.set_frame(e.target.value))
-        self._gui["play"].on_click(lambda _: self.toggle())
-        self._gui["eyes"].on_click(lambda _: self.look_through_eyes())
-
-    def _sync(self, control: str, value: Any) -> None:
-        """Show a value a method set in its GUI control (whose callback then finds it unchanged)."""
-        handle = self._gui.get(control)
-        if handle is not None and handle.value != value:
-            handle.value = value
-
-    def _label_play(self) -> None:
-        button = self._gui.get("play")
-        if button is not None:
-            button.label = "Pause" if self.playing else "Play"
-
-    def _draw_design(self) -> None:
-        """Replace the scene and the people by the chosen design's."""
-        scene_api = self.server.scene
-        for h in self._scene_handles + [h for hs in self._people for h in hs] + [g for g in self._gaze if g]:
-            h.remove()
-        self._scene_handles, self._people, self._gaze = [], [], []
-        for m in scene_meshes(self.scene):
-            self._scene_handles.append(scene_api.add_mesh_simple(
-                f"/scene/{m.name}", m.vertices, m.faces, color=_rgb(SCENE_COLOUR), opacity=0.6, side="double"))
-        for name, target in self.scene.targets.items():
-            self._scene_handles.append(scene_api.add_icosphere(
-                f"/targets/{name}", TARGET_RADIUS, _rgb(TARGET_COLOUR), position=tuple(target.position)))
-        for ci, case in enumerate(self.cases):
-            planar = isinstance(case.model, PlanarRobot)
-            handles = []
-            for shape in case.model.body.shapes:
-                mesh = shape_mesh(shape)
-                handles.append(scene_api.add_mesh_simple(
-                    f"/people/{ci}/{shape.name}", mesh.vertices, mesh.faces,
-                    color=_part_rgb(shape.part, planar)))
-            self._people.append(handles)
-            trace = effector_trace(case.model, case.result.path, case.effector)
-            if len(trace) > 1:
-                segments = np.stack([trace[:-1], trace[1:]], axis=1)
-                self._scene_handles.append(scene_api.add_line_segments(
-                    f"/traces/{ci}", segments, _rgb(TRACE_COLOUR), thickness=0.004))
-            gaze = None
-            if case.gaze_target is not None:
-                self._scene_handles.append(scene_api.add_icosphere(
-                    f"/gaze_targets/{ci}", TARGET_RADIUS, GAZE_COLOUR, position=tuple(case.gaze_target)))
-                if eye_point(case.model, case.model.q_home) is not None:
-                    gaze = scene_api.add_line_segments(f"/gaze/{ci}", np.zeros((1, 2, 3)), GAZE_COLOUR,
-                                                       thickness=0.003)
-            self._gaze.append(gaze)
-        self._frame_camera()
-        slider = self._gui.get("frame")
-        if slider is not None:
-            slider.max = max(self.n_frames - 1, 1)
-            slider.value = 0
-        if "breakdown" in self._gui:
-            self._gui["breakdown"].content = self.breakdown_markdown()
-        self.show_person(self.person)
-        for ci in range(len(self.cases)):
-            self._place(ci)
-
-    def _place(self, ci: int) -> None:
-        """Case ci's shapes (and gaze line) at the current frame."""
-        case, q = self.cases[ci], self.posture(ci)
-        for h, pose in zip(self._people[ci], shape_poses(case.model, q), strict=True):
-            h.position = tuple(pose[:3, 3])
-            h.wxyz = tuple(wxyz(pose[:3, :3]))
-        if self._gaze[ci] is not None:
-            eye = eye_point(case.model, q)
-            self._gaze[ci].points = np.array([[eye, case.gaze_target]])
-
-    def _frame_camera(self) -> None:
-        """The initial camera: the scene and its targets from the front left, above."""
-        points = [m.bounds for m in scene_meshes(self.scene)] if self.scene.obstacles else []
-        points += [[t.position] for t in self.scene.targets.values()]
-        for ci, case in enumerate(self.cases):
-            points.append(shape_poses(case.model, self.posture(ci))[:, :3, 3])
-        pts = np.vstack(points) if points else np.zeros((1, 3))
-        centre = (pts.min(axis=0) + pts.max(axis=0)) / 2
-        size = max(float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))), 0.5)
-        camera = self.server.initial_camera
-        camera.look_at = tuple(centre)
-        camera.position = tuple(centre + size * np.array([1.0, -1.2, 0.9]))
