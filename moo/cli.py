@@ -8,7 +8,9 @@ and a resume hold the folder's lock, ``moo.lock``); ``cedo list`` lists the
 built-in studies; ``cedo plan STUDY`` plans one design and draws every case, optionally with a
 human operator at the local minima (``--interactive``) or the replay of one's log
 (``--replay``); ``cedo view DIR [--study S]`` serves a 3-D viewer of the front on 127.0.0.1
-(``moo.view``); ``cedo show`` draws the models. ``study_main(STUDY)`` is the entry point of
+(``moo.view``); ``cedo design STUDY`` serves a live design session of a study (a control per
+design variable, the design re-planned on the workers as it moves, a button storing it into a
+results folder, ``moo.view.design``); ``cedo show`` draws the models. ``study_main(STUDY)`` is the entry point of
 ``python -m studies.NAME``.
 
 Bad input never shows a traceback: one line beginning ``error:`` on stderr and exit status 2.
@@ -60,6 +62,7 @@ from .run import resume, run_study
 from .space import VariableKind
 from .study import Study, plan_design
 from .view import Viewer
+from .view.design import DesignSession
 
 DEFAULT_STUDY = "office"
 OPERATOR_LOG = "operator_log.json"
@@ -448,9 +451,30 @@ def _view(args: argparse.Namespace) -> int:
     return 0
 
 
+def _design(args: argparse.Namespace) -> int:
+    """Serve a live design session of a study until Ctrl-C; it stores into --out."""
+    study, ref = resolve_study(args.study)
+    out = Path(args.out) if args.out is not None else Path("results") / study.name
+    session = DesignSession(study, out, seed=args.seed, workers=args.workers, study_ref=ref)
+    try:
+        try:
+            session.start(args.port)
+        except OSError as exc:       # the port is taken, or not ours to bind
+            raise fail("port", args.port, f"cannot serve on 127.0.0.1 ({exc.strerror or exc})") from None
+        print(f"design session of {study.name}: {session.url} (Ctrl-C stops it)", flush=True)
+        print(f"  starts from {session.origin}, seed {session.seed}; 'Store in archive' stores into {out}/",
+              flush=True)
+        threading.Event().wait()
+    except KeyboardInterrupt:        # Ctrl-C or SIGTERM: the normal end of a session
+        print("design session stopped", file=sys.stderr)
+    finally:
+        session.stop()
+    return 0
+
+
 # --------------------------------------------------------------------------- the parser
 def build_parser() -> argparse.ArgumentParser:
-    """The ``cedo`` parser: run, resume, report, list, plan, view, show."""
+    """The ``cedo`` parser: run, resume, report, list, plan, view, design, show."""
     parser = _Parser(prog="cedo", description="cedo: constrained-environment design optimiser.")
     parser.add_argument("--version", action="version", version=f"cedo {version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
@@ -516,6 +540,23 @@ def build_parser() -> argparse.ArgumentParser:
                       help="the study's code, as 'cedo run' takes it; needed unless the run was of a built-in study "
                            "(a results folder is data: the study it names is never imported)")
     view.set_defaults(func=_view)
+
+    des = sub.add_parser("design", help="serve a live design session of a study on 127.0.0.1",
+                         description="Serve a local live design session (viser): a slider or a dropdown per design "
+                                     "variable; moving one re-plans the population on the workers and shows the "
+                                     "scene, the people's trajectories, the objectives and the breakdown; 'Store in "
+                                     "archive' stores the design into the results folder like any evaluated design.")
+    des.add_argument("study", metavar="STUDY", help="a built-in study or a Python file defining STUDY")
+    des.add_argument("--out", default=None, metavar="RESULTS",
+                     help="the results folder to store into (default results/STUDY_NAME); if it holds evaluations "
+                          "of the study, the session starts from the knee of its front, with its seed")
+    des.add_argument("--port", type=_port, default=None, metavar="N", help="the port (default: a free one)")
+    des.add_argument("--workers", type=_int_at_least(1), default=None, metavar="N",
+                     help="worker processes planning the population (default 2)")
+    des.add_argument("--seed", type=_int_at_least(0), default=None, metavar="S",
+                     help="the study seed (default: the results folder's, else 1)")
+    des.add_argument("--debug", action="store_true", help="print the traceback of an error in the study's code")
+    des.set_defaults(func=_design)
 
     show = sub.add_parser("show", help="draw the mannequins (standing, seated) and the RRR robots to PNG")
     draw.add_arguments(show)
