@@ -4,7 +4,8 @@
 the robot's plane), a real planner and real RULA and fatigue; cheap enough to evaluate a whole
 grid. ``LAYOUT``: the paper's three RRR robots among two triangles and a block, watched from a
 fixed eye, with all four objectives (the structure of ``studies/rrr_layout.py``, which tests
-outside ``tests/studies`` do not import). ``BROKEN``: a scene builder that raises.
+outside ``tests/studies`` do not import). ``BROKEN``: a scene builder that raises. ``KINDS``:
+the part placement with a variable of each kind (real, integer, choice).
 """
 
 import numpy as np
@@ -77,4 +78,28 @@ LAYOUT = Study(
     tasks=[Task("reach_destination", effector="tip", target="destination", hold_s=10.0)],
     planner=PlannerSettings(step=0.08, eps=0.02, max_steps=400, max_interventions=20),
     evaluation=EvaluationSettings(rrr_eye=(0.10, -0.45, 0.0)),
+)
+
+
+def kinds_scene(design: dict) -> Scene:
+    s = Scene("posts")
+    x0 = 0.02 if design["side"] == "right" else -0.10
+    for k in range(design["posts"]):
+        y = 0.12 + 0.10 * k
+        s.add_prism(f"post_{k}", [[x0, y], [x0 + 0.04, y], [x0 + 0.04, y + 0.05], [x0, y + 0.05]], z=(-0.05, 0.05))
+    s.add_target("part", (design["part_x"], 0.30, 0.0))
+    return s
+
+
+KINDS = Study(
+    name="small_kinds",
+    description="One RRR robot: where to put the part, how many posts, on which side",
+    space=DesignSpace([Variable("part_x", -0.45, 0.45, unit="m"), Variable("posts", 1, 3, kind="integer"),
+                       Variable("side", kind="choice", choices=("left", "right"))]),
+    build_scene=kinds_scene,
+    population=[planar_robot((0.2, 0.2, 0.25))],
+    tasks=[Task("pick", effector="tip", target="part", hold_s=20.0)],
+    objectives=("accessibility", "fatigue"),
+    planner=PlannerSettings(step=0.08, eps=0.02, max_steps=300, max_interventions=10),
+    pop_size=4, n_gen=2, quick=(4, 2),
 )

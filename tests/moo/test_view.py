@@ -233,17 +233,27 @@ def test_cedo_view_of_a_folder_without_its_study_asks_for_it(folder, capsys):
 
 
 # --------------------------------------------------------------------------- in a browser
-@pytest.mark.skipif(not CHROMIUM.exists(), reason="headless Chromium (/usr/bin/chromium) is not installed")
-def test_the_page_renders_in_headless_chromium(viewer, tmp_path):
+needs_chromium = pytest.mark.skipif(not CHROMIUM.exists(),
+                                    reason="headless Chromium (/usr/bin/chromium) is not installed")
+
+
+def assert_renders_in_chromium(url: str, folder: Path, budget_ms: int = 15000) -> None:
+    """The page at ``url`` renders in headless Chromium: a three.js canvas in its DOM, and a
+    screenshot that is not blank (``folder`` holds the browser's profile and the screenshot).
+    ``budget_ms``: the page's virtual time before the DOM and the screenshot are taken (each
+    virtual second is rendered in software, so a smaller budget is quicker on a busy machine)."""
     from PIL import Image
 
     flags = ["--headless=new", "--no-sandbox", "--use-gl=swiftshader", "--enable-unsafe-swiftshader",
-             "--virtual-time-budget=15000", "--window-size=1000,700", f"--user-data-dir={tmp_path / 'profile'}"]
-    dom = subprocess.run([str(CHROMIUM), *flags, "--dump-dom", viewer.url], capture_output=True, text=True,
-                         timeout=120)
+             f"--virtual-time-budget={budget_ms}", "--window-size=1000,700", f"--user-data-dir={folder / 'profile'}"]
+    dom = subprocess.run([str(CHROMIUM), *flags, "--dump-dom", url], capture_output=True, text=True, timeout=120)
     assert re.search(r'<canvas [^>]*data-engine="three\.js', dom.stdout), dom.stderr[-2000:]
-    shot = tmp_path / "viewer.png"
-    subprocess.run([str(CHROMIUM), *flags, f"--screenshot={shot}", viewer.url], capture_output=True, timeout=120,
-                   cwd=tmp_path)
+    shot = folder / "page.png"
+    subprocess.run([str(CHROMIUM), *flags, f"--screenshot={shot}", url], capture_output=True, timeout=120, cwd=folder)
     pixels = np.asarray(Image.open(shot).convert("RGB"))
     assert len(np.unique(pixels.reshape(-1, 3), axis=0)) > 50        # a rendered scene and panel, not blank
+
+
+@needs_chromium
+def test_the_page_renders_in_headless_chromium(viewer, tmp_path):
+    assert_renders_in_chromium(viewer.url, tmp_path)
