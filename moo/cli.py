@@ -555,7 +555,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="worker processes planning the population (default 2)")
     des.add_argument("--seed", type=_int_at_least(0), default=None, metavar="S",
                      help="the study seed (default: the results folder's, else 1)")
-    des.add_argument("--debug", action="store_true", help="print the traceback of an error in the study's code")
+    des.add_argument("--debug", action="store_true", help="print the traceback of an error loading the study's code")
     des.set_defaults(func=_design)
 
     show = sub.add_parser("show", help="draw the mannequins (standing, seated) and the RRR robots to PNG")
