@@ -187,7 +187,7 @@ class DesignSession(Stage):
         if "definition" not in meta and "seed" not in meta and not snapshot.evaluations:
             return None, None                      # an archive a run made and never used
         check_same_definition(meta.get("definition"), self.study, "cedo design", out)
-        seed = int(meta["seed"])
+        seed = None if meta.get("seed") is None else int(meta["seed"])
         result = result_from_archive(self.study, out) if snapshot.evaluations else None
         if result is None or not len(result.front):
             return seed, None
