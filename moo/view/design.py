@@ -34,7 +34,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from joblib.externals.loky import get_reusable_executor
+from joblib.executor import get_memmapping_executor
 
 from ergo import objectives as registry
 from ergo.evaluate import Case, CaseScore, aggregate, score_case
@@ -328,10 +328,12 @@ class DesignSession(Stage):
             self._show_panel()
 
     def pool(self) -> Any:
-        """The session's workers: loky's reusable process pool, the kind ``cedo run`` evaluates
-        on (joblib's loky backend), made at the first request and the same one after (a new one
-        only when a worker died); idle workers leave after ``IDLE_S``, the process's exit ends them."""
-        return get_reusable_executor(max_workers=self.workers, timeout=IDLE_S)
+        """The session's workers: the reusable loky process pool that joblib's loky backend
+        (``cedo run``'s) evaluates on, made at the first request and the same one after. It is
+        the process's one pool: a joblib run in this process with other settings replaces it
+        and the next request makes it again; a worker that died is replaced too. Idle workers
+        leave after ``IDLE_S``; the process's exit ends them."""
+        return get_memmapping_executor(self.workers, timeout=IDLE_S)
 
     def _evaluate(self, request: int, values: dict) -> Evaluated | None:
         """Plan and score every case of the design on the workers; None once superseded."""

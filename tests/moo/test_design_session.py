@@ -113,12 +113,15 @@ def test_the_evaluation_is_the_runs_on_the_same_workers_move_after_move():
         assert session.pool() is pool and set(pool._processes) == pids       # built once, not per move
         x = study.space.encode(shown.values)
         _same_evaluation(shown.result, evaluate_design(study, x, 3))
-        F, G, failed = Evaluator(study, 3, n_jobs=1).evaluate(x[None])
-        assert np.array_equal(F[0], shown.result.F) and np.array_equal(G[0], shown.result.G) and not failed[0]
         _, cases = plan_design(study, x, 3)
         for mine, theirs in zip(session.cases, cases, strict=True):
             assert np.array_equal(mine.result.path, theirs.result.path)
         _same_evaluation(first.result, evaluate_design(study, study.space.centre(), 3))
+        # the run's Evaluator on joblib's loky workers in the same process (the one pool) ...
+        F, G, failed = Evaluator(study, 3, n_jobs=2, backend="loky").evaluate(x[None])
+        assert np.array_equal(F[0], shown.result.F) and np.array_equal(G[0], shown.result.G) and not failed[0]
+        session.set_value("block_y", 0.0)                  # ... and the session goes on after it
+        _same_evaluation(session.wait().result, evaluate_design(study, session.values, 3))
 
 
 def test_a_newer_request_supersedes_an_older_one_whose_result_is_dropped():
