@@ -9,8 +9,8 @@ breakdown of ``cedo view``) with a design panel. Its callbacks are plain methods
 that the GUI's handles call and that tests call directly.
 
 How a design is evaluated: as a run does (``moo.study``), with the session's seed. The
-(person, task) cases are planned and scored in parallel on a pool of loky worker processes,
-the kind ``cedo run`` uses, made once for the session; each worker job is ``moo.study.plan_case``
+(person, task) cases are planned and scored in parallel on joblib's reusable loky pool, the
+one ``cedo run`` evaluates on, made at the first request; each worker job is ``moo.study.plan_case``
 in the scene ``moo.study.build_scene`` builds, with the case's own random generator
 (``moo.study.case_rng``), so a case does not depend on which worker plans it. The scores are
 aggregated in the study's order as ``moo.study.evaluate_design`` does, and the objectives and
