@@ -1,26 +1,33 @@
 """Headless Chromium for the viewer's tests: the page's DOM and a screenshot of it."""
 
+import re
 import subprocess
 import threading
 import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 CHROMIUM = Path("/usr/bin/chromium")
 # [s] per Chromium run: 15 s of virtual time took over 120 s of real time on a loaded 2-core machine
 TIMEOUT = 300
 
 
-def render(url: str, tmp_path: Path, attempts: int = 1) -> tuple[str, np.ndarray]:
+needs_chromium = pytest.mark.skipif(not CHROMIUM.exists(),
+                                    reason="headless Chromium (/usr/bin/chromium) is not installed")
+
+
+def render(url: str, tmp_path: Path, attempts: int = 1, budget_ms: int = 15000) -> tuple[str, np.ndarray]:
     """(the DOM after the page ran, the screenshot's RGB pixels) of ``url`` in headless Chromium
-    (software WebGL, 15 s of virtual time, 1000 x 700). A screenshot of one colour is taken
+    (software WebGL, ``budget_ms`` of virtual time, 1000 x 700; each virtual second is rendered in
+    software, so a smaller budget is quicker on a busy machine). A screenshot of one colour is taken
     again, up to ``attempts`` times: on a loaded machine Chromium now and then shoots the page
     before its script has drawn anything (seen as a white page whose DOM run was complete)."""
     from PIL import Image
 
     flags = ["--headless=new", "--no-sandbox", "--use-gl=swiftshader", "--enable-unsafe-swiftshader",
-             "--virtual-time-budget=15000", "--window-size=1000,700", f"--user-data-dir={tmp_path / 'profile'}"]
+             f"--virtual-time-budget={budget_ms}", "--window-size=1000,700", f"--user-data-dir={tmp_path / 'profile'}"]
     dom = subprocess.run([str(CHROMIUM), *flags, "--dump-dom", url], capture_output=True, text=True, timeout=TIMEOUT)
     shot = tmp_path / "page.png"
     for _ in range(attempts):
@@ -30,6 +37,14 @@ def render(url: str, tmp_path: Path, attempts: int = 1) -> tuple[str, np.ndarray
         if len(np.unique(pixels.reshape(-1, 3)[::97], axis=0)) > 1:
             break
     return dom.stdout + dom.stderr[-2000:], pixels
+
+
+def assert_renders_in_chromium(url: str, folder: Path, budget_ms: int = 15000) -> None:
+    """The page at ``url`` renders in headless Chromium: a three.js canvas in its DOM, and a
+    screenshot that is not blank (``folder`` holds the browser's profile and the screenshot)."""
+    dom, pixels = render(url, folder, attempts=3, budget_ms=budget_ms)
+    assert re.search(r'<canvas [^>]*data-engine="three\.js', dom), dom[-2000:]
+    assert len(np.unique(pixels.reshape(-1, 3), axis=0)) > 50        # a rendered scene and panel, not blank
 
 
 class WireClient:

@@ -20,7 +20,7 @@ from moo.study import plan_design
 from moo.view import Viewer, body_meshes, scene_meshes, shape_mesh, shape_poses
 from moo.view.app import INSTALL
 from tests.moo import small_study
-from tests.moo.browser import CHROMIUM, render
+from tests.moo.browser import assert_renders_in_chromium, needs_chromium
 from tests.moo.trust_files import ROOT, env
 
 STUDY_REF = "tests.moo.small_study:STUDY"
@@ -232,8 +232,6 @@ def test_cedo_view_of_a_folder_without_its_study_asks_for_it(folder, capsys):
 
 
 # --------------------------------------------------------------------------- in a browser
-@pytest.mark.skipif(not CHROMIUM.exists(), reason="headless Chromium (/usr/bin/chromium) is not installed")
+@needs_chromium
 def test_the_page_renders_in_headless_chromium(viewer, tmp_path):
-    dom, pixels = render(viewer.url, tmp_path)
-    assert re.search(r'<canvas [^>]*data-engine="three\.js', dom), dom[-2000:]
-    assert len(np.unique(pixels.reshape(-1, 3), axis=0)) > 50        # a rendered scene and panel, not blank
+    assert_renders_in_chromium(viewer.url, tmp_path)
