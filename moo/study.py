@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from ergo import objectives as registry
-from ergo.evaluate import OBJECTIVES, Case, Evaluation, EvaluationSettings, aggregate, score_case
+from ergo.evaluate import OBJECTIVES, Case, CaseScore, Evaluation, EvaluationSettings, aggregate, score_case
 from kinematics.errors import (
     InputError,
     check_choice,
@@ -363,9 +363,15 @@ def evaluate_design(study: Study, x: np.ndarray | Sequence[float] | Mapping[str,
     if isinstance(x, Mapping):
         x = study.space.encode(x)
     x = study.space.canonical(x)
-    design = study.space.decode(x)
     scene, cases = plan_design(study, x, seed)
     scores = [score_case(case, scene, study.evaluation) for case in cases]
+    return design_result(study, x, scores, time.perf_counter() - start)
+
+
+def design_result(study: Study, x: np.ndarray, scores: list[CaseScore], seconds: float) -> DesignResult:
+    """The DesignResult of design x (canonical) from its cases' scores in the study's order
+    (member, then task): the aggregate, the objectives (minimised) and the constraints."""
+    design = study.space.decode(x)
     evaluation = aggregate(scores, study.evaluation.aggregate)
     values = evaluation.objectives(study.objectives)
     for name, v in values.items():
@@ -374,4 +380,4 @@ def evaluate_design(study: Study, x: np.ndarray | Sequence[float] | Mapping[str,
                                                "target or an eye point); remove it from the objectives")
     F = registry.minimised(study.objectives, [values[o] for o in study.objectives])[0]
     G = np.array([float(c(design, evaluation)) for c in study.constraints])
-    return DesignResult(x=x, design=design, evaluation=evaluation, F=F, G=G, seconds=time.perf_counter() - start)
+    return DesignResult(x=x, design=design, evaluation=evaluation, F=F, G=G, seconds=seconds)

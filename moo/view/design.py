@@ -36,8 +36,7 @@ from typing import Any
 import numpy as np
 from joblib.executor import get_memmapping_executor
 
-from ergo import objectives as registry
-from ergo.evaluate import Case, CaseScore, aggregate, score_case
+from ergo.evaluate import Case, CaseScore, score_case
 from kinematics.errors import InputError, check_int, fail
 from kinematics.scene import Scene
 
@@ -50,7 +49,7 @@ from ..plots import select_designs
 from ..problem import DEFAULT_N_JOBS
 from ..results import result_from_archive, save, versions
 from ..space import Variable, VariableKind
-from ..study import DesignResult, Study, build_scene, plan_case
+from ..study import DesignResult, Study, build_scene, design_result, plan_case
 from ..summary import study_record
 from .stage import Stage, fmt
 
@@ -80,21 +79,6 @@ def plan_and_score(study: Study, x: np.ndarray, seed: int, mi: int, ti: int) -> 
         scene = _scene_of_worker[key] = build_scene(study, study.space.decode(x))
     case = plan_case(study, scene, study.members[mi], mi, study.tasks[ti], ti, x, seed)
     return case, score_case(case, scene, study.evaluation)
-
-
-def design_result(study: Study, x: np.ndarray, scores: list[CaseScore], seconds: float) -> DesignResult:
-    """The DesignResult of design x (canonical) from its cases' scores in the study's order
-    (member, then task), aggregated as ``moo.study.evaluate_design`` aggregates them."""
-    design = study.space.decode(x)
-    evaluation = aggregate(scores, study.evaluation.aggregate)
-    values = evaluation.objectives(study.objectives)
-    for name, v in values.items():
-        if not math.isfinite(v):
-            raise fail(f"objective {name}", v, "is not defined for this study (e.g. visibility needs a gaze "
-                                               "target or an eye point); remove it from the objectives")
-    F = registry.minimised(study.objectives, [values[o] for o in study.objectives])[0]
-    G = np.array([float(c(design, evaluation)) for c in study.constraints])
-    return DesignResult(x=x, design=design, evaluation=evaluation, F=F, G=G, seconds=seconds)
 
 
 # --------------------------------------------------------------------------- what a request gave
