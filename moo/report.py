@@ -70,11 +70,10 @@ REPORT = "report.html"
 
 STATUS_TEXT = {
     "reached": "reached",
-    "local_minimum": "stuck in a local minimum that no intervention got past",
-    "step_limit": "ran out of planner steps",
-    "time_limit": "ran out of planning time",
-    "invalid_start": "the start posture collides or is outside the joint limits",
-    "unreachable": "the target is outside the reach envelope",
+    "out_of_reach": "the target is outside the reach envelope",
+    "invalid_start": "the person does not fit: the start posture collides or is outside the joint limits",
+    "budget_spent": "the planner's budget ran out",
+    "no_path": "no path found, though the target is within reach",
     "aborted": "aborted by the operator",
 }
 

@@ -4,10 +4,12 @@ The planner never builds a scene or touches FCL: it asks a checker. Knows nothin
 ergonomics, pymoo or drawing.
 
 Modules: ``contracts`` (what a plan is asked and answers, what an agent sees and proposes),
-``soo`` (the planner), one per kind of agent (``step``, ``posture``, ``sampling``,
-``guidance``, ``operators``), ``motion`` (the agents' shared helpers), ``policy`` (which agent
+``soo`` (the planner), ``reach`` (whether a target is within reach, the postures that reach
+it), one per kind of agent (``step``, ``posture``, ``sampling``, ``connect``, ``guidance``,
+``operators``), ``motion`` (the agents' shared helpers), ``policy`` (which agent
 acts) and ``reference`` (a plain planner, the oracle of the tests and benchmarks)."""
 
+from kinematics.planning.connect import ConnectEscape
 from kinematics.planning.contracts import (
     Gaze,
     InterventionEvent,
@@ -27,7 +29,7 @@ from kinematics.planning.sampling import SamplingEscape
 from kinematics.planning.soo import SOOPlanner, plan, reach_radius
 from kinematics.planning.step import StepEscalation
 
-__all__ = ["Backtrack", "CooperationPolicy", "Gaze", "InterventionEvent", "MotionCaptureGuidance", "Operator",
+__all__ = ["Backtrack", "ConnectEscape", "CooperationPolicy", "Gaze", "InterventionEvent", "MotionCaptureGuidance", "Operator",
            "OperatorView", "PlanResult", "PlanStatus", "PlannerSettings", "PlannerState", "PlanningProblem",
            "PosturePerturbation", "Proposal", "Reach", "ReplayOperator", "SOOPlanner", "SamplingEscape",
            "StepEscalation", "TerminalOperator", "default_policy", "plan", "reach_radius"]

@@ -9,6 +9,7 @@ The planner never builds a scene or touches FCL: it asks a :class:`Checker`.
 from __future__ import annotations
 
 import enum
+import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -16,20 +17,41 @@ from typing import Protocol
 
 import numpy as np
 
-from kinematics.errors import check_finite_array, check_finite_number, check_int
+from kinematics.errors import check_finite_array, check_finite_number, check_int, fail
 from kinematics.model import ArticulatedModel, KinematicTree
 
 
 class PlanStatus(enum.Enum):
-    """How a plan ended."""
+    """How a plan ended: reached, or what a designer should look at.
+
+    OUT_OF_REACH is decided by two tests (``kinematics.planning.reach``): before planning, the
+    target lies outside the envelope bounded by the active links' lengths; after a failed plan,
+    inverse kinematics ignoring every obstacle, from the start and seeded random starts, does
+    not bring the effector within eps of the target either.
+    """
 
     REACHED = "reached"                # D <= eps
-    LOCAL_MINIMUM = "local_minimum"    # stuck, and no intervention could help
-    STEP_LIMIT = "step_limit"          # max_steps postures without reaching
-    TIME_LIMIT = "time_limit"          # max_seconds of wall time without reaching
-    INVALID_START = "invalid_start"    # the start is in collision or outside the joint limits
-    UNREACHABLE = "unreachable"        # a target lies outside the reach envelope (before planning)
+    OUT_OF_REACH = "out_of_reach"      # the target lies outside the reach envelope
+    INVALID_START = "invalid_start"    # the person does not fit: the start collides or is outside the limits
+    BUDGET_SPENT = "budget_spent"      # a budget ran out (PlanResult.budget names the setting)
+    NO_PATH = "no_path"                # within reach, but no agent found a way (plain SOO: a local minimum)
     ABORTED = "aborted"                # an operator said abort
+
+
+BUDGETS = ("max_steps", "max_interventions", "max_nodes", "max_seconds")
+"""The PlannerSettings fields a plan can run out of (``PlanResult.budget``)."""
+
+MIN_STEPS = 2000
+"""The floor of the scaled step budget (the fixed default before budgets scaled)."""
+
+STEPS_PER_BOUND = 20
+"""Scaled step budget: this many times the fewest greedy steps that could close the distance."""
+
+MIN_NODES = 2000
+"""The floor of the scaled node budget of the complete agent (``ConnectEscape``)."""
+
+NODES_PER_JOINT = 300
+"""Scaled node budget: tree extensions per active joint (the space to explore grows with them)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -67,13 +89,16 @@ class PlannerSettings:
 
     step : dq, the joint step [rad] (paper Figs. 11-12: 0.08 and 0.1), > 0
     eps : the stopping threshold on D [m], > 0
-    max_steps : the most postures a trajectory may hold beyond the start
+    max_steps : the most postures a trajectory may hold beyond the start; None scales it with
+        the task (:meth:`step_budget`)
     max_interventions : the most interventions one plan may use
+    max_nodes : the most tree extensions the complete agent (``ConnectEscape``) may try in one
+        intervention; None scales it with the task (:meth:`node_budget`)
     motion_resolution : the motion between two postures is checked at postures no more than
         this far apart [rad] (infinity norm); None checks the postures only, as the paper does
         (a long step may then jump through a thin obstacle)
     max_seconds : wall-time budget of one plan [s] (None: no limit); past it the plan ends with
-        TIME_LIMIT, so a result may depend on the machine's speed: leave it None where results
+        BUDGET_SPENT, so a result may depend on the machine's speed: leave it None where results
         must be reproducible
     escape : how much D must drop below its best at a local minimum for the planner to count
         the minimum as escaped and start the next one with a fresh escalation [m]; None means
@@ -82,8 +107,9 @@ class PlannerSettings:
 
     step: float = 0.05
     eps: float = 0.01
-    max_steps: int = 2000
+    max_steps: int | None = None
     max_interventions: int = 50
+    max_nodes: int | None = None
     motion_resolution: float | None = 0.02
     escape: float | None = None
     max_seconds: float | None = None
@@ -97,8 +123,11 @@ class PlannerSettings:
         object.__setattr__(self, "step", check_finite_number("step", self.step, low=0.0, low_open=True))
         object.__setattr__(self, "eps", check_finite_number("eps", self.eps, low=0.0, low_open=True))
         # Validated only: the caller's integer (a numpy one too) is kept as given.
-        check_int("max_steps", self.max_steps, low=0)
+        if self.max_steps is not None:
+            check_int("max_steps", self.max_steps, low=0)
         check_int("max_interventions", self.max_interventions, low=0)
+        if self.max_nodes is not None:
+            check_int("max_nodes", self.max_nodes, low=1)
         if self.max_seconds is not None:
             object.__setattr__(self, "max_seconds", check_finite_number(
                 "max_seconds", self.max_seconds, low=0.0, low_open=True))
@@ -107,6 +136,28 @@ class PlannerSettings:
         if self.motion_resolution is not None:
             object.__setattr__(self, "motion_resolution", check_finite_number(
                 "motion_resolution", self.motion_resolution, low=0.0, low_open=True))
+
+
+    def step_budget(self, distance: float, rate: float) -> int:
+        """``max_steps``, or when None the budget scaled with the task.
+
+        One greedy step moves one joint by ``step``, so D drops by at most ``rate * step`` per
+        step (``rate`` [m/rad]: for a reach, the active links' length, the effector's largest
+        lever arm; for a gaze, its weight). Closing the distance D0 takes at least
+        D0 / (rate * step) steps; the budget is STEPS_PER_BOUND times that, and never below
+        MIN_STEPS.
+        """
+        if self.max_steps is not None:
+            return int(self.max_steps)
+        if not (rate > 0 and math.isfinite(distance)):
+            return MIN_STEPS
+        return max(MIN_STEPS, math.ceil(STEPS_PER_BOUND * distance / (rate * self.step)))
+
+    def node_budget(self, n_active: int) -> int:
+        """``max_nodes``, or when None NODES_PER_JOINT per active joint, never below MIN_NODES."""
+        if self.max_nodes is not None:
+            return int(self.max_nodes)
+        return max(MIN_NODES, NODES_PER_JOINT * int(n_active))
 
 
 DEFAULT_SETTINGS = PlannerSettings()
@@ -143,6 +194,7 @@ class PlanResult:
     n_collision_checks : int, postures collision-checked
     interventions : tuple of InterventionEvent
     seconds : float, wall time
+    budget : with BUDGET_SPENT, the PlannerSettings field that ran out (one of BUDGETS)
     """
 
     status: PlanStatus
@@ -154,6 +206,7 @@ class PlanResult:
     n_collision_checks: int
     interventions: tuple
     seconds: float
+    budget: str | None = None
 
     @property
     def reached(self) -> bool:
@@ -223,8 +276,13 @@ class _Services(Protocol):
     objective: _Objective
     visited: set[bytes]
     deadline: float | None
+    max_nodes: int
 
     def free(self, Q: np.ndarray) -> np.ndarray: ...
+
+    def goal_postures(self) -> np.ndarray: ...
+
+    def spend(self, budget: str) -> None: ...
 
     def free_motion_prefix(self, Q: np.ndarray, start: np.ndarray | None = None) -> int: ...
 
@@ -271,6 +329,23 @@ class PlannerState:
         """Whether the plan's wall-time budget (``PlannerSettings.max_seconds``) is spent."""
         deadline = self._search.deadline
         return deadline is not None and time.perf_counter() > deadline
+
+    @property
+    def max_nodes(self) -> int:
+        """The node budget of one complete-agent search (``PlannerSettings.node_budget``)."""
+        return self._search.max_nodes
+
+    def goal_postures(self) -> np.ndarray:
+        """(k, n) collision-free postures that bring the first reach term's effector to its
+        target: inverse kinematics from seeded starts, computed once per plan (k may be 0)."""
+        return self._search.goal_postures()
+
+    def spend(self, budget: str) -> None:
+        """Tell the planner an agent declined because ``budget`` (one of BUDGETS) ran out: if
+        no other agent helps, the plan ends with BUDGET_SPENT naming it."""
+        if budget not in BUDGETS:
+            raise fail("budget", budget, f"expected one of {', '.join(BUDGETS)}")
+        self._search.spend(budget)
 
     def reachable_prefix(self, Q: np.ndarray, start: np.ndarray | None = None) -> int:
         """How many postures of the segment Q (N, n), moving on from ``start`` (default q), stay

@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from kinematics.errors import check_int, fail
+from kinematics.planning.connect import ConnectEscape
 from kinematics.planning.contracts import Intervention, PlannerState, Proposal
 from kinematics.planning.guidance import MotionCaptureGuidance
 from kinematics.planning.operators import Operator
@@ -73,10 +74,12 @@ class CooperationPolicy:
 
 def default_policy(demonstration: Any = None, operator: Operator | None = None) -> CooperationPolicy:
     """The automatic escalation: a longer step, a new posture, backtracking, the demonstration
-    (when given), then a short RRT; an operator, when given, is asked first."""
+    (when given), a short RRT (the paper's agents, in their order), then the complete agent,
+    RRT-Connect to the goal postures; an operator, when given, is asked first."""
     agents = [] if operator is None else [operator]
     agents += [StepEscalation(), PosturePerturbation(), Backtrack()]
     if demonstration is not None:
         agents.append(MotionCaptureGuidance(demonstration))
     agents.append(SamplingEscape())
+    agents.append(ConnectEscape())
     return CooperationPolicy(agents, rounds=2)

@@ -18,18 +18,22 @@ status) and timed against it (``bench/planner.py``):
   between q and it, at most that far apart (k - 1 evenly spaced, k = ceil(dq / resolution)), to
   be collision-free, each checked the same plain way;
 * selection: the collision-free candidate with the smallest D, ties broken by candidate order;
-* stop: D <= eps (REACHED); ``max_steps`` postures beyond the start (STEP_LIMIT); a local
-  minimum (no free candidate, or the selected posture, rounded to 1e-9 rad, already lies on the
-  trajectory) ends plain SOO (LOCAL_MINIMUM);
+* stop: D <= eps (REACHED); ``max_steps`` postures beyond the start (BUDGET_SPENT; when
+  max_steps is None, ``settings.step_budget(D0, rate)`` with rate the sum over the terms of the
+  weight times the lever: a reach's envelope radius, a gaze's 1); a local minimum (no free
+  candidate, or the selected posture, rounded to 1e-9 rad, already lies on the trajectory) ends
+  plain SOO (NO_PATH);
 * step escalation: at a local minimum the step becomes ``min(dq * factor, cap)`` (cap: twice
-  the base step unless given) unless it is already at the cap (then LOCAL_MINIMUM); at most
-  ``settings.max_interventions`` escalations per plan; the base step comes back as soon as the
+  the base step unless given) unless it is already at the cap (then NO_PATH); at most
+  ``settings.max_interventions`` escalations per plan (then BUDGET_SPENT); the base step comes back as soon as the
   trajectory gets below the best distance it had at the minimum.
 
 Start checks as in the paper's planner: a start outside the joint limits or in collision is
 INVALID_START; a reach target outside the envelope of the active joints (the sum of the distances
 between successive active joint origins on the effector's chain and the effector, around the
-first of them) by more than eps / weight is UNREACHABLE.
+first of them) by more than eps / weight is OUT_OF_REACH. (The planner's second test of reach,
+inverse kinematics after a failed plan, is not repeated here: compare plans whose targets are
+within reach.)
 """
 
 from __future__ import annotations
@@ -200,10 +204,11 @@ def _between(q: np.ndarray, joint: int, delta: float, resolution: float | None) 
     return np.array(out).reshape(-1, len(q))
 
 
-def _unreachable(model: ArticulatedModel, terms, active, q: np.ndarray, eps: float) -> bool:
-    """Whether some reach target lies outside its effector's envelope (by more than eps / w)."""
+def _envelopes(model: ArticulatedModel, terms, active, q: np.ndarray) -> list:
+    """(term, centre, radius) of each reach term; radius None when a prismatic joint moves it."""
     tree = model.tree
     T = tree.fk(q[None])[0]
+    out = []
     for t in terms:
         if not isinstance(t, Reach):
             continue
@@ -217,14 +222,27 @@ def _unreachable(model: ArticulatedModel, terms, active, q: np.ndarray, eps: flo
         if not moving:
             centre, radius = tip, 0.0
         elif any(tree.joints[j].kind == "prismatic" for j in moving):
-            continue                         # no bound on the envelope
+            centre, radius = tip, None       # no bound on the envelope
         else:
             points = [T[j + 1, :3, 3] for j in moving] + [tip]
             centre = points[0]
             radius = sum(float(np.linalg.norm(b - a)) for a, b in zip(points[:-1], points[1:], strict=True))
-        if t.weight * (np.linalg.norm(np.asarray(t.target, float) - centre) - radius) > eps:
-            return True
-    return False
+        out.append((t, centre, radius))
+    return out
+
+
+def _unreachable(model: ArticulatedModel, terms, active, q: np.ndarray, eps: float) -> bool:
+    """Whether some reach target lies outside its effector's envelope (by more than eps / w)."""
+    return any(r is not None and t.weight * (np.linalg.norm(np.asarray(t.target, float) - c) - r) > eps
+               for t, c, r in _envelopes(model, terms, active, q))
+
+
+def _step_budget(model: ArticulatedModel, terms, active, q: np.ndarray, d0: float,
+                 settings: PlannerSettings) -> int:
+    """max_steps, or the budget scaled by D0 over the fastest descent per radian."""
+    rate = sum(t.weight * (1.0 if r is None else r) for t, _, r in _envelopes(model, terms, active, q))
+    rate += sum(t.weight for t in terms if not isinstance(t, Reach))
+    return settings.step_budget(d0, rate)
 
 
 def reference_plan(model: ArticulatedModel, scene: Scene, q_start: np.ndarray, terms: Sequence, *,
@@ -276,7 +294,8 @@ def reference_plan(model: ArticulatedModel, scene: Scene, q_start: np.ndarray, t
     if not (np.all(q >= lo) and np.all(q <= hi)) or checker.in_collision(tree.fk(q[None])[0]):
         return done(PlanStatus.INVALID_START)
     if _unreachable(model, terms, active, q, eps):
-        return done(PlanStatus.UNREACHABLE)
+        return done(PlanStatus.OUT_OF_REACH)
+    max_steps = _step_budget(model, terms, active, q, distances[0], settings)
 
     visited = {posture_key(q)}
     best = distances[0]
@@ -284,8 +303,8 @@ def reference_plan(model: ArticulatedModel, scene: Scene, q_start: np.ndarray, t
     while True:
         if distances[-1] <= eps:
             return done(PlanStatus.REACHED)
-        if len(path) - 1 >= settings.max_steps:
-            return done(PlanStatus.STEP_LIMIT)
+        if len(path) - 1 >= max_steps:
+            return done(PlanStatus.BUDGET_SPENT)
 
         candidates, motions = [], []
         for j in active:
@@ -327,11 +346,13 @@ def reference_plan(model: ArticulatedModel, scene: Scene, q_start: np.ndarray, t
             continue
 
         # A local minimum: nowhere free to go, or back onto the trajectory.
-        if escalation is None or n_interventions >= settings.max_interventions:
-            return done(PlanStatus.LOCAL_MINIMUM)
+        if escalation is None:
+            return done(PlanStatus.NO_PATH)
+        if n_interventions >= settings.max_interventions:
+            return done(PlanStatus.BUDGET_SPENT)
         cap = 2.0 * base if escalation.max_step is None else float(escalation.max_step)
         if dq >= cap * (1 - 1e-12):
-            return done(PlanStatus.LOCAL_MINIMUM)
+            return done(PlanStatus.NO_PATH)
         dq = min(dq * escalation.factor, cap)
         n_interventions += 1
         best_at_minimum = best

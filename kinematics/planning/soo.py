@@ -41,6 +41,7 @@ from kinematics.planning.contracts import (
     Reach,
     posture_key,
 )
+from kinematics.planning.reach import ReachPostures
 
 
 class Objective:
@@ -121,6 +122,20 @@ def reach_radius(model: ArticulatedModel, effector: str, active: Sequence[int],
     return points[0], radius
 
 
+def descent_rate(model: ArticulatedModel, terms: Sequence, active: Sequence[int], q: np.ndarray) -> float:
+    """How fast D can drop per radian of one joint [m/rad]: the sum over the terms of the weight
+    times the lever (a reach: its envelope radius, the effector's largest lever arm; a gaze: 1).
+    A reach moved by an active prismatic joint counts 1 m/m. Sizes the step budget."""
+    rate = 0.0
+    for t in terms:
+        if isinstance(t, Reach):
+            env = reach_radius(model, t.effector, active, q)
+            rate += t.weight * (1.0 if env is None else env[1])
+        else:
+            rate += t.weight
+    return rate
+
+
 class _Search:
     """The mutable state of one planning run."""
 
@@ -151,6 +166,21 @@ class _Search:
         self.open: list[dict] = []       # events waiting to learn whether they helped
         self.deadline: float | None = None
         self.restore_step = False
+        self.max_steps = settings.step_budget(self.dist_path[0], descent_rate(model, problem.terms, self.active, self.q))
+        self.max_nodes = settings.node_budget(len(self.active))
+        self.reach = ReachPostures(model, self.objective.terms, self.active, self.q, settings.eps, rng)
+        self.spent: str | None = None    # the budget an agent ran out of at this minimum
+        self.budget: str | None = None   # the budget the plan ran out of
+
+    def goal_postures(self) -> np.ndarray:
+        return self.reach.goals(self.free)
+
+    def ran_out(self, budget: str) -> PlanStatus:
+        self.budget = budget
+        return PlanStatus.BUDGET_SPENT
+
+    def spend(self, budget: str) -> None:
+        self.spent = budget
 
     # ---- services for interventions
     def free(self, Q: np.ndarray) -> np.ndarray:
@@ -290,7 +320,7 @@ class _Search:
                 T = self.tree.fk(Q)
                 D = self.objective.distances(T)
                 for q, Tq, d in zip(Q, T, D, strict=True):
-                    if len(self.path) - 1 >= self.settings.max_steps:
+                    if len(self.path) - 1 >= self.max_steps:
                         break
                     self.move(q.copy(), Tq, float(d))
         return True
@@ -324,6 +354,8 @@ class SOOPlanner:
         s = _Search(problem, self.checker, self.settings, rng)
         s.deadline = None if self.settings.max_seconds is None else start + self.settings.max_seconds
         status = self._run(s, problem)
+        if status in (PlanStatus.NO_PATH, PlanStatus.BUDGET_SPENT) and not s.reach.within_reach():
+            status, s.budget = PlanStatus.OUT_OF_REACH, None     # IK ignoring obstacles cannot reach either
         s.close_open()
         return self._result(s, status, start)
 
@@ -338,7 +370,7 @@ class SOOPlanner:
             if isinstance(t, Reach):
                 env = reach_radius(s.model, t.effector, s.active, s.q)
                 if env is not None and t.weight * (np.linalg.norm(t.target - env[0]) - env[1]) > eps:
-                    return PlanStatus.UNREACHABLE
+                    return PlanStatus.OUT_OF_REACH
         if self.policy is not None:
             self.policy.begin()
         episode: list[str] = []
@@ -347,10 +379,10 @@ class SOOPlanner:
         while True:
             if s.dist_path[-1] <= eps:
                 return PlanStatus.REACHED
-            if len(s.path) - 1 >= self.settings.max_steps:
-                return PlanStatus.STEP_LIMIT
+            if len(s.path) - 1 >= s.max_steps:
+                return s.ran_out("max_steps")
             if s.deadline is not None and time.perf_counter() > s.deadline:
-                return PlanStatus.TIME_LIMIT
+                return s.ran_out("max_seconds")
             if episode and s.best < episode_best - self.settings.escape_distance:
                 episode = []              # well past the minimum: the next one starts afresh
             chosen = s.greedy()
@@ -360,13 +392,16 @@ class SOOPlanner:
                 continue
             # A local minimum (paper Fig. 3): the selected posture is already on the trajectory.
             s.close_open()
-            if self.policy is None or n_interventions >= self.settings.max_interventions:
-                return PlanStatus.LOCAL_MINIMUM
+            if self.policy is None:
+                return PlanStatus.NO_PATH
+            if n_interventions >= self.settings.max_interventions:
+                return s.ran_out("max_interventions")
             if not episode:
                 episode_best = s.best
+            s.spent = None
             picked = self.policy.choose(s.state(), tuple(episode))
-            if picked is None:
-                return PlanStatus.LOCAL_MINIMUM
+            if picked is None:     # every agent declined: for want of budget, or of a way
+                return PlanStatus.NO_PATH if s.spent is None else s.ran_out(s.spent)
             agent, proposal = picked
             n_interventions += 1
             episode.append(agent)
@@ -384,7 +419,7 @@ class SOOPlanner:
         return PlanResult(status=status, path=path, effector_path=eff.position(T),
                           distances=np.array(s.dist_path), distance=s.dist_path[-1], n_steps=len(path) - 1,
                           n_collision_checks=s.n_checks, interventions=events,
-                          seconds=time.perf_counter() - start)
+                          seconds=time.perf_counter() - start, budget=s.budget)
 
 
 def plan(model: ArticulatedModel, checker: Checker, q_start: np.ndarray, terms: Sequence, *,

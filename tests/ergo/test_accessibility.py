@@ -19,7 +19,7 @@ def test_counts_reached_plans_and_statuses():
             for t in ([-0.25, 0.3, 0], [0.1, 0.35, 0], [0.0, 0.9, 0])]
     a = accessibility(runs)
     assert (a.reached, a.total) == (2, 3) and a.fraction == pytest.approx(2 / 3)
-    assert a.statuses == {"reached": 2, "unreachable": 1}
+    assert a.statuses == {"reached": 2, "out_of_reach": 1}
     assert accessibility([]).total == 0
     with pytest.raises(InputError, match="results"):
         accessibility(["reached"])

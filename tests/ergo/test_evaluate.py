@@ -69,7 +69,7 @@ def test_an_unreached_case_counts_against_accessibility():
     scene = shelf_scene()
     far = score_case(reach_case(np.array([1.6, -0.25, 1.15]), scene), scene)
     near = score_case(reach_case(np.array([0.45, -0.25, 1.15]), scene), scene)
-    assert far.status == "unreachable" and not far.reached and far.reach_margin < 0
+    assert far.status == "out_of_reach" and not far.reached and far.reach_margin < 0
     e = aggregate([near, far])
     assert e.accessibility == 1.0 and e.visibility == pytest.approx(0.5 * (near.visible + far.visible))
     assert e.rula == pytest.approx((near.rula + far.rula) / 2)

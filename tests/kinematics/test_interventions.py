@@ -66,7 +66,7 @@ def assert_feasible(result, max_step):
 
 def test_the_trap_is_real():
     r = plan(ROBOT, CHECKER, START, TERMS, settings=SETTINGS)
-    assert r.status is PlanStatus.LOCAL_MINIMUM and r.distance > 0.05
+    assert r.status is PlanStatus.NO_PATH and r.distance > 0.05
 
 
 def test_step_escalation_passes_the_trap_and_returns_to_the_base_step():
@@ -143,7 +143,7 @@ def test_sampling_escape_finds_a_way_out():
 def test_default_policy_escalates_in_order():
     policy = default_policy()
     assert [a.name for a in policy.agents] == ["step_escalation", "posture_perturbation", "backtrack",
-                                               "sampling_escape"]
+                                               "sampling_escape", "rrt_connect"]
     r = plan(ROBOT, CHECKER, START, TERMS, settings=SETTINGS, policy=policy, rng=np.random.default_rng(0))
     assert r.status is PlanStatus.REACHED and r.interventions[0].agent == "step_escalation"
 

@@ -190,7 +190,7 @@ def assert_non_trivial(rows, deflected_share: float) -> None:
     # share of the plans; there the fast planner checked more postures than it moved through.
     assert np.mean(deflected) >= deflected_share, np.mean(deflected)
     assert all(f.n_collision_checks > f.n_steps + 1 for (f, _), d in zip(rows, deflected, strict=True) if d)
-    assert statuses.count(PlanStatus.LOCAL_MINIMUM) >= 3, statuses
+    assert statuses.count(PlanStatus.NO_PATH) >= 3, statuses
     assert statuses.count(PlanStatus.REACHED) >= 3, statuses
     assert sum(f.n_steps for f, _ in rows) >= 20 * len(rows)
 
@@ -259,6 +259,6 @@ def test_mannequin_step_escalation_equals_the_reference(human_plain):
     went_on = []
     for (p, _), (f, _) in zip(human_plain, rows, strict=True):
         assert np.array_equal(f.path[: len(p.path)], p.path)
-        if p.status is PlanStatus.LOCAL_MINIMUM:
+        if p.status is PlanStatus.NO_PATH:
             went_on.append(f.n_steps > p.n_steps)
     assert len(went_on) >= 3 and np.mean(went_on) >= 0.5

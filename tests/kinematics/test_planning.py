@@ -89,7 +89,7 @@ def test_plain_soo_stops_at_a_local_minimum_on_its_own_trajectory():
     target = np.array([0.1, 0.4, 0.0])
     r = plan(ROBOT, CollisionChecker(scene, ROBOT.body), np.zeros(3), [Reach("tip", target)],
              settings=PlannerSettings(step=0.08, eps=0.02))
-    assert r.status is PlanStatus.LOCAL_MINIMUM
+    assert r.status is PlanStatus.NO_PATH
     assert r.interventions == ()
     # What the greedy would select next already lies on the trajectory.
     q = r.path[-1]
@@ -110,11 +110,11 @@ def test_invalid_start_unreachable_and_step_limit():
     r = plan(ROBOT, free, np.array([0.0, 0.0, 4.0]), [Reach("tip", GOAL)])
     assert r.status is PlanStatus.INVALID_START          # outside the joint limits
     r = plan(ROBOT, free, np.zeros(3), [Reach("tip", [0.0, 0.6, 0.0])])
-    assert r.status is PlanStatus.UNREACHABLE
+    assert r.status is PlanStatus.OUT_OF_REACH
     r = plan(ROBOT, free, np.zeros(3), [Reach("tip", [0.0, 0.6, 0.0])], active=(1, 2))
-    assert r.status is PlanStatus.UNREACHABLE
+    assert r.status is PlanStatus.OUT_OF_REACH
     r = plan(ROBOT, free, Q0, [Reach("tip", GOAL)], settings=PlannerSettings(step=0.01, eps=0.001, max_steps=7))
-    assert r.status is PlanStatus.STEP_LIMIT and r.n_steps == 7
+    assert r.status is PlanStatus.BUDGET_SPENT and r.n_steps == 7
 
 
 def test_reach_radius_is_the_sum_of_link_lengths():
@@ -205,7 +205,7 @@ def test_motions_are_checked_between_postures():
 def test_time_limit_and_settings():
     r = plan(ROBOT, CollisionChecker(Scene(), ROBOT.body), Q0, [Reach("tip", GOAL)],
              settings=PlannerSettings(step=0.001, eps=0.001, max_seconds=1e-4))
-    assert r.status is PlanStatus.TIME_LIMIT and r.seconds < 1.0
+    assert r.status is PlanStatus.BUDGET_SPENT and r.seconds < 1.0
     s = dataclasses.replace(PlannerSettings(eps=0.01), eps=0.1)
     assert s.escape_distance == pytest.approx(0.05)
     with pytest.raises(InputError, match="max_seconds"):

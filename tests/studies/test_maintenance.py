@@ -92,7 +92,7 @@ def test_local_minima_resolved_by_the_default_policy(centre):
     _, cases = plan_design(plain, x, seed=1, members=sorted({c.label for c in resolved}))
     status = {(c.label, c.task): c.result.status for c in cases}
     for c in resolved:
-        assert status[(c.label, c.task)] is PlanStatus.LOCAL_MINIMUM, (c.label, c.task)
+        assert status[(c.label, c.task)] is PlanStatus.NO_PATH, (c.label, c.task)
 
 
 @pytest.mark.slow

@@ -37,7 +37,7 @@ def test_figs_8_to_10_three_robots_reach_by_different_paths(summary):
 
 def test_fig_11_traps_step_008_and_fig_12_passes_with_01(summary):
     _, rows = summary
-    assert rows["fig11"]["status"] == "local_minimum" and float(rows["fig11"]["step"]) == 0.08
+    assert rows["fig11"]["status"] == "no_path" and float(rows["fig11"]["step"]) == 0.08
     assert rows["fig12"]["status"] == "reached" and float(rows["fig12"]["step"]) == 0.1
     assert rows["fig11"]["lengths"] == rows["fig12"]["lengths"]
 

@@ -1,0 +1,168 @@
+"""The complete agent: a bidirectional RRT-Connect toward the postures that reach the target.
+
+RRT-Connect (Kuffner & LaValle 2000, "RRT-Connect: An efficient approach to single-query path
+planning", ICRA) grows two trees and tries to join them at every step; it is probabilistically
+complete: if a collision-free path exists, the chance of missing it goes to zero as the trees
+grow. Here it runs in the task's active joint space (the other joints keep their values) from
+the stuck posture to the SET of collision-free inverse-kinematics goal postures (the goal tree
+has one root per posture, ``PlannerState.goal_postures``). The path found is shortened by
+seeded random shortcutting and handed back to the greedy planner, which makes the final
+approach itself.
+
+Everything is batched: each edge, each connection and each shortcut is one straight segment
+whose postures (no farther apart than the planner's motion resolution) are checked in one call;
+samples and nearest neighbours are numpy over the tree arrays. The budget is counted in work
+(tree extensions), never in time, and every random draw comes from the plan's Generator.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from kinematics.errors import check_finite_number, check_int
+from kinematics.planning.contracts import PlannerState, Proposal
+from kinematics.planning.motion import interpolate
+
+
+class _Tree:
+    """Nodes (active joints only) and their parents (-1 for a root), grown in place."""
+
+    def __init__(self, roots: np.ndarray) -> None:
+        roots = np.atleast_2d(roots)
+        self.q = np.empty((max(64, 2 * len(roots)), roots.shape[1]))
+        self.q[:len(roots)] = roots
+        self.parent = np.full(len(self.q), -1)
+        self.n = len(roots)
+
+    def nearest(self, x: np.ndarray) -> int:
+        return int(np.argmin(((self.q[:self.n] - x) ** 2).sum(axis=1)))
+
+    def add(self, q: np.ndarray, parent: int) -> int:
+        if self.n == len(self.q):
+            self.q = np.vstack([self.q, np.empty_like(self.q)])
+            self.parent = np.concatenate([self.parent, np.full(len(self.parent), -1)])
+        self.q[self.n], self.parent[self.n] = q, parent
+        self.n += 1
+        return self.n - 1
+
+    def branch(self, i: int) -> np.ndarray:
+        """The nodes from node i back to its root, i first."""
+        out = [i]
+        while self.parent[out[-1]] >= 0:
+            out.append(int(self.parent[out[-1]]))
+        return self.q[out]
+
+
+class ConnectEscape:
+    """RRT-Connect from the stuck posture to the collision-free IK goal postures.
+
+    It acts when the cheaper agents have failed (last in ``default_policy``). It declines when
+    there is no collision-free goal posture, and when its node budget is spent, which it tells
+    the planner (``PlannerState.spend("max_nodes")``: the plan then ends with BUDGET_SPENT).
+
+    Parameters
+    ----------
+    max_nodes : tree extensions per search; None takes the plan's ``PlannerSettings.node_budget``
+    extend : the longest tree edge, in units of the planner's step (infinity norm)
+    shortcuts : random shortcut attempts on the path found
+    handover : the path is handed back up to its first posture with D at most this [m], so
+        the greedy planner makes the final approach; once the plan has been that close, the
+        whole path to the goal posture is handed back
+    attempts : how often it may act per episode
+    """
+
+    name = "rrt_connect"
+
+    def __init__(self, max_nodes: int | None = None, extend: float = 6.0, shortcuts: int = 60,
+                 handover: float = 0.05, attempts: int = 1) -> None:
+        self.max_nodes = None if max_nodes is None else check_int("max_nodes", max_nodes, low=1)
+        self.extend = check_finite_number("extend", extend, low=0.0, low_open=True)
+        self.shortcuts = check_int("shortcuts", shortcuts, low=0)
+        self.handover = check_finite_number("handover", handover, low=0.0)
+        self.attempts = check_int("attempts", attempts, low=1)
+
+    def propose(self, state: PlannerState) -> Proposal | None:
+        goals = state.goal_postures()
+        if not len(goals):
+            return None
+        act = np.asarray(state.active)
+        lo, hi = state.model.tree.qlim[act, 0], state.model.tree.qlim[act, 1]
+        res = min(state.dq, state.motion_resolution or state.dq)
+        reach = self.extend * state.dq
+        budget = state.max_nodes if self.max_nodes is None else self.max_nodes
+
+        def free_run(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, int]:
+            """The segment's postures from a (excluded) to b, and how many lead free from a."""
+            seg = interpolate(a, b, res)
+            Q = np.repeat(state.q[None], len(seg), axis=0)
+            Q[:, act] = seg
+            ok = state.free(Q)
+            return seg, len(seg) if ok.all() else int(np.argmin(ok))
+
+        def grow(tree: _Tree, x: np.ndarray, whole: bool) -> tuple[int, bool, int]:
+            """Extend toward x (one edge, or, ``whole``, all the way while free): the last node,
+            whether it is x, and how many nodes were added."""
+            near = tree.nearest(x)
+            span = np.abs(x - tree.q[near]).max()
+            if span < 1e-12:
+                return near, True, 0
+            target = x if whole or span <= reach else tree.q[near] + (x - tree.q[near]) * (reach / span)
+            seg, k = free_run(tree.q[near], target)
+            if not whole and k < len(seg):
+                return -1, False, 0                      # trapped (Kuffner & LaValle)
+            every = max(1, int(reach / res))             # one node per edge length along the run
+            marks = list(range(every - 1, k, every))
+            if k and (not marks or marks[-1] != k - 1):
+                marks.append(k - 1)
+            last = near
+            for i in marks:
+                last = tree.add(seg[i], last)
+            hit = k == len(seg) and np.abs(target - x).max() < 1e-12
+            return (last if marks else -1), hit, len(marks)
+
+        start, goal = _Tree(state.q[act]), _Tree(goals[:, act])
+        a, b = start, goal
+        work, joined = 0, None
+        while work < budget and joined is None:
+            if state.out_of_time():
+                state.spend("max_seconds")
+                return None
+            new, _, added = grow(a, state.rng.uniform(lo, hi), whole=False)
+            work += max(1, added)
+            if new < 0:
+                a, b = b, a
+                continue
+            other, hit, added = grow(b, a.q[new], whole=True)
+            work += added
+            if hit:
+                joined = (new, other) if a is start else (other, new)
+            a, b = b, a
+        if joined is None:
+            state.spend("max_nodes")
+            return None
+        path = np.vstack([start.branch(joined[0])[::-1], goal.branch(joined[1])[1:]])
+        path = self._shortcut(path, free_run, state.rng)
+        out = []
+        for p, q in zip(path[:-1], path[1:], strict=True):
+            out.extend(interpolate(p, q, state.dq))
+        Q = np.repeat(state.q[None], len(out), axis=0)
+        Q[:, act] = out
+        if state.best_distance > self.handover:          # the greedy planner takes it from there
+            near = np.flatnonzero(state.objective(Q) <= self.handover)
+            if len(near):
+                Q = Q[:near[0] + 1]
+        return Proposal(postures=Q, detail=f"RRT-Connect of {start.n + goal.n - len(goals)} nodes to "
+                                           f"{len(goals)} goal postures, {len(path)} waypoints after shortcuts")
+
+    def _shortcut(self, path: np.ndarray, free_run, rng: np.random.Generator) -> np.ndarray:
+        """Seeded random shortcutting: join two random waypoints when the segment is free."""
+        for _ in range(self.shortcuts):
+            if len(path) < 3:
+                break
+            i, j = np.sort(rng.choice(len(path), 2, replace=False))
+            if j - i < 2:
+                continue
+            seg, k = free_run(path[i], path[j])
+            if k == len(seg):
+                path = np.vstack([path[:i + 1], path[j:]])
+        return path
