@@ -147,6 +147,8 @@ class CaseScore:
     visible: bool | None          # target seen in the final posture (None: nothing to see)
     visible_fraction: float | None
     gaze_angle_deg: float | None  # angle off the line of sight in the final posture
+    budget: str | None = None     # with status budget_spent: the PlannerSettings field that ran out
+    short_m: float | None = None  # [m] the effector's distance to the target where the plan ended
 
     def as_dict(self) -> dict:
         """The breakdown as JSON-ready builtins."""
@@ -231,6 +233,11 @@ def score_case(case: Case, scene: Scene | None,
     final = rula.score(_rula_input(_last(posture), settings, side, case.load_kg, case.hold_s))
     worst = rula.worst_frame(final)
     margin = reach_margin(model, case.effector, case.active, path[0], case.target)
+    effector = model.effector(case.effector)
+    looking = effector.direction is not None and case.gaze_target is not None \
+        and np.array_equal(case.target, case.gaze_target)        # a task of looking: nothing to reach
+    short = None if looking else float(np.linalg.norm(
+        effector.position(model.tree.fk(path[-1]))[0] - case.target))   # from the END posture
     return CaseScore(
         label=case.label, task=case.task, status=result.status.value, reached=result.status is PlanStatus.REACHED,
         distance=float(result.distance), n_steps=int(result.n_steps),
@@ -243,6 +250,7 @@ def score_case(case: Case, scene: Scene | None,
         visible=None if vis is None else bool(vis.visible[-1]),
         visible_fraction=None if vis is None else float(vis.fraction),
         gaze_angle_deg=None if vis is None else float(np.degrees(vis.angle[-1])),
+        budget=result.budget, short_m=short,
     )
 
 

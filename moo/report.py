@@ -43,6 +43,7 @@ import numpy as np
 from ergo.objectives import spec
 from ergo.rula import ACTION_LEVEL_TEXT
 from kinematics.errors import fail
+from kinematics.planning.contracts import BUDGETS as BUDGET_FIELDS
 
 from .faults import incidents_html
 from .indicators import HV_REFERENCE, hypervolume, minimised
@@ -124,6 +125,7 @@ td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: now
 tr.bad td { background: var(--bad); }
 td.bad { background: var(--bad); }
 td.warn { background: var(--warn); }
+p.warning { background: var(--warn); border-left: 4px solid #d9a400; padding: 6px 10px; margin: 6px 0; }
 td.good { background: var(--good); }
 tr.selected td { font-weight: 600; }
 .scroll { overflow-x: auto; }
@@ -204,9 +206,12 @@ def _reach_cell(c: dict) -> tuple[str, str]:
     if c.get("reached"):
         return "good", esc("\u2714 reached" + (f" in {steps} steps" if steps is not None else ""))
     why = STATUS_TEXT.get(status, status)
+    if c.get("budget"):
+        why += f" ({c['budget']})"
     text = f"\u2718 not reached: {why}"
-    if c.get("distance") is not None and math.isfinite(c["distance"]):
-        text += f"; {c['distance']:.3f} m short"
+    short = _short(c)
+    if short is not None:
+        text += f"; {short:.3f} m short where the plan ended"
     margin = c.get("reach_margin")
     if margin is not None and math.isfinite(margin):
         text += (f"; target beyond the reach envelope by {-margin:.3f} m" if margin < 0
@@ -269,9 +274,11 @@ def _breakdown_summary(cases: list) -> str:
     items.append(f"{len(reached)} of {len(cases)} (mannequin, task) cases reached their target.")
     for c in cases:
         if not c.get("reached"):
+            short = _short(c)
             items.append(f"{c.get('label')} / {c.get('task')} did not reach: "
                          f"{STATUS_TEXT.get(c.get('status'), c.get('status'))}"
-                         + (f", {c['distance']:.3f} m short." if c.get("distance") is not None else "."))
+                         + (f" ({c['budget']})" if c.get("budget") else "")
+                         + (f", {short:.3f} m short." if short is not None else "."))
     unseen = [c for c in cases if c.get("visible") is False]
     if unseen:
         items.append("Target not seen by: " + ", ".join(f"{c.get('label')} / {c.get('task')}" for c in unseen) + ".")
@@ -286,6 +293,26 @@ def _breakdown_summary(cases: list) -> str:
         items.append(f"Most fatigued: {worst.get('label')} / {worst.get('task')}, {worst.get('fatigue_joint')} "
                      f"(fatigue index {worst['fatigue']:.3f}).")
     return '<ul class="why">' + "".join(f"<li>{esc(i)}</li>" for i in items) + "</ul>"
+
+
+def _short(c: dict) -> float | None:
+    """How far the effector ended from the target [m] (older archives: D at the end)."""
+    short = c.get("short_m", c.get("distance"))
+    return float(short) if short is not None and math.isfinite(short) else None
+
+
+def budget_warning(cases: list) -> str:
+    """A warning when more than a third of a design's cases ran out of a planner budget, naming
+    the PlannerSettings fields to raise; "" otherwise."""
+    spent = Counter(c.get("budget") or "a budget" for c in cases if c.get("status") == "budget_spent")
+    n = sum(spent.values())
+    if not cases or 3 * n <= len(cases):
+        return ""
+    which = ", ".join(f"{name} ({k})" for name, k in spent.most_common())
+    fields = " and ".join(f"PlannerSettings.{name}" for name in spent if name in BUDGET_FIELDS)
+    return (f'<p class="warning">\u26a0 {n} of {len(cases)} cases ran out of a planner budget: {esc(which)}. '
+            f"Raise {esc(fields or 'the planner budgets')} (the study's planner settings; None scales a budget "
+            "with the task) before reading their accessibility.</p>")
 
 
 def breakdown_html(cases: list) -> str:
@@ -303,7 +330,7 @@ def breakdown_html(cases: list) -> str:
         classes.append("")
     table = _table(["who", "task", "reach", "RULA (final posture)", "fatigue (index 0-1)", "target seen",
                     "interventions"], rows, row_classes=classes)
-    return _breakdown_summary(cases) + table
+    return budget_warning(cases) + _breakdown_summary(cases) + table
 
 
 # --------------------------------------------------------------------------- sections

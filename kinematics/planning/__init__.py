@@ -29,7 +29,8 @@ from kinematics.planning.sampling import SamplingEscape
 from kinematics.planning.soo import SOOPlanner, plan, reach_radius
 from kinematics.planning.step import StepEscalation
 
-__all__ = ["Backtrack", "ConnectEscape", "CooperationPolicy", "Gaze", "InterventionEvent", "MotionCaptureGuidance", "Operator",
+__all__ = ["Backtrack", "ConnectEscape", "CooperationPolicy", "Gaze", "InterventionEvent", "MotionCaptureGuidance",
+           "Operator",
            "OperatorView", "PlanResult", "PlanStatus", "PlannerSettings", "PlannerState", "PlanningProblem",
            "PosturePerturbation", "Proposal", "Reach", "ReplayOperator", "SOOPlanner", "SamplingEscape",
            "StepEscalation", "TerminalOperator", "default_policy", "plan", "reach_radius"]

@@ -142,11 +142,14 @@ class ConnectEscape:
             return None
         path = np.vstack([start.branch(joined[0])[::-1], goal.branch(joined[1])[1:]])
         path = self._shortcut(path, free_run, state.rng)
-        out = []
+        out = []      # postures at the checking resolution: the planner re-checks exactly these
         for p, q in zip(path[:-1], path[1:], strict=True):
-            out.extend(interpolate(p, q, state.dq))
+            out.extend(interpolate(p, q, res))
         Q = np.repeat(state.q[None], len(out), axis=0)
         Q[:, act] = out
+        Q = Q[:state.reachable_prefix(Q)]      # a tree edge walked backward is sampled anew
+        if not len(Q):
+            return None
         if state.best_distance > self.handover:          # the greedy planner takes it from there
             near = np.flatnonzero(state.objective(Q) <= self.handover)
             if len(near):

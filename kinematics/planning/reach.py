@@ -9,9 +9,11 @@ Two tests decide that a reach target lies outside the reach envelope (``PlanStat
   limits; the test is sound (never says "out of reach" for a reachable target);
 * after a plan failed, inverse kinematics ignoring every obstacle (``kinematics.model.IKSolver``,
   within the joint limits) from the start posture and ``n_starts - 1`` seeded random postures
-  of the active joints: when none brings the effector within eps / weight of the target, the
-  target is taken as out of reach. This catches what joint limits forbid (a shoulder that does
-  not turn backward). IPOPT is a local method, so this test is strong evidence, not a proof.
+  of the active joints (every other one aiming at a random point within eps of the target, so
+  the goal postures are not all pressed against an obstacle beside it): when none brings the
+  effector within eps / weight of the target, the target is taken as out of reach. This
+  catches what joint limits forbid (a shoulder that does not turn backward). IPOPT is a local
+  method, so this test is strong evidence, not a proof.
 
 The same solutions, filtered to the collision-free ones, are the goal postures the complete
 agent (``kinematics.planning.connect.ConnectEscape``) grows its goal trees from.
@@ -59,7 +61,7 @@ class ReachPostures:
     """
 
     def __init__(self, model: ArticulatedModel, terms: tuple, active: tuple, q_start: np.ndarray,
-                 eps: float, rng: np.random.Generator, n_starts: int = 8) -> None:
+                 eps: float, rng: np.random.Generator, n_starts: int = 32) -> None:
         self.model, self.active, self.q_start, self.eps = model, tuple(active), q_start, eps
         self.reaches = tuple(t for t in terms if isinstance(t, Reach))
         self._plan_rng, self._rng, self.n_starts = rng, None, n_starts
@@ -76,8 +78,13 @@ class ReachPostures:
             if self._rng is None:
                 self._rng = self._plan_rng.spawn(1)[0]
             q0[act] = self._rng.uniform(lo, hi)
-        result = _solver(self.model, term.effector, self.active).solve(term.target, q0, q_ref=q0)
-        done.append((result.q, float(result.residual)))
+        aim = term.target
+        if len(done) % 2:      # every other start aims anywhere within eps: the exact target may be walled in
+            u = self._rng.normal(size=3)
+            aim = aim + 0.8 * (self.eps / term.weight) * u / max(float(np.linalg.norm(u)), 1e-12)
+        result = _solver(self.model, term.effector, self.active).solve(aim, q0, q_ref=q0)
+        tip = self.model.effector(term.effector).position(self.model.tree.fk(result.q))[0]
+        done.append((result.q, float(np.linalg.norm(tip - term.target))))
         return done[-1]
 
     def within_reach(self) -> bool:
@@ -94,6 +101,20 @@ class ReachPostures:
                 return False
         return True
 
+    def _around(self, Q: np.ndarray, term: Reach, tol: float, per: int = 64) -> np.ndarray:
+        """Seeded random postures around the IK solutions Q that still bring the effector within
+        tol of the target (one batched FK): the solutions may all touch an obstacle beside it."""
+        act = list(self.active)
+        tree = self.model.tree
+        if self._rng is None:
+            self._rng = self._plan_rng.spawn(1)[0]
+        P = np.repeat(Q, per, axis=0)
+        scale = tol * np.geomspace(0.25, 4.0, per)[np.tile(np.arange(per), len(Q))]
+        P[:, act] += scale[:, None] * self._rng.normal(size=(len(P), len(act)))
+        P = P[tree.within_limits(P)]
+        tip = self.model.effector(term.effector).position(tree.fk(P))
+        return P[np.linalg.norm(tip - term.target, axis=1) <= tol]
+
     def goals(self, free) -> np.ndarray:
         """(k, n) collision-free postures that bring the first reach term's effector within
         eps / weight of its target, from all ``n_starts`` starts; ``free`` checks (N, n) postures."""
@@ -103,9 +124,11 @@ class ReachPostures:
             if self.reaches:
                 while len(self._solved[0]) < self.n_starts:
                     self._solve(0)
-                tol = self.eps / self.reaches[0].weight
+                term = self.reaches[0]
+                tol = self.eps / term.weight
                 Q = np.array([q for q, r in self._solved[0] if r <= tol]).reshape(-1, n)
                 if len(Q):
+                    Q = np.vstack([Q, self._around(Q, term, tol)])
                     found = Q[free(Q)]
             self._goals = found
         return self._goals

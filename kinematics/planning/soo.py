@@ -166,7 +166,8 @@ class _Search:
         self.open: list[dict] = []       # events waiting to learn whether they helped
         self.deadline: float | None = None
         self.restore_step = False
-        self.max_steps = settings.step_budget(self.dist_path[0], descent_rate(model, problem.terms, self.active, self.q))
+        rate = descent_rate(model, problem.terms, self.active, self.q)
+        self.max_steps = settings.step_budget(self.dist_path[0], rate)
         self.max_nodes = settings.node_budget(len(self.active))
         self.reach = ReachPostures(model, self.objective.terms, self.active, self.q, settings.eps, rng)
         self.spent: str | None = None    # the budget an agent ran out of at this minimum
@@ -356,6 +357,8 @@ class SOOPlanner:
         status = self._run(s, problem)
         if status in (PlanStatus.NO_PATH, PlanStatus.BUDGET_SPENT) and not s.reach.within_reach():
             status, s.budget = PlanStatus.OUT_OF_REACH, None     # IK ignoring obstacles cannot reach either
+        elif s.budget == "max_interventions" and not len(s.goal_postures()):
+            status, s.budget = PlanStatus.NO_PATH, None          # no free posture reaches: more would not help
         s.close_open()
         return self._result(s, status, start)
 
