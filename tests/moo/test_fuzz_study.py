@@ -143,9 +143,11 @@ def test_task_under_fuzzing(data):
 
 
 # ---------------------------------------------------------------------- PlannerSettings, EvaluationSettings
-PLANNER = {"step": st.floats(0.01, 0.2), "eps": st.floats(0.001, 0.05), "max_steps": st.integers(0, 5000),
+PLANNER = {"step": st.floats(0.01, 0.2), "eps": st.floats(0.001, 0.05),
+           "max_steps": st.one_of(st.none(), st.integers(0, 5000)),
            "max_interventions": st.integers(0, 60), "motion_resolution": st.one_of(st.none(), st.floats(0.01, 0.1)),
-           "escape": st.one_of(st.none(), st.floats(0, 0.01)), "max_seconds": st.one_of(st.none(), st.floats(1, 60))}
+           "escape": st.one_of(st.none(), st.floats(0, 0.01)), "max_seconds": st.one_of(st.none(), st.floats(1, 60)),
+           "max_nodes": st.one_of(st.none(), st.integers(1, 5000))}
 EVALUATION = {"half_angle": st.floats(0.1, 1.0), "step_time_s": st.floats(0.01, 1), "static_after_s": st.floats(0, 100),
               "flag_threshold_deg": st.floats(0, 30), "abducted_threshold_deg": st.floats(0, 30),
               "seated_trunk_supported": st.booleans(), "recovery_R": st.floats(0, 1),
@@ -162,8 +164,10 @@ def test_planner_settings_under_fuzzing(data):
         return
     for f in ("step", "eps"):
         assert isinstance(getattr(s, f), float) and math.isfinite(getattr(s, f)) and getattr(s, f) > 0
-    for f in ("max_steps", "max_interventions"):
-        assert isinstance(getattr(s, f), (int, np.integer)) and not isinstance(getattr(s, f), bool)
+    for f in ("max_steps", "max_interventions", "max_nodes"):      # max_steps, max_nodes: None scales them
+        value = getattr(s, f)
+        assert (value is None and f != "max_interventions") or (
+            isinstance(value, (int, np.integer)) and not isinstance(value, bool))
     for f in ("motion_resolution", "escape", "max_seconds"):
         assert getattr(s, f) is None or (isinstance(getattr(s, f), float) and math.isfinite(getattr(s, f)))
 
