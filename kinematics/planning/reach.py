@@ -22,6 +22,7 @@ agent (``kinematics.planning.connect.ConnectEscape``) grows its goal trees from.
 from __future__ import annotations
 
 from collections import OrderedDict
+from collections.abc import Callable
 
 import numpy as np
 
@@ -115,7 +116,7 @@ class ReachPostures:
         tip = self.model.effector(term.effector).position(tree.fk(P))
         return P[np.linalg.norm(tip - term.target, axis=1) <= tol]
 
-    def goals(self, free) -> np.ndarray:
+    def goals(self, free: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
         """(k, n) collision-free postures that bring the first reach term's effector within
         eps / weight of its target, from all ``n_starts`` starts; ``free`` checks (N, n) postures."""
         if self._goals is None:
