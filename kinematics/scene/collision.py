@@ -36,8 +36,10 @@ Speed comes from doing less, not from changing the answer:
   decides is one FCL decides the same way: the verdict is FCL's. ``prefilter=False`` switches
   the screening off (every pair to FCL); the tests check both against
   :func:`reference_in_collision`.
-* :meth:`CollisionChecker.first_free` screens postures one at a time in the caller's order and
-  stops at the first free one.
+* A batch of postures is screened in one compiled loop
+  (:func:`kinematics.scene.collision_kernels.screen_many`); only the postures the screening
+  leaves undecided come back to Python for FCL. :meth:`CollisionChecker.first_free` screens in
+  the caller's order and stops at the first free one.
 
 Meshes are surfaces for FCL (see :mod:`kinematics.scene`): a shape wholly inside a closed mesh,
 touching none of its triangles, is not in collision. Prisms and primitives are solids.
@@ -65,6 +67,7 @@ from kinematics.scene.collision_kernels import (
     pack_shapes,
     part_parameters,
     screen,
+    screen_many,
 )
 from kinematics.scene.scene import Obstacle, Scene
 
@@ -288,6 +291,7 @@ class CollisionChecker:
         self._R = np.zeros((S, 3, 3))
         self._t = np.zeros((S, 3))
         self._need = 1 + max((sh.frame for sh in shapes), default=0)
+        self._verdict = np.zeros(64, dtype=np.int64)
         self._fcl: _FclState | None = None
 
     # ----------------------------------------------------------------- state
@@ -322,6 +326,19 @@ class CollisionChecker:
         if n == NON_FINITE:
             raise _non_finite(T)
         return n
+
+    def _screen_many(self, T: np.ndarray, ks: np.ndarray, stop: bool) -> np.ndarray:
+        """Verdicts of the postures ks screened (see :func:`screen_many`; with ``stop``, up to
+        the first free or undecided one); raises at a non-finite posture."""
+        if len(self._verdict) < len(ks):
+            self._verdict = np.zeros(max(len(ks), 2 * len(self._verdict)), dtype=np.int64)
+        done = screen_many(T, ks, self._shape_f, self._shape_i, self._local, self._parts, self._part_kind,
+                           self._part_f, self._spairs, self._free_above, self._hit_below, self._reach,
+                           self.prefilter, self._buf, self._R, self._t, self._verdict, stop)
+        verdict = self._verdict[:done]
+        if done and verdict[-1] == NON_FINITE:
+            raise _non_finite(T)
+        return verdict
 
     def _hit(self, st: _FclState, n: int) -> tuple[bool, int]:
         """Whether any of the first n screened pairs collides; (hit, pairs tested).
@@ -397,20 +414,26 @@ class CollisionChecker:
         T = self._frames_of(T)
         st = self._state()
         N = len(T)
-        hit = np.zeros(N, dtype=bool)
-        dist = np.full(N, math.inf) if distance else None
         tested = 0
-        for k in range(N):
-            n = self._screen(T, k)
-            if n == PROVEN_HIT:
-                hit[k] = True
-            elif n > 0:
-                hit[k], t = self._hit(st, n)
-                tested += t
-            if distance:
+        if distance:
+            hit = np.zeros(N, dtype=bool)
+            dist = np.full(N, math.inf)
+            for k in range(N):
+                n = self._screen(T, k)
+                if n == PROVEN_HIT:
+                    hit[k] = True
+                elif n > 0:
+                    hit[k], t = self._hit(st, n)
+                    tested += t
                 dist[k], t = self._min_distance(st, T[k])
                 tested += t
-        return CollisionReport(in_collision=hit, min_distance=dist, pairs_tested=tested)
+            return CollisionReport(in_collision=hit, min_distance=dist, pairs_tested=tested)
+        verdict = self._screen_many(T, np.arange(N, dtype=np.int64), stop=False)
+        hit = verdict == PROVEN_HIT
+        for k in np.flatnonzero(verdict > 0).tolist():     # undecided: FCL, its pairs screened again
+            hit[k], t = self._hit(st, self._screen(T, k))
+            tested += t
+        return CollisionReport(in_collision=hit, min_distance=None, pairs_tested=tested)
 
     def first_free(self, T: ArrayLike, order: Sequence[int]) -> tuple[int, int]:
         """The first collision-free posture of ``T[order[0]], T[order[1]], ...``.
@@ -435,16 +458,19 @@ class CollisionChecker:
         T = self._frames_of(T)
         ks = _check_order(order, len(T))
         st = self._state()
-        checked = 0
-        for k in ks:
-            checked += 1
-            n = self._screen(T, k)
+        at = 0
+        while at < len(ks):
+            rest = ks[at:]
+            verdict = self._screen_many(T, rest, stop=True)
+            done, n = len(verdict), int(verdict[-1])
+            at += done
+            # the kernel stopped at a free posture or at one FCL must judge (its rows are in _buf)
             if n == 0 or (n > 0 and not self._hit(st, n)[0]):
-                return k, checked
-        return -1, checked
+                return int(rest[done - 1]), at
+        return -1, len(ks)
 
 
-def _check_order(order, N: int) -> list[int]:
+def _check_order(order, N: int) -> np.ndarray:
     if isinstance(order, np.ndarray):
         arr = order
     else:
@@ -453,11 +479,11 @@ def _check_order(order, N: int) -> list[int]:
         except (TypeError, ValueError):
             raise fail("order", order, "expected a sequence of posture indices") from None
     if arr.size == 0:
-        return []
+        return np.zeros(0, dtype=np.int64)
     if arr.ndim != 1 or not (np.issubdtype(arr.dtype, np.integer) and arr.dtype != np.bool_):
         raise fail("order", order, "expected a 1-D sequence of integer indices into T")
-    ks = arr.tolist()
-    lo, hi = min(ks), max(ks)
+    ks = np.ascontiguousarray(arr, dtype=np.int64)
+    lo, hi = int(ks.min()), int(ks.max())
     if lo < 0 or hi >= N:
         raise fail("order", f"indices in {lo}..{hi}", f"expected indices into T in 0..{N - 1}")
     return ks

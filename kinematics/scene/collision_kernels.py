@@ -267,6 +267,29 @@ def screen(T: np.ndarray, k: int, shape_f: np.ndarray, shape_i: np.ndarray, loca
     return n
 
 
+
+@numba.njit(cache=True, nogil=True)
+def screen_many(T: np.ndarray, ks: np.ndarray, shape_f: np.ndarray, shape_i: np.ndarray, local: np.ndarray,
+                parts: np.ndarray, part_kind: np.ndarray, part_f: np.ndarray, spairs: np.ndarray,
+                free_above: float, hit_below: float, reach: float, exact: bool, out: np.ndarray,
+                R_out: np.ndarray, t_out: np.ndarray, verdict: np.ndarray,
+                stop: bool) -> int:  # pragma: no cover - compiled
+    """:func:`screen` of the postures ``ks[0], ks[1], ...`` in one compiled loop.
+
+    ``verdict[i]`` gets posture ks[i]'s answer (rows for FCL, 0 free, PROVEN_HIT or NON_FINITE).
+    The loop ends after a NON_FINITE posture and, with ``stop``, after the first posture that is
+    free or needs FCL (then ``out``, ``R_out``, ``t_out`` hold its rows and poses). Returns how
+    many postures were screened.
+    """
+    for i in range(ks.shape[0]):
+        n = screen(T, ks[i], shape_f, shape_i, local, parts, part_kind, part_f, spairs, free_above, hit_below,
+                   reach, exact, out, R_out, t_out)
+        verdict[i] = n
+        if n == NON_FINITE or (stop and n >= 0):
+            return i + 1
+    return ks.shape[0]
+
+
 def part_parameters(obstacle: Obstacle) -> tuple[int, np.ndarray]:
     """Kernel code and parameters (PART_PARAMETERS,) of an obstacle, in its world pose [m].
 
