@@ -267,6 +267,11 @@ class KinematicTree:
         except ValueError:
             raise fail("joint name", name, "allowed: " + ", ".join(self.names)) from None
 
+    def content_key(self) -> bytes:
+        """The tree's geometry and limits as bytes: equal for trees that move alike (a cache key)."""
+        parts = (self.base, self._const, self._theta, self._d, self._revolute, self.parents, self.qlim)
+        return b"".join(np.ascontiguousarray(p).tobytes() for p in parts)
+
     def with_base(self, base: np.ndarray) -> KinematicTree:
         """The same joints on another base pose (4, 4)."""
         return KinematicTree(self.joints, base)
