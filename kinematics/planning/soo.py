@@ -41,6 +41,7 @@ from kinematics.planning.contracts import (
     Reach,
     posture_key,
 )
+from kinematics.planning.kernels import TERM_GAZE, term_errors, weighted_sum
 
 
 class Objective:
@@ -58,44 +59,27 @@ class Objective:
             raise fail("terms", terms, "give at least one Reach or Gaze term")
         self.terms = terms
         self._weights = np.array([t.weight for t in terms], dtype=float)
-        self._reach, self._gaze = [], []
-        for t in terms:
-            if isinstance(t, Reach):
-                e = model.effector(t.effector)
-                self._reach.append((e.frame, e.offset, t.target, t.weight))
-            elif isinstance(t, Gaze):
-                e = model.effector(t.effector)
+        m = len(terms)
+        self._kind = np.zeros(m, dtype=np.int64)
+        self._frame = np.zeros(m, dtype=np.int64)
+        self._offset, self._direction, self._target = np.zeros((m, 3)), np.zeros((m, 3)), np.zeros((m, 3))
+        for i, t in enumerate(terms):
+            if not isinstance(t, (Reach, Gaze)):
+                raise fail("terms", t, "expected Reach or Gaze terms")
+            e = model.effector(t.effector)
+            if isinstance(t, Gaze):
                 if e.direction is None:
                     raise fail("gaze effector", t.effector, "needs an effector with a direction (e.g. 'eyes')")
-                self._gaze.append((e.frame, e.offset, e.direction, t.target, t.weight))
-            else:
-                raise fail("terms", t, "expected Reach or Gaze terms")
+                self._kind[i], self._direction[i] = TERM_GAZE, e.direction
+            self._frame[i], self._offset[i], self._target[i] = e.frame, e.offset, t.target
 
     def errors(self, T: np.ndarray) -> np.ndarray:
         """Unweighted error of each term; T (K, n+1, 4, 4) -> (K, n_terms) [m or rad]."""
-        out = np.empty((T.shape[0], len(self.terms)))
-        r = g = 0
-        for i, t in enumerate(self.terms):
-            if isinstance(t, Reach):
-                frame, offset, target, _ = self._reach[r]
-                r += 1
-                F = T[:, frame]
-                p = F[:, :3, :3] @ offset + F[:, :3, 3]
-                out[:, i] = np.sqrt(((p - target) ** 2).sum(axis=1))
-            else:
-                frame, offset, direction, target, _ = self._gaze[g]
-                g += 1
-                F = T[:, frame]
-                p = F[:, :3, :3] @ offset + F[:, :3, 3]
-                sight = F[:, :3, :3] @ direction
-                to = target - p
-                cos = (sight * to).sum(axis=1) / np.maximum(np.linalg.norm(to, axis=1), 1e-12)
-                out[:, i] = np.arccos(np.clip(cos, -1.0, 1.0))
-        return out
+        return term_errors(T, self._kind, self._frame, self._offset, self._direction, self._target)
 
     def distances(self, T: np.ndarray) -> np.ndarray:
         """D of each frame set; T (K, n+1, 4, 4) -> (K,)."""
-        return self.errors(T) @ self._weights
+        return weighted_sum(self.errors(T), self._weights)
 
 
 def reach_radius(model: ArticulatedModel, effector: str, active: Sequence[int],
@@ -145,6 +129,8 @@ class _Search:
         self.dist_path = [float(self.objective.distances(self.T[None])[0])]
         self.visited = {posture_key(self.q)}
         self.tabu: set[bytes] = set()
+        self._tabu_keys = np.zeros((0, n), dtype=np.int64)      # the tabu keys as integers
+        self._cand_dq: float | None = None
         self.best = self.dist_path[0]
         self.n_checks = 0
         self.events: list[dict] = []
@@ -172,25 +158,22 @@ class _Search:
     # ---- the greedy step (paper Fig. 1)
     def greedy(self):
         """The selected candidate as (q, frames, D), or None when no candidate is free."""
-        act = np.asarray(self.active)
-        joints = np.repeat(act, 2)
-        deltas = np.tile([self.dq, -self.dq], len(act))
+        joints, deltas = self._candidates()
         moved = self.q[joints] + deltas
         keep = (moved >= self.lo[joints]) & (moved <= self.hi[joints])
-        joints, deltas = joints[keep], deltas[keep]
+        if not keep.all():
+            joints, deltas, moved = joints[keep], deltas[keep], moved[keep]
         if len(joints) == 0:
             return None
         Tc = self.tree.fk_candidates(self.T, self.q, joints, deltas)
         D = self.objective.distances(Tc)
         order = np.argsort(D, kind="stable")
         if self.tabu:
-            allowed = []
-            for i in order:
-                q = self.q.copy()
-                q[joints[i]] += deltas[i]
-                if posture_key(q) not in self.tabu:
-                    allowed.append(i)
-            order = np.asarray(allowed, dtype=np.intp)
+            # posture_key of each candidate, vectorised: q's key with the moved joint's replaced
+            keys = np.tile(np.round(self.q * 1e9).astype(np.int64), (len(joints), 1))
+            keys[np.arange(len(joints)), joints] = np.round(moved * 1e9).astype(np.int64)
+            tabu = (keys[:, None, :] == self._tabu_keys[None, :, :]).all(axis=2).any(axis=1)
+            order = order[~tabu[order]]
             if len(order) == 0:
                 return None
         while True:
@@ -204,6 +187,14 @@ class _Search:
         q = self.q.copy()
         q[joints[index]] += deltas[index]
         return q, Tc[index], float(D[index])
+
+    def _candidates(self) -> tuple[np.ndarray, np.ndarray]:
+        """Joint and delta of each candidate (+dq, -dq per active joint), built once per dq."""
+        if self._cand_dq != self.dq:
+            act = np.asarray(self.active, dtype=np.int64)
+            self._cand = np.repeat(act, 2), np.tile([self.dq, -self.dq], len(act))
+            self._cand_dq = self.dq
+        return self._cand
 
     def _motion_free(self, joint: int, delta: float) -> bool:
         """Whether moving one joint by delta from q stays free at the motion resolution."""
@@ -279,7 +270,9 @@ class _Search:
         self.open.append(event)
         if proposal.tabu is not None:
             for q in np.atleast_2d(np.asarray(proposal.tabu, dtype=float)):
-                self.tabu.add(posture_key(q))
+                if posture_key(q) not in self.tabu:
+                    self.tabu.add(posture_key(q))
+                    self._tabu_keys = np.vstack([self._tabu_keys, np.round(q * 1e9).astype(np.int64)])
         if proposal.step is not None:
             self.dq = check_finite_number("proposal.step", proposal.step, low=0.0, low_open=True)
             self.restore_step = self.restore_step or proposal.restore_step
