@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -109,23 +110,39 @@ def _capsule(o, d, r, length):
 
 
 def _triangles(o, d, V, F) -> np.ndarray:
-    """First hit of each ray on a triangle mesh (Moller-Trumbore), vectorised over triangles."""
-    out = np.full(len(o), np.inf)
+    """First hit of each ray on a triangle mesh (Moller-Trumbore)."""
     A, B, C = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-    e1, e2 = B - A, C - A
-    for i in range(len(o)):          # rays are few (frames); triangles are many
-        p = np.cross(d[i], e2)
-        det = (e1 * p).sum(1)
-        ok = np.abs(det) > 1e-14
-        inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
-        s = o[i] - A
-        u = (s * p).sum(1) * inv
-        qv = np.cross(s, e1)
-        v = (qv @ d[i]) * inv
-        t = (qv * e2).sum(1) * inv
-        hit = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 0)
-        if hit.any():
-            out[i] = t[hit].min()
+    return _moller_trumbore(np.ascontiguousarray(o, dtype=float), np.ascontiguousarray(d, dtype=float),
+                            np.ascontiguousarray(A), np.ascontiguousarray(B - A), np.ascontiguousarray(C - A))
+
+
+@numba.njit(cache=True, nogil=True)
+def _moller_trumbore(o, d, A, e1, e2):  # pragma: no cover - compiled
+    """Smallest t > 0 of each ray o + t d on the triangles (A, A + e1, A + e2); inf on none."""
+    out = np.full(o.shape[0], np.inf)
+    for i in range(o.shape[0]):
+        dx, dy, dz = d[i, 0], d[i, 1], d[i, 2]
+        for f in range(A.shape[0]):
+            # p = d x e2, det = e1 . p
+            px = dy * e2[f, 2] - dz * e2[f, 1]
+            py = dz * e2[f, 0] - dx * e2[f, 2]
+            pz = dx * e2[f, 1] - dy * e2[f, 0]
+            det = e1[f, 0] * px + e1[f, 1] * py + e1[f, 2] * pz
+            if not abs(det) > 1e-14:
+                continue
+            inv = 1.0 / det
+            sx, sy, sz = o[i, 0] - A[f, 0], o[i, 1] - A[f, 1], o[i, 2] - A[f, 2]
+            u = (sx * px + sy * py + sz * pz) * inv
+            if u < 0.0:
+                continue
+            # q = s x e1
+            qx = sy * e1[f, 2] - sz * e1[f, 1]
+            qy = sz * e1[f, 0] - sx * e1[f, 2]
+            qz = sx * e1[f, 1] - sy * e1[f, 0]
+            v = (qx * dx + qy * dy + qz * dz) * inv
+            t = (qx * e2[f, 0] + qy * e2[f, 1] + qz * e2[f, 2]) * inv
+            if v >= 0.0 and u + v <= 1.0 and t > 0.0 and t < out[i]:
+                out[i] = t
     return out
 
 
