@@ -224,7 +224,8 @@ class _Search:
         if k.max() <= 1:
             return n
         pair = np.repeat(np.arange(n), k - 1)
-        frac = np.concatenate([np.arange(1, kk) / kk for kk in k])
+        first = np.cumsum(k - 1) - (k - 1)
+        frac = (np.arange(len(pair)) - first[pair] + 1) / k[pair]     # 1/k .. (k-1)/k per motion
         between = prev[pair] + frac[:, None] * (Q[:n][pair] - prev[pair])
         hit = self.checker.check(self.tree.fk(between)).in_collision
         self.n_checks += len(between)
