@@ -13,9 +13,11 @@ set-up, carrying out proposals).
 
 The same measurement runs, in the same run, on ``--baseline`` (default da686ff, the commit before
 issue 10's work): it is checked out in a temporary git worktree and measured in a subprocess
-whose PYTHONPATH points at it. Both sides run as subprocesses of this script, alternating study
-by study, so drift on a shared machine hits both. Prints a table, then exactly one JSON line.
-Target: office and maintenance at least 4x faster than the baseline (ratio of medians).
+whose PYTHONPATH points at it. Both sides are worker subprocesses of this script, asked for one
+design at a time in alternating order, so drift on a shared machine hits both. "speed-up" is the
+ratio of the medians, "paired" the median of the per-design ratios. Prints a table, then exactly
+one JSON line. Target: office and maintenance at least 4x faster than the baseline (ratio of
+medians).
 """
 
 from __future__ import annotations
@@ -92,44 +94,74 @@ class Phases:
                     self.wrap(cls, "propose", lambda args: f"agent {args[0].name}")
 
 
-def measure_here(studies: list[str], designs: int, seed: int) -> dict:
-    """Evaluate each study's designs in this process; the figures as a dict."""
-    from moo.study import evaluate_design
+class Worker:
+    """Evaluates one design at a time on request: the measurement of one side."""
 
-    phases = Phases()
-    phases.install()
-    out = {}
-    for name in studies:
-        study = importlib.import_module(f"studies.{name}").STUDY
-        space = study.space
-        X = space.xl + np.random.default_rng(seed).random((designs, len(space))) * (space.xu - space.xl)
-        evaluate_design(study, X[0], seed)                # warm-up: JIT, FCL, casadi; not timed
-        phases.seconds.clear()
-        times, plans, access = [], 0, []
-        for x in X:
-            t0 = time.perf_counter()
-            result = evaluate_design(study, x, seed)
-            times.append(time.perf_counter() - t0)
-            plans += len(result.evaluation.cases)
-            access.append(result.evaluation.accessibility)
-        total = sum(times)
-        shares = {k: v / total for k, v in sorted(phases.seconds.items(), key=lambda kv: -kv[1])}
-        shares["rest"] = 1.0 - sum(shares.values())
-        out[name] = {"median_s": statistics.median(times), "plans": plans,
-                     "accessibility": float(np.mean(access)), "phases": shares}
-    return out
+    def __init__(self, seed: int, designs: int) -> None:
+        from moo.study import evaluate_design
+
+        self.evaluate, self.seed, self.designs = evaluate_design, seed, designs
+        self.phases = Phases()
+        self.phases.install()
+        self.studies: dict = {}
+
+    def design(self, name: str, i: int) -> dict:
+        if name not in self.studies:
+            study = importlib.import_module(f"studies.{name}").STUDY
+            space = study.space
+            X = space.xl + np.random.default_rng(self.seed).random((self.designs, len(space))) * (space.xu - space.xl)
+            self.evaluate(study, X[0], self.seed)          # warm-up: JIT, FCL, casadi; not timed
+            self.studies[name] = (study, X)
+        study, X = self.studies[name]
+        self.phases.seconds.clear()
+        t0 = time.perf_counter()
+        result = self.evaluate(study, X[i], self.seed)
+        seconds = time.perf_counter() - t0
+        return {"seconds": seconds, "plans": len(result.evaluation.cases),
+                "accessibility": float(result.evaluation.accessibility), "phases": dict(self.phases.seconds)}
+
+    def serve(self) -> None:
+        """Answer "study index" lines on stdin with one JSON line each."""
+        for line in sys.stdin:
+            name, i = line.split()
+            print(json.dumps(self.design(name, int(i))), flush=True)
 
 
-# ---------------------------------------------------------------- the two sides
-def run_side(path: Path, studies: list[str], designs: int, seed: int) -> dict:
-    """This script's measurement in a subprocess importing the code at ``path``."""
-    env = dict(os.environ, PYTHONPATH=str(path))
-    cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", "--designs", str(designs),
-           "--seed", str(seed), "--studies", *studies]
-    done = subprocess.run(cmd, cwd=path, env=env, capture_output=True, text=True, check=False)
-    if done.returncode != 0:
-        raise SystemExit(f"measuring {path} failed:\n{done.stderr[-3000:]}")
-    return json.loads(done.stdout.strip().splitlines()[-1])
+class Side:
+    """A worker subprocess importing the code at ``path``."""
+
+    def __init__(self, path: Path, designs: int, seed: int) -> None:
+        env = dict(os.environ, PYTHONPATH=str(path))
+        cmd = [sys.executable, str(Path(__file__).resolve()), "--worker", "--designs", str(designs),
+               "--seed", str(seed)]
+        self.path = path
+        self.proc = subprocess.Popen(cmd, cwd=path, env=env, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                     text=True)
+
+    def ask(self, name: str, i: int) -> dict:
+        self.proc.stdin.write(f"{name} {i}\n")
+        self.proc.stdin.flush()
+        line = self.proc.stdout.readline()
+        if not line:
+            raise SystemExit(f"the worker on {self.path} died (see its stderr above)")
+        return json.loads(line)
+
+    def close(self) -> None:
+        self.proc.stdin.close()
+        self.proc.wait()
+
+
+def summary(runs: list[dict]) -> dict:
+    """Median seconds, plans, mean accessibility and phase shares of one side's designs."""
+    total = sum(r["seconds"] for r in runs)
+    phases: dict = defaultdict(float)
+    for r in runs:
+        for k, v in r["phases"].items():
+            phases[k] += v / total
+    shares = dict(sorted(phases.items(), key=lambda kv: -kv[1]))
+    shares["rest"] = 1.0 - sum(shares.values())
+    return {"median_s": statistics.median(r["seconds"] for r in runs), "plans": sum(r["plans"] for r in runs),
+            "accessibility": float(np.mean([r["accessibility"] for r in runs])), "phases": shares}
 
 
 def main() -> None:
@@ -143,33 +175,43 @@ def main() -> None:
     if args.designs < 1:
         parser.error("--designs must be >= 1")
     if args.worker:
-        print(json.dumps(measure_here(args.studies, args.designs, args.seed)))
+        Worker(args.seed, args.designs).serve()
         return
 
+    now, then, paired = {}, {}, {}
     with tempfile.TemporaryDirectory(prefix="cedo-baseline-") as tmp:
         base = Path(tmp) / "tree"
         subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", "--quiet", str(base), args.baseline],
                        check=True)
+        sides = []
         try:
-            now, then = {}, {}
-            for name in args.studies:                     # alternating, so drift hits both
-                then.update(run_side(base, [name], args.designs, args.seed))
-                now.update(run_side(ROOT, [name], args.designs, args.seed))
+            sides = [Side(base, args.designs, args.seed), Side(ROOT, args.designs, args.seed)]
+            for name in args.studies:
+                runs: list[list[dict]] = [[], []]
+                for i in range(args.designs):
+                    # design by design, in alternating order, so drift on a shared machine hits both
+                    for k in ((0, 1) if i % 2 == 0 else (1, 0)):
+                        runs[k].append(sides[k].ask(name, i))
+                then[name], now[name] = summary(runs[0]), summary(runs[1])
+                paired[name] = statistics.median(a["seconds"] / b["seconds"] for a, b in zip(*runs, strict=True))
         finally:
+            for side in sides:
+                side.close()
             subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(base)], check=False)
 
     out: dict = {"designs": args.designs, "seed": args.seed, "baseline": args.baseline[:10]}
-    print(f"{'study':>12} {'plans':>6} {'median [s]':>11} {'baseline [s]':>13} {'speed-up':>9} "
+    print(f"{'study':>12} {'plans':>6} {'median [s]':>11} {'baseline [s]':>13} {'speed-up':>9} {'paired':>7} "
           f"{'access.':>8} {'base access.':>13}")
     for name in args.studies:
         a, b = now[name], then[name]
         ratio = b["median_s"] / a["median_s"]
         print(f"{name:>12} {a['plans']:6d} {a['median_s']:11.3f} {b['median_s']:13.3f} {ratio:9.2f} "
-              f"{a['accessibility']:8.2f} {b['accessibility']:13.2f}")
+              f"{paired[name]:7.2f} {a['accessibility']:8.2f} {b['accessibility']:13.2f}")
         for side, r in (("now", a), ("baseline", b)):
             print(f"{'':>12} {side:>8}: " + ", ".join(f"{k} {v:.0%}" for k, v in r["phases"].items()))
         out[name] = {"median_s": round(a["median_s"], 4), "baseline_median_s": round(b["median_s"], 4),
-                     "speedup": round(ratio, 2), "plans": a["plans"], "baseline_plans": b["plans"],
+                     "speedup": round(ratio, 2), "paired_speedup": round(paired[name], 2),
+                     "plans": a["plans"], "baseline_plans": b["plans"],
                      "accessibility": round(a["accessibility"], 3),
                      "baseline_accessibility": round(b["accessibility"], 3),
                      "phases": {k: round(v, 3) for k, v in a["phases"].items()},
