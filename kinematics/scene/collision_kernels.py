@@ -27,12 +27,14 @@ import numba
 import numpy as np
 
 from kinematics.model import Box, Capsule
+from kinematics.scene.polygon import extrude
 from kinematics.scene.scene import Obstacle, ObstacleKind
 
 # Body shape types (column 1 of shape_i).
 SHAPE_CAPSULE, SHAPE_BOX = 0, 1
-# Obstacle parts the kernel can measure exactly; PART_FCL (prisms and meshes) always go to FCL.
-PART_FCL, PART_SPHERE, PART_CAPSULE, PART_BOX, PART_CYLINDER = 0, 1, 2, 3, 4
+# Obstacle parts the kernel can measure exactly; PART_FCL (meshes) always go to FCL. A convex
+# prism piece (PART_PRISM) is bounded by separating axes (see _prism_gap).
+PART_FCL, PART_SPHERE, PART_CAPSULE, PART_BOX, PART_CYLINDER, PART_PRISM = 0, 1, 2, 3, 4, 5
 # Kernel verdicts other than "n pairs for FCL".
 NON_FINITE, PROVEN_HIT = -1, -2
 # Golden-section search for the distance of a segment to a box or cylinder: the bracket
@@ -166,9 +168,70 @@ def _capsule_part(p, q, r, kind, g):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True)
+def _axis_gap(ax, ay, az, V, start, m, P0, P1, box, c, F, h):  # pragma: no cover - compiled
+    """Gap between the projections of a prism piece and of a body shape on axis a, over |a|
+    (negative: they overlap by that much), or -inf for a degenerate axis. The shape is the
+    segment P0-P1 (a capsule's core) or, with ``box``, the box of centre c, axes the columns of
+    F[:3, :3] and half extents h."""
+    L = math.sqrt(ax * ax + ay * ay + az * az)
+    if L < 1e-12:
+        return -math.inf
+    lo, hi = math.inf, -math.inf
+    for v in range(start, start + 2 * m):
+        t = ax * V[v, 0] + ay * V[v, 1] + az * V[v, 2]
+        lo, hi = min(lo, t), max(hi, t)
+    if box:
+        mid = ax * c[0] + ay * c[1] + az * c[2]
+        r = 0.0
+        for i in range(3):
+            r += h[i] * abs(ax * F[0, i] + ay * F[1, i] + az * F[2, i])
+        slo, shi = mid - r, mid + r
+    else:
+        a = ax * P0[0] + ay * P0[1] + az * P0[2]
+        b = ax * P1[0] + ay * P1[1] + az * P1[2]
+        slo, shi = min(a, b), max(a, b)
+    return max(lo - shi, slo - hi) / L
+
+
+@numba.njit(cache=True, nogil=True)
+def _prism_gap(V, start, m, P0, P1, box, c, F, h):  # pragma: no cover - compiled
+    """Largest separating-axis gap between a convex prism piece (its 2m world vertices from
+    V[start], the bottom ring then the top) and a box or a segment [m].
+
+    The axes are the piece's face normals, the box's axes and the cross products of the
+    shape's edge directions (box axes, or the segment) with the piece's edges. A positive gap
+    is a lower bound of the distance; for a box the set is complete (Gottschalk et al. 1996),
+    so a negative value is minus the penetration depth; for a segment a value <= 0 means the
+    segment meets the piece.
+    """
+    zx, zy, zz = V[start + m, 0] - V[start, 0], V[start + m, 1] - V[start, 1], V[start + m, 2] - V[start, 2]
+    best = _axis_gap(zx, zy, zz, V, start, m, P0, P1, box, c, F, h)
+    n_dir = 3 if box else 1
+    for i in range(m):
+        j = start + (i + 1) % m
+        ex, ey, ez = V[j, 0] - V[start + i, 0], V[j, 1] - V[start + i, 1], V[j, 2] - V[start + i, 2]
+        best = max(best, _axis_gap(ey * zz - ez * zy, ez * zx - ex * zz, ex * zy - ey * zx,
+                                   V, start, m, P0, P1, box, c, F, h))       # side normal e x z
+    for k in range(n_dir):
+        if box:
+            dx, dy, dz = F[0, k], F[1, k], F[2, k]
+            best = max(best, _axis_gap(dx, dy, dz, V, start, m, P0, P1, box, c, F, h))
+        else:
+            dx, dy, dz = P1[0] - P0[0], P1[1] - P0[1], P1[2] - P0[2]
+        best = max(best, _axis_gap(dy * zz - dz * zy, dz * zx - dx * zz, dx * zy - dy * zx,
+                                   V, start, m, P0, P1, box, c, F, h))
+        for i in range(m):
+            j = start + (i + 1) % m
+            ex, ey, ez = V[j, 0] - V[start + i, 0], V[j, 1] - V[start + i, 1], V[j, 2] - V[start + i, 2]
+            best = max(best, _axis_gap(dy * ez - dz * ey, dz * ex - dx * ez, dx * ey - dy * ex,
+                                       V, start, m, P0, P1, box, c, F, h))
+    return best
+
+
+@numba.njit(cache=True, nogil=True)
 def screen(T: np.ndarray, k: int, shape_f: np.ndarray, shape_i: np.ndarray, local: np.ndarray, parts: np.ndarray,
-           part_kind: np.ndarray, part_f: np.ndarray, spairs: np.ndarray, free_above: float, hit_below: float,
-           reach: float, exact: bool, out: np.ndarray, R_out: np.ndarray,
+           part_kind: np.ndarray, part_f: np.ndarray, prism_v: np.ndarray, spairs: np.ndarray, free_above: float,
+           hit_below: float, reach: float, exact: bool, out: np.ndarray, R_out: np.ndarray,
            t_out: np.ndarray) -> int:  # pragma: no cover - compiled
     """Screen posture k: the pairs left for FCL, or a proven verdict.
 
@@ -185,7 +248,9 @@ def screen(T: np.ndarray, k: int, shape_f: np.ndarray, shape_i: np.ndarray, loca
     local : (S, 4, 4) float, pose of each shape's FCL geometry in its frame
     parts : (M, 2, 3) float, world AABBs of the obstacle parts [m]
     part_kind : (M,) int, PART_* codes; part_f : (M, PART_PARAMETERS) float, their exact
-        geometry when measurable (see :func:`part_parameters`)
+        geometry when measurable (see :func:`part_parameters`; a prism piece: the index of its
+        first vertex in prism_v and its ring size)
+    prism_v : (V, 3) float, world vertices of the prism pieces (see :func:`prism_pieces`)
     spairs : (P, 2) int, self-collision pairs of shape indices
     free_above, hit_below, reach : float, the thresholds above [m]
     exact : bool, measure the measurable pairs (else bounding boxes only)
@@ -205,6 +270,7 @@ def screen(T: np.ndarray, k: int, shape_f: np.ndarray, shape_i: np.ndarray, loca
     hi = np.empty((S, 3))
     P0 = np.empty((S, 3))
     P1 = np.empty((S, 3))
+    cen = np.empty(3)
     for s in range(S):
         F = T[k, shape_i[s, 0]]
         if shape_i[s, 1] == SHAPE_CAPSULE:
@@ -231,7 +297,20 @@ def screen(T: np.ndarray, k: int, shape_f: np.ndarray, shape_i: np.ndarray, loca
             if (lo[s, 0] - reach <= parts[o, 1, 0] and parts[o, 0, 0] <= hi[s, 0] + reach
                     and lo[s, 1] - reach <= parts[o, 1, 1] and parts[o, 0, 1] <= hi[s, 1] + reach
                     and lo[s, 2] - reach <= parts[o, 1, 2] and parts[o, 0, 2] <= hi[s, 2] + reach):
-                if exact and shape_i[s, 1] == SHAPE_CAPSULE and part_kind[o] != PART_FCL:
+                if exact and part_kind[o] == PART_PRISM:
+                    capsule = shape_i[s, 1] == SHAPE_CAPSULE
+                    F = T[k, shape_i[s, 0]]
+                    for i in range(3):
+                        cen[i] = (F[i, 0] * shape_f[s, 0] + F[i, 1] * shape_f[s, 1] + F[i, 2] * shape_f[s, 2]
+                                  + F[i, 3])
+                    g = _prism_gap(prism_v, int(part_f[o, 0]), int(part_f[o, 1]), P0[s], P1[s], not capsule,
+                                   cen, F, shape_f[s, 3:6])
+                    d = g - shape_f[s, 6] if capsule else g
+                    if d > free_above:
+                        continue
+                    if g <= 0.0 and d < hit_below:
+                        return PROVEN_HIT
+                elif exact and shape_i[s, 1] == SHAPE_CAPSULE and part_kind[o] != PART_FCL:
                     d = _capsule_part(P0[s], P1[s], shape_f[s, 6], part_kind[o], part_f[o])
                     if d > free_above:
                         continue
@@ -270,7 +349,8 @@ def screen(T: np.ndarray, k: int, shape_f: np.ndarray, shape_i: np.ndarray, loca
 
 @numba.njit(cache=True, nogil=True)
 def screen_many(T: np.ndarray, ks: np.ndarray, shape_f: np.ndarray, shape_i: np.ndarray, local: np.ndarray,
-                parts: np.ndarray, part_kind: np.ndarray, part_f: np.ndarray, spairs: np.ndarray,
+                parts: np.ndarray, part_kind: np.ndarray, part_f: np.ndarray, prism_v: np.ndarray,
+                spairs: np.ndarray,
                 free_above: float, hit_below: float, reach: float, exact: bool, out: np.ndarray,
                 R_out: np.ndarray, t_out: np.ndarray, verdict: np.ndarray,
                 stop: bool) -> int:  # pragma: no cover - compiled
@@ -282,8 +362,8 @@ def screen_many(T: np.ndarray, ks: np.ndarray, shape_f: np.ndarray, shape_i: np.
     many postures were screened.
     """
     for i in range(ks.shape[0]):
-        n = screen(T, ks[i], shape_f, shape_i, local, parts, part_kind, part_f, spairs, free_above, hit_below,
-                   reach, exact, out, R_out, t_out)
+        n = screen(T, ks[i], shape_f, shape_i, local, parts, part_kind, part_f, prism_v, spairs, free_above,
+                   hit_below, reach, exact, out, R_out, t_out)
         verdict[i] = n
         if n == NON_FINITE or (stop and n >= 0):
             return i + 1
@@ -315,6 +395,17 @@ def part_parameters(obstacle: Obstacle) -> tuple[int, np.ndarray]:
             out[:8] = [*c, *R[:, 2], g["radius"], g["height"] / 2]
             return PART_CYLINDER, out
     return PART_FCL, out
+
+
+def prism_pieces(obstacle: Obstacle) -> list[np.ndarray]:
+    """World vertices (2m, 3) of each convex piece of a prism, the bottom ring then the top, as
+    FCL's convex pieces have them [m]."""
+    g, pose = obstacle.geometry, obstacle.pose
+    out = []
+    for ring in g["pieces"]:
+        V = extrude(np.asarray(g["polygon"])[ring], float(g["z"][0]), float(g["z"][1]))
+        out.append(V @ pose[:3, :3].T + pose[:3, 3])
+    return out
 
 
 def pack_shapes(shapes: Sequence[Capsule | Box]) -> tuple[np.ndarray, np.ndarray]:

@@ -494,3 +494,22 @@ def test_bad_inputs(rrr):
         CollisionChecker("scene", rrr.body)
     with pytest.raises(InputError, match="Body"):
         CollisionChecker(s, rrr)
+
+
+@pytest.mark.parametrize("margin", [0.0, 0.01])
+def test_prism_pieces_are_decided_by_separating_axes(rrr, margin):
+    """Boxes and capsules against convex prism pieces: the kernel's separating-axis bounds give
+    FCL's verdict on every posture and leave few pairs to FCL."""
+    rng = np.random.default_rng(12)
+    s = random_prisms(rng, n=6)
+    capsules = Body((Capsule("c", 0, (0.0, 0.0, -0.06), (0.0, 0.0, 0.06), 0.02),
+                     Box("b", 0, (0.0, 0.05, 0.0), (0.03, 0.02, 0.04))))
+    poses = [pose((*rng.uniform(-0.5, 0.5, 2), rng.uniform(-0.12, 0.12)), random_rotation(rng)) for _ in range(300)]
+    cases = [(rrr.body, rrr.fk(rng.uniform(-np.pi, np.pi, size=(300, 3)))), (capsules, frames(*poses))]
+    for body, T in cases:
+        ref = reference_in_collision(s, body, T, margin=margin)
+        assert 0.1 < ref.mean() < 0.9
+        screened = CollisionChecker(s, body, margin=margin).check(T)
+        np.testing.assert_array_equal(screened.in_collision, ref)
+        every = CollisionChecker(s, body, margin=margin, prefilter=False).check(T)
+        assert screened.pairs_tested < 0.25 * every.pairs_tested, (screened.pairs_tested, every.pairs_tested)
