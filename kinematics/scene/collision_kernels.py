@@ -32,9 +32,10 @@ from kinematics.scene.scene import Obstacle, ObstacleKind
 
 # Body shape types (column 1 of shape_i).
 SHAPE_CAPSULE, SHAPE_BOX = 0, 1
-# Obstacle parts the kernel can measure exactly; PART_FCL (meshes) always go to FCL. A convex
-# prism piece (PART_PRISM) is bounded by separating axes (see _prism_gap).
-PART_FCL, PART_SPHERE, PART_CAPSULE, PART_BOX, PART_CYLINDER, PART_PRISM = 0, 1, 2, 3, 4, 5
+# Obstacle parts the kernel can measure exactly; PART_FCL parts always go to FCL. A convex
+# prism piece (PART_PRISM) is bounded by separating axes (see _prism_gap); a mesh (PART_MESH,
+# a surface for FCL) is measured triangle by triangle against capsules.
+PART_FCL, PART_SPHERE, PART_CAPSULE, PART_BOX, PART_CYLINDER, PART_PRISM, PART_MESH = 0, 1, 2, 3, 4, 5, 6
 # Kernel verdicts other than "n pairs for FCL".
 NON_FINITE, PROVEN_HIT = -1, -2
 # Golden-section search for the distance of a segment to a box or cylinder: the bracket
@@ -168,6 +169,78 @@ def _capsule_part(p, q, r, kind, g):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True)
+def _point_triangle_plane(p, a, b, c):  # pragma: no cover - compiled
+    """Distance from p to triangle abc when p projects inside it, else inf [m]."""
+    e1x, e1y, e1z = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+    e2x, e2y, e2z = c[0] - a[0], c[1] - a[1], c[2] - a[2]
+    wx, wy, wz = p[0] - a[0], p[1] - a[1], p[2] - a[2]
+    d11 = e1x * e1x + e1y * e1y + e1z * e1z
+    d12 = e1x * e2x + e1y * e2y + e1z * e2z
+    d22 = e2x * e2x + e2y * e2y + e2z * e2z
+    w1 = wx * e1x + wy * e1y + wz * e1z
+    w2 = wx * e2x + wy * e2y + wz * e2z
+    den = d11 * d22 - d12 * d12
+    if not den > 1e-30:
+        return math.inf                     # degenerate: its edges decide
+    u = (d22 * w1 - d12 * w2) / den
+    v = (d11 * w2 - d12 * w1) / den
+    if u < 0.0 or v < 0.0 or u + v > 1.0:
+        return math.inf
+    ex, ey, ez = wx - u * e1x - v * e2x, wy - u * e1y - v * e2y, wz - u * e1z - v * e2z
+    return math.sqrt(ex * ex + ey * ey + ez * ez)
+
+
+@numba.njit(cache=True, nogil=True)
+def _segment_crosses_triangle(p, q, a, b, c):  # pragma: no cover - compiled
+    """Whether segment p-q passes through the inside of triangle abc (Moller-Trumbore)."""
+    dx, dy, dz = q[0] - p[0], q[1] - p[1], q[2] - p[2]
+    e1x, e1y, e1z = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+    e2x, e2y, e2z = c[0] - a[0], c[1] - a[1], c[2] - a[2]
+    hx, hy, hz = dy * e2z - dz * e2y, dz * e2x - dx * e2z, dx * e2y - dy * e2x
+    det = e1x * hx + e1y * hy + e1z * hz
+    if abs(det) < 1e-30:
+        return False                        # parallel: the edges and end points decide
+    sx, sy, sz = p[0] - a[0], p[1] - a[1], p[2] - a[2]
+    u = (sx * hx + sy * hy + sz * hz) / det
+    if u < 0.0 or u > 1.0:
+        return False
+    qx, qy, qz = sy * e1z - sz * e1y, sz * e1x - sx * e1z, sx * e1y - sy * e1x
+    v = (dx * qx + dy * qy + dz * qz) / det
+    if v < 0.0 or u + v > 1.0:
+        return False
+    t = (e2x * qx + e2y * qy + e2z * qz) / det
+    return 0.0 <= t <= 1.0
+
+
+@numba.njit(cache=True, nogil=True)
+def _segment_mesh(p, q, lo, hi, tri, start, count, cutoff):  # pragma: no cover - compiled
+    """Distance from segment p-q to the nearest of triangles tri[start:start + count] [m],
+    or inf when every triangle's box lies more than ``cutoff`` from the box lo-hi.
+
+    A triangle's distance is 0 when the segment crosses it, else the least of the segment's
+    distances to its three edges and of its end points' distances to its inside.
+    """
+    best = math.inf
+    for f in range(start, start + count):
+        far = False
+        for i in range(3):
+            tlo = min(tri[f, 0, i], min(tri[f, 1, i], tri[f, 2, i]))
+            thi = max(tri[f, 0, i], max(tri[f, 1, i], tri[f, 2, i]))
+            if tlo - hi[i] > cutoff or lo[i] - thi > cutoff:
+                far = True
+                break
+        if far:
+            continue
+        a, b, c = tri[f, 0], tri[f, 1], tri[f, 2]
+        if _segment_crosses_triangle(p, q, a, b, c):
+            return 0.0
+        d = min(_segment_segment(p, q, a, b), min(_segment_segment(p, q, b, c), _segment_segment(p, q, c, a)))
+        d = min(d, min(_point_triangle_plane(p, a, b, c), _point_triangle_plane(q, a, b, c)))
+        best = min(best, d)
+    return best
+
+
+@numba.njit(cache=True, nogil=True)
 def _axis_gap(ax, ay, az, V, start, m, P0, P1, box, c, F, h):  # pragma: no cover - compiled
     """Gap between the projections of a prism piece and of a body shape on axis a, over |a|
     (negative: they overlap by that much), or -inf for a degenerate axis. The shape is the
@@ -230,8 +303,8 @@ def _prism_gap(V, start, m, P0, P1, box, c, F, h):  # pragma: no cover - compile
 
 @numba.njit(cache=True, nogil=True)
 def screen(T: np.ndarray, k: int, shape_f: np.ndarray, shape_i: np.ndarray, local: np.ndarray, parts: np.ndarray,
-           part_kind: np.ndarray, part_f: np.ndarray, prism_v: np.ndarray, spairs: np.ndarray, free_above: float,
-           hit_below: float, reach: float, exact: bool, out: np.ndarray, R_out: np.ndarray,
+           part_kind: np.ndarray, part_f: np.ndarray, prism_v: np.ndarray, mesh_t: np.ndarray, spairs: np.ndarray,
+           free_above: float, hit_below: float, reach: float, exact: bool, out: np.ndarray, R_out: np.ndarray,
            t_out: np.ndarray) -> int:  # pragma: no cover - compiled
     """Screen posture k: the pairs left for FCL, or a proven verdict.
 
@@ -251,6 +324,8 @@ def screen(T: np.ndarray, k: int, shape_f: np.ndarray, shape_i: np.ndarray, loca
         geometry when measurable (see :func:`part_parameters`; a prism piece: the index of its
         first vertex in prism_v and its ring size)
     prism_v : (V, 3) float, world vertices of the prism pieces (see :func:`prism_pieces`)
+    mesh_t : (F, 3, 3) float, world triangles of the meshes (a mesh part: the index of its first
+        triangle and its count in part_f)
     spairs : (P, 2) int, self-collision pairs of shape indices
     free_above, hit_below, reach : float, the thresholds above [m]
     exact : bool, measure the measurable pairs (else bounding boxes only)
@@ -310,6 +385,14 @@ def screen(T: np.ndarray, k: int, shape_f: np.ndarray, shape_i: np.ndarray, loca
                         continue
                     if g <= 0.0 and d < hit_below:
                         return PROVEN_HIT
+                elif exact and shape_i[s, 1] == SHAPE_CAPSULE and part_kind[o] == PART_MESH:
+                    # A surface: the capsule collides when its core comes within r of a triangle.
+                    d = _segment_mesh(P0[s], P1[s], lo[s], hi[s], mesh_t, int(part_f[o, 0]), int(part_f[o, 1]),
+                                      free_above) - shape_f[s, 6]
+                    if d > free_above:
+                        continue
+                    if d < hit_below:
+                        return PROVEN_HIT
                 elif exact and shape_i[s, 1] == SHAPE_CAPSULE and part_kind[o] != PART_FCL:
                     d = _capsule_part(P0[s], P1[s], shape_f[s, 6], part_kind[o], part_f[o])
                     if d > free_above:
@@ -350,7 +433,7 @@ def screen(T: np.ndarray, k: int, shape_f: np.ndarray, shape_i: np.ndarray, loca
 @numba.njit(cache=True, nogil=True)
 def screen_many(T: np.ndarray, ks: np.ndarray, shape_f: np.ndarray, shape_i: np.ndarray, local: np.ndarray,
                 parts: np.ndarray, part_kind: np.ndarray, part_f: np.ndarray, prism_v: np.ndarray,
-                spairs: np.ndarray,
+                mesh_t: np.ndarray, spairs: np.ndarray,
                 free_above: float, hit_below: float, reach: float, exact: bool, out: np.ndarray,
                 R_out: np.ndarray, t_out: np.ndarray, verdict: np.ndarray,
                 stop: bool) -> int:  # pragma: no cover - compiled
@@ -362,8 +445,8 @@ def screen_many(T: np.ndarray, ks: np.ndarray, shape_f: np.ndarray, shape_i: np.
     many postures were screened.
     """
     for i in range(ks.shape[0]):
-        n = screen(T, ks[i], shape_f, shape_i, local, parts, part_kind, part_f, prism_v, spairs, free_above,
-                   hit_below, reach, exact, out, R_out, t_out)
+        n = screen(T, ks[i], shape_f, shape_i, local, parts, part_kind, part_f, prism_v, mesh_t, spairs,
+                   free_above, hit_below, reach, exact, out, R_out, t_out)
         verdict[i] = n
         if n == NON_FINITE or (stop and n >= 0):
             return i + 1
@@ -406,6 +489,13 @@ def prism_pieces(obstacle: Obstacle) -> list[np.ndarray]:
         V = extrude(np.asarray(g["polygon"])[ring], float(g["z"][0]), float(g["z"][1]))
         out.append(V @ pose[:3, :3].T + pose[:3, 3])
     return out
+
+
+def mesh_triangles(obstacle: Obstacle) -> np.ndarray:
+    """World triangles (F, 3, 3) of a mesh obstacle [m]."""
+    V, F = obstacle.local_mesh_data()
+    W = np.asarray(V, float) @ obstacle.pose[:3, :3].T + obstacle.pose[:3, 3]
+    return np.ascontiguousarray(W[np.asarray(F, np.int64)])
 
 
 def pack_shapes(shapes: Sequence[Capsule | Box]) -> tuple[np.ndarray, np.ndarray]:

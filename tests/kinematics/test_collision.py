@@ -513,3 +513,24 @@ def test_prism_pieces_are_decided_by_separating_axes(rrr, margin):
         np.testing.assert_array_equal(screened.in_collision, ref)
         every = CollisionChecker(s, body, margin=margin, prefilter=False).check(T)
         assert screened.pairs_tested < 0.25 * every.pairs_tested, (screened.pairs_tested, every.pairs_tested)
+
+
+@pytest.mark.parametrize("margin", [0.0, 0.01])
+def test_meshes_are_measured_triangle_by_triangle(margin):
+    """Capsules against a torus, an icosphere and an open sheet (meshes are surfaces for FCL: a
+    capsule wholly inside is free): the kernel gives FCL's verdict and leaves few pairs to FCL."""
+    rng = np.random.default_rng(13)
+    sheet = trimesh.Trimesh([[-0.2, -0.2, 0], [0.2, -0.2, 0], [0.2, 0.2, 0], [-0.2, 0.2, 0]], [[0, 1, 2], [0, 2, 3]])
+    s = (Scene().add_mesh("ring", trimesh.creation.torus(0.15, 0.04), pose((0.0, 0.0, 0.0), random_rotation(rng)))
+         .add_mesh("ball", trimesh.creation.icosphere(2, 0.12), pose((0.3, 0.1, 0.05)))
+         .add_mesh("sheet", sheet, pose((-0.25, 0.2, 0.0), random_rotation(rng))))
+    body = Body((Capsule("c", 0, (0.0, 0.0, -0.05), (0.0, 0.0, 0.05), 0.015),))
+    poses = [pose(rng.uniform([-0.5, -0.2, -0.2], [0.5, 0.45, 0.2]), random_rotation(rng)) for _ in range(400)]
+    poses.append(pose((0.3, 0.1, 0.05)))          # inside the ball, touching none of its triangles
+    T = frames(*poses)
+    ref = reference_in_collision(s, body, T, margin=margin)
+    assert 0.1 < ref.mean() < 0.9 and not ref[-1]
+    screened = CollisionChecker(s, body, margin=margin).check(T)
+    np.testing.assert_array_equal(screened.in_collision, ref)
+    every = CollisionChecker(s, body, margin=margin, prefilter=False).check(T)
+    assert screened.pairs_tested < 0.25 * every.pairs_tested, (screened.pairs_tested, every.pairs_tested)
