@@ -30,8 +30,10 @@ Speed comes from doing less, not from changing the answer:
   capsules, boxes and cylinders and to each other. A pair apart by more than
   ``margin + PREFILTER_BAND`` is free (FCL's distance can only be larger, so FCL says free too);
   a penetration deeper than ``PREFILTER_BAND`` is a collision (``fcl.collide`` says so: it is
-  accurate to ~1e-6 m). Everything else (boxes of the body, prisms, meshes, and measured pairs
-  from ``-PREFILTER_BAND`` to ``margin + PREFILTER_BAND``) goes to FCL. The band (0.1 mm) is far
+  accurate to ~1e-6 m). Convex prism pieces are bounded by separating axes against capsules and
+  boxes, meshes measured triangle by triangle against capsules, with the same thresholds.
+  Everything else (body boxes against the other kinds and meshes, and measured pairs from
+  ``-PREFILTER_BAND`` to ``margin + PREFILTER_BAND``) goes to FCL. The band (0.1 mm) is far
   above FCL's collide tolerance and the kernel's errors (~1e-9 m), so every pair the kernel
   decides is one FCL decides the same way: the verdict is FCL's. ``prefilter=False`` switches
   the screening off (every pair to FCL); the tests check both against

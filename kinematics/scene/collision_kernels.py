@@ -11,6 +11,10 @@ FCL must still look at:
    distances; for boxes and cylinders a golden-section search, Kiefer 1953, of the convex
    signed distance). A distance above ``free_above`` is free, one below ``hit_below`` a proven
    collision.
+3. the same thresholds for convex prism pieces against capsules and boxes, by separating axes
+   (a lower bound of the distance; minus the penetration depth when they overlap), and for
+   meshes against capsules, by the distance to the nearest triangle (a mesh is a surface for
+   FCL, so a capsule inside a closed mesh without touching it is free).
 
 Everything else goes to FCL. :class:`kinematics.scene.CollisionChecker` chooses the thresholds
 so that every pair decided here is one FCL decides the same way.
