@@ -30,14 +30,18 @@ Speed comes from doing less, not from changing the answer:
   capsules, boxes and cylinders and to each other. A pair apart by more than
   ``margin + PREFILTER_BAND`` is free (FCL's distance can only be larger, so FCL says free too);
   a penetration deeper than ``PREFILTER_BAND`` is a collision (``fcl.collide`` says so: it is
-  accurate to ~1e-6 m). Everything else (boxes of the body, prisms, meshes, and measured pairs
-  from ``-PREFILTER_BAND`` to ``margin + PREFILTER_BAND``) goes to FCL. The band (0.1 mm) is far
+  accurate to ~1e-6 m). Convex prism pieces are bounded by separating axes against capsules and
+  boxes, meshes measured triangle by triangle against capsules, with the same thresholds.
+  Everything else (body boxes against the other kinds and meshes, and measured pairs from
+  ``-PREFILTER_BAND`` to ``margin + PREFILTER_BAND``) goes to FCL. The band (0.1 mm) is far
   above FCL's collide tolerance and the kernel's errors (~1e-9 m), so every pair the kernel
   decides is one FCL decides the same way: the verdict is FCL's. ``prefilter=False`` switches
   the screening off (every pair to FCL); the tests check both against
   :func:`reference_in_collision`.
-* :meth:`CollisionChecker.first_free` screens postures one at a time in the caller's order and
-  stops at the first free one.
+* A batch of postures is screened in one compiled loop
+  (:func:`kinematics.scene.collision_kernels.screen_many`); only the postures the screening
+  leaves undecided come back to Python for FCL. :meth:`CollisionChecker.first_free` screens in
+  the caller's order and stops at the first free one.
 
 Meshes are surfaces for FCL (see :mod:`kinematics.scene`): a shape wholly inside a closed mesh,
 touching none of its triangles, is not in collision. Prisms and primitives are solids.
@@ -60,13 +64,18 @@ from kinematics.errors import check_finite_number, fail, is_int
 from kinematics.model import Body, Box, Capsule
 from kinematics.scene.collision_kernels import (
     NON_FINITE,
+    PART_MESH,
     PART_PARAMETERS,
+    PART_PRISM,
     PROVEN_HIT,
+    mesh_triangles,
     pack_shapes,
     part_parameters,
+    prism_pieces,
     screen,
+    screen_many,
 )
-from kinematics.scene.scene import Obstacle, Scene
+from kinematics.scene.scene import Obstacle, ObstacleKind, Scene
 
 # Pairs the kernel proves apart by more than margin + PREFILTER_BAND [m], or penetrating by
 # more than PREFILTER_BAND, skip FCL; those in between go to FCL. cedo's choice: far above
@@ -269,12 +278,30 @@ class CollisionChecker:
         self._local = np.array([shape_local_pose(sh) for sh in shapes]).reshape(S, 4, 4)
         self._parts = (np.concatenate([o.part_aabbs() for o in self.obstacles]) if self.obstacles
                        else np.zeros((0, 2, 3)))
-        kinds, params = [], []
+        kinds, params, verts, tris = [], [], [], []
         for o in self.obstacles:
+            if o.kind == ObstacleKind.PRISM:            # one entry per convex piece
+                for V in prism_pieces(o):
+                    g = np.zeros(PART_PARAMETERS)
+                    g[:2] = sum(len(v) for v in verts), len(V) // 2
+                    kinds.append(PART_PRISM)
+                    params.append(g)
+                    verts.append(V)
+                continue
+            if o.kind == ObstacleKind.MESH:
+                g = np.zeros(PART_PARAMETERS)
+                tri = mesh_triangles(o)
+                g[:2] = sum(len(t) for t in tris), len(tri)
+                kinds.append(PART_MESH)
+                params.append(g)
+                tris.append(tri)
+                continue
             for _ in range(len(o.part_aabbs())):
                 code, g = part_parameters(o)
                 kinds.append(code)
                 params.append(g)
+        self._prism_v = np.concatenate(verts) if verts else np.zeros((0, 3))
+        self._mesh_t = np.concatenate(tris) if tris else np.zeros((0, 3, 3))
         self._part_kind = np.array(kinds, dtype=np.int64)
         self._part_f = np.array(params).reshape(-1, PART_PARAMETERS)
         pairs = self.body.self_collision_pairs() if self.self_collision else []
@@ -288,6 +315,7 @@ class CollisionChecker:
         self._R = np.zeros((S, 3, 3))
         self._t = np.zeros((S, 3))
         self._need = 1 + max((sh.frame for sh in shapes), default=0)
+        self._verdict = np.zeros(64, dtype=np.int64)
         self._fcl: _FclState | None = None
 
     # ----------------------------------------------------------------- state
@@ -317,11 +345,25 @@ class CollisionChecker:
     def _screen(self, T: np.ndarray, k: int) -> int:
         """Pairs of posture k left for FCL (in ``self._buf``), or PROVEN_HIT."""
         n = screen(T, k, self._shape_f, self._shape_i, self._local, self._parts, self._part_kind,
-                    self._part_f, self._spairs, self._free_above, self._hit_below, self._reach, self.prefilter,
-                    self._buf, self._R, self._t)
+                    self._part_f, self._prism_v, self._mesh_t, self._spairs, self._free_above, self._hit_below,
+                    self._reach, self.prefilter, self._buf, self._R, self._t)
         if n == NON_FINITE:
             raise _non_finite(T)
         return n
+
+    def _screen_many(self, T: np.ndarray, ks: np.ndarray, stop: bool) -> np.ndarray:
+        """Verdicts of the postures ks screened (see :func:`screen_many`; with ``stop``, up to
+        the first free or undecided one); raises at a non-finite posture."""
+        if len(self._verdict) < len(ks):
+            self._verdict = np.zeros(max(len(ks), 2 * len(self._verdict)), dtype=np.int64)
+        done = screen_many(T, ks, self._shape_f, self._shape_i, self._local, self._parts, self._part_kind,
+                           self._part_f, self._prism_v, self._mesh_t, self._spairs, self._free_above,
+                           self._hit_below, self._reach, self.prefilter, self._buf, self._R, self._t, self._verdict,
+                           stop)
+        verdict = self._verdict[:done]
+        if done and verdict[-1] == NON_FINITE:
+            raise _non_finite(T)
+        return verdict
 
     def _hit(self, st: _FclState, n: int) -> tuple[bool, int]:
         """Whether any of the first n screened pairs collides; (hit, pairs tested).
@@ -397,20 +439,26 @@ class CollisionChecker:
         T = self._frames_of(T)
         st = self._state()
         N = len(T)
-        hit = np.zeros(N, dtype=bool)
-        dist = np.full(N, math.inf) if distance else None
         tested = 0
-        for k in range(N):
-            n = self._screen(T, k)
-            if n == PROVEN_HIT:
-                hit[k] = True
-            elif n > 0:
-                hit[k], t = self._hit(st, n)
-                tested += t
-            if distance:
+        if distance:
+            hit = np.zeros(N, dtype=bool)
+            dist = np.full(N, math.inf)
+            for k in range(N):
+                n = self._screen(T, k)
+                if n == PROVEN_HIT:
+                    hit[k] = True
+                elif n > 0:
+                    hit[k], t = self._hit(st, n)
+                    tested += t
                 dist[k], t = self._min_distance(st, T[k])
                 tested += t
-        return CollisionReport(in_collision=hit, min_distance=dist, pairs_tested=tested)
+            return CollisionReport(in_collision=hit, min_distance=dist, pairs_tested=tested)
+        verdict = self._screen_many(T, np.arange(N, dtype=np.int64), stop=False)
+        hit = verdict == PROVEN_HIT
+        for k in np.flatnonzero(verdict > 0).tolist():     # undecided: FCL, its pairs screened again
+            hit[k], t = self._hit(st, self._screen(T, k))
+            tested += t
+        return CollisionReport(in_collision=hit, min_distance=None, pairs_tested=tested)
 
     def first_free(self, T: ArrayLike, order: Sequence[int]) -> tuple[int, int]:
         """The first collision-free posture of ``T[order[0]], T[order[1]], ...``.
@@ -435,16 +483,19 @@ class CollisionChecker:
         T = self._frames_of(T)
         ks = _check_order(order, len(T))
         st = self._state()
-        checked = 0
-        for k in ks:
-            checked += 1
-            n = self._screen(T, k)
+        at = 0
+        while at < len(ks):
+            rest = ks[at:]
+            verdict = self._screen_many(T, rest, stop=True)
+            done, n = len(verdict), int(verdict[-1])
+            at += done
+            # the kernel stopped at a free posture or at one FCL must judge (its rows are in _buf)
             if n == 0 or (n > 0 and not self._hit(st, n)[0]):
-                return k, checked
-        return -1, checked
+                return int(rest[done - 1]), at
+        return -1, len(ks)
 
 
-def _check_order(order, N: int) -> list[int]:
+def _check_order(order, N: int) -> np.ndarray:
     if isinstance(order, np.ndarray):
         arr = order
     else:
@@ -453,11 +504,11 @@ def _check_order(order, N: int) -> list[int]:
         except (TypeError, ValueError):
             raise fail("order", order, "expected a sequence of posture indices") from None
     if arr.size == 0:
-        return []
+        return np.zeros(0, dtype=np.int64)
     if arr.ndim != 1 or not (np.issubdtype(arr.dtype, np.integer) and arr.dtype != np.bool_):
         raise fail("order", order, "expected a 1-D sequence of integer indices into T")
-    ks = arr.tolist()
-    lo, hi = min(ks), max(ks)
+    ks = np.ascontiguousarray(arr, dtype=np.int64)
+    lo, hi = int(ks.min()), int(ks.max())
     if lo < 0 or hi >= N:
         raise fail("order", f"indices in {lo}..{hi}", f"expected indices into T in 0..{N - 1}")
     return ks
