@@ -1,55 +1,60 @@
 """Benchmark: the modified SOO (automatic policy) against OMPL's RRT-Connect on random RRR scenes.
 
-Run from the repository root:  python bench/vs_ompl.py [--n-scenes 60] [--seed 1]
+Run from the repository root:  python -m bench.vs_ompl [--seeds 1 2 3 4 5] [--n-scenes 60]
 Needs the benchmark extra:      pip install -e ".[bench]"   (OMPL's Python bindings, ``ompl`` on PyPI)
 
-The scenes. Scene i (seeded from ``SeedSequence([seed, i])``) has a planar robot with the paper's
-link lengths, cycling through (0.2, 0.1, 0.2), (0.2, 0.2, 0.25), (0.2, 0.2, 0.4) m, a random start
-posture, 2-3 random prisms (triangles and rotated blocks, 4-18 cm) placed in the reach disc so that
-the start posture is free, and a destination drawn uniformly in the reach disc, outside every
-obstacle, at least 15 cm from the start's tip, and *reachable*: some collision-free posture of a
-bank of 40,000 uniform random postures puts the tip within eps of it. That check uses neither
-planner's machinery (no IK, no planning), so the goal set favours neither. It does not prove the
-goal is in the start's connected component of the free space: scenes that neither planner solves
-are given to a long RRT-Connect run afterwards (``--oracle-s``) to tell hard from impossible.
+The scenes. Scene i of seed s (seeded from ``SeedSequence([s, i])``) has a planar robot with the
+paper's link lengths, cycling through (0.2, 0.1, 0.2), (0.2, 0.2, 0.25), (0.2, 0.2, 0.4) m, a random
+start posture, 2-3 random prisms (triangles and rotated blocks, 4-18 cm) placed in the reach disc
+so that the start posture is free, and a destination drawn uniformly in the reach disc, outside
+every obstacle, at least 15 cm from the start's tip, and *reachable*: some collision-free posture
+of a bank of 40,000 uniform random postures puts the tip within eps of it. That check uses
+neither planner's machinery (no IK, no planning), so the goal set favours neither. It does not
+prove the goal is in the start's connected component of the free space: scenes that neither
+planner solves are given to a long RRT-Connect run afterwards (``--oracle-s``) to tell hard from
+impossible. Seeds 1 to 5 with 60 scenes each are the issue's benchmark (300 scenes).
 
 The planners, on the same ``CollisionChecker`` (no self-collision, as in the paper's study):
 
 * SOO: ``plan(robot, checker, q0, [Reach("tip", goal)], settings=PlannerSettings(step=0.08,
-  eps=0.02), policy=default_policy(), rng=default_rng(scene seed))``. It has no time limit of its
-  own; a run over the limit counts as a failure.
-* RRT-Connect (OMPL 2.x): a RealVectorStateSpace of dimension 3 with the robot's joint limits
-  [-pi, pi] as bounds. The limits are full circles, but the SOO treats them as limits (it never
-  wraps through +-pi), so SO(2) joints would give RRT-Connect a different, better connected
-  C-space; the box keeps the two problems identical. The validity checker calls
-  ``CollisionChecker.check`` on one posture. The motion resolution is set to 0.08 rad (the SOO's
-  base step; OMPL's default would be 1 % of the extent, 0.109 rad). The range is OMPL's default.
-  RRT-Connect needs goal *states*: an analytic planar IK (the tip's orientation phi on a 5 deg grid
-  x both elbow branches, angles wrapped into the limits) gives up to 144 exact solutions of the
-  destination; when fewer than 4 of them are collision-free (a destination close to an obstacle),
-  the IK of 16 points within eps of it is added, since the SOO too succeeds anywhere within eps.
-  The collision-free ones (at most 32, evenly spread) go into one ``GoalStates``. The IK and the
-  OMPL set-up are inside RRT-Connect's measured time and its budget: ``solve`` gets the 1 s minus
-  what they took.
+  eps=0.02, max_seconds=1.0), policy=default_policy(), rng=default_rng(scene seed))``: whatever
+  the default policy and the default settings are (the motion between postures is checked at
+  ``motion_resolution``), with the benchmark's time limit as its budget, so a failing plan stops
+  there instead of running on.
+* RRT-Connect (OMPL 2.x, ``bench/ompl_common.py``): a RealVectorStateSpace of dimension 3 with
+  the robot's joint limits [-pi, pi] as bounds. The limits are full circles, but the SOO treats
+  them as limits (it never wraps through +-pi), so SO(2) joints would give RRT-Connect a
+  different, better connected C-space; the box keeps the two problems identical. The validity
+  checker calls ``CollisionChecker.check`` on one posture. The motion resolution is set to
+  0.08 rad (the SOO's base step; OMPL's default would be 1 % of the extent, 0.109 rad), coarser
+  than the SOO's own motion checks (0.02 rad), which favours RRT-Connect. The range is OMPL's
+  default. RRT-Connect needs goal *states*: an analytic planar IK (the tip's orientation phi on
+  a 5 deg grid x both elbow branches, angles wrapped into the limits) gives up to 144 exact
+  solutions of the destination; when fewer than 4 of them are collision-free (a destination
+  close to an obstacle), the IK of 16 points within eps of it is added, since the SOO too
+  succeeds anywhere within eps. The collision-free ones (at most 32, evenly spread) go into one
+  ``GoalStates``. The IK and the OMPL set-up are inside RRT-Connect's measured time and its
+  budget: ``solve`` gets the 1 s minus what they took.
 
 Success: a collision-free path whose last tip is within eps = 0.02 m of the destination, found
 within 1 s of wall time (``time.perf_counter``). For each scene both planners run, one after the
-other, the order alternating between scenes. Every success is validated independently:
+other, the order alternating between scenes. Every success is validated independently, with
+python-fcl alone (``kinematics.scene.collision.reference_in_collision``), not the checker the
+planners used (``ompl_common.validate_path``):
 
-* SOO: every posture free by ``kinematics.scene.collision.reference_in_collision``, within the joint
-  limits, steps of at most the largest step the policy may use (2 x 0.08 rad, the step escalation
-  cap), final tip within eps;
-* RRT-Connect: every path state free by ``reference_in_collision``, and again after
-  ``PathGeometric.interpolate()`` (the state space's resolution), within bounds, final tip within
-  eps.
+* SOO: every posture free and within the joint limits, every motion free when densified to the
+  planner's ``motion_resolution`` (infinity norm), final tip within eps;
+* RRT-Connect: every path state free, and again after ``PathGeometric.interpolate()`` (the
+  state space's resolution), within bounds, final tip within eps.
 
 A stricter check, asked of neither planner, is reported too (column ``fine``: segments of the
-path that collide somewhere when densified to 0.01 rad, infinity norm; "strict success": solved
-with no such segment). The SOO checks postures only, and with its step escalated to 0.16 rad a
-link can jump across a thin obstacle between two free postures; OMPL checks each motion at its
-resolution (0.08 rad, L2 norm), which can still miss a corner.
+path that collide somewhere when densified to 0.01 rad, infinity norm). OMPL checks each motion
+at its resolution (0.08 rad, L2 norm), which can miss a corner.
 
-Prints one row per scene, a summary table, then exactly one JSON line.
+Targets (issue 10): on every seed the SOO solves at least as many scenes as RRT-Connect, and
+its pooled median time on the scenes both solved is at most twice RRT-Connect's (the ratio of
+the medians). Prints one row per scene and a summary per seed, a table per seed and pooled,
+then exactly one JSON line (per seed, pooled, the targets as booleans).
 """
 
 from __future__ import annotations
@@ -57,8 +62,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import statistics
-import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -66,13 +69,13 @@ from types import ModuleType
 
 import numpy as np
 
+from bench.ompl_common import comparison, comparison_table, densify, import_ompl, median, rrt_connect, validate_path
 from kinematics.model import PAPER_LENGTHS, PlanarRobot, planar_robot
 from kinematics.planning import PlannerSettings, PlanStatus, Reach, default_policy, plan
-from kinematics.scene import CollisionChecker, Scene, reference_in_collision
+from kinematics.scene import CollisionChecker, Scene
 
 EPS = 0.02                  # success: the tip within 2 cm of the destination [m]
 STEP = 0.08                 # the SOO's joint step [rad]
-STEP_CAP = 2 * STEP         # the step escalation's cap (default_policy: twice the base step) [rad]
 TIME_LIMIT = 1.0            # per planner per scene [s]
 SLAB = (-0.05, 0.05)        # prisms through the robot's plane [m]
 OMPL_RESOLUTION = STEP      # RRT-Connect's longest unchecked motion segment (L2) [rad]
@@ -220,46 +223,9 @@ def goal_states(robot: PlanarRobot, checker: CollisionChecker, case: Case) -> np
     return Q
 
 
-# --------------------------------------------------------------------------- validation
-def densify(path: np.ndarray, step: float) -> np.ndarray:
-    """The path with every segment split so that no joint moves more than ``step``; (M', n)."""
-    out = [path[:1]]
-    for a, b in zip(path[:-1], path[1:], strict=True):
-        k = max(1, math.ceil(float(np.max(np.abs(b - a))) / step - 1e-9))
-        out.append(a + (np.arange(1, k + 1)[:, None] / k) * (b - a))
-    return np.concatenate(out)
-
-
+# --------------------------------------------------------------------------- the planners
 def tip_error(robot: PlanarRobot, q: np.ndarray, goal: np.ndarray) -> float:
     return float(np.linalg.norm(robot.effector("tip").position(robot.tree.fk(q))[0] - goal))
-
-
-def validate_soo(robot: PlanarRobot, scene: Scene, path: np.ndarray, goal: np.ndarray) -> tuple[bool, str]:
-    lo, hi = robot.tree.qlim[:, 0], robot.tree.qlim[:, 1]
-    if not np.all((path >= lo) & (path <= hi)):
-        return False, "outside joint limits"
-    steps = np.abs(np.diff(path, axis=0)).max(axis=1) if len(path) > 1 else np.zeros(0)
-    if len(steps) and steps.max() > STEP_CAP + 1e-9:
-        return False, f"step of {steps.max():.3f} rad > {STEP_CAP}"
-    if reference_in_collision(scene, robot.body, robot.tree.fk(path)).any():
-        return False, "a posture in collision"
-    if tip_error(robot, path[-1], goal) > EPS:
-        return False, "final tip farther than eps"
-    return True, ""
-
-
-def validate_rrt(robot: PlanarRobot, scene: Scene, states: np.ndarray, interpolated: np.ndarray,
-                 goal: np.ndarray) -> tuple[bool, str]:
-    lo, hi = robot.tree.qlim[:, 0], robot.tree.qlim[:, 1]
-    if not np.all((interpolated >= lo) & (interpolated <= hi)):
-        return False, "outside bounds"
-    if reference_in_collision(scene, robot.body, robot.tree.fk(states)).any():
-        return False, "a path state in collision"
-    if reference_in_collision(scene, robot.body, robot.tree.fk(interpolated)).any():
-        return False, "an interpolated state in collision"
-    if tip_error(robot, states[-1], goal) > EPS:
-        return False, "final tip farther than eps"
-    return True, ""
 
 
 def fine_collisions(robot: PlanarRobot, checker: CollisionChecker, path: np.ndarray) -> int:
@@ -271,7 +237,6 @@ def fine_collisions(robot: PlanarRobot, checker: CollisionChecker, path: np.ndar
     return bad
 
 
-# --------------------------------------------------------------------------- the planners
 @dataclass
 class Outcome:
     solved: bool           # a valid path within the time limit
@@ -288,19 +253,27 @@ AGENT_CODE = {"step_escalation": "S", "posture_perturbation": "P", "backtrack": 
               "mocap_guidance": "M", "operator": "O"}
 
 
+def soo_settings() -> PlannerSettings:
+    """The SOO's settings: the paper's step, eps, and the benchmark's time limit as its budget
+    (so a failing plan stops there instead of running on); everything else the defaults."""
+    return PlannerSettings(step=STEP, eps=EPS, max_seconds=TIME_LIMIT)
+
+
 def run_soo(robot: PlanarRobot, checker: CollisionChecker, scene: Scene, case: Case) -> Outcome:
+    settings = soo_settings()
     t0 = time.perf_counter()
-    r = plan(robot, checker, case.q0, [Reach("tip", case.goal)], settings=PlannerSettings(step=STEP, eps=EPS),
+    r = plan(robot, checker, case.q0, [Reach("tip", case.goal)], settings=settings,
              policy=default_policy(), rng=np.random.default_rng(case.seed))
     seconds = time.perf_counter() - t0
     agents: dict[str, int] = {}
     for e in r.interventions:
         agents[e.agent] = agents.get(e.agent, 0) + 1
-    note = "".join(f"{AGENT_CODE.get(a, a)}{n}" for a, n in agents.items())
+    note = "".join(f"{AGENT_CODE.get(a, a[:2])}{n}" for a, n in agents.items())
     status = r.status.value
     if r.status is not PlanStatus.REACHED:
         return Outcome(False, seconds, status, r.path, f"D={r.distance:.3f} {note}", interventions=agents)
-    ok, why = validate_soo(robot, scene, r.path, case.goal)
+    ok, why = validate_path(scene, robot.body, robot.tree, r.path, resolution=settings.motion_resolution,
+                            effector_error=tip_error(robot, r.path[-1], case.goal), eps=EPS)
     if not ok:
         return Outcome(False, seconds, "invalid", r.path, why, interventions=agents)
     if seconds > TIME_LIMIT:
@@ -310,107 +283,34 @@ def run_soo(robot: PlanarRobot, checker: CollisionChecker, scene: Scene, case: C
 
 def run_rrt(ob: ModuleType, og: ModuleType, robot: PlanarRobot, checker: CollisionChecker, scene: Scene, case: Case,
             budget: float = TIME_LIMIT) -> Outcome:
-    tree = robot.tree
     t0 = time.perf_counter()
     Q = goal_states(robot, checker, case)
+    ik = time.perf_counter() - t0
     if len(Q) == 0:
-        return Outcome(False, time.perf_counter() - t0, "no_goal_state", None, "IK: no free solution")
-
-    space = ob.RealVectorStateSpace(3)
-    bounds = ob.RealVectorBounds(3)
-    for j in range(3):
-        bounds.setLow(j, float(tree.qlim[j, 0]))
-        bounds.setHigh(j, float(tree.qlim[j, 1]))
-    space.setBounds(bounds)
-    space.setLongestValidSegmentFraction(OMPL_RESOLUTION / space.getMaximumExtent())
-    si = ob.SpaceInformation(space)
-    q = np.zeros((1, 3))
-
-    def valid(state) -> bool:
-        q[0, 0], q[0, 1], q[0, 2] = state[0], state[1], state[2]
-        return not checker.check(tree.fk(q)).in_collision[0]
-
-    si.setStateValidityChecker(valid)
-    si.setup()
-    start = si.allocState()
-    for j in range(3):
-        start[j] = float(case.q0[j])
-    goal = ob.GoalStates(si)
-    for g in Q:
-        s = si.allocState()
-        for j in range(3):
-            s[j] = float(g[j])
-        goal.addState(s)
-    pdef = ob.ProblemDefinition(si)
-    pdef.addStartState(start)
-    pdef.setGoal(goal)
-    planner = og.RRTConnect(si)
-    planner.setProblemDefinition(pdef)
-    planner.setup()
-    t_setup = time.perf_counter() - t0
-    remaining = budget - t_setup
-    status = planner.solve(max(remaining, 1e-6)) if remaining > 0 else None
-    exact = status is not None and pdef.hasExactSolution()
-    path = interpolated = None
-    if exact:
-        p = pdef.getSolutionPath()
-        path = np.array([[s[j] for j in range(3)] for s in p.getStates()])
-    seconds = time.perf_counter() - t0
-    name = "timeout" if status is None else str(status.getStatus().name).lower()
-    if not exact:
-        return Outcome(False, seconds, name, None, f"{len(Q)} goal states", t_setup)
-    # validation, outside the timed region
-    dense = og.PathGeometric(p)
-    dense.interpolate()
-    interpolated = np.array([[s[j] for j in range(3)] for s in dense.getStates()])
-    ok, why = validate_rrt(robot, scene, path, interpolated, case.goal)
+        return Outcome(False, ik, "no_goal_state", None, "IK: no free solution")
+    run = rrt_connect(ob, og, robot.tree, checker, case.q0, range(3), Q, resolution=OMPL_RESOLUTION,
+                      budget=budget - ik)
+    seconds, note = ik + run.seconds, f"{len(Q)} goal states"
+    if not run.exact:
+        return Outcome(False, seconds, run.status, None, note, ik + run.setup)
+    ok, why = validate_path(scene, robot.body, robot.tree, run.path, resolution=None, interpolated=run.interpolated,
+                            effector_error=tip_error(robot, run.path[-1], case.goal), eps=EPS)
     if not ok:
-        return Outcome(False, seconds, "invalid", path, why, t_setup)
+        return Outcome(False, seconds, "invalid", run.path, why, ik + run.setup)
     if seconds > budget:
-        return Outcome(False, seconds, "over_time", path, f"{len(Q)} goal states", t_setup)
-    return Outcome(True, seconds, "exact", path, f"{len(Q)} goal states", t_setup)
+        return Outcome(False, seconds, "over_time", run.path, note, ik + run.setup)
+    return Outcome(True, seconds, "exact", run.path, note, ik + run.setup)
 
 
 # --------------------------------------------------------------------------- the run
-def _median(x):
-    return round(statistics.median(x), 5) if x else None
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python bench/vs_ompl.py", description=__doc__.splitlines()[0])
-    parser.add_argument("--n-scenes", type=int, default=60)
-    parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--oracle-s", type=float, default=5.0,
-                        help="RRT-Connect budget for scenes neither planner solved (0: skip)")
-    args = parser.parse_args(argv)
-    if args.n_scenes < 1:
-        parser.error("--n-scenes must be >= 1")
-    try:
-        from ompl import base as ob
-        from ompl import geometric as og
-        from ompl import util as ou
-    except ImportError as exc:
-        print("bench/vs_ompl.py needs OMPL's Python bindings: pip install 'ompl>=1.6' "
-              f"(or pip install -e '.[bench]'); import failed with: {exc!r}", file=sys.stderr)
-        return 2
-    ou.setLogLevel(ou.LogLevel.LOG_ERROR)
-    ou.RNG.setSeed(args.seed)
-
-    print(f"SOO (modified, default_policy, step {STEP}, eps {EPS}) vs OMPL RRT-Connect, "
-          f"{args.n_scenes} scenes, seed {args.seed}, limit {TIME_LIMIT:g} s each")
+def run_seed(ob: ModuleType, og: ModuleType, seed: int, n_scenes: int, oracle_s: float) -> dict:
+    """Every scene of one seed: print a row each and a summary; return the seed's figures."""
+    print(f"\n=== seed {seed}: {n_scenes} scenes")
     t_gen = time.perf_counter()
-    cases = [make_case(i, args.seed) for i in range(args.n_scenes)]
+    cases = [make_case(i, seed) for i in range(n_scenes)]
     print(f"scenes generated in {time.perf_counter() - t_gen:.1f} s")
-
-    # warm-up (numba compilation, FCL objects), outside every measurement
-    warm = cases[0]
-    robot = planar_robot(warm.lengths)
-    chk = CollisionChecker(warm.scene(), robot.body)
-    run_soo(robot, chk, warm.scene(), warm)
-    run_rrt(ob, og, robot, chk, warm.scene(), warm)
-
     header = (f"{'#':>3} {'robot':13} {'obs':>3} {'soo':>13} {'t_soo':>7} {'soo note':24} "
-              f"{'rrt':>13} {'t_rrt':>7} {'rrt note':16} fine(soo/rrt)")
+              f"{'rrt':>15} {'t_rrt':>7} {'rrt note':16} fine(soo/rrt)")
     print(header)
     print("-" * len(header))
     rows = []
@@ -431,87 +331,105 @@ def main(argv: Sequence[str] | None = None) -> int:
         fine = f"{'-' if fine_soo is None else fine_soo}/{'-' if fine_rrt is None else fine_rrt}"
         print(f"{case.index:3d} {robot.label:13} {len(case.polygons):3d} "
               f"{('OK ' if soo.solved else '') + soo.status:>13} {soo.seconds:7.3f} {soo.note[:24]:24} "
-              f"{('OK ' if rrt.solved else '') + rrt.status:>13} {rrt.seconds:7.3f} {rrt.note[:16]:16} {fine}")
+              f"{('OK ' if rrt.solved else '') + rrt.status[:12]:>15} {rrt.seconds:7.3f} {rrt.note[:16]:16} {fine}")
 
-    n = len(rows)
-    soo_t = [s.seconds for _, s, _, _, _ in rows if s.solved]
-    rrt_t = [r.seconds for _, _, r, _, _ in rows if r.solved]
-    both = [(s.seconds, r.seconds) for _, s, r, _, _ in rows if s.solved and r.solved]
+    figures = comparison([(s.solved, s.seconds) for _, s, _, _, _ in rows],
+                         [(r.solved, r.seconds) for _, _, r, _, _ in rows])
     neither = [c for c, s, r, _, _ in rows if not s.solved and not r.solved]
-    only_soo = sum(s.solved and not r.solved for _, s, r, _, _ in rows)
-    only_rrt = sum(r.solved and not s.solved for _, s, r, _, _ in rows)
-    soo_fail = {}
-    for _, s, _, _, _ in rows:
-        if not s.solved:
-            soo_fail[s.status] = soo_fail.get(s.status, 0) + 1
-    rrt_fail = {}
-    for _, _, r, _, _ in rows:
-        if not r.solved:
-            rrt_fail[r.status] = rrt_fail.get(r.status, 0) + 1
-    fine_soo_bad = sum(1 for *_, fs, _ in rows if fs)
-    fine_rrt_bad = sum(1 for *_, fr in rows if fr)
-    soo_strict = sum(1 for *_, fs, _ in rows if fs == 0)
-    rrt_strict = sum(1 for *_, fr in rows if fr == 0)
-
     oracle_solved = None
-    if args.oracle_s > 0 and neither:
+    if oracle_s > 0 and neither:
         oracle_solved = 0
         for case in neither:
             robot = planar_robot(case.lengths)
             scene = case.scene()
-            o = run_rrt(ob, og, robot, CollisionChecker(scene, robot.body), scene, case, budget=args.oracle_s)
+            o = run_rrt(ob, og, robot, CollisionChecker(scene, robot.body), scene, case, budget=oracle_s)
             oracle_solved += o.solved
-
-    print()
-    print(f"{'':28} {'SOO':>10} {'RRT-Connect':>12}")
-    print(f"{'solved within 1 s':28} {len(soo_t):>10d} {len(rrt_t):>12d}   of {n}")
-    print(f"{'success rate':28} {len(soo_t) / n:>10.3f} {len(rrt_t) / n:>12.3f}")
-    print(f"{'median s (own solved)':28} {_median(soo_t) or float('nan'):>10.4f} "
-          f"{_median(rrt_t) or float('nan'):>12.4f}")
-    print(f"{'median s (both solved, ' + str(len(both)) + ')':28} "
-          f"{_median([a for a, _ in both]) or float('nan'):>10.4f} "
-          f"{_median([b for _, b in both]) or float('nan'):>12.4f}")
-    print(f"{'solved only by':28} {only_soo:>10d} {only_rrt:>12d}")
-    print(f"{'paths cutting a corner @0.01':28} {fine_soo_bad:>10d} {fine_rrt_bad:>12d}   (informational)")
-    print(f"{'strict success (no cut)':28} {soo_strict / n:>10.3f} {rrt_strict / n:>12.3f}   (informational)")
-    print(f"failures  SOO: {soo_fail}   RRT-Connect: {rrt_fail}")
-    if oracle_solved is not None:
-        print(f"neither solved: {len(neither)}; RRT-Connect with {args.oracle_s:g} s solved {oracle_solved} of them")
+    soo_fail: dict[str, int] = {}
+    rrt_fail: dict[str, int] = {}
+    for _, s, r, _, _ in rows:
+        if not s.solved:
+            soo_fail[s.status] = soo_fail.get(s.status, 0) + 1
+        if not r.solved:
+            rrt_fail[r.status] = rrt_fail.get(r.status, 0) + 1
+    n = len(rows)
+    soo_t = [s.seconds for _, s, _, _, _ in rows if s.solved]
+    rrt_t = [r.seconds for _, _, r, _, _ in rows if r.solved]
     setups = [r.setup for _, _, r, _, _ in rows if not math.isnan(r.setup)]
-    print(f"RRT-Connect IK + OMPL set-up (inside its time): median {_median(setups)} s over {len(setups)} scenes")
-    failed = [(c, s, r) for c, s, r, _, _ in rows if not s.solved]
-    if failed:
-        capped = sum(sum(s.interventions.values()) >= PlannerSettings().max_interventions
-                     for _, s, _ in failed if s.interventions)
-        print(f"SOO failures ({len(failed)}; {capped} hit max_interventions, the others ran out of agents):")
-        for c, s, r in failed:
-            print(f"  #{c.index:<3d} {s.status:14s} {s.note:34s} {s.seconds:6.3f} s   RRT-Connect: {r.status}")
-    ratio = _median([a / b for a, b in both]) if both else None
-    summary = {
-        "n_scenes": n,
-        "soo_success": round(len(soo_t) / n, 4),
-        "rrt_success": round(len(rrt_t) / n, 4),
-        "soo_median_s": _median(soo_t),
-        "rrt_median_s": _median(rrt_t),
-        "soo_solved": len(soo_t),
-        "rrt_solved": len(rrt_t),
-        "both_solved": len(both),
-        "soo_median_both_s": _median([a for a, _ in both]),
-        "rrt_median_both_s": _median([b for _, b in both]),
-        "median_ratio_soo_over_rrt_both": ratio,
-        "only_soo": only_soo,
-        "only_rrt": only_rrt,
-        "neither": len(neither),
+    figures.update({
+        "seed": seed,
+        "soo_median_own_s": median(soo_t),
+        "rrt_median_own_s": median(rrt_t),
         "neither_solved_by_oracle": oracle_solved,
         "soo_failures": soo_fail,
         "rrt_failures": rrt_fail,
-        "fine_corner_cuts_soo": fine_soo_bad,
-        "fine_corner_cuts_rrt": fine_rrt_bad,
-        "soo_success_strict": round(soo_strict / n, 4),
-        "rrt_success_strict": round(rrt_strict / n, 4),
-        "rrt_setup_median_s": _median(setups),
+        "fine_corner_cuts_soo": sum(1 for *_, fs, _ in rows if fs),
+        "fine_corner_cuts_rrt": sum(1 for *_, fr in rows if fr),
+        "soo_success_strict": round(sum(1 for *_, fs, _ in rows if fs == 0) / n, 4),
+        "rrt_success_strict": round(sum(1 for *_, fr in rows if fr == 0) / n, 4),
+        "rrt_setup_median_s": median(setups),
+    })
+    print(f"\nseed {seed}: SOO solved {figures['soo_solved']}, RRT-Connect {figures['rrt_solved']} of {n}; "
+          f"only SOO {figures['only_soo']}, only RRT-Connect {figures['only_rrt']}; medians on the "
+          f"{figures['both_solved']} both solved: {figures['soo_median_both_s']} s vs {figures['rrt_median_both_s']} s")
+    print(f"failures  SOO: {soo_fail}   RRT-Connect: {rrt_fail}")
+    if oracle_solved is not None:
+        print(f"neither solved: {len(neither)}; RRT-Connect with {oracle_s:g} s solved {oracle_solved} of them")
+    for c, s, r, _, _ in rows:
+        if not s.solved:
+            print(f"  SOO failed #{c.index:<3d} {s.status:14s} {s.note:34s} {s.seconds:6.3f} s   "
+                  f"RRT-Connect: {r.status}")
+    return {"figures": figures, "soo": [(s.solved, s.seconds) for _, s, _, _, _ in rows],
+            "rrt": [(r.solved, r.seconds) for _, _, r, _, _ in rows]}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m bench.vs_ompl", description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3, 4, 5], help="scene generator seeds")
+    parser.add_argument("--n-scenes", type=int, default=60, help="scenes per seed")
+    parser.add_argument("--oracle-s", type=float, default=5.0,
+                        help="RRT-Connect budget for scenes neither planner solved (0: skip)")
+    args = parser.parse_args(argv)
+    if args.n_scenes < 1:
+        parser.error("--n-scenes must be >= 1")
+    if len(set(args.seeds)) != len(args.seeds):
+        parser.error("--seeds must be distinct")
+    ompl = import_ompl("bench/vs_ompl.py", args.seeds[0])
+    if ompl is None:
+        return 2
+    ob, og = ompl
+    t_run = time.perf_counter()
+    print(f"SOO (modified, default_policy, step {STEP}, eps {EPS}) vs OMPL RRT-Connect, seeds {args.seeds}, "
+          f"{args.n_scenes} scenes each, limit {TIME_LIMIT:g} s each")
+
+    # warm-up (numba compilation, FCL objects), outside every measurement
+    warm = make_case(0, args.seeds[0])
+    robot = planar_robot(warm.lengths)
+    chk = CollisionChecker(warm.scene(), robot.body)
+    run_soo(robot, chk, warm.scene(), warm)
+    run_rrt(ob, og, robot, chk, warm.scene(), warm)
+
+    per_seed = [run_seed(ob, og, seed, args.n_scenes, args.oracle_s) for seed in args.seeds]
+    pooled = comparison([x for r in per_seed for x in r["soo"]], [x for r in per_seed for x in r["rrt"]])
+    table = [(f"seed {r['figures']['seed']}", r["figures"]) for r in per_seed] + [("pooled", pooled)]
+    print("\nmedians on the scenes both solved; ratio = SOO median / RRT-Connect median")
+    print(comparison_table(table))
+    every_seed = all(r["figures"]["soo_solved"] >= r["figures"]["rrt_solved"] for r in per_seed)
+    ratio = pooled["ratio_of_medians"]
+    targets = {"soo_solves_at_least_rrt_every_seed": every_seed,
+               "pooled_median_both_at_most_2x_rrt": ratio is not None and ratio <= 2.0}
+    print(f"targets: {targets}   ({time.perf_counter() - t_run:.0f} s)")
+    keep = ("n", "soo_solved", "rrt_solved", "both_solved", "only_soo", "only_rrt", "neither",
+            "soo_median_both_s", "rrt_median_both_s", "ratio_of_medians", "median_ratio",
+            "neither_solved_by_oracle", "soo_failures", "rrt_failures", "fine_corner_cuts_soo",
+            "fine_corner_cuts_rrt")
+    summary = {
+        "benchmark": "vs_ompl",
+        "seeds": {str(r["figures"]["seed"]): {k: r["figures"][k] for k in keep} for r in per_seed},
+        "pooled": pooled,
+        "targets": targets,
+        "n_scenes_per_seed": args.n_scenes,
         "time_limit_s": TIME_LIMIT,
-        "seed": args.seed,
+        "seconds": round(time.perf_counter() - t_run, 1),
     }
     print(json.dumps(summary))
     return 0
