@@ -24,16 +24,19 @@ task's target point and the study's eps.
   posture; motion resolution the study's base step (L2; the SOO checks its motions finer, at
   ``motion_resolution``, which favours RRT-Connect). Its goal states are collision-free IK
   solutions (``kinematics.model.IKSolver``, casadi/IPOPT), up to 8, from up to 48 seeded
-  attempts: warm starts alternately uniform in the active joints' limits and drawn from free
-  random postures, targets alternately the target point and a point within 0.7 eps of it
-  (the SOO too succeeds anywhere within eps). The IK is given to RRT-Connect for free: its time
-  is reported (``ik_s``) but is not in RRT-Connect's time, which is OMPL's set-up and solve.
+  attempts: warm starts in turn uniform in the active joints' limits, drawn from free random
+  postures, and around the rest posture (SD 0.3 rad); targets in turn the target point and a
+  point within 0.7 eps of it (the SOO too succeeds anywhere within eps). The IK is given to
+  RRT-Connect for free: its time is reported (``ik_s``) but is not in RRT-Connect's time, which
+  is OMPL's set-up and solve.
 
 A case whose start is in collision ("does not fit") cannot be started by either planner; a case
 for which no attempt gave a collision-free IK solution is told apart as "no free IK goal"
 (``out of reach`` when no attempt reached the target at all, ``only in collision`` when every
 solution collided): RRT-Connect has no goal there, and such a target is, as far as 48 IK
-attempts can tell, unreachable. Both are counted in the totals and listed apart.
+attempts can tell, unreachable: IK sampling is not complete, and a case of this kind that the
+SOO solves (listed after the table) shows a free solution the attempts missed. Both kinds are
+counted in the totals and listed apart.
 
 Success: a path within ``TIME_LIMIT`` s of wall time whose final effector lies within eps of the
 target, validated independently by python-fcl alone (``reference_in_collision``, no
@@ -72,6 +75,7 @@ IK_ATTEMPTS = 48
 MAX_GOALS = 8
 EPS_POINT = 0.7         # a goal point this far within eps, as a fraction of eps
 FREE_BANK = 2000        # random postures of the active joints, the free ones warm-start the IK
+NEAR_REST = 0.3         # SD of the warm starts drawn around the rest posture [rad]
 
 
 @dataclass(frozen=True, eq=False)
@@ -133,13 +137,15 @@ def ik_goals(case: Case, checker: CollisionChecker) -> Goals:
     goals, reached, attempts = [], 0, 0
     for k in range(IK_ATTEMPTS):
         attempts += 1
-        if k % 2 and len(bank):
+        q0 = m.q_home.copy()
+        if k % 3 == 0:
+            q0[act] = rng.uniform(lo, hi)
+        elif k % 3 == 1 and len(bank):
             q0 = bank[int(rng.integers(len(bank)))].copy()
         else:
-            q0 = m.q_home.copy()
-            q0[act] = rng.uniform(lo, hi)
+            q0[act] = np.clip(q0[act] + rng.normal(0.0, NEAR_REST, len(act)), lo, hi)
         target = case.target
-        if (k // 2) % 2:
+        if (k // 3) % 2:
             d = rng.normal(size=3)
             target = target + EPS_POINT * eps * d / np.linalg.norm(d)
         r = solver.solve(target, q0)
