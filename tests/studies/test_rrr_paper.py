@@ -61,6 +61,7 @@ def test_summary_columns_and_figures(summary):
     for name in rows:
         png = (out / f"{name}.png").read_bytes()
         assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
+    assert not list(out.glob("*.bvh")), "the results must not hold a copy of a capture (derived figures only)"
 
 
 def test_pinned_outcomes(summary):
