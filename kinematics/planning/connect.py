@@ -10,7 +10,9 @@ seeded random shortcutting and handed back to the greedy planner, which makes th
 approach itself.
 
 Everything is batched: each edge, each connection and each shortcut is one straight segment
-whose postures (no farther apart than the planner's motion resolution) are checked in one call;
+whose postures (no farther apart than the planner's motion resolution) are checked in a few
+calls of doubling size (a run toward a far node is usually blocked early, so most of its
+postures need no check);
 samples and nearest neighbours are numpy over the tree arrays. The budget is counted in work
 (tree extensions), never in time, and every random draw comes from the plan's Generator.
 """
@@ -22,6 +24,8 @@ import numpy as np
 from kinematics.errors import check_finite_number, check_int
 from kinematics.planning.contracts import PlannerState, Proposal
 from kinematics.planning.motion import interpolate
+
+FIRST_CHUNK = 8      # postures of a segment checked in the first batched call; each next call doubles
 
 
 class _Tree:
@@ -96,8 +100,13 @@ class ConnectEscape:
             seg = interpolate(a, b, res)
             Q = np.repeat(state.q[None], len(seg), axis=0)
             Q[:, act] = seg
-            ok = state.free(Q)
-            return seg, len(seg) if ok.all() else int(np.argmin(ok))
+            done, size = 0, FIRST_CHUNK
+            while done < len(seg):        # in doubling chunks: most runs are blocked early
+                ok = state.free(Q[done:done + size])
+                if not ok.all():
+                    return seg, done + int(np.argmin(ok))
+                done, size = done + size, 2 * size
+            return seg, len(seg)
 
         def grow(tree: _Tree, x: np.ndarray, whole: bool) -> tuple[int, bool, int]:
             """Extend toward x (one edge, or, ``whole``, all the way while free): the last node,

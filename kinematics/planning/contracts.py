@@ -298,6 +298,8 @@ class PlannerState:
     active : joint indices the planner moves; model : the ArticulatedModel
     terms : the objective terms; eps : the stopping threshold; rng : the plan's Generator
     motion_resolution : how finely the planner checks motions [rad] (None: postures only)
+    interventions_left : how many more interventions the plan may use, this one included
+        (``PlannerSettings.max_interventions`` minus those used; None: not counted)
     """
 
     step: int
@@ -315,6 +317,7 @@ class PlannerState:
     rng: np.random.Generator
     motion_resolution: float | None
     _search: _Services = field(repr=False)
+    interventions_left: int | None = None
 
     @property
     def checker(self) -> Checker:

@@ -15,8 +15,12 @@ Two tests decide that a reach target lies outside the reach envelope (``PlanStat
   catches what joint limits forbid (a shoulder that does not turn backward). IPOPT is a local
   method, so this test is strong evidence, not a proof.
 
-The same solutions, filtered to the collision-free ones, are the goal postures the complete
-agent (``kinematics.planning.connect.ConnectEscape``) grows its goal trees from.
+The goal postures the complete agent (``kinematics.planning.connect.ConnectEscape``) grows its
+goal trees from, and the sampling escape steers at, come from a batched damped least-squares IK
+(:func:`batched_ik`, Levenberg-Marquardt with Sugihara's error-dependent damping) run from all
+GOAL_STARTS starts at once: one FK and one Jacobian call per iteration for every start, no
+Python loop over starts, a hundredth of the cost of as many IPOPT solves. Any of its solutions
+within eps / weight also settles the reach test; IPOPT runs only when none is.
 """
 
 from __future__ import annotations
@@ -48,6 +52,48 @@ def _solver(model: ArticulatedModel, effector: str, active: tuple) -> IKSolver:
     return solver
 
 
+DLS_ITERATIONS = 30      # damped least-squares iterations of the goal postures' IK
+DLS_BIAS = 1e-3          # Sugihara's bias w_N of the damping [m^2]
+DLS_MAX_STEP = 0.3       # the largest joint change of one iteration [rad] (infinity norm)
+DLS_STILL = 1e-6         # a start whose step is below this [rad] has stopped
+DLS_DONE = 1e-5          # a start this close to its aim [m] is done (eps is centimetres)
+GOAL_STARTS = 128        # starts of the goal postures' IK: cheap batched, so many, to spread
+                         # the solutions over the self-motion and find the free ones
+
+
+def batched_ik(model: ArticulatedModel, effector: str, active: tuple, Q0: np.ndarray, aims: np.ndarray,
+               iterations: int = DLS_ITERATIONS) -> np.ndarray:
+    """Position IK from many starts at once: damped least squares within the joint limits.
+
+    Each iteration moves every start by dq = (J^T J + (|e|^2 / 2 + w_N) I)^-1 J^T e over the
+    active joints (e = aim - effector position), the Levenberg-Marquardt step with Sugihara's
+    damping (Sugihara 2011), which stays well-behaved at singular postures and unreachable aims;
+    the step is capped at DLS_MAX_STEP and the result clipped into the joint limits.
+
+    Q0 : (K, n) starts; aims : (K, 3) targets [m]. Returns (K, n) postures.
+    """
+    tree, eff = model.tree, model.effector(effector)
+    act = np.asarray(active)
+    lo, hi = tree.qlim[act, 0], tree.qlim[act, 1]
+    Q = np.array(Q0, dtype=float)
+    eye = np.eye(len(act))
+    live = np.arange(len(Q))                 # starts still moving
+    for _ in range(iterations):
+        if not len(live):
+            break
+        T = tree.fk(Q[live])
+        e = aims[live] - eff.position(T)
+        J = tree.jacobian(Q[live], eff.frame, eff.offset, T)[:, :, act]     # (K, 3, a)
+        damping = 0.5 * np.einsum("ki,ki->k", e, e) + DLS_BIAS
+        A = np.einsum("kia,kib->kab", J, J) + damping[:, None, None] * eye
+        dq = np.linalg.solve(A, np.einsum("kia,ki->ka", J, e)[..., None])[..., 0]
+        span = np.abs(dq).max(axis=1)
+        dq *= np.minimum(1.0, DLS_MAX_STEP / np.maximum(span, 1e-12))[:, None]
+        Q[live[:, None], act] = np.clip(Q[live][:, act] + dq, lo, hi)
+        live = live[(span > DLS_STILL) & (np.linalg.norm(e, axis=1) > DLS_DONE)]
+    return Q
+
+
 class ReachPostures:
     """The inverse-kinematics postures of one plan's reach terms, solved lazily and kept.
 
@@ -58,7 +104,7 @@ class ReachPostures:
     eps : the plan's stopping threshold [m]
     rng : the plan's Generator; the random IK starts come from a child of it (``spawn``), so
         they are seeded by the plan and leave its own stream alone
-    n_starts : IK starts per reach term, the start posture first
+    n_starts : IPOPT starts of the reach test per reach term, the start posture first
     """
 
     def __init__(self, model: ArticulatedModel, terms: tuple, active: tuple, q_start: np.ndarray,
@@ -116,20 +162,38 @@ class ReachPostures:
         tip = self.model.effector(term.effector).position(tree.fk(P))
         return P[np.linalg.norm(tip - term.target, axis=1) <= tol]
 
+    def _starts(self) -> tuple[np.ndarray, np.ndarray]:
+        """The IK starts of the first reach term (the start posture, then seeded random postures
+        of the active joints) and their aims (every other one a random point within eps)."""
+        act = list(self.active)
+        term = self.reaches[0]
+        lo, hi = self.model.tree.qlim[act, 0], self.model.tree.qlim[act, 1]
+        if self._rng is None:
+            self._rng = self._plan_rng.spawn(1)[0]
+        Q0 = np.repeat(self.q_start[None], GOAL_STARTS, axis=0)
+        Q0[1:, act] = self._rng.uniform(lo, hi, size=(GOAL_STARTS - 1, len(act)))
+        u = self._rng.normal(size=(GOAL_STARTS, 3))
+        u *= 0.8 * (self.eps / term.weight) / np.maximum(np.linalg.norm(u, axis=1), 1e-12)[:, None]
+        u[::2] = 0.0
+        return Q0, term.target + u
+
     def goals(self, free: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
         """(k, n) collision-free postures that bring the first reach term's effector within
-        eps / weight of its target, from all ``n_starts`` starts; ``free`` checks (N, n) postures."""
+        eps / weight of its target, from GOAL_STARTS starts of :func:`batched_ik` and
+        seeded postures around them; ``free`` checks (N, n) postures. Computed once per plan."""
         if self._goals is None:
             n = len(self.q_start)
             found = np.zeros((0, n))
             if self.reaches:
-                while len(self._solved[0]) < self.n_starts:
-                    self._solve(0)
                 term = self.reaches[0]
                 tol = self.eps / term.weight
-                Q = np.array([q for q, r in self._solved[0] if r <= tol]).reshape(-1, n)
+                Q0, aims = self._starts()
+                Q = batched_ik(self.model, term.effector, self.active, Q0, aims)
+                tip = self.model.effector(term.effector).position(self.model.tree.fk(Q))
+                Q = Q[np.linalg.norm(tip - term.target, axis=1) <= tol]
                 if len(Q):
-                    Q = np.vstack([Q, self._around(Q, term, tol)])
+                    self._solved[0].append((Q[0], 0.0))      # reachable: the reach test needs no IPOPT
+                    Q = np.vstack([Q, self._around(Q, term, tol, per=16)])
                     found = Q[free(Q)]
             self._goals = found
         return self._goals

@@ -8,34 +8,14 @@ over single postures, and the work (nodes, samples, postures checked) is bounded
 
 from __future__ import annotations
 
-import threading
-
 import numba
 import numpy as np
 
 from kinematics.errors import check_finite_number, check_int
-from kinematics.model import Effector, IKSolver, KinematicTree
-from kinematics.planning.contracts import PlannerState, Proposal, Reach
+from kinematics.planning.contracts import PlannerState, Proposal
 from kinematics.planning.motion import interpolate
 
-_SOLVERS = threading.local()      # IK solvers by tree content, per thread (casadi state is not shared)
-_MAX_SOLVERS = 32
 FIRST_BATCH = 1                   # samples in a proposal's first round; each round doubles it
-
-
-def goal_solver(tree: KinematicTree, effector: Effector, active: tuple) -> IKSolver:
-    """An IKSolver of (tree, effector, active), built once per thread and reused by every plan
-    whose tree has the same content (a study's plans re-create equal mannequins)."""
-    cache = getattr(_SOLVERS, "cache", None)
-    if cache is None:
-        cache = _SOLVERS.cache = {}
-    key = (tree.content_key(), effector.frame, np.asarray(effector.offset, float).tobytes(), active)
-    solver = cache.get(key)
-    if solver is None:
-        if len(cache) >= _MAX_SOLVERS:
-            cache.pop(next(iter(cache)))
-        solver = cache[key] = IKSolver(tree, effector, active=active)
-    return solver
 
 
 @numba.njit(cache=True, nogil=True)
@@ -62,11 +42,12 @@ class SamplingEscape:
     The tree grows from the stuck posture; a node whose D is below the best distance so far
     ends the search, and the path to it is handed back to the greedy step. Samples are drawn
     uniformly within the joint limits, around the node nearest the target, or (goal bias) at
-    goal postures: collision-free inverse-kinematics solutions for the first reach term, found
-    with ``kinematics.model.ik`` from seeded random starts, toward which the tree extends
-    repeatedly while it can (the "connect" step of RRT-Connect, Kuffner & LaValle 2000). Once
-    there are goal postures, only a node within eps of the target ends the search early; the
-    best node past the minimum is the fallback when the budget runs out.
+    goal postures: collision-free inverse-kinematics solutions for the first reach term, the
+    plan's ``PlannerState.goal_postures`` (one set per plan, shared with the complete agent),
+    toward which the tree extends repeatedly while it can (the "connect" step of RRT-Connect,
+    Kuffner & LaValle 2000). Once there are goal postures, only a node within eps of the
+    target ends the search early; the best node past the minimum is the fallback when the
+    budget runs out.
 
     The tree grows in rounds of samples, one in the first and doubling up to ``batch``: all of
     a round's samples extend from the tree as it was when the round began, and all their edges
@@ -81,7 +62,7 @@ class SamplingEscape:
     extend : the longest edge, in units of the planner's step (infinity norm)
     bias : probability of sampling around the node nearest the target
     goal_bias : probability of steering at a goal posture (when there are any)
-    n_goals : how many inverse-kinematics starts to try for goal postures
+    n_goals : how many of the plan's goal postures to steer at (0: no goal bias)
     attempts : how often it may act per episode
     batch : the most samples in one round (one collision call per round)
     max_samples : samples drawn before giving up (default 4 * max_nodes): blocked edges add no
@@ -111,26 +92,13 @@ class SamplingEscape:
         state["_goals"] = None
         return state
 
-    def _goal_postures(self, state: PlannerState, act: np.ndarray) -> np.ndarray:
-        """Collision-free IK solutions for the first reach term, (k, n)."""
-        reach = next((t for t in state.terms if isinstance(t, Reach)), None)
-        n = len(state.q)
-        if reach is None or self.n_goals == 0:
-            return np.zeros((0, n))
-        tree = state.model.tree
-        solver = goal_solver(tree, state.model.effector(reach.effector), tuple(int(j) for j in act))
-        lo, hi = tree.qlim[act, 0], tree.qlim[act, 1]
-        found = []
-        for _ in range(self.n_goals):
-            q0 = state.q.copy()
-            q0[act] = state.rng.uniform(lo, hi)
-            result = solver.solve(reach.target, q0, q_ref=q0)
-            if result.success:
-                found.append(result.q)
-        if not found:
-            return np.zeros((0, n))
-        found = np.array(found)
-        return found[state.free(found)]
+    def _goal_postures(self, state: PlannerState) -> np.ndarray:
+        """Up to n_goals of the plan's goal postures (``PlannerState.goal_postures``, computed
+        once per plan and shared with the complete agent), evenly spread; (k, n)."""
+        goals = state.goal_postures() if self.n_goals else np.zeros((0, len(state.q)))
+        if len(goals) > self.n_goals:
+            goals = goals[np.linspace(0, len(goals) - 1, self.n_goals).round().astype(int)]
+        return goals
 
     def propose(self, state: PlannerState) -> Proposal | None:
         rng, act = state.rng, np.asarray(state.active)
@@ -158,7 +126,7 @@ class SamplingEscape:
             connect = u < self.goal_bias
             if connect.any() and goals is None:
                 if self._goals is None:      # one set per plan: the target and scene do not change
-                    self._goals = self._goal_postures(state, act)
+                    self._goals = self._goal_postures(state)
                 goals = self._goals
             if goals is None or not len(goals):
                 connect[:] = False

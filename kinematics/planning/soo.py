@@ -148,6 +148,7 @@ class _Search:
         self._cand_dq: float | None = None
         self.best = self.dist_path[0]
         self.n_checks = 0
+        self.n_interventions = 0
         self.events: list[dict] = []
         self.open: list[dict] = []       # events waiting to learn whether they helped
         self.deadline: float | None = None
@@ -184,7 +185,8 @@ class _Search:
                             distances=np.array(self.dist_path), distance=self.dist_path[-1],
                             best_distance=self.best, dq=self.dq, base_dq=self.base_dq, active=self.active,
                             model=self.model, terms=self.objective.terms, eps=self.settings.eps,
-                            rng=self.rng, motion_resolution=self.settings.motion_resolution, _search=self)
+                            rng=self.rng, motion_resolution=self.settings.motion_resolution, _search=self,
+                            interventions_left=self.settings.max_interventions - self.n_interventions)
 
     # ---- the greedy step (paper Fig. 1)
     def greedy(self):
@@ -372,7 +374,6 @@ class SOOPlanner:
             self.policy.begin()
         episode: list[str] = []
         episode_best = math.inf     # the best D when the current episode of minima began
-        n_interventions = 0
         while True:
             if s.dist_path[-1] <= eps:
                 return PlanStatus.REACHED
@@ -391,7 +392,7 @@ class SOOPlanner:
             s.close_open()
             if self.policy is None:
                 return PlanStatus.NO_PATH
-            if n_interventions >= self.settings.max_interventions:
+            if s.n_interventions >= self.settings.max_interventions:
                 return s.ran_out("max_interventions")
             if not episode:
                 episode_best = s.best
@@ -400,7 +401,7 @@ class SOOPlanner:
             if picked is None:     # every agent declined: for want of budget, or of a way
                 return PlanStatus.NO_PATH if s.spent is None else s.ran_out(s.spent)
             agent, proposal = picked
-            n_interventions += 1
+            s.n_interventions += 1
             episode.append(agent)
             if not s.apply(agent, proposal):
                 return PlanStatus.ABORTED

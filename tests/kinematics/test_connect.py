@@ -8,6 +8,7 @@ import pytest
 
 from ergo.evaluate import Case, score_case
 from kinematics import planar_robot
+from kinematics.errors import InputError
 from kinematics.planning import (
     Backtrack,
     ConnectEscape,
@@ -76,20 +77,47 @@ def validate(robot, scene, result, goal, step, resolution):
     assert np.linalg.norm(robot.effector("tip").position(robot.fk(path[-1]))[0] - goal) <= EPS
 
 
-def test_connect_solves_what_greedy_and_the_paper_agents_do_not():
-    plain = run(None)
-    assert plain.status is PlanStatus.NO_PATH
-    paper = run(paper_agents(), seed=0)
-    assert paper.status is PlanStatus.NO_PATH and not paper.reached
+def bug_trap() -> Scene:
+    """A closed box around the target with one slot (6 cm, for links 2 cm wide) in the wall
+    facing the robot: the tip must thread it with the last link nearly horizontal. Greedy
+    descent presses against the walls; the paper's agents (short walks, backtracking, a short
+    RRT from outside toward the goal postures) do not find the slot; RRT-Connect's goal tree,
+    grown from the goal postures inside, leaves through it (a "bug trap", the case that
+    motivates growing two trees, Kuffner & LaValle 2000)."""
+    s = Scene("bug trap")
+    for name, (cx, cy), (sx, sy) in (("top", (0.33, 0.10), (0.22, 0.02)), ("bottom", (0.33, 0.0), (0.22, 0.02)),
+                                     ("back", (0.45, 0.05), (0.02, 0.12)), ("front_up", (0.23, 0.095), (0.02, 0.03)),
+                                     ("front_down", (0.23, 0.005), (0.02, 0.03))):
+        s.add_box(name, (sx, sy, 0.1), pose=np.array([[1, 0, 0, cx], [0, 1, 0, cy], [0, 0, 1, 0], [0, 0, 0, 1.0]]))
+    return s
+
+
+TRAP = bug_trap()
+TRAP_GOAL = np.array([0.34, 0.05, 0.0])
+TRAP_Q0 = np.array([math.pi / 2, 0.0, 0.0])       # the arm straight up, outside the box
+
+
+def test_default_policy_solves_a_bug_trap_the_paper_agents_do_not_on_every_seed():
+    checker = CollisionChecker(TRAP, ROBOT.body)
+    assert run(None, q0=TRAP_Q0, goal=TRAP_GOAL, checker=checker).status is PlanStatus.NO_PATH
+    for seed in range(5):
+        paper = run(paper_agents(), seed=seed, q0=TRAP_Q0, goal=TRAP_GOAL, checker=checker)
+        assert not paper.reached, seed
+        assert paper.interventions and all(e.agent != "rrt_connect" for e in paper.interventions)
+        full = run(default_policy(), seed=seed, q0=TRAP_Q0, goal=TRAP_GOAL, checker=checker)
+        assert full.status is PlanStatus.REACHED, (seed, full.status, full.budget)
+        assert any(e.agent == "rrt_connect" and e.helped for e in full.interventions)
+        assert full.interventions[0].agent != "rrt_connect"      # the paper's agents act first
+        validate(ROBOT, TRAP, full, TRAP_GOAL, 2 * SETTINGS.step, SETTINGS.motion_resolution)
+
+
+def test_connect_alone_solves_the_passage_scene():
+    assert run(None).status is PlanStatus.NO_PATH
     for seed in (0, 1, 2):
         r = run(CooperationPolicy([ConnectEscape()]), seed=seed)
         assert r.status is PlanStatus.REACHED, (seed, r.status, r.budget)
         assert r.interventions[0].agent == "rrt_connect" and r.interventions[0].helped
         validate(ROBOT, SCENE, r, GOAL, SETTINGS.step, SETTINGS.motion_resolution)
-    full = run(default_policy(), seed=0)          # the default policy: the paper's agents, then connect
-    assert full.status is PlanStatus.REACHED
-    assert any(e.agent == "rrt_connect" and e.helped for e in full.interventions)
-    validate(ROBOT, SCENE, full, GOAL, 2 * SETTINGS.step, SETTINGS.motion_resolution)
 
 
 def test_connect_is_reproducible_and_hands_over_before_the_target():
@@ -97,10 +125,12 @@ def test_connect_is_reproducible_and_hands_over_before_the_target():
     assert np.array_equal(a.path, b.path) and a.interventions == b.interventions
     e = a.interventions[0]
     # the greedy planner makes the final approach: the path handed back stops at D <= handover,
-    # and the greedy steps after it move one joint at a time
+    # and the greedy steps after it move one joint at a time, up to the next minimum (near this
+    # walled-in target the greedy descent may meet another, where the agent acts again)
     handed_end = int(np.flatnonzero(a.distances <= 0.05)[0])
-    assert handed_end < a.n_steps and e.step < handed_end
-    moved = np.count_nonzero(np.abs(np.diff(a.path[handed_end:], axis=0)) > 1e-12, axis=1)
+    until = a.interventions[1].step if len(a.interventions) > 1 else a.n_steps
+    assert e.step < handed_end < until
+    moved = np.count_nonzero(np.abs(np.diff(a.path[handed_end:until + 1], axis=0)) > 1e-12, axis=1)
     assert np.all(moved == 1)
 
 
@@ -189,3 +219,32 @@ def test_m_short_is_measured_where_the_plan_ended_and_the_report_warns_on_budget
     assert "2 of 3 cases ran out" in warning and "PlannerSettings.max_steps" in warning
     assert warning in breakdown_html([spent, spent, ok])
     assert budget_warning([spent, ok, ok]) == ""     # a third is not more than a third
+
+
+# --------------------------------------------------------------------------- the policy's final agent
+def cheap_then_connect(patience=None):
+    return CooperationPolicy([StepEscalation(), PosturePerturbation(), Backtrack()], rounds=2,
+                             final=ConnectEscape(), patience=patience)
+
+
+def test_the_final_agent_is_asked_once_the_cheap_agents_stop_making_progress():
+    # On the passage scene the cheap agents never halve the gap to eps (D stays near 0.15 m):
+    # after `patience` of their interventions the complete agent acts, ahead of the escalation.
+    for patience in (1, 2, 4):
+        r = run(cheap_then_connect(patience), seed=0)
+        agents = [e.agent for e in r.interventions]
+        assert agents.index("rrt_connect") == patience, (patience, agents)
+        assert r.reached
+    default = cheap_then_connect()
+    assert default.patience == 2 * 3 and default.agents[-1].name == "rrt_connect"
+    with pytest.raises(InputError, match="patience"):
+        cheap_then_connect(0)
+
+
+def test_the_last_intervention_is_reserved_for_the_final_agent():
+    for budget in (1, 2, 3):
+        r = run(cheap_then_connect(patience=100), seed=0,
+                settings=PlannerSettings(step=0.05, eps=EPS, max_interventions=budget))
+        agents = [e.agent for e in r.interventions]
+        assert len(agents) <= budget and agents[-1] == "rrt_connect", (budget, agents)
+        assert agents.count("rrt_connect") == 1
