@@ -29,7 +29,7 @@ PINNED = {
     "fig08": ("reached", 27),
     "fig09": ("reached", 38),
     "fig10": ("reached", 45),
-    "fig11": ("local_minimum", 41),
+    "fig11": ("no_path", 41),
     "fig12": ("reached", 29),
     "fig12_policy": ("reached", 46),
     "fig12_mocap": ("reached", 93),
