@@ -168,13 +168,18 @@ class ConnectEscape:
 
     def _shortcut(self, path: np.ndarray, free_run, rng: np.random.Generator) -> np.ndarray:
         """Seeded random shortcutting: join two random waypoints when the segment is free."""
+        blocked: set[tuple[int, int]] = set()     # pairs found blocked on the current path
         for _ in range(self.shortcuts):
-            if len(path) < 3:
+            n = len(path)
+            if n < 3 or len(blocked) == (n - 1) * (n - 2) // 2:     # nothing left to try
                 break
-            i, j = np.sort(rng.choice(len(path), 2, replace=False))
-            if j - i < 2:
+            i, j = (int(x) for x in np.sort(rng.choice(n, 2, replace=False)))
+            if j - i < 2 or (i, j) in blocked:
                 continue
             seg, k = free_run(path[i], path[j])
             if k == len(seg):
                 path = np.vstack([path[:i + 1], path[j:]])
+                blocked.clear()
+            else:
+                blocked.add((i, j))
         return path

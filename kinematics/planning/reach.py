@@ -52,7 +52,7 @@ def _solver(model: ArticulatedModel, effector: str, active: tuple) -> IKSolver:
     return solver
 
 
-DLS_ITERATIONS = 30      # damped least-squares iterations of the goal postures' IK
+DLS_ITERATIONS = 15      # damped least-squares iterations of the goal postures' IK
 DLS_BIAS = 1e-3          # Sugihara's bias w_N of the damping [m^2]
 DLS_MAX_STEP = 0.3       # the largest joint change of one iteration [rad] (infinity norm)
 DLS_STILL = 1e-6         # a start whose step is below this [rad] has stopped
