@@ -141,7 +141,7 @@ def default_policy(demonstration: Any = None, operator: Operator | None = None) 
     (when given), a short RRT (the paper's agents, in their order), then the complete agent,
     RRT-Connect to the goal postures, as the policy's ``final`` agent (asked when the others
     decline, when they stop making progress, and always at the last intervention); an
-    operator, when given, is asked first."""
+    operator, when given, is asked first of the cheaper agents (and counts among them)."""
     agents = [] if operator is None else [operator]
     agents += [StepEscalation(), PosturePerturbation(), Backtrack()]
     if demonstration is not None:
