@@ -60,7 +60,8 @@ class _Tree:
 class ConnectEscape:
     """RRT-Connect from the stuck posture to the collision-free IK goal postures.
 
-    It acts when the cheaper agents have failed (last in ``default_policy``). It declines when
+    It acts when the cheaper agents have failed (``default_policy``'s final agent). Its goal tree
+    is kept from one search to the next within a plan (reset by ``begin``). It declines when
     there is no collision-free goal posture, and when its node budget is spent, which it tells
     the planner (``PlannerState.spend("max_nodes")``: the plan then ends with BUDGET_SPENT).
 
@@ -84,6 +85,15 @@ class ConnectEscape:
         self.shortcuts = check_int("shortcuts", shortcuts, low=0)
         self.handover = check_finite_number("handover", handover, low=0.0)
         self.attempts = check_int("attempts", attempts, low=1)
+        self._goal_tree: tuple[float, _Tree] | None = None     # (resolution, tree) of the current plan
+
+    def begin(self) -> None:
+        self._goal_tree = None
+
+    def __getstate__(self) -> dict:
+        state = dict(self.__dict__)
+        state["_goal_tree"] = None
+        return state
 
     def propose(self, state: PlannerState) -> Proposal | None:
         goals = state.goal_postures()
@@ -129,7 +139,12 @@ class ConnectEscape:
             hit = k == len(seg) and np.abs(target - x).max() < 1e-12
             return (last if marks else -1), hit, len(marks)
 
-        start, goal = _Tree(state.q[act]), _Tree(goals[:, act])
+        # The goal tree is kept for the rest of the plan: the scene, the goal postures and the
+        # joints that do not move stay the same, so its edges stay free and a later search goes
+        # on growing it instead of starting again (the work of a failed search is not lost).
+        if self._goal_tree is None or self._goal_tree[0] != res:
+            self._goal_tree = (res, _Tree(goals[:, act]))
+        start, goal = _Tree(state.q[act]), self._goal_tree[1]
         a, b = start, goal
         work, joined = 0, None
         while work < budget and joined is None:
