@@ -7,6 +7,8 @@ fixed eye, with all four objectives (the structure of ``studies/rrr_layout.py``,
 outside ``tests/studies`` do not import). ``BROKEN``: a scene builder that raises.
 """
 
+import dataclasses
+
 import numpy as np
 
 from ergo.evaluate import EvaluationSettings
@@ -36,6 +38,14 @@ STUDY = Study(
     evaluation=EvaluationSettings(),
     pop_size=8, n_gen=4, quick=(4, 2),
 )
+
+# The part always behind the post as the arm sees it from its rest posture (along +x): plain
+# SOO meets a local minimum at the post for every design of this space, so a test that needs a
+# plan with a minimum (an operator to ask) finds one on any front, whatever the planner's agents
+# then make of it.
+BEHIND_POST = dataclasses.replace(
+    STUDY, name="small_part_behind_post", description="One RRR robot: the part behind the post",
+    space=DesignSpace([Variable("part_x", -0.45, -0.05, unit="m"), Variable("part_y", 0.15, 0.40, unit="m")]))
 
 
 def broken_scene(design: dict) -> Scene:

@@ -24,7 +24,7 @@ from tests.moo import small_study
 from tests.moo.browser import CHROMIUM, WireClient, render, until
 
 WAIT = 30.0              # [s] the most a plan of these small cases may take to reach its next minimum
-STUDY_REF = "tests.moo.small_study:STUDY"
+STUDY_REF = "tests.moo.small_study:BEHIND_POST"   # every plan meets a minimum
 
 
 @pytest.fixture(scope="module")
@@ -287,7 +287,7 @@ def folder(tmp_path_factory):
 
 
 def test_the_viewer_replans_a_case_with_me_as_operator(folder, tmp_path, capsys):
-    v = Viewer(folder, small_study.STUDY)
+    v = Viewer(folder, small_study.BEHIND_POST)
     v.start()
     try:
         assert v.case_labels() == ["RRR(20,20,25) / pick"] and v._gui["case"].value == v.case_labels()[0]
@@ -317,15 +317,16 @@ def test_the_viewer_replans_a_case_with_me_as_operator(folder, tmp_path, capsys)
         assert log == folder / "operator" / f"design{v.design + 1}-RRR_20_20_25-pick.json" and log.exists()
         assert decisions(log) and all(d.startswith("step ") for d in decisions(log))
         x = v.result.X[v.front[v.design]]
-        assert_same_plan(case.result, replay_case(small_study.STUDY, x, v.seed, case.label, case.task, log).result)
+        replayed = replay_case(small_study.BEHIND_POST, x, v.seed, case.label, case.task, log)
+        assert_same_plan(case.result, replayed.result)
         # the command line replays it too, given the design's exact values and the archive's seed
-        design = [f"{n}={float(val)!r}" for n, val in zip(small_study.STUDY.space.names, x, strict=True)]
+        design = [f"{n}={float(val)!r}" for n, val in zip(small_study.BEHIND_POST.space.names, x, strict=True)]
         capsys.readouterr()
         assert main(["plan", STUDY_REF, "--design", *design, "--seed", str(v.seed), "--replay", str(log),
                      "--out", str(tmp_path / "replayed")]) == 0
         r = case.result
         assert f"status={r.status.value} steps={r.n_steps} distance={r.distance:.4f} m" in capsys.readouterr().out
-        _, again = plan_design(small_study.STUDY, x, v.seed)
+        _, again = plan_design(small_study.BEHIND_POST, x, v.seed)
         assert len(again) == 1                     # the archive's own plan is untouched
     finally:
         client.close()
@@ -333,7 +334,7 @@ def test_the_viewer_replans_a_case_with_me_as_operator(folder, tmp_path, capsys)
 
 
 def test_stopping_the_viewer_ends_a_waiting_session(folder):
-    v = Viewer(folder, small_study.STUDY)
+    v = Viewer(folder, small_study.BEHIND_POST)
     v.start()
     try:
         for k in range(len(v.front)):
