@@ -41,6 +41,8 @@ from kinematics.planning.contracts import (
     Reach,
     posture_key,
 )
+from kinematics.planning.kernels import TERM_GAZE, term_errors, weighted_sum
+from kinematics.planning.reach import ReachPostures
 
 
 class Objective:
@@ -58,44 +60,27 @@ class Objective:
             raise fail("terms", terms, "give at least one Reach or Gaze term")
         self.terms = terms
         self._weights = np.array([t.weight for t in terms], dtype=float)
-        self._reach, self._gaze = [], []
-        for t in terms:
-            if isinstance(t, Reach):
-                e = model.effector(t.effector)
-                self._reach.append((e.frame, e.offset, t.target, t.weight))
-            elif isinstance(t, Gaze):
-                e = model.effector(t.effector)
+        m = len(terms)
+        self._kind = np.zeros(m, dtype=np.int64)
+        self._frame = np.zeros(m, dtype=np.int64)
+        self._offset, self._direction, self._target = np.zeros((m, 3)), np.zeros((m, 3)), np.zeros((m, 3))
+        for i, t in enumerate(terms):
+            if not isinstance(t, (Reach, Gaze)):
+                raise fail("terms", t, "expected Reach or Gaze terms")
+            e = model.effector(t.effector)
+            if isinstance(t, Gaze):
                 if e.direction is None:
                     raise fail("gaze effector", t.effector, "needs an effector with a direction (e.g. 'eyes')")
-                self._gaze.append((e.frame, e.offset, e.direction, t.target, t.weight))
-            else:
-                raise fail("terms", t, "expected Reach or Gaze terms")
+                self._kind[i], self._direction[i] = TERM_GAZE, e.direction
+            self._frame[i], self._offset[i], self._target[i] = e.frame, e.offset, t.target
 
     def errors(self, T: np.ndarray) -> np.ndarray:
         """Unweighted error of each term; T (K, n+1, 4, 4) -> (K, n_terms) [m or rad]."""
-        out = np.empty((T.shape[0], len(self.terms)))
-        r = g = 0
-        for i, t in enumerate(self.terms):
-            if isinstance(t, Reach):
-                frame, offset, target, _ = self._reach[r]
-                r += 1
-                F = T[:, frame]
-                p = F[:, :3, :3] @ offset + F[:, :3, 3]
-                out[:, i] = np.sqrt(((p - target) ** 2).sum(axis=1))
-            else:
-                frame, offset, direction, target, _ = self._gaze[g]
-                g += 1
-                F = T[:, frame]
-                p = F[:, :3, :3] @ offset + F[:, :3, 3]
-                sight = F[:, :3, :3] @ direction
-                to = target - p
-                cos = (sight * to).sum(axis=1) / np.maximum(np.linalg.norm(to, axis=1), 1e-12)
-                out[:, i] = np.arccos(np.clip(cos, -1.0, 1.0))
-        return out
+        return term_errors(T, self._kind, self._frame, self._offset, self._direction, self._target)
 
     def distances(self, T: np.ndarray) -> np.ndarray:
         """D of each frame set; T (K, n+1, 4, 4) -> (K,)."""
-        return self.errors(T) @ self._weights
+        return weighted_sum(self.errors(T), self._weights)
 
 
 def reach_radius(model: ArticulatedModel, effector: str, active: Sequence[int],
@@ -119,6 +104,20 @@ def reach_radius(model: ArticulatedModel, effector: str, active: Sequence[int],
     points = [T[j + 1, :3, 3] for j in chain] + [tip]
     radius = float(sum(np.linalg.norm(b - a) for a, b in zip(points[:-1], points[1:], strict=True)))
     return points[0], radius
+
+
+def descent_rate(model: ArticulatedModel, terms: Sequence, active: Sequence[int], q: np.ndarray) -> float:
+    """How fast D can drop per radian of one joint [m/rad]: the sum over the terms of the weight
+    times the lever (a reach: its envelope radius, the effector's largest lever arm; a gaze: 1).
+    A reach moved by an active prismatic joint counts 1 m/m. Sizes the step budget."""
+    rate = 0.0
+    for t in terms:
+        if isinstance(t, Reach):
+            env = reach_radius(model, t.effector, active, q)
+            rate += t.weight * (1.0 if env is None else env[1])
+        else:
+            rate += t.weight
+    return rate
 
 
 class _Search:
@@ -145,12 +144,31 @@ class _Search:
         self.dist_path = [float(self.objective.distances(self.T[None])[0])]
         self.visited = {posture_key(self.q)}
         self.tabu: set[bytes] = set()
+        self._tabu_keys = np.zeros((0, n), dtype=np.int64)      # the tabu keys as integers
+        self._cand_dq: float | None = None
         self.best = self.dist_path[0]
         self.n_checks = 0
+        self.n_interventions = 0
         self.events: list[dict] = []
         self.open: list[dict] = []       # events waiting to learn whether they helped
         self.deadline: float | None = None
         self.restore_step = False
+        rate = descent_rate(model, problem.terms, self.active, self.q)
+        self.max_steps = settings.step_budget(self.dist_path[0], rate)
+        self.max_nodes = settings.node_budget(len(self.active))
+        self.reach = ReachPostures(model, self.objective.terms, self.active, self.q, settings.eps, rng)
+        self.spent: str | None = None    # the budget an agent ran out of at this minimum
+        self.budget: str | None = None   # the budget the plan ran out of
+
+    def goal_postures(self) -> np.ndarray:
+        return self.reach.goals(self.free)
+
+    def ran_out(self, budget: str) -> PlanStatus:
+        self.budget = budget
+        return PlanStatus.BUDGET_SPENT
+
+    def spend(self, budget: str) -> None:
+        self.spent = budget
 
     # ---- services for interventions
     def free(self, Q: np.ndarray) -> np.ndarray:
@@ -167,30 +185,28 @@ class _Search:
                             distances=np.array(self.dist_path), distance=self.dist_path[-1],
                             best_distance=self.best, dq=self.dq, base_dq=self.base_dq, active=self.active,
                             model=self.model, terms=self.objective.terms, eps=self.settings.eps,
-                            rng=self.rng, motion_resolution=self.settings.motion_resolution, _search=self)
+                            rng=self.rng, motion_resolution=self.settings.motion_resolution, _search=self,
+                            interventions_left=self.settings.max_interventions - self.n_interventions)
 
     # ---- the greedy step (paper Fig. 1)
     def greedy(self):
         """The selected candidate as (q, frames, D), or None when no candidate is free."""
-        act = np.asarray(self.active)
-        joints = np.repeat(act, 2)
-        deltas = np.tile([self.dq, -self.dq], len(act))
+        joints, deltas = self._candidates()
         moved = self.q[joints] + deltas
         keep = (moved >= self.lo[joints]) & (moved <= self.hi[joints])
-        joints, deltas = joints[keep], deltas[keep]
+        if not keep.all():
+            joints, deltas, moved = joints[keep], deltas[keep], moved[keep]
         if len(joints) == 0:
             return None
         Tc = self.tree.fk_candidates(self.T, self.q, joints, deltas)
         D = self.objective.distances(Tc)
         order = np.argsort(D, kind="stable")
         if self.tabu:
-            allowed = []
-            for i in order:
-                q = self.q.copy()
-                q[joints[i]] += deltas[i]
-                if posture_key(q) not in self.tabu:
-                    allowed.append(i)
-            order = np.asarray(allowed, dtype=np.intp)
+            # posture_key of each candidate, vectorised: q's key with the moved joint's replaced
+            keys = np.tile(np.round(self.q * 1e9).astype(np.int64), (len(joints), 1))
+            keys[np.arange(len(joints)), joints] = np.round(moved * 1e9).astype(np.int64)
+            tabu = (keys[:, None, :] == self._tabu_keys[None, :, :]).all(axis=2).any(axis=1)
+            order = order[~tabu[order]]
             if len(order) == 0:
                 return None
         while True:
@@ -204,6 +220,14 @@ class _Search:
         q = self.q.copy()
         q[joints[index]] += deltas[index]
         return q, Tc[index], float(D[index])
+
+    def _candidates(self) -> tuple[np.ndarray, np.ndarray]:
+        """Joint and delta of each candidate (+dq, -dq per active joint), built once per dq."""
+        if self._cand_dq != self.dq:
+            act = np.asarray(self.active, dtype=np.int64)
+            self._cand = np.repeat(act, 2), np.tile([self.dq, -self.dq], len(act))
+            self._cand_dq = self.dq
+        return self._cand
 
     def _motion_free(self, joint: int, delta: float) -> bool:
         """Whether moving one joint by delta from q stays free at the motion resolution."""
@@ -233,7 +257,8 @@ class _Search:
         if k.max() <= 1:
             return n
         pair = np.repeat(np.arange(n), k - 1)
-        frac = np.concatenate([np.arange(1, kk) / kk for kk in k])
+        first = np.cumsum(k - 1) - (k - 1)
+        frac = (np.arange(len(pair)) - first[pair] + 1) / k[pair]     # 1/k .. (k-1)/k per motion
         between = prev[pair] + frac[:, None] * (Q[:n][pair] - prev[pair])
         hit = self.checker.check(self.tree.fk(between)).in_collision
         self.n_checks += len(between)
@@ -279,7 +304,9 @@ class _Search:
         self.open.append(event)
         if proposal.tabu is not None:
             for q in np.atleast_2d(np.asarray(proposal.tabu, dtype=float)):
-                self.tabu.add(posture_key(q))
+                if posture_key(q) not in self.tabu:
+                    self.tabu.add(posture_key(q))
+                    self._tabu_keys = np.vstack([self._tabu_keys, np.round(q * 1e9).astype(np.int64)])
         if proposal.step is not None:
             self.dq = check_finite_number("proposal.step", proposal.step, low=0.0, low_open=True)
             self.restore_step = self.restore_step or proposal.restore_step
@@ -290,7 +317,7 @@ class _Search:
                 T = self.tree.fk(Q)
                 D = self.objective.distances(T)
                 for q, Tq, d in zip(Q, T, D, strict=True):
-                    if len(self.path) - 1 >= self.settings.max_steps:
+                    if len(self.path) - 1 >= self.max_steps:
                         break
                     self.move(q.copy(), Tq, float(d))
         return True
@@ -324,6 +351,10 @@ class SOOPlanner:
         s = _Search(problem, self.checker, self.settings, rng)
         s.deadline = None if self.settings.max_seconds is None else start + self.settings.max_seconds
         status = self._run(s, problem)
+        if status in (PlanStatus.NO_PATH, PlanStatus.BUDGET_SPENT) and not s.reach.within_reach():
+            status, s.budget = PlanStatus.OUT_OF_REACH, None     # IK ignoring obstacles cannot reach either
+        elif s.budget == "max_interventions" and not len(s.goal_postures()):
+            status, s.budget = PlanStatus.NO_PATH, None          # no free posture reaches: more would not help
         s.close_open()
         return self._result(s, status, start)
 
@@ -338,19 +369,18 @@ class SOOPlanner:
             if isinstance(t, Reach):
                 env = reach_radius(s.model, t.effector, s.active, s.q)
                 if env is not None and t.weight * (np.linalg.norm(t.target - env[0]) - env[1]) > eps:
-                    return PlanStatus.UNREACHABLE
+                    return PlanStatus.OUT_OF_REACH
         if self.policy is not None:
             self.policy.begin()
         episode: list[str] = []
         episode_best = math.inf     # the best D when the current episode of minima began
-        n_interventions = 0
         while True:
             if s.dist_path[-1] <= eps:
                 return PlanStatus.REACHED
-            if len(s.path) - 1 >= self.settings.max_steps:
-                return PlanStatus.STEP_LIMIT
+            if len(s.path) - 1 >= s.max_steps:
+                return s.ran_out("max_steps")
             if s.deadline is not None and time.perf_counter() > s.deadline:
-                return PlanStatus.TIME_LIMIT
+                return s.ran_out("max_seconds")
             if episode and s.best < episode_best - self.settings.escape_distance:
                 episode = []              # well past the minimum: the next one starts afresh
             chosen = s.greedy()
@@ -360,15 +390,18 @@ class SOOPlanner:
                 continue
             # A local minimum (paper Fig. 3): the selected posture is already on the trajectory.
             s.close_open()
-            if self.policy is None or n_interventions >= self.settings.max_interventions:
-                return PlanStatus.LOCAL_MINIMUM
+            if self.policy is None:
+                return PlanStatus.NO_PATH
+            if s.n_interventions >= self.settings.max_interventions:
+                return s.ran_out("max_interventions")
             if not episode:
                 episode_best = s.best
+            s.spent = None
             picked = self.policy.choose(s.state(), tuple(episode))
-            if picked is None:
-                return PlanStatus.LOCAL_MINIMUM
+            if picked is None:     # every agent declined: for want of budget, or of a way
+                return PlanStatus.NO_PATH if s.spent is None else s.ran_out(s.spent)
             agent, proposal = picked
-            n_interventions += 1
+            s.n_interventions += 1
             episode.append(agent)
             if not s.apply(agent, proposal):
                 return PlanStatus.ABORTED
@@ -384,7 +417,7 @@ class SOOPlanner:
         return PlanResult(status=status, path=path, effector_path=eff.position(T),
                           distances=np.array(s.dist_path), distance=s.dist_path[-1], n_steps=len(path) - 1,
                           n_collision_checks=s.n_checks, interventions=events,
-                          seconds=time.perf_counter() - start)
+                          seconds=time.perf_counter() - start, budget=s.budget)
 
 
 def plan(model: ArticulatedModel, checker: Checker, q_start: np.ndarray, terms: Sequence, *,

@@ -11,6 +11,10 @@ FCL must still look at:
    distances; for boxes and cylinders a golden-section search, Kiefer 1953, of the convex
    signed distance). A distance above ``free_above`` is free, one below ``hit_below`` a proven
    collision.
+3. the same thresholds for convex prism pieces against capsules and boxes, by separating axes
+   (a lower bound of the distance; minus the penetration depth when they overlap), and for
+   meshes against capsules, by the distance to the nearest triangle (a mesh is a surface for
+   FCL, so a capsule inside a closed mesh without touching it is free).
 
 Everything else goes to FCL. :class:`kinematics.scene.CollisionChecker` chooses the thresholds
 so that every pair decided here is one FCL decides the same way.
@@ -27,12 +31,15 @@ import numba
 import numpy as np
 
 from kinematics.model import Box, Capsule
+from kinematics.scene.polygon import extrude
 from kinematics.scene.scene import Obstacle, ObstacleKind
 
 # Body shape types (column 1 of shape_i).
 SHAPE_CAPSULE, SHAPE_BOX = 0, 1
-# Obstacle parts the kernel can measure exactly; PART_FCL (prisms and meshes) always go to FCL.
-PART_FCL, PART_SPHERE, PART_CAPSULE, PART_BOX, PART_CYLINDER = 0, 1, 2, 3, 4
+# Obstacle parts the kernel can measure exactly; PART_FCL parts always go to FCL. A convex
+# prism piece (PART_PRISM) is bounded by separating axes (see _prism_gap); a mesh (PART_MESH,
+# a surface for FCL) is measured triangle by triangle against capsules.
+PART_FCL, PART_SPHERE, PART_CAPSULE, PART_BOX, PART_CYLINDER, PART_PRISM, PART_MESH = 0, 1, 2, 3, 4, 5, 6
 # Kernel verdicts other than "n pairs for FCL".
 NON_FINITE, PROVEN_HIT = -1, -2
 # Golden-section search for the distance of a segment to a box or cylinder: the bracket
@@ -166,9 +173,142 @@ def _capsule_part(p, q, r, kind, g):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True)
+def _point_triangle_plane(p, a, b, c):  # pragma: no cover - compiled
+    """Distance from p to triangle abc when p projects inside it, else inf [m]."""
+    e1x, e1y, e1z = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+    e2x, e2y, e2z = c[0] - a[0], c[1] - a[1], c[2] - a[2]
+    wx, wy, wz = p[0] - a[0], p[1] - a[1], p[2] - a[2]
+    d11 = e1x * e1x + e1y * e1y + e1z * e1z
+    d12 = e1x * e2x + e1y * e2y + e1z * e2z
+    d22 = e2x * e2x + e2y * e2y + e2z * e2z
+    w1 = wx * e1x + wy * e1y + wz * e1z
+    w2 = wx * e2x + wy * e2y + wz * e2z
+    den = d11 * d22 - d12 * d12
+    if not den > 1e-30:
+        return math.inf                     # degenerate: its edges decide
+    u = (d22 * w1 - d12 * w2) / den
+    v = (d11 * w2 - d12 * w1) / den
+    if u < 0.0 or v < 0.0 or u + v > 1.0:
+        return math.inf
+    ex, ey, ez = wx - u * e1x - v * e2x, wy - u * e1y - v * e2y, wz - u * e1z - v * e2z
+    return math.sqrt(ex * ex + ey * ey + ez * ez)
+
+
+@numba.njit(cache=True, nogil=True)
+def _segment_crosses_triangle(p, q, a, b, c):  # pragma: no cover - compiled
+    """Whether segment p-q passes through the inside of triangle abc (Moller-Trumbore)."""
+    dx, dy, dz = q[0] - p[0], q[1] - p[1], q[2] - p[2]
+    e1x, e1y, e1z = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+    e2x, e2y, e2z = c[0] - a[0], c[1] - a[1], c[2] - a[2]
+    hx, hy, hz = dy * e2z - dz * e2y, dz * e2x - dx * e2z, dx * e2y - dy * e2x
+    det = e1x * hx + e1y * hy + e1z * hz
+    if abs(det) < 1e-30:
+        return False                        # parallel: the edges and end points decide
+    sx, sy, sz = p[0] - a[0], p[1] - a[1], p[2] - a[2]
+    u = (sx * hx + sy * hy + sz * hz) / det
+    if u < 0.0 or u > 1.0:
+        return False
+    qx, qy, qz = sy * e1z - sz * e1y, sz * e1x - sx * e1z, sx * e1y - sy * e1x
+    v = (dx * qx + dy * qy + dz * qz) / det
+    if v < 0.0 or u + v > 1.0:
+        return False
+    t = (e2x * qx + e2y * qy + e2z * qz) / det
+    return 0.0 <= t <= 1.0
+
+
+@numba.njit(cache=True, nogil=True)
+def _segment_mesh(p, q, lo, hi, tri, start, count, cutoff):  # pragma: no cover - compiled
+    """Distance from segment p-q to the nearest of triangles tri[start:start + count] [m],
+    or inf when every triangle's box lies more than ``cutoff`` from the box lo-hi.
+
+    A triangle's distance is 0 when the segment crosses it, else the least of the segment's
+    distances to its three edges and of its end points' distances to its inside.
+    """
+    best = math.inf
+    for f in range(start, start + count):
+        far = False
+        for i in range(3):
+            tlo = min(tri[f, 0, i], min(tri[f, 1, i], tri[f, 2, i]))
+            thi = max(tri[f, 0, i], max(tri[f, 1, i], tri[f, 2, i]))
+            if tlo - hi[i] > cutoff or lo[i] - thi > cutoff:
+                far = True
+                break
+        if far:
+            continue
+        a, b, c = tri[f, 0], tri[f, 1], tri[f, 2]
+        if _segment_crosses_triangle(p, q, a, b, c):
+            return 0.0
+        d = min(_segment_segment(p, q, a, b), min(_segment_segment(p, q, b, c), _segment_segment(p, q, c, a)))
+        d = min(d, min(_point_triangle_plane(p, a, b, c), _point_triangle_plane(q, a, b, c)))
+        best = min(best, d)
+    return best
+
+
+@numba.njit(cache=True, nogil=True)
+def _axis_gap(ax, ay, az, V, start, m, P0, P1, box, c, F, h):  # pragma: no cover - compiled
+    """Gap between the projections of a prism piece and of a body shape on axis a, over |a|
+    (negative: they overlap by that much), or -inf for a degenerate axis. The shape is the
+    segment P0-P1 (a capsule's core) or, with ``box``, the box of centre c, axes the columns of
+    F[:3, :3] and half extents h."""
+    L = math.sqrt(ax * ax + ay * ay + az * az)
+    if L < 1e-12:
+        return -math.inf
+    lo, hi = math.inf, -math.inf
+    for v in range(start, start + 2 * m):
+        t = ax * V[v, 0] + ay * V[v, 1] + az * V[v, 2]
+        lo, hi = min(lo, t), max(hi, t)
+    if box:
+        mid = ax * c[0] + ay * c[1] + az * c[2]
+        r = 0.0
+        for i in range(3):
+            r += h[i] * abs(ax * F[0, i] + ay * F[1, i] + az * F[2, i])
+        slo, shi = mid - r, mid + r
+    else:
+        a = ax * P0[0] + ay * P0[1] + az * P0[2]
+        b = ax * P1[0] + ay * P1[1] + az * P1[2]
+        slo, shi = min(a, b), max(a, b)
+    return max(lo - shi, slo - hi) / L
+
+
+@numba.njit(cache=True, nogil=True)
+def _prism_gap(V, start, m, P0, P1, box, c, F, h):  # pragma: no cover - compiled
+    """Largest separating-axis gap between a convex prism piece (its 2m world vertices from
+    V[start], the bottom ring then the top) and a box or a segment [m].
+
+    The axes are the piece's face normals, the box's axes and the cross products of the
+    shape's edge directions (box axes, or the segment) with the piece's edges. A positive gap
+    is a lower bound of the distance; for a box the set is complete (Gottschalk et al. 1996),
+    so a negative value is minus the penetration depth; for a segment a value <= 0 means the
+    segment meets the piece.
+    """
+    zx, zy, zz = V[start + m, 0] - V[start, 0], V[start + m, 1] - V[start, 1], V[start + m, 2] - V[start, 2]
+    best = _axis_gap(zx, zy, zz, V, start, m, P0, P1, box, c, F, h)
+    n_dir = 3 if box else 1
+    for i in range(m):
+        j = start + (i + 1) % m
+        ex, ey, ez = V[j, 0] - V[start + i, 0], V[j, 1] - V[start + i, 1], V[j, 2] - V[start + i, 2]
+        best = max(best, _axis_gap(ey * zz - ez * zy, ez * zx - ex * zz, ex * zy - ey * zx,
+                                   V, start, m, P0, P1, box, c, F, h))       # side normal e x z
+    for k in range(n_dir):
+        if box:
+            dx, dy, dz = F[0, k], F[1, k], F[2, k]
+            best = max(best, _axis_gap(dx, dy, dz, V, start, m, P0, P1, box, c, F, h))
+        else:
+            dx, dy, dz = P1[0] - P0[0], P1[1] - P0[1], P1[2] - P0[2]
+        best = max(best, _axis_gap(dy * zz - dz * zy, dz * zx - dx * zz, dx * zy - dy * zx,
+                                   V, start, m, P0, P1, box, c, F, h))
+        for i in range(m):
+            j = start + (i + 1) % m
+            ex, ey, ez = V[j, 0] - V[start + i, 0], V[j, 1] - V[start + i, 1], V[j, 2] - V[start + i, 2]
+            best = max(best, _axis_gap(dy * ez - dz * ey, dz * ex - dx * ez, dx * ey - dy * ex,
+                                       V, start, m, P0, P1, box, c, F, h))
+    return best
+
+
+@numba.njit(cache=True, nogil=True)
 def screen(T: np.ndarray, k: int, shape_f: np.ndarray, shape_i: np.ndarray, local: np.ndarray, parts: np.ndarray,
-           part_kind: np.ndarray, part_f: np.ndarray, spairs: np.ndarray, free_above: float, hit_below: float,
-           reach: float, exact: bool, out: np.ndarray, R_out: np.ndarray,
+           part_kind: np.ndarray, part_f: np.ndarray, prism_v: np.ndarray, mesh_t: np.ndarray, spairs: np.ndarray,
+           free_above: float, hit_below: float, reach: float, exact: bool, out: np.ndarray, R_out: np.ndarray,
            t_out: np.ndarray) -> int:  # pragma: no cover - compiled
     """Screen posture k: the pairs left for FCL, or a proven verdict.
 
@@ -185,7 +325,11 @@ def screen(T: np.ndarray, k: int, shape_f: np.ndarray, shape_i: np.ndarray, loca
     local : (S, 4, 4) float, pose of each shape's FCL geometry in its frame
     parts : (M, 2, 3) float, world AABBs of the obstacle parts [m]
     part_kind : (M,) int, PART_* codes; part_f : (M, PART_PARAMETERS) float, their exact
-        geometry when measurable (see :func:`part_parameters`)
+        geometry when measurable (see :func:`part_parameters`; a prism piece: the index of its
+        first vertex in prism_v and its ring size)
+    prism_v : (V, 3) float, world vertices of the prism pieces (see :func:`prism_pieces`)
+    mesh_t : (F, 3, 3) float, world triangles of the meshes (a mesh part: the index of its first
+        triangle and its count in part_f)
     spairs : (P, 2) int, self-collision pairs of shape indices
     free_above, hit_below, reach : float, the thresholds above [m]
     exact : bool, measure the measurable pairs (else bounding boxes only)
@@ -205,6 +349,7 @@ def screen(T: np.ndarray, k: int, shape_f: np.ndarray, shape_i: np.ndarray, loca
     hi = np.empty((S, 3))
     P0 = np.empty((S, 3))
     P1 = np.empty((S, 3))
+    cen = np.empty(3)
     for s in range(S):
         F = T[k, shape_i[s, 0]]
         if shape_i[s, 1] == SHAPE_CAPSULE:
@@ -231,7 +376,28 @@ def screen(T: np.ndarray, k: int, shape_f: np.ndarray, shape_i: np.ndarray, loca
             if (lo[s, 0] - reach <= parts[o, 1, 0] and parts[o, 0, 0] <= hi[s, 0] + reach
                     and lo[s, 1] - reach <= parts[o, 1, 1] and parts[o, 0, 1] <= hi[s, 1] + reach
                     and lo[s, 2] - reach <= parts[o, 1, 2] and parts[o, 0, 2] <= hi[s, 2] + reach):
-                if exact and shape_i[s, 1] == SHAPE_CAPSULE and part_kind[o] != PART_FCL:
+                if exact and part_kind[o] == PART_PRISM:
+                    capsule = shape_i[s, 1] == SHAPE_CAPSULE
+                    F = T[k, shape_i[s, 0]]
+                    for i in range(3):
+                        cen[i] = (F[i, 0] * shape_f[s, 0] + F[i, 1] * shape_f[s, 1] + F[i, 2] * shape_f[s, 2]
+                                  + F[i, 3])
+                    g = _prism_gap(prism_v, int(part_f[o, 0]), int(part_f[o, 1]), P0[s], P1[s], not capsule,
+                                   cen, F, shape_f[s, 3:6])
+                    d = g - shape_f[s, 6] if capsule else g
+                    if d > free_above:
+                        continue
+                    if g <= 0.0 and d < hit_below:
+                        return PROVEN_HIT
+                elif exact and shape_i[s, 1] == SHAPE_CAPSULE and part_kind[o] == PART_MESH:
+                    # A surface: the capsule collides when its core comes within r of a triangle.
+                    d = _segment_mesh(P0[s], P1[s], lo[s], hi[s], mesh_t, int(part_f[o, 0]), int(part_f[o, 1]),
+                                      free_above) - shape_f[s, 6]
+                    if d > free_above:
+                        continue
+                    if d < hit_below:
+                        return PROVEN_HIT
+                elif exact and shape_i[s, 1] == SHAPE_CAPSULE and part_kind[o] != PART_FCL:
                     d = _capsule_part(P0[s], P1[s], shape_f[s, 6], part_kind[o], part_f[o])
                     if d > free_above:
                         continue
@@ -267,6 +433,30 @@ def screen(T: np.ndarray, k: int, shape_f: np.ndarray, shape_i: np.ndarray, loca
     return n
 
 
+
+@numba.njit(cache=True, nogil=True)
+def screen_many(T: np.ndarray, ks: np.ndarray, shape_f: np.ndarray, shape_i: np.ndarray, local: np.ndarray,
+                parts: np.ndarray, part_kind: np.ndarray, part_f: np.ndarray, prism_v: np.ndarray,
+                mesh_t: np.ndarray, spairs: np.ndarray,
+                free_above: float, hit_below: float, reach: float, exact: bool, out: np.ndarray,
+                R_out: np.ndarray, t_out: np.ndarray, verdict: np.ndarray,
+                stop: bool) -> int:  # pragma: no cover - compiled
+    """:func:`screen` of the postures ``ks[0], ks[1], ...`` in one compiled loop.
+
+    ``verdict[i]`` gets posture ks[i]'s answer (rows for FCL, 0 free, PROVEN_HIT or NON_FINITE).
+    The loop ends after a NON_FINITE posture and, with ``stop``, after the first posture that is
+    free or needs FCL (then ``out``, ``R_out``, ``t_out`` hold its rows and poses). Returns how
+    many postures were screened.
+    """
+    for i in range(ks.shape[0]):
+        n = screen(T, ks[i], shape_f, shape_i, local, parts, part_kind, part_f, prism_v, mesh_t, spairs,
+                   free_above, hit_below, reach, exact, out, R_out, t_out)
+        verdict[i] = n
+        if n == NON_FINITE or (stop and n >= 0):
+            return i + 1
+    return ks.shape[0]
+
+
 def part_parameters(obstacle: Obstacle) -> tuple[int, np.ndarray]:
     """Kernel code and parameters (PART_PARAMETERS,) of an obstacle, in its world pose [m].
 
@@ -292,6 +482,24 @@ def part_parameters(obstacle: Obstacle) -> tuple[int, np.ndarray]:
             out[:8] = [*c, *R[:, 2], g["radius"], g["height"] / 2]
             return PART_CYLINDER, out
     return PART_FCL, out
+
+
+def prism_pieces(obstacle: Obstacle) -> list[np.ndarray]:
+    """World vertices (2m, 3) of each convex piece of a prism, the bottom ring then the top, as
+    FCL's convex pieces have them [m]."""
+    g, pose = obstacle.geometry, obstacle.pose
+    out = []
+    for ring in g["pieces"]:
+        V = extrude(np.asarray(g["polygon"])[ring], float(g["z"][0]), float(g["z"][1]))
+        out.append(V @ pose[:3, :3].T + pose[:3, 3])
+    return out
+
+
+def mesh_triangles(obstacle: Obstacle) -> np.ndarray:
+    """World triangles (F, 3, 3) of a mesh obstacle [m]."""
+    V, F = obstacle.local_mesh_data()
+    W = np.asarray(V, float) @ obstacle.pose[:3, :3].T + obstacle.pose[:3, 3]
+    return np.ascontiguousarray(W[np.asarray(F, np.int64)])
 
 
 def pack_shapes(shapes: Sequence[Capsule | Box]) -> tuple[np.ndarray, np.ndarray]:
