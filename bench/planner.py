@@ -41,8 +41,11 @@ from kinematics.planning import PlannerSettings, PlanResult, Reach, plan
 from kinematics.planning.reference import ReferenceResult, reference_plan
 from kinematics.scene import CollisionChecker, Scene, reference_in_collision
 
-TARGET_STEPS_PER_S = 2500.0
-TARGET_RATIO = 10.0
+TARGET_STEPS_PER_S = 2500.0      # every mannequin case
+TARGET_RATIO = 10.0               # mannequin cases against the reference
+# issue 10: the 28-DOF mannequin and the RRR, fast planner alone
+TARGET_HUMAN28_STEPS_PER_S = 15000.0
+TARGET_RRR_STEPS_PER_S = 30000.0
 
 
 def pose(x: float, y: float, z: float, *, about: str = "z", angle: float = 0.0) -> np.ndarray:
@@ -146,9 +149,12 @@ def main() -> None:
               f"{ref_checks:10d} {fsps:12.0f} {rsps:11.1f} {fsps / rsps:6.1f} {str(same):>9}")
     print(f"medians over {args.repeats} interleaved repeats ({args.fast_runs} fast plans each); one core. "
           f"'deflected': steps where the nearest candidate collided; 'checks': postures collision-checked. "
-          f"Targets: mannequin >= {TARGET_STEPS_PER_S:.0f} steps/s and >= {TARGET_RATIO:.0f}x the reference.")
+          f"Targets: mannequin >= {TARGET_STEPS_PER_S:.0f} steps/s and >= {TARGET_RATIO:.0f}x the reference; "
+          f"human28 >= {TARGET_HUMAN28_STEPS_PER_S:.0f} and rrr >= {TARGET_RRR_STEPS_PER_S:.0f} steps/s.")
     ok = all(out[f"{c}_steps_per_s"] >= TARGET_STEPS_PER_S and out[f"{c}_ratio"] >= TARGET_RATIO
              for c in ("human", "human28"))
+    ok = (ok and out["human28_steps_per_s"] >= TARGET_HUMAN28_STEPS_PER_S
+          and out["rrr_steps_per_s"] >= TARGET_RRR_STEPS_PER_S)
     print("targets met" if ok else "TARGETS MISSED")
     out["identical_paths"] = bool(identical)
     out["targets_met"] = bool(ok)
