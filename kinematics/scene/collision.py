@@ -68,6 +68,7 @@ from kinematics.scene.collision_kernels import (
     PART_PARAMETERS,
     PART_PRISM,
     PROVEN_HIT,
+    mesh_chunks,
     mesh_triangles,
     pack_shapes,
     part_parameters,
@@ -278,7 +279,7 @@ class CollisionChecker:
         self._local = np.array([shape_local_pose(sh) for sh in shapes]).reshape(S, 4, 4)
         self._parts = (np.concatenate([o.part_aabbs() for o in self.obstacles]) if self.obstacles
                        else np.zeros((0, 2, 3)))
-        kinds, params, verts, tris = [], [], [], []
+        kinds, params, verts, tris, chunks = [], [], [], [], []
         for o in self.obstacles:
             if o.kind == ObstacleKind.PRISM:            # one entry per convex piece
                 for V in prism_pieces(o):
@@ -290,11 +291,12 @@ class CollisionChecker:
                 continue
             if o.kind == ObstacleKind.MESH:
                 g = np.zeros(PART_PARAMETERS)
-                tri = mesh_triangles(o)
-                g[:2] = sum(len(t) for t in tris), len(tri)
+                tri, ch = mesh_chunks(mesh_triangles(o), sum(len(t) for t in tris))
+                g[:2] = sum(len(c) for c in chunks), len(ch)
                 kinds.append(PART_MESH)
                 params.append(g)
                 tris.append(tri)
+                chunks.append(ch)
                 continue
             for _ in range(len(o.part_aabbs())):
                 code, g = part_parameters(o)
@@ -302,6 +304,7 @@ class CollisionChecker:
                 params.append(g)
         self._prism_v = np.concatenate(verts) if verts else np.zeros((0, 3))
         self._mesh_t = np.concatenate(tris) if tris else np.zeros((0, 3, 3))
+        self._mesh_c = np.concatenate(chunks) if chunks else np.zeros((0, 8))
         self._part_kind = np.array(kinds, dtype=np.int64)
         self._part_f = np.array(params).reshape(-1, PART_PARAMETERS)
         pairs = self.body.self_collision_pairs() if self.self_collision else []
@@ -345,8 +348,8 @@ class CollisionChecker:
     def _screen(self, T: np.ndarray, k: int) -> int:
         """Pairs of posture k left for FCL (in ``self._buf``), or PROVEN_HIT."""
         n = screen(T, k, self._shape_f, self._shape_i, self._local, self._parts, self._part_kind,
-                    self._part_f, self._prism_v, self._mesh_t, self._spairs, self._free_above, self._hit_below,
-                    self._reach, self.prefilter, self._buf, self._R, self._t)
+                    self._part_f, self._prism_v, self._mesh_t, self._mesh_c, self._spairs, self._free_above,
+                    self._hit_below, self._reach, self.prefilter, self._buf, self._R, self._t)
         if n == NON_FINITE:
             raise _non_finite(T)
         return n
@@ -357,7 +360,7 @@ class CollisionChecker:
         if len(self._verdict) < len(ks):
             self._verdict = np.zeros(max(len(ks), 2 * len(self._verdict)), dtype=np.int64)
         done = screen_many(T, ks, self._shape_f, self._shape_i, self._local, self._parts, self._part_kind,
-                           self._part_f, self._prism_v, self._mesh_t, self._spairs, self._free_above,
+                           self._part_f, self._prism_v, self._mesh_t, self._mesh_c, self._spairs, self._free_above,
                            self._hit_below, self._reach, self.prefilter, self._buf, self._R, self._t, self._verdict,
                            stop)
         verdict = self._verdict[:done]

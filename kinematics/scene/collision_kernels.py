@@ -49,6 +49,8 @@ GOLDEN_SECTION = 0.6180339887498949
 GOLDEN_ITERATIONS = 60
 # Length of part_parameters' vector (a box's centre, row-major rotation and half extents).
 PART_PARAMETERS = 15
+# Triangles per chunk of a mesh: the screening skips a chunk whose box is far (cedo's choice).
+MESH_CHUNK = 16
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -217,30 +219,40 @@ def _segment_crosses_triangle(p, q, a, b, c):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True)
-def _segment_mesh(p, q, lo, hi, tri, start, count, cutoff):  # pragma: no cover - compiled
-    """Distance from segment p-q to the nearest of triangles tri[start:start + count] [m],
+def _segment_mesh(p, q, lo, hi, tri, chunks, first, count, cutoff):  # pragma: no cover - compiled
+    """Distance from segment p-q to the nearest triangle of chunks[first:first + count] [m],
     or inf when every triangle's box lies more than ``cutoff`` from the box lo-hi.
 
-    A triangle's distance is 0 when the segment crosses it, else the least of the segment's
-    distances to its three edges and of its end points' distances to its inside.
+    A chunk whose box lies that far holds only triangles that do (its box holds theirs), so
+    skipping it leaves the same triangles measured as a triangle-by-triangle pass. A triangle's
+    distance is 0 when the segment crosses it, else the least of the segment's distances to its
+    three edges and of its end points' distances to its inside.
     """
     best = math.inf
-    for f in range(start, start + count):
+    for c in range(first, first + count):
         far = False
         for i in range(3):
-            tlo = min(tri[f, 0, i], min(tri[f, 1, i], tri[f, 2, i]))
-            thi = max(tri[f, 0, i], max(tri[f, 1, i], tri[f, 2, i]))
-            if tlo - hi[i] > cutoff or lo[i] - thi > cutoff:
+            if chunks[c, i] - hi[i] > cutoff or lo[i] - chunks[c, 3 + i] > cutoff:
                 far = True
                 break
         if far:
             continue
-        a, b, c = tri[f, 0], tri[f, 1], tri[f, 2]
-        if _segment_crosses_triangle(p, q, a, b, c):
-            return 0.0
-        d = min(_segment_segment(p, q, a, b), min(_segment_segment(p, q, b, c), _segment_segment(p, q, c, a)))
-        d = min(d, min(_point_triangle_plane(p, a, b, c), _point_triangle_plane(q, a, b, c)))
-        best = min(best, d)
+        for f in range(int(chunks[c, 6]), int(chunks[c, 6]) + int(chunks[c, 7])):
+            far = False
+            for i in range(3):
+                tlo = min(tri[f, 0, i], min(tri[f, 1, i], tri[f, 2, i]))
+                thi = max(tri[f, 0, i], max(tri[f, 1, i], tri[f, 2, i]))
+                if tlo - hi[i] > cutoff or lo[i] - thi > cutoff:
+                    far = True
+                    break
+            if far:
+                continue
+            a, b, c3 = tri[f, 0], tri[f, 1], tri[f, 2]
+            if _segment_crosses_triangle(p, q, a, b, c3):
+                return 0.0
+            d = min(_segment_segment(p, q, a, b), min(_segment_segment(p, q, b, c3), _segment_segment(p, q, c3, a)))
+            d = min(d, min(_point_triangle_plane(p, a, b, c3), _point_triangle_plane(q, a, b, c3)))
+            best = min(best, d)
     return best
 
 
@@ -307,9 +319,9 @@ def _prism_gap(V, start, m, P0, P1, box, c, F, h):  # pragma: no cover - compile
 
 @numba.njit(cache=True, nogil=True)
 def screen(T: np.ndarray, k: int, shape_f: np.ndarray, shape_i: np.ndarray, local: np.ndarray, parts: np.ndarray,
-           part_kind: np.ndarray, part_f: np.ndarray, prism_v: np.ndarray, mesh_t: np.ndarray, spairs: np.ndarray,
-           free_above: float, hit_below: float, reach: float, exact: bool, out: np.ndarray, R_out: np.ndarray,
-           t_out: np.ndarray) -> int:  # pragma: no cover - compiled
+           part_kind: np.ndarray, part_f: np.ndarray, prism_v: np.ndarray, mesh_t: np.ndarray, mesh_c: np.ndarray,
+           spairs: np.ndarray, free_above: float, hit_below: float, reach: float, exact: bool, out: np.ndarray,
+           R_out: np.ndarray, t_out: np.ndarray) -> int:  # pragma: no cover - compiled
     """Screen posture k: the pairs left for FCL, or a proven verdict.
 
     A pair whose AABBs are apart by more than ``reach`` is free. With ``exact``, a capsule
@@ -328,8 +340,9 @@ def screen(T: np.ndarray, k: int, shape_f: np.ndarray, shape_i: np.ndarray, loca
         geometry when measurable (see :func:`part_parameters`; a prism piece: the index of its
         first vertex in prism_v and its ring size)
     prism_v : (V, 3) float, world vertices of the prism pieces (see :func:`prism_pieces`)
-    mesh_t : (F, 3, 3) float, world triangles of the meshes (a mesh part: the index of its first
-        triangle and its count in part_f)
+    mesh_t : (F, 3, 3) float, world triangles of the meshes, in chunks (see :func:`mesh_chunks`)
+    mesh_c : (C, 8) float, the chunks: box lo (3), hi (3), first triangle, count (a mesh part:
+        the index of its first chunk and its count in part_f)
     spairs : (P, 2) int, self-collision pairs of shape indices
     free_above, hit_below, reach : float, the thresholds above [m]
     exact : bool, measure the measurable pairs (else bounding boxes only)
@@ -391,8 +404,8 @@ def screen(T: np.ndarray, k: int, shape_f: np.ndarray, shape_i: np.ndarray, loca
                         return PROVEN_HIT
                 elif exact and shape_i[s, 1] == SHAPE_CAPSULE and part_kind[o] == PART_MESH:
                     # A surface: the capsule collides when its core comes within r of a triangle.
-                    d = _segment_mesh(P0[s], P1[s], lo[s], hi[s], mesh_t, int(part_f[o, 0]), int(part_f[o, 1]),
-                                      free_above) - shape_f[s, 6]
+                    d = _segment_mesh(P0[s], P1[s], lo[s], hi[s], mesh_t, mesh_c, int(part_f[o, 0]),
+                                      int(part_f[o, 1]), free_above) - shape_f[s, 6]
                     if d > free_above:
                         continue
                     if d < hit_below:
@@ -437,7 +450,7 @@ def screen(T: np.ndarray, k: int, shape_f: np.ndarray, shape_i: np.ndarray, loca
 @numba.njit(cache=True, nogil=True)
 def screen_many(T: np.ndarray, ks: np.ndarray, shape_f: np.ndarray, shape_i: np.ndarray, local: np.ndarray,
                 parts: np.ndarray, part_kind: np.ndarray, part_f: np.ndarray, prism_v: np.ndarray,
-                mesh_t: np.ndarray, spairs: np.ndarray,
+                mesh_t: np.ndarray, mesh_c: np.ndarray, spairs: np.ndarray,
                 free_above: float, hit_below: float, reach: float, exact: bool, out: np.ndarray,
                 R_out: np.ndarray, t_out: np.ndarray, verdict: np.ndarray,
                 stop: bool) -> int:  # pragma: no cover - compiled
@@ -449,7 +462,7 @@ def screen_many(T: np.ndarray, ks: np.ndarray, shape_f: np.ndarray, shape_i: np.
     many postures were screened.
     """
     for i in range(ks.shape[0]):
-        n = screen(T, ks[i], shape_f, shape_i, local, parts, part_kind, part_f, prism_v, mesh_t, spairs,
+        n = screen(T, ks[i], shape_f, shape_i, local, parts, part_kind, part_f, prism_v, mesh_t, mesh_c, spairs,
                    free_above, hit_below, reach, exact, out, R_out, t_out)
         verdict[i] = n
         if n == NON_FINITE or (stop and n >= 0):
@@ -500,6 +513,37 @@ def mesh_triangles(obstacle: Obstacle) -> np.ndarray:
     V, F = obstacle.local_mesh_data()
     W = np.asarray(V, float) @ obstacle.pose[:3, :3].T + obstacle.pose[:3, 3]
     return np.ascontiguousarray(W[np.asarray(F, np.int64)])
+
+
+def mesh_chunks(tri: np.ndarray, first: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """The triangles (F, 3, 3) of one mesh reordered into spatially compact chunks of at most
+    MESH_CHUNK, and each chunk's box as :func:`screen` reads it: (C, 8) lo (3), hi (3), first
+    triangle (offset by ``first``), count.
+
+    Chunks come from halving the triangles at the median of their centroids along the widest
+    axis, recursively, so a capsule far from most of a large mesh skips it chunk by chunk.
+    """
+    order, leaves = [], []
+    cen = tri.mean(axis=1)
+    stack = [np.arange(len(tri))]
+    while stack:
+        idx = stack.pop()
+        if len(idx) <= MESH_CHUNK:
+            leaves.append((len(order), len(idx)))
+            order.extend(idx.tolist())
+            continue
+        c = cen[idx]
+        axis = int(np.argmax(c.max(axis=0) - c.min(axis=0)))
+        idx = idx[np.argsort(c[:, axis], kind="stable")]
+        half = len(idx) // 2
+        stack.extend([idx[half:], idx[:half]])
+    out = np.ascontiguousarray(tri[np.array(order, dtype=np.int64)]) if order else tri.copy()
+    chunks = np.zeros((len(leaves), 8))
+    for c, (start, count) in enumerate(leaves):
+        T = out[start:start + count]
+        chunks[c, :3], chunks[c, 3:6] = T.min(axis=(0, 1)), T.max(axis=(0, 1))
+        chunks[c, 6:] = first + start, count
+    return out, chunks
 
 
 def pack_shapes(shapes: Sequence[Capsule | Box]) -> tuple[np.ndarray, np.ndarray]:
