@@ -1,4 +1,5 @@
-"""Compiled (numba) pieces of the planner's hot path: the objective D on a batch of frames.
+"""Compiled (numba) pieces of the planner's hot path: the objective D on a batch of frames, and
+D of a step's candidates without their full FK.
 
 numba reads module globals as compile-time constants, so the term codes below are free in the
 kernel.
@@ -11,7 +12,40 @@ import math
 import numpy as np
 from numba import njit
 
+from kinematics.model.fk_kernels import _joint_frame
+from kinematics.scene.collision_kernels import PROVEN_HIT, screen
+
 TERM_REACH, TERM_GAZE = 0, 1
+
+
+@njit(cache=True, nogil=True)
+def _term_errors_into(T: np.ndarray, k: int, kind: np.ndarray, frame: np.ndarray, offset: np.ndarray,
+                      direction: np.ndarray, target: np.ndarray, out: np.ndarray) -> None:  # pragma: no cover
+    """The errors of frame set T[k] into out (n_terms,); see :func:`term_errors`."""
+    for i in range(kind.shape[0]):
+        F = T[k, frame[i]]
+        o = offset[i]
+        px = F[0, 0] * o[0] + F[0, 1] * o[1] + F[0, 2] * o[2] + F[0, 3]
+        py = F[1, 0] * o[0] + F[1, 1] * o[1] + F[1, 2] * o[2] + F[1, 3]
+        pz = F[2, 0] * o[0] + F[2, 1] * o[1] + F[2, 2] * o[2] + F[2, 3]
+        tx, ty, tz = target[i, 0] - px, target[i, 1] - py, target[i, 2] - pz
+        if kind[i] == TERM_REACH:
+            out[i] = math.sqrt(tx * tx + ty * ty + tz * tz)
+        else:
+            d = direction[i]
+            sx = F[0, 0] * d[0] + F[0, 1] * d[1] + F[0, 2] * d[2]
+            sy = F[1, 0] * d[0] + F[1, 1] * d[1] + F[1, 2] * d[2]
+            sz = F[2, 0] * d[0] + F[2, 1] * d[1] + F[2, 2] * d[2]
+            cos = (sx * tx + sy * ty + sz * tz) / max(math.sqrt(tx * tx + ty * ty + tz * tz), 1e-12)
+            out[i] = math.acos(min(max(cos, -1.0), 1.0))
+
+
+@njit(cache=True, nogil=True)
+def _weighted(e: np.ndarray, weights: np.ndarray) -> float:  # pragma: no cover - compiled
+    s = 0.0
+    for i in range(e.shape[0]):
+        s += weights[i] * e[i]
+    return s
 
 
 @njit(cache=True, nogil=True)
@@ -26,33 +60,91 @@ def term_errors(T: np.ndarray, kind: np.ndarray, frame: np.ndarray, offset: np.n
     K, m = T.shape[0], kind.shape[0]
     out = np.empty((K, m))
     for k in range(K):
-        for i in range(m):
-            F = T[k, frame[i]]
-            o = offset[i]
-            px = F[0, 0] * o[0] + F[0, 1] * o[1] + F[0, 2] * o[2] + F[0, 3]
-            py = F[1, 0] * o[0] + F[1, 1] * o[1] + F[1, 2] * o[2] + F[1, 3]
-            pz = F[2, 0] * o[0] + F[2, 1] * o[1] + F[2, 2] * o[2] + F[2, 3]
-            tx, ty, tz = target[i, 0] - px, target[i, 1] - py, target[i, 2] - pz
-            if kind[i] == TERM_REACH:
-                out[k, i] = math.sqrt(tx * tx + ty * ty + tz * tz)
-            else:
-                d = direction[i]
-                sx = F[0, 0] * d[0] + F[0, 1] * d[1] + F[0, 2] * d[2]
-                sy = F[1, 0] * d[0] + F[1, 1] * d[1] + F[1, 2] * d[2]
-                sz = F[2, 0] * d[0] + F[2, 1] * d[1] + F[2, 2] * d[2]
-                cos = (sx * tx + sy * ty + sz * tz) / max(math.sqrt(tx * tx + ty * ty + tz * tz), 1e-12)
-                out[k, i] = math.acos(min(max(cos, -1.0), 1.0))
+        _term_errors_into(T, k, kind, frame, offset, direction, target, out[k])
     return out
 
 
 @njit(cache=True, nogil=True)
 def weighted_sum(E: np.ndarray, weights: np.ndarray) -> np.ndarray:  # pragma: no cover - compiled
     """D = sum_i w_i e_i of each row of E (K, n_terms); (K,)."""
-    K, m = E.shape
+    K = E.shape[0]
     D = np.empty(K)
     for k in range(K):
-        s = 0.0
-        for i in range(m):
-            s += weights[i] * E[k, i]
-        D[k] = s
+        D[k] = _weighted(E[k], weights)
     return D
+
+
+@njit(cache=True, nogil=True)
+def candidate_distances(T0: np.ndarray, q: np.ndarray, joints: np.ndarray, deltas: np.ndarray, lo: np.ndarray,
+                        hi: np.ndarray, C: np.ndarray, theta: np.ndarray, d: np.ndarray, revolute: np.ndarray,
+                        parents: np.ndarray, moves: np.ndarray, need: np.ndarray, kind: np.ndarray,
+                        frame: np.ndarray, offset: np.ndarray, direction: np.ndarray, target: np.ndarray,
+                        weights: np.ndarray, scratch: np.ndarray, keep: np.ndarray,
+                        D: np.ndarray) -> int:  # pragma: no cover - compiled
+    """D of each candidate within the joint limits, without building its other frames.
+
+    Candidate k moves joint ``joints[k]`` of q by ``deltas[k]``; those with the moved value
+    outside [lo, hi] are dropped. ``keep[:count]`` gets the kept candidates' indices and
+    ``D[:count]`` their D; returns count. Only the frames the terms read (``need[j]``: joint j
+    moves a term's frame) are recomputed, in ``scratch`` (1, n+1, 4, 4), with the FK's own
+    routine, so D is bitwise that of :func:`term_errors` on the full candidate FK.
+    """
+    n = q.shape[0]
+    e = np.empty(kind.shape[0])
+    scratch[0] = T0
+    _term_errors_into(scratch, 0, kind, frame, offset, direction, target, e)
+    d0 = _weighted(e, weights)
+    count = 0
+    for k in range(joints.shape[0]):
+        a = joints[k]
+        v = q[a] + deltas[k]
+        if not (v >= lo[a] and v <= hi[a]):
+            continue
+        if need[a]:
+            for j in range(a, n):
+                if moves[a, j] and need[j]:
+                    qj = v if j == a else q[j]
+                    _joint_frame(scratch, 0, parents[j] + 1, j + 1, C[j], theta[j], d[j], qj, revolute[j])
+            _term_errors_into(scratch, 0, kind, frame, offset, direction, target, e)
+            D[count] = _weighted(e, weights)
+            for j in range(a, n):
+                if moves[a, j] and need[j]:
+                    scratch[0, j + 1] = T0[j + 1]
+        else:
+            D[count] = d0
+        keep[count] = k
+        count += 1
+    return count
+
+
+@njit(cache=True, nogil=True)
+def screen_in_order(T0: np.ndarray, q: np.ndarray, joints: np.ndarray, deltas: np.ndarray, order: np.ndarray,
+                    start: int, C: np.ndarray, theta: np.ndarray, d: np.ndarray, revolute: np.ndarray,
+                    parents: np.ndarray, moves: np.ndarray, Tout: np.ndarray, shape_f: np.ndarray,
+                    shape_i: np.ndarray, local: np.ndarray, parts: np.ndarray, part_kind: np.ndarray,
+                    part_f: np.ndarray, prism_v: np.ndarray, mesh_t: np.ndarray, mesh_c: np.ndarray,
+                    spairs: np.ndarray, free_above: float, hit_below: float, reach: float, exact: bool,
+                    out: np.ndarray, R_out: np.ndarray,
+                    t_out: np.ndarray) -> tuple[int, int]:  # pragma: no cover - compiled
+    """Build and screen the candidates ``order[start], order[start + 1], ...`` one at a time.
+
+    Each candidate's frames go into ``Tout`` (1, n+1, 4, 4) as :func:`fk_candidates` builds
+    them; the screening arguments are those of
+    :func:`kinematics.scene.collision_kernels.screen`. Stops at the first candidate the
+    screening does not prove in collision and returns (its position in ``order``, its verdict:
+    0 free, rows for FCL, or NON_FINITE); (len(order), PROVEN_HIT) when every one collides.
+    """
+    n = q.shape[0]
+    for pos in range(start, order.shape[0]):
+        k = order[pos]
+        a = joints[k]
+        Tout[0] = T0
+        for j in range(a, n):
+            if moves[a, j]:
+                qj = q[j] + deltas[k] if j == a else q[j]
+                _joint_frame(Tout, 0, parents[j] + 1, j + 1, C[j], theta[j], d[j], qj, revolute[j])
+        v = screen(Tout, 0, shape_f, shape_i, local, parts, part_kind, part_f, prism_v, mesh_t, mesh_c, spairs,
+                   free_above, hit_below, reach, exact, out, R_out, t_out)
+        if v != PROVEN_HIT:
+            return pos, v
+    return order.shape[0], PROVEN_HIT

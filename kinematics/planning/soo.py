@@ -41,7 +41,8 @@ from kinematics.planning.contracts import (
     Reach,
     posture_key,
 )
-from kinematics.planning.kernels import TERM_GAZE, term_errors, weighted_sum
+from kinematics.planning.kernels import TERM_GAZE, candidate_distances, screen_in_order, term_errors, weighted_sum
+from kinematics.scene.collision_kernels import NON_FINITE
 
 
 class Objective:
@@ -131,6 +132,15 @@ class _Search:
         self.tabu: set[bytes] = set()
         self._tabu_keys = np.zeros((0, n), dtype=np.int64)      # the tabu keys as integers
         self._cand_dq: float | None = None
+        # buffers of the compiled candidate step, built once
+        self._need = np.ascontiguousarray(self.tree.ancestors[self.objective._frame].any(axis=0))
+        self._scratch = np.empty((1, n + 1, 4, 4))
+        self._keep = np.empty(2 * n, dtype=np.int64)
+        self._D = np.empty(2 * n)
+        self._arange = np.arange(64, dtype=np.int64)
+        self._Tout = np.empty((1, n + 1, 4, 4))
+        inputs = getattr(checker, "screen_inputs", None)
+        self._screen_inputs = None if inputs is None else inputs()
         self.best = self.dist_path[0]
         self.n_checks = 0
         self.events: list[dict] = []
@@ -157,36 +167,70 @@ class _Search:
 
     # ---- the greedy step (paper Fig. 1)
     def greedy(self):
-        """The selected candidate as (q, frames, D), or None when no candidate is free."""
+        """The selected candidate as (q, frames, D), or None when no candidate is free.
+
+        D of every candidate comes from one compiled call that builds only the frames the
+        terms read; the full frames are built for the candidates checked, a few at a time in
+        order of D, so the choice and the count of checks are those of building them all.
+        """
         joints, deltas = self._candidates()
-        moved = self.q[joints] + deltas
-        keep = (moved >= self.lo[joints]) & (moved <= self.hi[joints])
-        if not keep.all():
-            joints, deltas, moved = joints[keep], deltas[keep], moved[keep]
-        if len(joints) == 0:
+        tree, ob = self.tree, self.objective
+        count = candidate_distances(self.T, self.q, joints, deltas, self.lo, self.hi, tree._const, tree._theta,
+                                    tree._d, tree._revolute, tree.parents, tree._moves, self._need, ob._kind,
+                                    ob._frame, ob._offset, ob._direction, ob._target, ob._weights, self._scratch,
+                                    self._keep, self._D)
+        if count == 0:
             return None
-        Tc = self.tree.fk_candidates(self.T, self.q, joints, deltas)
-        D = self.objective.distances(Tc)
-        order = np.argsort(D, kind="stable")
+        pos = np.argsort(self._D[:count], kind="stable")
+        order, D = self._keep[:count][pos], self._D[:count][pos]     # candidates in order of D
         if self.tabu:
             # posture_key of each candidate, vectorised: q's key with the moved joint's replaced
-            keys = np.tile(np.round(self.q * 1e9).astype(np.int64), (len(joints), 1))
-            keys[np.arange(len(joints)), joints] = np.round(moved * 1e9).astype(np.int64)
+            cj = joints[order]
+            keys = np.tile(np.round(self.q * 1e9).astype(np.int64), (len(order), 1))
+            keys[np.arange(len(order)), cj] = np.round((self.q[cj] + deltas[order]) * 1e9).astype(np.int64)
             tabu = (keys[:, None, :] == self._tabu_keys[None, :, :]).all(axis=2).any(axis=1)
-            order = order[~tabu[order]]
+            order, D = order[~tabu], D[~tabu]
             if len(order) == 0:
                 return None
-        while True:
-            index, checked = self.checker.first_free(Tc, order)
+        res = self.settings.motion_resolution
+        if self._screen_inputs is not None and (res is None or self.dq <= res):
+            return self._fused_pick(joints, deltas, order, D)
+        at, batch = 0, 16
+        while at < len(order):
+            ks = order[at:at + batch]
+            Tc = tree.fk_candidates(self.T, self.q, joints[ks], deltas[ks])
+            i, checked = self.checker.first_free(Tc, self._arange[:len(ks)])
             self.n_checks += checked
-            if index < 0:
+            if i >= 0 and self._motion_free(joints[ks[i]], deltas[ks[i]]):
+                k = ks[i]
+                q = self.q.copy()
+                q[joints[k]] += deltas[k]
+                return q, Tc[i], float(D[at + i])
+            at += checked                               # all collide, or blocked on the way: on
+            batch = min(2 * batch, 64)
+        return None
+
+    def _fused_pick(self, joints: np.ndarray, deltas: np.ndarray, order: np.ndarray, D: np.ndarray):
+        """The greedy pick with each candidate built and screened in one compiled loop (a checker
+        with ``screen_inputs``; every motion within the resolution), FCL only for the rows the
+        screening leaves; the same choice and count of checks as :meth:`greedy`'s batches."""
+        tree, at = self.tree, 0
+        while at < len(order):
+            pos, verdict = screen_in_order(self.T, self.q, joints, deltas, order, at, tree._const, tree._theta,
+                                           tree._d, tree._revolute, tree.parents, tree._moves, self._Tout,
+                                           *self._screen_inputs)
+            self.n_checks += min(pos + 1, len(order)) - at
+            if pos == len(order):
                 return None
-            if self._motion_free(joints[index], deltas[index]):
-                break
-            order = order[np.flatnonzero(order == index)[0] + 1:]      # blocked on the way: next
-        q = self.q.copy()
-        q[joints[index]] += deltas[index]
-        return q, Tc[index], float(D[index])
+            if verdict == NON_FINITE:
+                self.checker.check(self._Tout)              # raises the checker's InputError
+            if verdict == 0 or not self.checker.fcl_rows_collide(verdict):
+                k = order[pos]
+                q = self.q.copy()
+                q[joints[k]] += deltas[k]
+                return q, self._Tout[0].copy(), float(D[pos])
+            at = pos + 1
+        return None
 
     def _candidates(self) -> tuple[np.ndarray, np.ndarray]:
         """Joint and delta of each candidate (+dq, -dq per active joint), built once per dq."""

@@ -463,6 +463,18 @@ class CollisionChecker:
             tested += t
         return CollisionReport(in_collision=hit, min_distance=None, pairs_tested=tested)
 
+    def screen_inputs(self) -> tuple:
+        """The arguments of :func:`kinematics.scene.collision_kernels.screen` after ``T, k``, for
+        compiled callers that build postures and screen them in one loop (the planner's greedy
+        step). Rows it leaves for FCL are judged by :meth:`fcl_rows_collide`."""
+        return (self._shape_f, self._shape_i, self._local, self._parts, self._part_kind, self._part_f,
+                self._prism_v, self._mesh_t, self._mesh_c, self._spairs, self._free_above, self._hit_below,
+                self._reach, self.prefilter, self._buf, self._R, self._t)
+
+    def fcl_rows_collide(self, n: int) -> bool:
+        """Whether any of the n pairs the last screening left (in its buffers) collides in FCL."""
+        return self._hit(self._state(), n)[0]
+
     def first_free(self, T: ArrayLike, order: Sequence[int]) -> tuple[int, int]:
         """The first collision-free posture of ``T[order[0]], T[order[1]], ...``.
 
@@ -499,6 +511,9 @@ class CollisionChecker:
 
 
 def _check_order(order, N: int) -> np.ndarray:
+    if type(order) is np.ndarray and order.dtype == np.int64 and order.ndim == 1 and order.size:
+        if order.min() >= 0 and order.max() < N:        # the planner's case, checked cheaply
+            return order if order.flags.c_contiguous else np.ascontiguousarray(order)
     if isinstance(order, np.ndarray):
         arr = order
     else:
