@@ -1,0 +1,79 @@
+"""The planner's fused step kernels against the plain pieces they replace."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from bench.planner import bay
+from kinematics.model import Anthropometry, mannequin
+from kinematics.planning import Gaze, Reach
+from kinematics.planning.kernels import candidate_distances, screen_in_order
+from kinematics.planning.soo import Objective
+from kinematics.scene import CollisionChecker
+from kinematics.scene.collision_kernels import PROVEN_HIT
+
+
+def _setup():
+    man = mannequin(Anthropometry(1.755, 84.6, "male"))
+    tree = man.tree
+    obj = Objective(man, [Reach("right_hand", [0.6, -0.35, 0.95]), Gaze([0.5, 0.0, 1.0])])
+    need = np.ascontiguousarray(tree.ancestors[obj._frame].any(axis=0))
+    n = tree.n
+    joints = np.repeat(np.arange(n), 2)
+    return man, tree, obj, need, joints
+
+
+def test_candidate_distances_equal_the_objective_on_the_full_candidate_fk():
+    man, tree, obj, need, joints = _setup()
+    n = tree.n
+    rng = np.random.default_rng(0)
+    lo, hi = tree.qlim[:, 0], tree.qlim[:, 1]
+    dropped = 0
+    for _ in range(20):
+        q = np.clip(man.q_home + rng.normal(0.0, 0.3, n), lo, hi)
+        j = rng.integers(n)
+        q[j] = hi[j]                                        # a joint at its limit: one candidate drops
+        dq = rng.uniform(0.005, 0.5)
+        deltas = np.tile([dq, -dq], n)
+        T0 = tree.fk(q)[0]
+        keep, D = np.empty(2 * n, dtype=np.int64), np.empty(2 * n)
+        count = candidate_distances(T0, q, joints, deltas, lo, hi, tree._const, tree._theta, tree._d,
+                                    tree._revolute, tree.parents, tree._moves, need, obj._kind, obj._frame,
+                                    obj._offset, obj._direction, obj._target, obj._weights,
+                                    np.empty((1, n + 1, 4, 4)), keep, D)
+        moved = q[joints] + deltas
+        inside = np.flatnonzero((moved >= lo[joints]) & (moved <= hi[joints]))
+        dropped += 2 * n - len(inside)
+        assert np.array_equal(keep[:count], inside)
+        plain = obj.distances(tree.fk_candidates(T0, q, joints[inside], deltas[inside]))
+        assert np.array_equal(D[:count], plain)             # bitwise
+    assert dropped > 0
+
+
+def test_screen_in_order_stops_where_the_batched_screening_does():
+    man, tree, obj, need, joints = _setup()
+    n = tree.n
+    checker = CollisionChecker(bay(), man.body)
+    inputs = checker.screen_inputs()
+    rng = np.random.default_rng(1)
+    Tout = np.empty((1, n + 1, 4, 4))
+    seen = set()
+    for _ in range(60):
+        q = np.clip(man.q_home + rng.normal(0.0, 0.6, n), tree.qlim[:, 0], tree.qlim[:, 1])
+        deltas = np.tile([0.2, -0.2], n)
+        T0 = tree.fk(q)[0]
+        order = rng.permutation(2 * n).astype(np.int64)
+        start = int(rng.integers(0, 4))
+        pos, verdict = screen_in_order(T0, q, joints, deltas, order, start, tree._const, tree._theta, tree._d,
+                                       tree._revolute, tree.parents, tree._moves, Tout, *inputs)
+        Tc = tree.fk_candidates(T0, q, joints, deltas)
+        plain = checker._screen_many(Tc, order[start:], stop=True)
+        if pos == len(order):
+            assert verdict == PROVEN_HIT and np.all(plain == PROVEN_HIT)
+            seen.add("all")
+            continue
+        assert pos - start + 1 == len(plain) and verdict == plain[-1]
+        assert np.array_equal(Tout[0], Tc[order[pos]])       # bitwise the candidate FK
+        seen.add("free" if verdict == 0 else "fcl")
+        seen.add("hit first" if pos > start else "first")
+    assert {"free", "hit first"} <= seen
