@@ -304,7 +304,7 @@ class CollisionChecker:
                 params.append(g)
         self._prism_v = np.concatenate(verts) if verts else np.zeros((0, 3))
         self._mesh_t = np.concatenate(tris) if tris else np.zeros((0, 3, 3))
-        self._mesh_c = np.concatenate(chunks) if chunks else np.zeros((0, 8))
+        self._mesh_c = np.concatenate(chunks) if chunks else np.zeros((0, 12))
         self._part_kind = np.array(kinds, dtype=np.int64)
         self._part_f = np.array(params).reshape(-1, PART_PARAMETERS)
         pairs = self.body.self_collision_pairs() if self.self_collision else []

@@ -219,39 +219,51 @@ def _segment_crosses_triangle(p, q, a, b, c):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True)
-def _segment_mesh(p, q, lo, hi, tri, chunks, first, count, cutoff):  # pragma: no cover - compiled
-    """Distance from segment p-q to the nearest triangle of chunks[first:first + count] [m],
-    or inf when every triangle's box lies more than ``cutoff`` from the box lo-hi.
+def _segment_mesh(p, q, lo, hi, tri, chunks, first, count, r, free_above, hit_below):  # pragma: no cover
+    """Distance from segment p-q to the nearest triangle of chunks[first:first + count] [m], as far
+    as the screening needs it: ``d = value - r`` is classed (d > free_above free, d < hit_below
+    a hit, else FCL) as the exact nearest distance would be.
 
-    A chunk whose box lies that far holds only triangles that do (its box holds theirs), so
-    skipping it leaves the same triangles measured as a triangle-by-triangle pass. A triangle's
-    distance is 0 when the segment crosses it, else the least of the segment's distances to its
-    three edges and of its end points' distances to its inside.
+    Skipped, since they cannot change that class: triangles whose box lies more than
+    ``free_above`` from the box lo-hi (the segment's, grown by r), or whose bounding sphere does
+    (with 1e-9 m to spare for rounding), chunk by chunk first; the rest are measured, and the
+    first one that proves a hit ends the pass. A measured triangle's distance is 0 when the
+    segment crosses it, else the least of the segment's distances to its three edges and of its
+    end points' distances to its inside. inf when every triangle is skipped.
     """
     best = math.inf
     for c in range(first, first + count):
         far = False
         for i in range(3):
-            if chunks[c, i] - hi[i] > cutoff or lo[i] - chunks[c, 3 + i] > cutoff:
+            if chunks[c, i] - hi[i] > free_above or lo[i] - chunks[c, 3 + i] > free_above:
                 far = True
                 break
-        if far:
+        if far or (_point_segment(chunks[c, 8], chunks[c, 9], chunks[c, 10], p[0], p[1], p[2], q[0], q[1], q[2])
+                   - chunks[c, 11] - r > free_above + 1e-9):
             continue
         for f in range(int(chunks[c, 6]), int(chunks[c, 6]) + int(chunks[c, 7])):
             far = False
             for i in range(3):
                 tlo = min(tri[f, 0, i], min(tri[f, 1, i], tri[f, 2, i]))
                 thi = max(tri[f, 0, i], max(tri[f, 1, i], tri[f, 2, i]))
-                if tlo - hi[i] > cutoff or lo[i] - thi > cutoff:
+                if tlo - hi[i] > free_above or lo[i] - thi > free_above:
                     far = True
                     break
             if far:
                 continue
             a, b, c3 = tri[f, 0], tri[f, 1], tri[f, 2]
+            mx, my, mz = (a[0] + b[0] + c3[0]) / 3, (a[1] + b[1] + c3[1]) / 3, (a[2] + b[2] + c3[2]) / 3
+            rad = math.sqrt(max((a[0] - mx) ** 2 + (a[1] - my) ** 2 + (a[2] - mz) ** 2,
+                                max((b[0] - mx) ** 2 + (b[1] - my) ** 2 + (b[2] - mz) ** 2,
+                                    (c3[0] - mx) ** 2 + (c3[1] - my) ** 2 + (c3[2] - mz) ** 2)))
+            if _point_segment(mx, my, mz, p[0], p[1], p[2], q[0], q[1], q[2]) - rad - r > free_above + 1e-9:
+                continue
             if _segment_crosses_triangle(p, q, a, b, c3):
                 return 0.0
             d = min(_segment_segment(p, q, a, b), min(_segment_segment(p, q, b, c3), _segment_segment(p, q, c3, a)))
             d = min(d, min(_point_triangle_plane(p, a, b, c3), _point_triangle_plane(q, a, b, c3)))
+            if d - r < hit_below:
+                return d
             best = min(best, d)
     return best
 
@@ -341,8 +353,8 @@ def screen(T: np.ndarray, k: int, shape_f: np.ndarray, shape_i: np.ndarray, loca
         first vertex in prism_v and its ring size)
     prism_v : (V, 3) float, world vertices of the prism pieces (see :func:`prism_pieces`)
     mesh_t : (F, 3, 3) float, world triangles of the meshes, in chunks (see :func:`mesh_chunks`)
-    mesh_c : (C, 8) float, the chunks: box lo (3), hi (3), first triangle, count (a mesh part:
-        the index of its first chunk and its count in part_f)
+    mesh_c : (C, 12) float, the chunks: box lo (3), hi (3), first triangle, count, bounding sphere
+        centre (3) and radius (a mesh part: the index of its first chunk and its count in part_f)
     spairs : (P, 2) int, self-collision pairs of shape indices
     free_above, hit_below, reach : float, the thresholds above [m]
     exact : bool, measure the measurable pairs (else bounding boxes only)
@@ -405,7 +417,7 @@ def screen(T: np.ndarray, k: int, shape_f: np.ndarray, shape_i: np.ndarray, loca
                 elif exact and shape_i[s, 1] == SHAPE_CAPSULE and part_kind[o] == PART_MESH:
                     # A surface: the capsule collides when its core comes within r of a triangle.
                     d = _segment_mesh(P0[s], P1[s], lo[s], hi[s], mesh_t, mesh_c, int(part_f[o, 0]),
-                                      int(part_f[o, 1]), free_above) - shape_f[s, 6]
+                                      int(part_f[o, 1]), shape_f[s, 6], free_above, hit_below) - shape_f[s, 6]
                     if d > free_above:
                         continue
                     if d < hit_below:
@@ -517,8 +529,8 @@ def mesh_triangles(obstacle: Obstacle) -> np.ndarray:
 
 def mesh_chunks(tri: np.ndarray, first: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """The triangles (F, 3, 3) of one mesh reordered into spatially compact chunks of at most
-    MESH_CHUNK, and each chunk's box as :func:`screen` reads it: (C, 8) lo (3), hi (3), first
-    triangle (offset by ``first``), count.
+    MESH_CHUNK, and each chunk as :func:`screen` reads it: (C, 12) box lo (3), hi (3), first
+    triangle (offset by ``first``), count, a bounding sphere's centre (3) and radius.
 
     Chunks come from halving the triangles at the median of their centroids along the widest
     axis, recursively, so a capsule far from most of a large mesh skips it chunk by chunk.
@@ -538,11 +550,13 @@ def mesh_chunks(tri: np.ndarray, first: int = 0) -> tuple[np.ndarray, np.ndarray
         half = len(idx) // 2
         stack.extend([idx[half:], idx[:half]])
     out = np.ascontiguousarray(tri[np.array(order, dtype=np.int64)]) if order else tri.copy()
-    chunks = np.zeros((len(leaves), 8))
+    chunks = np.zeros((len(leaves), 12))
     for c, (start, count) in enumerate(leaves):
         T = out[start:start + count]
         chunks[c, :3], chunks[c, 3:6] = T.min(axis=(0, 1)), T.max(axis=(0, 1))
-        chunks[c, 6:] = first + start, count
+        chunks[c, 6:8] = first + start, count
+        centre = (chunks[c, :3] + chunks[c, 3:6]) / 2
+        chunks[c, 8:11], chunks[c, 11] = centre, np.linalg.norm(T - centre, axis=2).max() * (1 + 1e-12)
     return out, chunks
 
 
