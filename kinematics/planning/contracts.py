@@ -186,7 +186,7 @@ def posture_key(q: np.ndarray) -> bytes:
 
     The planner's visited and tabu sets hold these keys.
     """
-    return np.round(q * 1e9).astype(np.int64).tobytes()
+    return (q * 1e9).round().astype(np.int64).tobytes()      # the method: np.round's wrapper costs
 
 
 class CheckReport(Protocol):

@@ -148,3 +148,26 @@ def screen_in_order(T0: np.ndarray, q: np.ndarray, joints: np.ndarray, deltas: n
         if v != PROVEN_HIT:
             return pos, v
     return order.shape[0], PROVEN_HIT
+
+
+@njit(cache=True, nogil=True)
+def sorted_candidates(T0: np.ndarray, q: np.ndarray, joints: np.ndarray, deltas: np.ndarray, lo: np.ndarray,
+                      hi: np.ndarray, C: np.ndarray, theta: np.ndarray, d: np.ndarray, revolute: np.ndarray,
+                      parents: np.ndarray, moves: np.ndarray, need: np.ndarray, kind: np.ndarray,
+                      frame: np.ndarray, offset: np.ndarray, direction: np.ndarray, target: np.ndarray,
+                      weights: np.ndarray, scratch: np.ndarray, keep: np.ndarray, D: np.ndarray,
+                      order: np.ndarray, D_sorted: np.ndarray) -> int:  # pragma: no cover - compiled
+    """:func:`candidate_distances`, then the kept candidates in order of D (a stable sort, as
+    ``np.argsort(kind="stable")``) into ``order[:count]`` and their D into ``D_sorted``.
+    Returns count, or -1 (nothing sorted) when a D is NaN: numpy's order of NaNs is the caller's.
+    """
+    count = candidate_distances(T0, q, joints, deltas, lo, hi, C, theta, d, revolute, parents, moves, need, kind,
+                                frame, offset, direction, target, weights, scratch, keep, D)
+    for i in range(count):
+        if math.isnan(D[i]):
+            return -1
+    idx = np.argsort(D[:count], kind="mergesort")
+    for i in range(count):
+        order[i] = keep[idx[i]]
+        D_sorted[i] = D[idx[i]]
+    return count

@@ -41,7 +41,14 @@ from kinematics.planning.contracts import (
     Reach,
     posture_key,
 )
-from kinematics.planning.kernels import TERM_GAZE, candidate_distances, screen_in_order, term_errors, weighted_sum
+from kinematics.planning.kernels import (
+    TERM_GAZE,
+    candidate_distances,
+    screen_in_order,
+    sorted_candidates,
+    term_errors,
+    weighted_sum,
+)
 from kinematics.scene.collision_kernels import NON_FINITE
 
 
@@ -137,6 +144,8 @@ class _Search:
         self._scratch = np.empty((1, n + 1, 4, 4))
         self._keep = np.empty(2 * n, dtype=np.int64)
         self._D = np.empty(2 * n)
+        self._order = np.empty(2 * n, dtype=np.int64)
+        self._Ds = np.empty(2 * n)
         self._arange = np.arange(64, dtype=np.int64)
         self._Tout = np.empty((1, n + 1, 4, 4))
         inputs = getattr(checker, "screen_inputs", None)
@@ -175,14 +184,21 @@ class _Search:
         """
         joints, deltas = self._candidates()
         tree, ob = self.tree, self.objective
-        count = candidate_distances(self.T, self.q, joints, deltas, self.lo, self.hi, tree._const, tree._theta,
-                                    tree._d, tree._revolute, tree.parents, tree._moves, self._need, ob._kind,
-                                    ob._frame, ob._offset, ob._direction, ob._target, ob._weights, self._scratch,
-                                    self._keep, self._D)
+        count = sorted_candidates(self.T, self.q, joints, deltas, self.lo, self.hi, tree._const, tree._theta,
+                                  tree._d, tree._revolute, tree.parents, tree._moves, self._need, ob._kind,
+                                  ob._frame, ob._offset, ob._direction, ob._target, ob._weights, self._scratch,
+                                  self._keep, self._D, self._order, self._Ds)
+        if count < 0:                                   # a NaN D: numpy's order
+            count = candidate_distances(
+                self.T, self.q, joints, deltas, self.lo, self.hi, tree._const, tree._theta, tree._d, tree._revolute,
+                tree.parents, tree._moves, self._need, ob._kind, ob._frame, ob._offset, ob._direction, ob._target,
+                ob._weights, self._scratch, self._keep, self._D)
+            pos = np.argsort(self._D[:count], kind="stable")
+            order, D = self._keep[:count][pos], self._D[:count][pos]
+        else:
+            order, D = self._order[:count], self._Ds[:count]     # candidates in order of D
         if count == 0:
             return None
-        pos = np.argsort(self._D[:count], kind="stable")
-        order, D = self._keep[:count][pos], self._D[:count][pos]     # candidates in order of D
         if self.tabu:
             # posture_key of each candidate, vectorised: q's key with the moved joint's replaced
             cj = joints[order]

@@ -7,7 +7,7 @@ import numpy as np
 from bench.planner import bay
 from kinematics.model import Anthropometry, mannequin
 from kinematics.planning import Gaze, Reach
-from kinematics.planning.kernels import candidate_distances, screen_in_order
+from kinematics.planning.kernels import candidate_distances, screen_in_order, sorted_candidates
 from kinematics.planning.soo import Objective
 from kinematics.scene import CollisionChecker
 from kinematics.scene.collision_kernels import PROVEN_HIT
@@ -47,6 +47,14 @@ def test_candidate_distances_equal_the_objective_on_the_full_candidate_fk():
         assert np.array_equal(keep[:count], inside)
         plain = obj.distances(tree.fk_candidates(T0, q, joints[inside], deltas[inside]))
         assert np.array_equal(D[:count], plain)             # bitwise
+        order, Ds = np.empty(2 * n, dtype=np.int64), np.empty(2 * n)
+        again = sorted_candidates(T0, q, joints, deltas, lo, hi, tree._const, tree._theta, tree._d, tree._revolute,
+                                  tree.parents, tree._moves, need, obj._kind, obj._frame, obj._offset,
+                                  obj._direction, obj._target, obj._weights, np.empty((1, n + 1, 4, 4)), keep, D,
+                                  order, Ds)
+        stable = np.argsort(plain, kind="stable")              # ties: every joint the terms do not read
+        assert again == count and np.array_equal(order[:count], inside[stable])
+        assert np.array_equal(Ds[:count], plain[stable])
     assert dropped > 0
 
 
