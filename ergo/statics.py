@@ -153,6 +153,16 @@ def _gravity(g: float, direction: ArrayLike) -> np.ndarray:
     return g * d / n
 
 
+def _cross(v: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """np.cross(v (N, 3), f (3,)), written out: the same products and differences as numpy's,
+    without its per-call axis handling (the scoring calls it per joint and segment)."""
+    out = np.empty_like(v)
+    out[:, 0] = v[:, 1] * f[2] - v[:, 2] * f[1]
+    out[:, 1] = v[:, 2] * f[0] - v[:, 0] * f[2]
+    out[:, 2] = v[:, 0] * f[1] - v[:, 1] * f[0]
+    return out
+
+
 def _torques(T, joint_frames, ancestors, items, names) -> JointTorques:
     """Moments about the origins of ``joint_frames`` of the forces in ``items``.
 
@@ -168,7 +178,7 @@ def _torques(T, joint_frames, ancestors, items, names) -> JointTorques:
         joint = jf - 1
         for frame, point, force in items:
             if ancestors[frame, joint]:
-                M[:, c] += np.cross(point - p, force)
+                M[:, c] += _cross(point - p, force)
         axial[:, c] = np.einsum("ni,ni->n", M[:, c], T[:, jf, :3, 2])
     M.setflags(write=False)
     mag = np.linalg.norm(M, axis=-1)

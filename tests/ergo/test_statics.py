@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from ergo.statics import STATIC_JOINTS, joint_strength, joint_torques, planar_joint_torques
+from ergo.statics import STATIC_JOINTS, _cross, joint_strength, joint_torques, planar_joint_torques
 from kinematics import InputError
 from kinematics.model import JOINT_NAMES, Anthropometry, Side, mannequin, planar_robot
 
@@ -150,3 +150,11 @@ def test_bad_input_statics(man):
         joint_torques(man, np.full(28, np.nan))
     with pytest.raises(InputError, match="link_mass_kg"):
         planar_joint_torques(planar_robot((0.2, 0.2)), np.zeros(2), -1.0)
+
+
+def test_written_out_cross_product_is_numpys_bitwise():
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        v = rng.normal(size=(int(rng.integers(1, 50)), 3)) * 10 ** rng.uniform(-3, 3)
+        f = rng.normal(size=3) * 10 ** rng.uniform(-3, 3)
+        assert np.array_equal(_cross(v, f), np.cross(v, f))
