@@ -228,7 +228,7 @@ def score_case(case: Case, scene: Scene | None,
     else:
         raise fail("model", type(model).__name__, "expected a Mannequin or a PlanarRobot")
     scores = rula.score(_rula_input(posture, settings, side, case.load_kg, case.hold_s))
-    final = rula.score(_rula_input(_last(posture), settings, side, case.load_kg, case.hold_s))
+    final = _last_scores(scores)      # RULA reads each frame alone: the final frame's own scores
     worst = rula.worst_frame(final)
     margin = reach_margin(model, case.effector, case.active, path[0], case.target)
     return CaseScore(
@@ -244,6 +244,11 @@ def score_case(case: Case, scene: Scene | None,
         visible_fraction=None if vis is None else float(vis.fraction),
         gaze_angle_deg=None if vis is None else float(np.degrees(vis.angle[-1])),
     )
+
+
+def _last_scores(r: rula.RulaResult) -> rula.RulaResult:
+    """The final frame of a RULA result, as a one-frame result (every field ends in the frame axis)."""
+    return rula.RulaResult(**{k: getattr(r, k)[..., -1:] for k in r.__dataclass_fields__})
 
 
 def _last(p: Posture) -> Posture:

@@ -6,10 +6,23 @@ import math
 import numpy as np
 import pytest
 
-from ergo.evaluate import OBJECTIVES, Case, Evaluation, EvaluationSettings, aggregate, evaluate, score_case
+from ergo import rula
+from ergo.evaluate import (
+    OBJECTIVES,
+    Case,
+    Evaluation,
+    EvaluationSettings,
+    _last,
+    _last_scores,
+    _rula_input,
+    aggregate,
+    evaluate,
+    score_case,
+)
 from ergo.objectives import NAMES
+from ergo.posture import mannequin_posture
 from kinematics import InputError, planar_robot
-from kinematics.model import Anthropometry, mannequin
+from kinematics.model import Anthropometry, Side, mannequin
 from kinematics.planning import Gaze, PlannerSettings, Reach, plan
 from kinematics.scene import CollisionChecker, Scene
 
@@ -113,3 +126,20 @@ def test_an_evaluation_holds_every_registered_objective():
     assert OBJECTIVES == NAMES
     fields = [f for f in Evaluation.__dataclass_fields__ if f != "cases"]
     assert fields == list(NAMES)
+
+
+@pytest.mark.parametrize(("load_kg", "hold_s"), [(0.0, 0.0), (3.0, 90.0)])
+def test_final_rula_sliced_from_the_trajectory_equals_scoring_the_final_posture(load_kg, hold_s):
+    man = mannequin(Anthropometry(1.62, 60.0, "female"))
+    rng = np.random.default_rng(5)
+    lo, hi = man.tree.qlim[:, 0], man.tree.qlim[:, 1]
+    s = EvaluationSettings()
+    for _ in range(5):
+        path = np.clip(man.q_home + rng.normal(0.0, 0.5, (12, man.tree.n)), lo, hi)
+        posture = mannequin_posture(man, path)
+        whole = rula.score(_rula_input(posture, s, Side.RIGHT, load_kg, hold_s))
+        plain = rula.score(_rula_input(_last(posture), s, Side.RIGHT, load_kg, hold_s))
+        sliced = _last_scores(whole)
+        for k in plain.__dataclass_fields__:
+            assert np.array_equal(getattr(sliced, k), getattr(plain, k)), k
+        assert rula.worst_frame(sliced) == rula.worst_frame(plain)
