@@ -44,6 +44,7 @@ from kinematics.planning.contracts import (
 from kinematics.planning.kernels import (
     TERM_GAZE,
     candidate_distances,
+    greedy_pick,
     screen_in_order,
     sorted_candidates,
     term_errors,
@@ -178,12 +179,25 @@ class _Search:
     def greedy(self):
         """The selected candidate as (q, frames, D), or None when no candidate is free.
 
-        D of every candidate comes from one compiled call that builds only the frames the
-        terms read; the full frames are built for the candidates checked, a few at a time in
-        order of D, so the choice and the count of checks are those of building them all.
+        D of every candidate comes from a compiled call that builds only the frames the terms
+        read; the full frames are built only for the candidates checked, in order of D, so the
+        choice and the count of checks are those of building them all. With the checker's
+        compiled screening and no tabu set, the whole step up to FCL is one call (greedy_pick).
         """
         joints, deltas = self._candidates()
         tree, ob = self.tree, self.objective
+        res = self.settings.motion_resolution
+        fused = self._screen_inputs is not None and (res is None or self.dq <= res)
+        if fused and not self.tabu:
+            count, pos, verdict = greedy_pick(
+                self.T, self.q, joints, deltas, self.lo, self.hi, tree._const, tree._theta, tree._d, tree._revolute,
+                tree.parents, tree._moves, self._need, ob._kind, ob._frame, ob._offset, ob._direction, ob._target,
+                ob._weights, self._scratch, self._keep, self._D, self._order, self._Ds, self._Tout,
+                *self._screen_inputs)
+            if count == 0:
+                return None
+            if count > 0:
+                return self._fused_pick(joints, deltas, self._order[:count], self._Ds[:count], pos, verdict)
         count = sorted_candidates(self.T, self.q, joints, deltas, self.lo, self.hi, tree._const, tree._theta,
                                   tree._d, tree._revolute, tree.parents, tree._moves, self._need, ob._kind,
                                   ob._frame, ob._offset, ob._direction, ob._target, ob._weights, self._scratch,
@@ -208,8 +222,7 @@ class _Search:
             order, D = order[~tabu], D[~tabu]
             if len(order) == 0:
                 return None
-        res = self.settings.motion_resolution
-        if self._screen_inputs is not None and (res is None or self.dq <= res):
+        if fused:
             return self._fused_pick(joints, deltas, order, D)
         at, batch = 0, 16
         while at < len(order):
@@ -226,15 +239,18 @@ class _Search:
             batch = min(2 * batch, 64)
         return None
 
-    def _fused_pick(self, joints: np.ndarray, deltas: np.ndarray, order: np.ndarray, D: np.ndarray):
+    def _fused_pick(self, joints: np.ndarray, deltas: np.ndarray, order: np.ndarray, D: np.ndarray,
+                    pos: int = -1, verdict: int = 0):
         """The greedy pick with each candidate built and screened in one compiled loop (a checker
         with ``screen_inputs``; every motion within the resolution), FCL only for the rows the
-        screening leaves; the same choice and count of checks as :meth:`greedy`'s batches."""
+        screening leaves; the same choice and count of checks as :meth:`greedy`'s batches.
+        ``pos, verdict``: the first screening's answer when :func:`greedy_pick` gave it."""
         tree, at = self.tree, 0
         while at < len(order):
-            pos, verdict = screen_in_order(self.T, self.q, joints, deltas, order, at, tree._const, tree._theta,
-                                           tree._d, tree._revolute, tree.parents, tree._moves, self._Tout,
-                                           *self._screen_inputs)
+            if pos < 0:
+                pos, verdict = screen_in_order(self.T, self.q, joints, deltas, order, at, tree._const, tree._theta,
+                                               tree._d, tree._revolute, tree.parents, tree._moves,
+                                               self._Tout, *self._screen_inputs)
             self.n_checks += min(pos + 1, len(order)) - at
             if pos == len(order):
                 return None
@@ -245,7 +261,7 @@ class _Search:
                 q = self.q.copy()
                 q[joints[k]] += deltas[k]
                 return q, self._Tout[0].copy(), float(D[pos])
-            at = pos + 1
+            at, pos = pos + 1, -1
         return None
 
     def _candidates(self) -> tuple[np.ndarray, np.ndarray]:
