@@ -12,8 +12,11 @@ line of sight to a gaze target, D = sum_k w_k e_k with e_k in metres (reach) or 
 
 The planner never builds a scene or touches FCL: it asks a collision checker (OMPL's validity
 checker), whose ``first_free(T, order)`` stops at the first free candidate in order of D; the
-choice is the same as checking every candidate. Nothing is rebuilt per step: the candidates'
-frames come from one incremental FK call.
+choice is the same as checking every candidate. Nothing is rebuilt per step. With
+:class:`kinematics.scene.CollisionChecker` (its ``screen_inputs``) a step is one compiled call
+(:mod:`kinematics.planning.kernels`): D of every candidate from only the frames the terms read,
+then each candidate's frames built and screened in order of D until one is not proven in
+collision; the checker's FCL judges only the pairs the screening leaves.
 """
 
 from __future__ import annotations
