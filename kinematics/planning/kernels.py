@@ -195,3 +195,29 @@ def greedy_pick(T0: np.ndarray, q: np.ndarray, joints: np.ndarray, deltas: np.nd
                              shape_f, shape_i, local, parts, part_kind, part_f, prism_v, mesh_t, mesh_c, spairs,
                              free_above, hit_below, reach, exact, out, R_out, t_out)
     return count, pos, v
+
+
+@njit(cache=True, nogil=True)
+def screen_motion(T0: np.ndarray, q: np.ndarray, joint: int, between: np.ndarray, start: int, C: np.ndarray,
+                  theta: np.ndarray, d: np.ndarray, revolute: np.ndarray, parents: np.ndarray, moves: np.ndarray,
+                  Tout: np.ndarray, shape_f: np.ndarray, shape_i: np.ndarray, local: np.ndarray, parts: np.ndarray,
+                  part_kind: np.ndarray, part_f: np.ndarray, prism_v: np.ndarray, mesh_t: np.ndarray,
+                  mesh_c: np.ndarray, spairs: np.ndarray, free_above: float, hit_below: float, reach: float,
+                  exact: bool, out: np.ndarray, R_out: np.ndarray,
+                  t_out: np.ndarray) -> tuple[int, int]:  # pragma: no cover - compiled
+    """Screen the postures on the way of one joint's move: q with ``joint`` moved by
+    ``between[start]``, ``between[start + 1]``, ... (frames in ``Tout`` as :func:`fk_candidates`
+    builds them). Stops at the first that the screening does not prove free: (its index, its
+    verdict: PROVEN_HIT, rows for FCL, or NON_FINITE); (len(between), 0) when all are free."""
+    n = q.shape[0]
+    for i in range(start, between.shape[0]):
+        Tout[0] = T0
+        for j in range(joint, n):
+            if moves[joint, j]:
+                qj = q[j] + between[i] if j == joint else q[j]
+                _joint_frame(Tout, 0, parents[j] + 1, j + 1, C[j], theta[j], d[j], qj, revolute[j])
+        v = screen(Tout, 0, shape_f, shape_i, local, parts, part_kind, part_f, prism_v, mesh_t, mesh_c, spairs,
+                   free_above, hit_below, reach, exact, out, R_out, t_out)
+        if v != 0:
+            return i, v
+    return between.shape[0], 0

@@ -49,11 +49,12 @@ from kinematics.planning.kernels import (
     candidate_distances,
     greedy_pick,
     screen_in_order,
+    screen_motion,
     sorted_candidates,
     term_errors,
     weighted_sum,
 )
-from kinematics.scene.collision_kernels import NON_FINITE
+from kinematics.scene.collision_kernels import NON_FINITE, PROVEN_HIT
 
 
 class Objective:
@@ -152,6 +153,7 @@ class _Search:
         self._Ds = np.empty(2 * n)
         self._arange = np.arange(64, dtype=np.int64)
         self._Tout = np.empty((1, n + 1, 4, 4))
+        self._Tm = np.empty((1, n + 1, 4, 4))
         inputs = getattr(checker, "screen_inputs", None)
         self._screen_inputs = None if inputs is None else inputs()
         self.best = self.dist_path[0]
@@ -189,8 +191,7 @@ class _Search:
         """
         joints, deltas = self._candidates()
         tree, ob = self.tree, self.objective
-        res = self.settings.motion_resolution
-        fused = self._screen_inputs is not None and (res is None or self.dq <= res)
+        fused = self._screen_inputs is not None
         if fused and not self.tabu:
             count, pos, verdict = greedy_pick(
                 self.T, self.q, joints, deltas, self.lo, self.hi, tree._const, tree._theta, tree._d, tree._revolute,
@@ -245,8 +246,8 @@ class _Search:
     def _fused_pick(self, joints: np.ndarray, deltas: np.ndarray, order: np.ndarray, D: np.ndarray,
                     pos: int = -1, verdict: int = 0):
         """The greedy pick with each candidate built and screened in one compiled loop (a checker
-        with ``screen_inputs``; every motion within the resolution), FCL only for the rows the
-        screening leaves; the same choice and count of checks as :meth:`greedy`'s batches.
+        with ``screen_inputs``), FCL only for the rows the screening leaves, then the motion to a
+        free one checked; the same choice and count of checks as :meth:`greedy`'s batches.
         ``pos, verdict``: the first screening's answer when :func:`greedy_pick` gave it."""
         tree, at = self.tree, 0
         while at < len(order):
@@ -259,8 +260,9 @@ class _Search:
                 return None
             if verdict == NON_FINITE:
                 self.checker.check(self._Tout)              # raises the checker's InputError
-            if verdict == 0 or not self.checker.fcl_rows_collide(verdict):
-                k = order[pos]
+            k = order[pos]
+            if ((verdict == 0 or not self.checker.fcl_rows_collide(verdict))
+                    and self._motion_free(joints[k], deltas[k])):
                 q = self.q.copy()
                 q[joints[k]] += deltas[k]
                 return q, self._Tout[0].copy(), float(D[pos])
@@ -282,6 +284,19 @@ class _Search:
             return True
         k = math.ceil(abs(delta) / res - 1e-9)
         between = delta * np.arange(1, k) / k
+        if self._screen_inputs is not None:            # compiled: FCL only for what screening leaves
+            self.n_checks += k - 1
+            tree, at = self.tree, 0
+            while True:
+                i, v = screen_motion(self.T, self.q, joint, between, at, tree._const, tree._theta, tree._d,
+                                     tree._revolute, tree.parents, tree._moves, self._Tm, *self._screen_inputs)
+                if i == len(between):
+                    return True
+                if v == NON_FINITE:
+                    self.checker.check(self._Tm)        # raises the checker's InputError
+                if v == PROVEN_HIT or self.checker.fcl_rows_collide(v):
+                    return False
+                at = i + 1
         Tm = self.tree.fk_candidates(self.T, self.q, np.full(k - 1, joint), between)
         self.n_checks += k - 1
         return not self.checker.check(Tm).in_collision.any()

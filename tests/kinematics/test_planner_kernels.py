@@ -7,7 +7,13 @@ import numpy as np
 from bench.planner import bay
 from kinematics.model import Anthropometry, mannequin
 from kinematics.planning import Gaze, Reach
-from kinematics.planning.kernels import candidate_distances, greedy_pick, screen_in_order, sorted_candidates
+from kinematics.planning.kernels import (
+    candidate_distances,
+    greedy_pick,
+    screen_in_order,
+    screen_motion,
+    sorted_candidates,
+)
 from kinematics.planning.soo import Objective
 from kinematics.scene import CollisionChecker
 from kinematics.scene.collision_kernels import PROVEN_HIT
@@ -112,3 +118,29 @@ def test_greedy_pick_is_the_sorted_candidates_then_the_screening_in_order():
         assert (count, pos, verdict) == (c2, p2, v2) and np.array_equal(bufs[3][:count], order[:c2])
         if pos < count:
             assert np.array_equal(Tout, T2)
+
+
+def test_screen_motion_stops_at_the_first_posture_on_the_way_not_proven_free():
+    man, tree, obj, need, joints = _setup()
+    n = tree.n
+    checker = CollisionChecker(bay(), man.body)
+    fk = (tree._const, tree._theta, tree._d, tree._revolute, tree.parents, tree._moves)
+    rng = np.random.default_rng(4)
+    Tm = np.empty((1, n + 1, 4, 4))
+    seen = set()
+    for _ in range(60):
+        q = np.clip(man.q_home + rng.normal(0.0, 0.5, n), tree.qlim[:, 0], tree.qlim[:, 1])
+        T0 = tree.fk(q)[0]
+        joint = int(rng.integers(n))
+        between = rng.uniform(-0.6, 0.6) * np.arange(1, 6) / 6
+        i, v = screen_motion(T0, q, joint, between, 0, *fk, Tm, *checker.screen_inputs())
+        Tc = tree.fk_candidates(T0, q, np.full(len(between), joint), between)
+        plain = checker._screen_many(Tc, np.arange(len(between), dtype=np.int64), stop=False)
+        not_free = np.flatnonzero(plain != 0)
+        if len(not_free) == 0:
+            assert (i, v) == (len(between), 0)
+            seen.add("free")
+        else:
+            assert (i, v) == (not_free[0], plain[not_free[0]]) and np.array_equal(Tm[0], Tc[i])
+            seen.add("stopped")
+    assert seen == {"free", "stopped"}
