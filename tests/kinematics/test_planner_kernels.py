@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
+import trimesh
 
-from bench.planner import bay
 from kinematics.model import Anthropometry, mannequin
 from kinematics.planning import Gaze, Reach
 from kinematics.planning.kernels import (
@@ -15,8 +15,25 @@ from kinematics.planning.kernels import (
     sorted_candidates,
 )
 from kinematics.planning.soo import Objective
-from kinematics.scene import CollisionChecker
+from kinematics.scene import CollisionChecker, Scene
 from kinematics.scene.collision_kernels import PROVEN_HIT
+
+
+def bay() -> Scene:
+    """Boxes, a cylinder, a sphere and a torus mesh in front of a mannequin at the origin."""
+    s = Scene("bay")
+    s.add_box("table", (0.6, 1.2, 0.04), _at(0.6, -0.1, 0.80))
+    s.add_box("shelf", (0.35, 0.7, 0.03), _at(0.55, -0.2, 1.35))
+    s.add_cylinder("post", 0.04, 0.6, _at(0.7, 0.2, 1.1))
+    s.add_sphere("knob", 0.05, (0.4, 0.05, 1.2))
+    s.add_mesh("ring", trimesh.creation.torus(0.12, 0.025), _at(0.45, -0.3, 1.1))
+    return s
+
+
+def _at(x: float, y: float, z: float) -> np.ndarray:
+    P = np.eye(4)
+    P[:3, 3] = x, y, z
+    return P
 
 
 def _setup():
