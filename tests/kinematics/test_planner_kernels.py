@@ -1,0 +1,163 @@
+"""The planner's fused step kernels against the plain pieces they replace."""
+
+from __future__ import annotations
+
+import numpy as np
+import trimesh
+
+from kinematics.model import Anthropometry, mannequin
+from kinematics.planning import Gaze, Reach
+from kinematics.planning.kernels import (
+    candidate_distances,
+    greedy_pick,
+    screen_in_order,
+    screen_motion,
+    sorted_candidates,
+)
+from kinematics.planning.soo import Objective
+from kinematics.scene import CollisionChecker, Scene
+from kinematics.scene.collision_kernels import PROVEN_HIT
+
+
+def bay() -> Scene:
+    """Boxes, a cylinder, a sphere and a torus mesh in front of a mannequin at the origin."""
+    s = Scene("bay")
+    s.add_box("table", (0.6, 1.2, 0.04), _at(0.6, -0.1, 0.80))
+    s.add_box("shelf", (0.35, 0.7, 0.03), _at(0.55, -0.2, 1.35))
+    s.add_cylinder("post", 0.04, 0.6, _at(0.7, 0.2, 1.1))
+    s.add_sphere("knob", 0.05, (0.4, 0.05, 1.2))
+    s.add_mesh("ring", trimesh.creation.torus(0.12, 0.025), _at(0.45, -0.3, 1.1))
+    return s
+
+
+def _at(x: float, y: float, z: float) -> np.ndarray:
+    P = np.eye(4)
+    P[:3, 3] = x, y, z
+    return P
+
+
+def _setup():
+    man = mannequin(Anthropometry(1.755, 84.6, "male"))
+    tree = man.tree
+    obj = Objective(man, [Reach("right_hand", [0.6, -0.35, 0.95]), Gaze([0.5, 0.0, 1.0])])
+    need = np.ascontiguousarray(tree.ancestors[obj._frame].any(axis=0))
+    n = tree.n
+    joints = np.repeat(np.arange(n), 2)
+    return man, tree, obj, need, joints
+
+
+def test_candidate_distances_equal_the_objective_on_the_full_candidate_fk():
+    man, tree, obj, need, joints = _setup()
+    n = tree.n
+    rng = np.random.default_rng(0)
+    lo, hi = tree.qlim[:, 0], tree.qlim[:, 1]
+    dropped = 0
+    for _ in range(20):
+        q = np.clip(man.q_home + rng.normal(0.0, 0.3, n), lo, hi)
+        j = rng.integers(n)
+        q[j] = hi[j]                                        # a joint at its limit: one candidate drops
+        dq = rng.uniform(0.005, 0.5)
+        deltas = np.tile([dq, -dq], n)
+        T0 = tree.fk(q)[0]
+        keep, D = np.empty(2 * n, dtype=np.int64), np.empty(2 * n)
+        count = candidate_distances(T0, q, joints, deltas, lo, hi, tree._const, tree._theta, tree._d,
+                                    tree._revolute, tree.parents, tree._moves, need, obj._kind, obj._frame,
+                                    obj._offset, obj._direction, obj._target, obj._weights,
+                                    np.empty((1, n + 1, 4, 4)), keep, D)
+        moved = q[joints] + deltas
+        inside = np.flatnonzero((moved >= lo[joints]) & (moved <= hi[joints]))
+        dropped += 2 * n - len(inside)
+        assert np.array_equal(keep[:count], inside)
+        plain = obj.distances(tree.fk_candidates(T0, q, joints[inside], deltas[inside]))
+        assert np.array_equal(D[:count], plain)             # bitwise
+        order, Ds = np.empty(2 * n, dtype=np.int64), np.empty(2 * n)
+        again = sorted_candidates(T0, q, joints, deltas, lo, hi, tree._const, tree._theta, tree._d, tree._revolute,
+                                  tree.parents, tree._moves, need, obj._kind, obj._frame, obj._offset,
+                                  obj._direction, obj._target, obj._weights, np.empty((1, n + 1, 4, 4)), keep, D,
+                                  order, Ds)
+        stable = np.argsort(plain, kind="stable")              # ties: every joint the terms do not read
+        assert again == count and np.array_equal(order[:count], inside[stable])
+        assert np.array_equal(Ds[:count], plain[stable])
+    assert dropped > 0
+
+
+def test_screen_in_order_stops_where_the_batched_screening_does():
+    man, tree, obj, need, joints = _setup()
+    n = tree.n
+    checker = CollisionChecker(bay(), man.body)
+    inputs = checker.screen_inputs()
+    rng = np.random.default_rng(1)
+    Tout = np.empty((1, n + 1, 4, 4))
+    seen = set()
+    for _ in range(60):
+        q = np.clip(man.q_home + rng.normal(0.0, 0.6, n), tree.qlim[:, 0], tree.qlim[:, 1])
+        deltas = np.tile([0.2, -0.2], n)
+        T0 = tree.fk(q)[0]
+        order = rng.permutation(2 * n).astype(np.int64)
+        start = int(rng.integers(0, 4))
+        pos, verdict = screen_in_order(T0, q, joints, deltas, order, start, tree._const, tree._theta, tree._d,
+                                       tree._revolute, tree.parents, tree._moves, Tout, *inputs)
+        Tc = tree.fk_candidates(T0, q, joints, deltas)
+        plain = checker._screen_many(Tc, order[start:], stop=True)
+        if pos == len(order):
+            assert verdict == PROVEN_HIT and np.all(plain == PROVEN_HIT)
+            seen.add("all")
+            continue
+        assert pos - start + 1 == len(plain) and verdict == plain[-1]
+        assert np.array_equal(Tout[0], Tc[order[pos]])       # bitwise the candidate FK
+        seen.add("free" if verdict == 0 else "fcl")
+        seen.add("hit first" if pos > start else "first")
+    assert {"free", "hit first"} <= seen
+
+
+def test_greedy_pick_is_the_sorted_candidates_then_the_screening_in_order():
+    man, tree, obj, need, joints = _setup()
+    n = tree.n
+    checker = CollisionChecker(bay(), man.body)
+    rng = np.random.default_rng(2)
+    lo, hi = tree.qlim[:, 0], tree.qlim[:, 1]
+    fk = (tree._const, tree._theta, tree._d, tree._revolute, tree.parents, tree._moves)
+    ob = (need, obj._kind, obj._frame, obj._offset, obj._direction, obj._target, obj._weights)
+    for _ in range(30):
+        q = np.clip(man.q_home + rng.normal(0.0, 0.6, n), lo, hi)
+        deltas = np.tile([0.2, -0.2], n)
+        T0 = tree.fk(q)[0]
+        bufs = [np.empty((1, n + 1, 4, 4)), np.empty(2 * n, dtype=np.int64), np.empty(2 * n),
+                np.empty(2 * n, dtype=np.int64), np.empty(2 * n)]
+        Tout = np.empty((1, n + 1, 4, 4))
+        count, pos, verdict = greedy_pick(T0, q, joints, deltas, lo, hi, *fk, *ob, *bufs, Tout,
+                                          *checker.screen_inputs())
+        order = np.empty(2 * n, dtype=np.int64)
+        c2 = sorted_candidates(T0, q, joints, deltas, lo, hi, *fk, *ob, bufs[0], bufs[1], bufs[2], order,
+                               np.empty(2 * n))
+        T2 = np.empty((1, n + 1, 4, 4))
+        p2, v2 = screen_in_order(T0, q, joints, deltas, order[:c2], 0, *fk, T2, *checker.screen_inputs())
+        assert (count, pos, verdict) == (c2, p2, v2) and np.array_equal(bufs[3][:count], order[:c2])
+        if pos < count:
+            assert np.array_equal(Tout, T2)
+
+
+def test_screen_motion_stops_at_the_first_posture_on_the_way_not_proven_free():
+    man, tree, obj, need, joints = _setup()
+    n = tree.n
+    checker = CollisionChecker(bay(), man.body)
+    fk = (tree._const, tree._theta, tree._d, tree._revolute, tree.parents, tree._moves)
+    rng = np.random.default_rng(4)
+    Tm = np.empty((1, n + 1, 4, 4))
+    seen = set()
+    for _ in range(60):
+        q = np.clip(man.q_home + rng.normal(0.0, 0.5, n), tree.qlim[:, 0], tree.qlim[:, 1])
+        T0 = tree.fk(q)[0]
+        joint = int(rng.integers(n))
+        between = rng.uniform(-0.6, 0.6) * np.arange(1, 6) / 6
+        i, v = screen_motion(T0, q, joint, between, 0, *fk, Tm, *checker.screen_inputs())
+        Tc = tree.fk_candidates(T0, q, np.full(len(between), joint), between)
+        plain = checker._screen_many(Tc, np.arange(len(between), dtype=np.int64), stop=False)
+        not_free = np.flatnonzero(plain != 0)
+        if len(not_free) == 0:
+            assert (i, v) == (len(between), 0)
+            seen.add("free")
+        else:
+            assert (i, v) == (not_free[0], plain[not_free[0]]) and np.array_equal(Tm[0], Tc[i])
+            seen.add("stopped")
+    assert seen == {"free", "stopped"}
