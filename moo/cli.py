@@ -36,7 +36,7 @@ from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from importlib import metadata
 from pathlib import Path
-from typing import NoReturn
+from typing import Any, NoReturn
 
 from ergo.evaluate import Case
 from kinematics import draw
@@ -433,22 +433,28 @@ def _port(text: str) -> int:
     return value
 
 
+def _serve(tool: Any, port: int | None, banner: list[str], ended: str) -> int:
+    """Start a browser tool (the viewer, a design session) on 127.0.0.1 and serve until Ctrl-C."""
+    try:
+        try:
+            tool.start(port)
+        except OSError as exc:       # the port is taken, or not ours to bind
+            raise fail("port", port, f"cannot serve on 127.0.0.1 ({exc.strerror or exc})") from None
+        for line in banner:
+            print(line.replace("{url}", tool.url), flush=True)
+        threading.Event().wait()
+    except KeyboardInterrupt:        # Ctrl-C or SIGTERM: the normal end of a browser tool
+        print(ended, file=sys.stderr)
+    finally:
+        tool.stop()
+    return 0
+
+
 def _view(args: argparse.Namespace) -> int:
     """Serve the 3-D viewer of a results folder until Ctrl-C (re-planning needs the study's code)."""
     study, _, _ = study_for_folder(Path(args.dir), args.study, purpose="view (re-planning the designs)")
     viewer = Viewer(args.dir, study)
-    try:
-        viewer.start(args.port)
-    except OSError as exc:           # the port is taken, or not ours to bind
-        raise fail("port", args.port, f"cannot serve on 127.0.0.1 ({exc.strerror or exc})") from None
-    try:
-        print(f"viewer of {args.dir}: {viewer.url} (Ctrl-C stops it)", flush=True)
-        threading.Event().wait()
-    except KeyboardInterrupt:        # Ctrl-C or SIGTERM: the normal end of a viewer
-        print("viewer stopped", file=sys.stderr)
-    finally:
-        viewer.stop()
-    return 0
+    return _serve(viewer, args.port, [f"viewer of {args.dir}: " "{url} (Ctrl-C stops it)"], "viewer stopped")
 
 
 def _design(args: argparse.Namespace) -> int:
@@ -456,20 +462,9 @@ def _design(args: argparse.Namespace) -> int:
     study, ref = resolve_study(args.study)
     out = Path(args.out) if args.out is not None else Path("results") / study.name
     session = DesignSession(study, out, seed=args.seed, workers=args.workers, study_ref=ref)
-    try:
-        try:
-            session.start(args.port)
-        except OSError as exc:       # the port is taken, or not ours to bind
-            raise fail("port", args.port, f"cannot serve on 127.0.0.1 ({exc.strerror or exc})") from None
-        print(f"design session of {study.name}: {session.url} (Ctrl-C stops it)", flush=True)
-        print(f"  starts from {session.origin}, seed {session.seed}; 'Store in archive' stores into {out}/",
-              flush=True)
-        threading.Event().wait()
-    except KeyboardInterrupt:        # Ctrl-C or SIGTERM: the normal end of a session
-        print("design session stopped", file=sys.stderr)
-    finally:
-        session.stop()
-    return 0
+    banner = [f"design session of {study.name}: " "{url} (Ctrl-C stops it)",
+              f"  starts from {session.origin}, seed {session.seed}; 'Store in archive' stores into {out}/"]
+    return _serve(session, args.port, banner, "design session stopped")
 
 
 # --------------------------------------------------------------------------- the parser
