@@ -9,23 +9,54 @@ has one root per posture, ``PlannerState.goal_postures``). The path found is sho
 seeded random shortcutting and handed back to the greedy planner, which makes the final
 approach itself.
 
-Everything is batched: each edge, each connection and each shortcut is one straight segment
-whose postures (no farther apart than the planner's motion resolution) are checked in a few
-calls of doubling size (a run toward a far node is usually blocked early, so most of its
-postures need no check);
-samples and nearest neighbours are numpy over the tree arrays. The budget is counted in work
-(tree extensions), never in time, and every random draw comes from the plan's Generator.
+With the checker's compiled screening (``CollisionChecker.screen_inputs``) the extensions run
+in one compiled call (:func:`kinematics.planning.connect_kernels.connect_run`: nearest
+neighbour, steering, the segment's postures, their FK and their screening), which comes back
+only for the postures the screening cannot decide, which the checker's FCL judges, for more
+samples, or when the trees join; the samples are drawn from the plan's Generator in batches,
+and the draws a run did not use are given back, so the Generator moves on exactly as one draw
+per extension would. The result is bitwise that of the plain loop below (used with checkers
+without the screening), which checks each segment's postures in a few calls of doubling size
+(a run toward a far node is usually blocked early, so most of its postures need no check).
+The budget is counted in work (tree extensions), never in time, and every random draw comes
+from the plan's Generator.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from kinematics.errors import check_finite_number, check_int
+from kinematics.planning.connect_kernels import (
+    CHECKS,
+    FIRST_CHUNK,
+    IT,
+    JOIN_GOAL,
+    JOIN_START,
+    N_GOAL,
+    N_START,
+    PENDING,
+    RUN_FCL,
+    RUN_FULL,
+    RUN_JOINED,
+    RUN_NON_FINITE,
+    RUN_SAMPLES,
+    VERDICT,
+    WORK,
+    K,
+    connect_run,
+    counted_checks,
+    n_postures,
+    new_state,
+    scan_segment,
+)
 from kinematics.planning.contracts import PlannerState, Proposal
 from kinematics.planning.motion import interpolate
+from kinematics.scene.collision_kernels import NON_FINITE, PROVEN_HIT
 
-FIRST_CHUNK = 8      # postures of a segment checked in the first batched call; each next call doubles
+SAMPLE_BATCH = 64    # samples drawn per compiled run (the unused ones are given back to the Generator)
 
 
 class _Tree:
@@ -42,12 +73,16 @@ class _Tree:
         return int(np.argmin(((self.q[:self.n] - x) ** 2).sum(axis=1)))
 
     def add(self, q: np.ndarray, parent: int) -> int:
-        if self.n == len(self.q):
-            self.q = np.vstack([self.q, np.empty_like(self.q)])
-            self.parent = np.concatenate([self.parent, np.full(len(self.parent), -1)])
+        self.reserve(1)
         self.q[self.n], self.parent[self.n] = q, parent
         self.n += 1
         return self.n - 1
+
+    def reserve(self, more: int) -> None:
+        """Room for ``more`` nodes after the n there are (the arrays double as needed)."""
+        while self.n + more > len(self.q):
+            self.q = np.vstack([self.q, np.empty_like(self.q)])
+            self.parent = np.concatenate([self.parent, np.full(len(self.parent), -1)])
 
     def branch(self, i: int) -> np.ndarray:
         """The nodes from node i back to its root, i first."""
@@ -104,68 +139,25 @@ class ConnectEscape:
         res = min(state.dq, state.motion_resolution or state.dq)
         reach = self.extend * state.dq
         budget = state.max_nodes if self.max_nodes is None else self.max_nodes
-
-        def free_run(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, int]:
-            """The segment's postures from a (excluded) to b, and how many lead free from a."""
-            seg = interpolate(a, b, res)
-            Q = np.repeat(state.q[None], len(seg), axis=0)
-            Q[:, act] = seg
-            done, size = 0, FIRST_CHUNK
-            while done < len(seg):        # in doubling chunks: most runs are blocked early
-                ok = state.free(Q[done:done + size])
-                if not ok.all():
-                    return seg, done + int(np.argmin(ok))
-                done, size = done + size, 2 * size
-            return seg, len(seg)
-
-        def grow(tree: _Tree, x: np.ndarray, whole: bool) -> tuple[int, bool, int]:
-            """Extend toward x (one edge, or, ``whole``, all the way while free): the last node,
-            whether it is x, and how many nodes were added."""
-            near = tree.nearest(x)
-            span = np.abs(x - tree.q[near]).max()
-            if span < 1e-12:
-                return near, True, 0
-            target = x if whole or span <= reach else tree.q[near] + (x - tree.q[near]) * (reach / span)
-            seg, k = free_run(tree.q[near], target)
-            if not whole and k < len(seg):
-                return -1, False, 0                      # trapped (Kuffner & LaValle)
-            every = max(1, int(reach / res))             # one node per edge length along the run
-            marks = list(range(every - 1, k, every))
-            if k and (not marks or marks[-1] != k - 1):
-                marks.append(k - 1)
-            last = near
-            for i in marks:
-                last = tree.add(seg[i], last)
-            hit = k == len(seg) and np.abs(target - x).max() < 1e-12
-            return (last if marks else -1), hit, len(marks)
-
         # The goal tree is kept for the rest of the plan: the scene, the goal postures and the
         # joints that do not move stay the same, so its edges stay free and a later search goes
         # on growing it instead of starting again (the work of a failed search is not lost).
         if self._goal_tree is None or self._goal_tree[0] != res:
             self._goal_tree = (res, _Tree(goals[:, act]))
         start, goal = _Tree(state.q[act]), self._goal_tree[1]
-        a, b = start, goal
-        work, joined = 0, None
-        while work < budget and joined is None:
-            if state.out_of_time():
-                state.spend("max_seconds")
-                return None
-            new, _, added = grow(a, state.rng.uniform(lo, hi), whole=False)
-            work += max(1, added)
-            if new < 0:
-                a, b = b, a
-                continue
-            other, hit, added = grow(b, a.q[new], whole=True)
-            work += added
-            if hit:
-                joined = (new, other) if a is start else (other, new)
-            a, b = b, a
+        if getattr(state.checker, "screen_inputs", None) is not None:
+            search: _Compiled | _Plain = _Compiled(state, res)
+        else:
+            search = _Plain(state, res)
+        joined, timed_out = search.connect(start, goal, lo, hi, reach, budget)
+        if timed_out:
+            state.spend("max_seconds")
+            return None
         if joined is None:
             state.spend("max_nodes")
             return None
         path = np.vstack([start.branch(joined[0])[::-1], goal.branch(joined[1])[1:]])
-        path = self._shortcut(path, free_run, state.rng)
+        path = self._shortcut(path, search.leads_free, state.rng)
         out = []      # postures at the checking resolution: the planner re-checks exactly these
         for p, q in zip(path[:-1], path[1:], strict=True):
             out.extend(interpolate(p, q, res))
@@ -181,7 +173,8 @@ class ConnectEscape:
         return Proposal(postures=Q, detail=f"RRT-Connect of {start.n + goal.n - len(goals)} nodes to "
                                            f"{len(goals)} goal postures, {len(path)} waypoints after shortcuts")
 
-    def _shortcut(self, path: np.ndarray, free_run, rng: np.random.Generator) -> np.ndarray:
+    def _shortcut(self, path: np.ndarray, leads_free: Callable[[np.ndarray, np.ndarray], bool],
+                  rng: np.random.Generator) -> np.ndarray:
         """Seeded random shortcutting: join two random waypoints when the segment is free."""
         blocked: set[tuple[int, int]] = set()     # pairs found blocked on the current path
         for _ in range(self.shortcuts):
@@ -191,10 +184,148 @@ class ConnectEscape:
             i, j = (int(x) for x in np.sort(rng.choice(n, 2, replace=False)))
             if j - i < 2 or (i, j) in blocked:
                 continue
-            seg, k = free_run(path[i], path[j])
-            if k == len(seg):
+            if leads_free(path[i], path[j]):
                 path = np.vstack([path[:i + 1], path[j:]])
                 blocked.clear()
             else:
                 blocked.add((i, j))
         return path
+
+
+class _Plain:
+    """The extensions and segment checks of one search in Python, each segment's postures checked
+    with ``PlannerState.free`` in chunks of doubling size (checkers without compiled screening)."""
+
+    def __init__(self, state: PlannerState, res: float) -> None:
+        self.state, self.res = state, res
+        self.act = np.asarray(state.active)
+
+    def free_run(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, int]:
+        """The segment's postures from a (excluded) to b, and how many lead free from a."""
+        seg = interpolate(a, b, self.res)
+        Q = np.repeat(self.state.q[None], len(seg), axis=0)
+        Q[:, self.act] = seg
+        done, size = 0, FIRST_CHUNK
+        while done < len(seg):        # in doubling chunks: most runs are blocked early
+            ok = self.state.free(Q[done:done + size])
+            if not ok.all():
+                return seg, done + int(np.argmin(ok))
+            done, size = done + size, 2 * size
+        return seg, len(seg)
+
+    def leads_free(self, a: np.ndarray, b: np.ndarray) -> bool:
+        seg, k = self.free_run(a, b)
+        return k == len(seg)
+
+    def grow(self, tree: _Tree, x: np.ndarray, whole: bool, step: float) -> tuple[int, bool, int]:
+        """Extend toward x (one edge, or, ``whole``, all the way while free): the last node,
+        whether it is x, and how many nodes were added."""
+        near = tree.nearest(x)
+        span = np.abs(x - tree.q[near]).max()
+        if span < 1e-12:
+            return near, True, 0
+        target = x if whole or span <= step else tree.q[near] + (x - tree.q[near]) * (step / span)
+        seg, k = self.free_run(tree.q[near], target)
+        if not whole and k < len(seg):
+            return -1, False, 0                      # trapped (Kuffner & LaValle)
+        every = max(1, int(step / self.res))         # one node per edge length along the run
+        marks = list(range(every - 1, k, every))
+        if k and (not marks or marks[-1] != k - 1):
+            marks.append(k - 1)
+        last = near
+        for i in marks:
+            last = tree.add(seg[i], last)
+        hit = k == len(seg) and np.abs(target - x).max() < 1e-12
+        return (last if marks else -1), hit, len(marks)
+
+    def connect(self, start: _Tree, goal: _Tree, lo: np.ndarray, hi: np.ndarray, step: float,
+                budget: int) -> tuple[tuple[int, int] | None, bool]:
+        """Grow the trees until they join or ``budget`` nodes are added: ((start node, goal node)
+        or None, whether the plan's time ran out)."""
+        a, b = start, goal
+        work = 0
+        while work < budget:
+            if self.state.out_of_time():
+                return None, True
+            new, _, added = self.grow(a, self.state.rng.uniform(lo, hi), False, step)
+            work += max(1, added)
+            if new < 0:
+                a, b = b, a
+                continue
+            other, hit, added = self.grow(b, a.q[new], True, step)
+            work += added
+            if hit:
+                return ((new, other) if a is start else (other, new)), False
+            a, b = b, a
+        return None, False
+
+
+class _Compiled:
+    """The extensions and segment checks of one search compiled (a checker with
+    ``screen_inputs``): the screening in the kernels, the checker's FCL for the postures it
+    leaves; the same nodes, joins and counts of checks as :class:`_Plain`."""
+
+    def __init__(self, state: PlannerState, res: float) -> None:
+        tree = state.model.tree
+        self.state, self.res, self.checker = state, res, state.checker
+        self.act = np.asarray(state.active, dtype=np.int64)
+        self.q = state.q.copy()
+        self.lo, self.hi = np.ascontiguousarray(tree.qlim[:, 0]), np.ascontiguousarray(tree.qlim[:, 1])
+        self.T = tree.fk(self.q)                  # the frames the active joints do not move stay these
+        moved = np.ascontiguousarray(tree._moves[self.act].any(axis=0))
+        self.fk = (tree._const, tree._theta, tree._d, tree._revolute, tree.parents, moved)
+        self.inputs = self.checker.screen_inputs()
+
+    def _fcl(self, verdict: int) -> int:
+        """FCL's answer (1 collides, 0 free) for the posture the screening left undecided."""
+        if verdict == NON_FINITE:
+            self.checker.check(self.T)            # raises the checker's InputError
+        return int(self.checker.fcl_rows_collide(verdict))
+
+    def leads_free(self, a: np.ndarray, b: np.ndarray) -> bool:
+        a, b = np.ascontiguousarray(a), np.ascontiguousarray(b)
+        k, pos, pending = n_postures(a, b, self.res), 0, -1
+        while True:
+            pos, v = scan_segment(a, b, k, pos, pending, self.q, self.act, self.lo, self.hi, self.T, *self.fk,
+                                  *self.inputs)
+            if v == 0 or v == PROVEN_HIT:
+                break
+            pending = self._fcl(v)
+        self.state.count_checks(counted_checks(a, b, k, pos, self.q, self.act, self.lo, self.hi))
+        return pos == k
+
+    def connect(self, start: _Tree, goal: _Tree, lo: np.ndarray, hi: np.ndarray, step: float,
+                budget: int) -> tuple[tuple[int, int] | None, bool]:
+        """As :meth:`_Plain.connect`, in compiled runs of extensions."""
+        state, rng, m = self.state, self.state.rng, len(self.act)
+        st = new_state(start.n, goal.n)
+        x, seg_a, seg_b = np.empty(m), np.empty(m), np.empty(m)
+        every = max(1, int(step / self.res))
+        code, timed_out = RUN_SAMPLES, False
+        while True:
+            if code == RUN_SAMPLES:
+                if state.out_of_time():
+                    timed_out = True
+                    break
+                saved = rng.bit_generator.state
+                samples = rng.uniform(lo, hi, size=(max(1, min(SAMPLE_BATCH, budget - int(st[WORK]))), m))
+                st[IT] = 0
+            elif code == RUN_FCL:
+                st[PENDING] = self._fcl(int(st[VERDICT]))
+            elif code == RUN_NON_FINITE:
+                st[PENDING] = self._fcl(NON_FINITE)
+            elif code == RUN_FULL:
+                start.reserve(int(st[K]) + 1)
+                goal.reserve(int(st[K]) + 1)
+            else:
+                break
+            code = connect_run(samples, st, x, seg_a, seg_b, start.q, start.parent, goal.q, goal.parent, step,
+                               self.res, every, budget, self.q, self.act, self.lo, self.hi, self.T, *self.fk,
+                               *self.inputs)
+            start.n, goal.n = int(st[N_START]), int(st[N_GOAL])
+        rng.bit_generator.state = saved            # give back the draws not used: one per extension
+        rng.uniform(lo, hi, size=(int(st[IT]), m))
+        state.count_checks(int(st[CHECKS]))
+        if code == RUN_JOINED:
+            return (int(st[JOIN_START]), int(st[JOIN_GOAL])), False
+        return None, timed_out

@@ -277,6 +277,7 @@ class _Services(Protocol):
     visited: set[bytes]
     deadline: float | None
     max_nodes: int
+    n_checks: int
 
     def free(self, Q: np.ndarray) -> np.ndarray: ...
 
@@ -327,6 +328,11 @@ class PlannerState:
     def free(self, Q: np.ndarray) -> np.ndarray:
         """Whether each posture (N, n) is within the joint limits and collision-free; (N,)."""
         return self._search.free(np.atleast_2d(np.asarray(Q, dtype=float)))
+
+    def count_checks(self, n: int) -> None:
+        """Count n postures an agent collision-checked itself (compiled screening, the
+        checker's FCL for what it leaves) in the plan's ``n_collision_checks``."""
+        self._search.n_checks += int(n)
 
     def out_of_time(self) -> bool:
         """Whether the plan's wall-time budget (``PlannerSettings.max_seconds``) is spent."""

@@ -1,0 +1,336 @@
+"""Compiled (numba) runs of the RRT-Connect agent (:mod:`kinematics.planning.connect`).
+
+:func:`connect_run` grows the two trees, extension after extension, in one call: nearest
+neighbour, steering, the segment's postures, their FK and their collision screening
+(:func:`kinematics.scene.collision_kernels.screen`). It stops when the trees join, when the
+budget is spent, when the samples given run out, when a tree's arrays are full, and when a
+posture needs FCL (the screening could not decide it): the caller asks the checker's FCL, puts
+the answer in ``st[PENDING]`` and calls again; the run goes on where it stopped. The choices are
+those of the plain loop (``ConnectEscape``'s Python search) with the same samples, bitwise: the
+same interpolation, the same steering, the same squared distances (summed in numpy's pairwise
+order, so ties and rounding fall the same way) and the same FK routine.
+
+numba reads module globals as compile-time constants, so the codes below are free in the kernel.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from kinematics.model.fk_kernels import _joint_frame
+from kinematics.scene.collision_kernels import NON_FINITE, PROVEN_HIT, screen
+
+FIRST_CHUNK = 8      # postures of a segment checked in the first batched call; each next call doubles
+# numpy's pairwise summation adds blocks of this many elements with 8 partial sums
+PAIRWISE_BLOCK = 128
+
+# Fields of the run's state vector ``st`` (int64).
+(IT, PHASE, STAGE, A_IS_GOAL, NEAR, K, POS, NEW, WORK, CHECKS, PENDING, FREE, N_START, N_GOAL, JOIN_START,
+ JOIN_GOAL, VERDICT) = range(17)
+N_FIELDS = 17
+# Phases: between extensions, extending tree a toward a sample, connecting tree b to a's new node.
+IDLE, EXTEND, CONNECT = 0, 1, 2
+# Stages of a segment: checking its postures, then adding its nodes.
+SCAN, ADD = 0, 1
+# What connect_run returns.
+RUN_JOINED, RUN_BUDGET, RUN_SAMPLES, RUN_FCL, RUN_NON_FINITE, RUN_FULL = 0, 1, 2, 3, 4, 5
+
+
+def new_state(n_start: int, n_goal: int) -> np.ndarray:
+    """A run's state vector: nothing drawn, tree a the start tree, no pending FCL answer."""
+    st = np.zeros(N_FIELDS, dtype=np.int64)
+    st[PENDING], st[N_START], st[N_GOAL] = -1, n_start, n_goal
+    st[JOIN_START] = st[JOIN_GOAL] = -1
+    return st
+
+
+@njit(cache=True, nogil=True)
+def _block(Q: np.ndarray, i: int, x: np.ndarray, start: int, n: int) -> float:  # pragma: no cover
+    """sum_j (Q[i, j] - x[j])**2 over j in [start, start + n), n <= PAIRWISE_BLOCK, as numpy's
+    pairwise sum adds a block: in order below 8, else in 8 partial sums."""
+    if n < 8:
+        s = 0.0
+        for j in range(start, start + n):
+            t = Q[i, j] - x[j]
+            s += t * t
+        return s
+    r = np.empty(8)
+    for u in range(8):
+        t = Q[i, start + u] - x[start + u]
+        r[u] = t * t
+    j = 8
+    while j < n - n % 8:
+        for u in range(8):
+            t = Q[i, start + j + u] - x[start + j + u]
+            r[u] += t * t
+        j += 8
+    s = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    while j < n:
+        t = Q[i, start + j] - x[start + j]
+        s += t * t
+        j += 1
+    return s
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _half(n: int) -> int:  # pragma: no cover - compiled
+    h = n // 2
+    return h - h % 8
+
+
+# numpy halves a longer run at a multiple of 8 and adds the halves; written out to three levels
+# (up to about 1000 joints) because numba does not cache recursive functions safely.
+@njit(cache=True, nogil=True)
+def _split1(Q: np.ndarray, i: int, x: np.ndarray, start: int, n: int) -> float:  # pragma: no cover
+    if n <= PAIRWISE_BLOCK:
+        return _block(Q, i, x, start, n)
+    h = _half(n)
+    return _block(Q, i, x, start, h) + _block(Q, i, x, start + h, n - h)
+
+
+@njit(cache=True, nogil=True)
+def _split2(Q: np.ndarray, i: int, x: np.ndarray, start: int, n: int) -> float:  # pragma: no cover
+    if n <= PAIRWISE_BLOCK:
+        return _block(Q, i, x, start, n)
+    h = _half(n)
+    return _split1(Q, i, x, start, h) + _split1(Q, i, x, start + h, n - h)
+
+
+@njit(cache=True, nogil=True)
+def _pairwise(Q: np.ndarray, i: int, x: np.ndarray) -> float:  # pragma: no cover - compiled
+    """sum_j (Q[i, j] - x[j])**2, as numpy's pairwise sum adds it."""
+    n = x.shape[0]
+    if n <= PAIRWISE_BLOCK:
+        return _block(Q, i, x, 0, n)
+    h = _half(n)
+    return _split2(Q, i, x, 0, h) + _split2(Q, i, x, h, n - h)
+
+
+@njit(cache=True, nogil=True)
+def nearest(Q: np.ndarray, n: int, x: np.ndarray) -> int:  # pragma: no cover - compiled
+    """``argmin(((Q[:n] - x) ** 2).sum(axis=1))``, bitwise as numpy computes it."""
+    best, at = math.inf, 0
+    for i in range(n):
+        s = _pairwise(Q, i, x)
+        if s < best or (i == 0):
+            best, at = s, i
+    return at
+
+
+@njit(cache=True, nogil=True)
+def n_postures(a: np.ndarray, b: np.ndarray, res: float) -> int:  # pragma: no cover - compiled
+    """How many postures :func:`kinematics.planning.motion.interpolate` puts on segment a-b."""
+    span = 0.0
+    for j in range(a.shape[0]):
+        span = max(span, abs(b[j] - a[j]))
+    return max(1, math.ceil(span / res - 1e-9))
+
+
+@njit(cache=True, nogil=True)
+def _posture(a: np.ndarray, b: np.ndarray, i: int, k: int, q: np.ndarray, act: np.ndarray) -> None:  # pragma: no cover
+    """Posture i of the k on segment a-b (as ``interpolate``) into the active joints of q."""
+    s = (i + 1) / k
+    for j in range(act.shape[0]):
+        q[act[j]] = a[j] + s * (b[j] - a[j])
+
+
+@njit(cache=True, nogil=True)
+def _inside(q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:  # pragma: no cover - compiled
+    for j in range(q.shape[0]):
+        if not (q[j] >= lo[j] and q[j] <= hi[j]):
+            return False
+    return True
+
+
+@njit(cache=True, nogil=True)
+def scan_segment(a: np.ndarray, b: np.ndarray, k: int, pos: int, pending: int, q: np.ndarray, act: np.ndarray,
+                 lo: np.ndarray, hi: np.ndarray, Tbuf: np.ndarray, C: np.ndarray, theta: np.ndarray, d: np.ndarray,
+                 revolute: np.ndarray, parents: np.ndarray, moved: np.ndarray, shape_f: np.ndarray,
+                 shape_i: np.ndarray, local: np.ndarray, parts: np.ndarray, part_kind: np.ndarray,
+                 part_f: np.ndarray, prism_v: np.ndarray, mesh_t: np.ndarray, mesh_c: np.ndarray,
+                 spairs: np.ndarray, free_above: float, hit_below: float, reach: float, exact: bool,
+                 out: np.ndarray, R_out: np.ndarray, t_out: np.ndarray) -> tuple[int, int]:  # pragma: no cover
+    """Check the postures ``pos, pos + 1, ...`` of the k on segment a-b (active joints ``act``
+    of q, the other joints as q has them) until one is not free.
+
+    ``Tbuf`` (1, n+1, 4, 4) holds q's frames; only the frames the active joints move
+    (``moved[j]``) are rebuilt, with the FK's own routine, so they are bitwise ``fk``'s.
+    ``pending``: FCL's answer for posture ``pos`` when the last call stopped there (1 collides,
+    0 free, -1 none). Returns (index, verdict): (k, 0) when all are free; (i, PROVEN_HIT) when
+    posture i is outside the limits or collides; (i, rows for FCL) or (i, NON_FINITE) when the
+    screening cannot decide posture i (its rows and poses are in the screening's buffers).
+    """
+    if pending == 1:
+        return pos, PROVEN_HIT
+    if pending == 0:
+        pos += 1
+    n = q.shape[0]
+    while pos < k:
+        _posture(a, b, pos, k, q, act)
+        if not _inside(q, lo, hi):
+            return pos, PROVEN_HIT
+        for j in range(n):
+            if moved[j]:
+                _joint_frame(Tbuf, 0, parents[j] + 1, j + 1, C[j], theta[j], d[j], q[j], revolute[j])
+        v = screen(Tbuf, 0, shape_f, shape_i, local, parts, part_kind, part_f, prism_v, mesh_t, mesh_c, spairs,
+                   free_above, hit_below, reach, exact, out, R_out, t_out)
+        if v != 0:
+            return pos, v
+        pos += 1
+    return k, 0
+
+
+@njit(cache=True, nogil=True)
+def counted_checks(a: np.ndarray, b: np.ndarray, k: int, free: int, q: np.ndarray, act: np.ndarray,
+                   lo: np.ndarray, hi: np.ndarray) -> int:  # pragma: no cover - compiled
+    """The collision checks the plain loop counts for segment a-b when its first ``free``
+    postures lead free: it checks them in chunks (FIRST_CHUNK, then doubling) up to the chunk
+    that holds the first blocked one, and counts the postures of those chunks within the limits."""
+    end = k
+    if free < k:
+        done, size = 0, FIRST_CHUNK
+        while done + size <= free:
+            done, size = done + size, 2 * size
+        end = min(k, done + size)
+    count = 0
+    for i in range(end):
+        _posture(a, b, i, k, q, act)
+        if _inside(q, lo, hi):
+            count += 1
+    return count
+
+
+@njit(cache=True, nogil=True)
+def _begin(tq: np.ndarray, tn: int, x: np.ndarray, whole: bool, step: float, res: float, seg_a: np.ndarray,
+           seg_b: np.ndarray, st: np.ndarray) -> int:  # pragma: no cover - compiled
+    """Start growing the tree (nodes tq[:tn]) toward x: the segment from its nearest node to x
+    (``whole``) or to at most ``step`` from that node. Returns the nearest node when x already
+    is one (no segment), else -1 (the segment set up in seg_a, seg_b and st)."""
+    near = nearest(tq, tn, x)
+    span = 0.0
+    for j in range(x.shape[0]):
+        span = max(span, abs(x[j] - tq[near, j]))
+    if span < 1e-12:
+        return near
+    for j in range(x.shape[0]):
+        seg_a[j] = tq[near, j]
+        seg_b[j] = x[j] if whole or span <= step else tq[near, j] + (x[j] - tq[near, j]) * (step / span)
+    st[NEAR] = near
+    st[K] = n_postures(seg_a, seg_b, res)
+    st[POS], st[PENDING], st[STAGE] = 0, -1, SCAN
+    return -1
+
+
+@njit(cache=True, nogil=True)
+def connect_run(samples: np.ndarray, st: np.ndarray, x: np.ndarray, seg_a: np.ndarray, seg_b: np.ndarray,
+                start_q: np.ndarray, start_parent: np.ndarray, goal_q: np.ndarray, goal_parent: np.ndarray,
+                step: float, res: float, every: int, budget: int, q: np.ndarray, act: np.ndarray, lo: np.ndarray,
+                hi: np.ndarray, Tbuf: np.ndarray, C: np.ndarray, theta: np.ndarray, d: np.ndarray,
+                revolute: np.ndarray, parents: np.ndarray, moved: np.ndarray, shape_f: np.ndarray,
+                shape_i: np.ndarray, local: np.ndarray, parts: np.ndarray, part_kind: np.ndarray,
+                part_f: np.ndarray, prism_v: np.ndarray, mesh_t: np.ndarray, mesh_c: np.ndarray,
+                spairs: np.ndarray, free_above: float, hit_below: float, reach: float, exact: bool,
+                out: np.ndarray, R_out: np.ndarray, t_out: np.ndarray) -> int:  # pragma: no cover - compiled
+    """RRT-Connect extensions from the state ``st`` (see :func:`new_state`) until the trees join
+    or something is needed from the caller; returns a RUN_* code.
+
+    Each extension draws ``samples[st[IT]]`` and grows tree a toward it by at most ``step``
+    (trapped when any posture on the way is not free); when it moved, tree b grows toward a's
+    new node as far as the way is free, and the trees join when it gets there; then a and b
+    swap. A grown segment adds a node every ``every`` postures and at its end. The budget
+    ``budget`` counts the nodes added (an extension adding none counts 1, a connection adding
+    none 0); ``st[CHECKS]`` counts the collision checks as the plain loop does. The trees'
+    nodes are ``start_q[:st[N_START]]`` (the start posture's active joints first) and
+    ``goal_q[:st[N_GOAL]]``, their parents -1 at a root. On RUN_JOINED, ``st[JOIN_START]`` and
+    ``st[JOIN_GOAL]`` are the nodes that meet; on RUN_FCL, ``st[VERDICT]`` is the screening's
+    rows for posture ``st[POS]`` of the segment seg_a-seg_b; on RUN_FULL a tree needs room for
+    ``st[K]`` more nodes. The other arguments are those of :func:`scan_segment`.
+    """
+    while True:
+        phase = st[PHASE]
+        a_goal = st[A_IS_GOAL] == 1
+        if phase == IDLE:
+            if st[WORK] >= budget:
+                return RUN_BUDGET
+            if st[IT] >= samples.shape[0]:
+                return RUN_SAMPLES
+            x[:] = samples[st[IT]]
+            st[IT] += 1
+            near = (_begin(goal_q, st[N_GOAL], x, False, step, res, seg_a, seg_b, st) if a_goal
+                    else _begin(start_q, st[N_START], x, False, step, res, seg_a, seg_b, st))
+            if near < 0:
+                st[PHASE] = EXTEND
+                continue
+            new, added = near, 0
+        else:
+            k = st[K]
+            if st[STAGE] == SCAN:
+                pos, v = scan_segment(seg_a, seg_b, k, st[POS], st[PENDING], q, act, lo, hi, Tbuf, C, theta, d,
+                                      revolute, parents, moved, shape_f, shape_i, local, parts, part_kind, part_f,
+                                      prism_v, mesh_t, mesh_c, spairs, free_above, hit_below, reach, exact, out,
+                                      R_out, t_out)
+                st[PENDING], st[POS] = -1, pos
+                if v == NON_FINITE:
+                    return RUN_NON_FINITE
+                if v > 0:
+                    st[VERDICT] = v
+                    return RUN_FCL
+                st[FREE] = pos
+                st[CHECKS] += counted_checks(seg_a, seg_b, k, pos, q, act, lo, hi)
+                st[STAGE] = ADD
+            free = st[FREE]
+            grow_goal = a_goal if phase == EXTEND else not a_goal
+            if phase == EXTEND and free < k:
+                new, added = -1, 0                     # trapped (Kuffner & LaValle)
+            else:
+                tq = goal_q if grow_goal else start_q
+                tp = goal_parent if grow_goal else start_parent
+                tn = st[N_GOAL] if grow_goal else st[N_START]
+                if tn + free + 1 > tq.shape[0]:
+                    return RUN_FULL
+                last, added, at = st[NEAR], 0, -1
+                i = every - 1
+                while True:                            # a node every ``every`` postures, and the last
+                    if i < free:
+                        at = i
+                    elif free > 0 and at != free - 1:
+                        at = free - 1
+                    else:
+                        break
+                    _posture(seg_a, seg_b, at, k, q, act)
+                    for u in range(act.shape[0]):
+                        tq[tn, u] = q[act[u]]
+                    tp[tn] = last
+                    last, tn, added = tn, tn + 1, added + 1
+                    i += every
+                if grow_goal:
+                    st[N_GOAL] = tn
+                else:
+                    st[N_START] = tn
+                st[PHASE] = IDLE
+                if phase == CONNECT:
+                    st[WORK] += added
+                    if added and free == k:            # joined: b reached a's new node
+                        st[JOIN_START], st[JOIN_GOAL] = (last, st[NEW]) if a_goal else (st[NEW], last)
+                        return RUN_JOINED
+                    st[A_IS_GOAL] = 1 - st[A_IS_GOAL]
+                    continue
+                new = last if added else -1
+            st[PHASE] = IDLE
+        # the extension is done: then connect tree b to its new node
+        st[WORK] += max(1, added)
+        if new < 0:
+            st[A_IS_GOAL] = 1 - st[A_IS_GOAL]
+            continue
+        st[NEW] = new
+        x[:] = goal_q[new] if a_goal else start_q[new]
+        near = (_begin(start_q, st[N_START], x, True, step, res, seg_a, seg_b, st) if a_goal
+                else _begin(goal_q, st[N_GOAL], x, True, step, res, seg_a, seg_b, st))
+        if near < 0:
+            st[PHASE] = CONNECT
+            continue
+        st[JOIN_START], st[JOIN_GOAL] = (near, new) if a_goal else (new, near)    # a's node already in b
+        return RUN_JOINED
