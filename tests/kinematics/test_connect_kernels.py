@@ -1,0 +1,193 @@
+"""The compiled RRT-Connect run (kinematics.planning.connect_kernels) against the plain pieces and
+the plain Python loop it replaces: the same nearest nodes, the same first blocked posture of a
+segment, the same count of checks, and, in whole plans, the same paths, interventions, checks and
+Generator state as the Python loop (which the agent uses with a checker without compiled
+screening)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import trimesh
+
+from kinematics import planar_robot
+from kinematics.model import Anthropometry, mannequin
+from kinematics.planning import (
+    ConnectEscape,
+    CooperationPolicy,
+    PlannerSettings,
+    PlanStatus,
+    Reach,
+    default_policy,
+    plan,
+)
+from kinematics.planning.connect_kernels import FIRST_CHUNK, counted_checks, n_postures, nearest, scan_segment
+from kinematics.planning.contracts import DEFAULT_SETTINGS
+from kinematics.planning.motion import interpolate
+from kinematics.scene import CollisionChecker, Scene
+from kinematics.scene.collision_kernels import NON_FINITE, PROVEN_HIT
+
+MAN = mannequin(Anthropometry(1.755, 84.6, "male"))
+ACTIVE = MAN.joints(["spine", "neck", "right_arm"])
+RRR = planar_robot((0.2, 0.1, 0.2))
+
+
+def _at(x: float, y: float, z: float) -> np.ndarray:
+    P = np.eye(4)
+    P[:3, 3] = x, y, z
+    return P
+
+
+def bay() -> Scene:
+    """Boxes, a cylinder, a sphere and a torus mesh in front of a mannequin at the origin."""
+    s = Scene("bay")
+    s.add_box("table", (0.6, 1.2, 0.04), _at(0.6, -0.1, 0.80))
+    s.add_box("shelf", (0.35, 0.7, 0.03), _at(0.55, -0.2, 1.35))
+    s.add_cylinder("post", 0.04, 0.6, _at(0.7, 0.2, 1.1))
+    s.add_sphere("knob", 0.05, (0.4, 0.05, 1.2))
+    s.add_mesh("ring", trimesh.creation.torus(0.12, 0.025), _at(0.45, -0.3, 1.1))
+    return s
+
+
+def bug_trap() -> Scene:
+    """A closed box with one slot around the target (tests/kinematics/test_connect.py's)."""
+    s = Scene("bug trap")
+    for name, (cx, cy), (sx, sy) in (("top", (0.33, 0.10), (0.22, 0.02)), ("bottom", (0.33, 0.0), (0.22, 0.02)),
+                                     ("back", (0.45, 0.05), (0.02, 0.12)), ("front_up", (0.23, 0.095), (0.02, 0.03)),
+                                     ("front_down", (0.23, 0.005), (0.02, 0.03))):
+        s.add_box(name, (sx, sy, 0.1), pose=_at(cx, cy, 0.0))
+    return s
+
+
+class PlainChecker:
+    """The same FCL checker without its compiled screening (no ``screen_inputs``): the agent then
+    runs its plain Python loop, which checks each segment with ``PlannerState.free``."""
+
+    def __init__(self, checker: CollisionChecker) -> None:
+        self.checker = checker
+
+    def check(self, T: np.ndarray, *, distance: bool = False):
+        return self.checker.check(T, distance=distance)
+
+    def first_free(self, T: np.ndarray, order: np.ndarray) -> tuple[int, int]:
+        return self.checker.first_free(T, order)
+
+
+# --------------------------------------------------------------------------- the pieces
+@pytest.mark.parametrize("m", [1, 3, 7, 8, 9, 13, 16, 17, 28, 127, 128, 129, 300, 1000])
+def test_nearest_is_numpys_argmin_of_the_squared_distances(m):
+    rng = np.random.default_rng(m)
+    Q = rng.normal(size=(60, m)) * 10.0 ** rng.uniform(-3, 3, size=(60, m))
+    Q[40:50] = Q[10:20]                               # ties: the first of equal nodes wins
+    for _ in range(20):
+        x = rng.normal(size=m) if rng.random() < 0.5 else Q[rng.integers(60)] + 1e-9 * rng.normal(size=m)
+        for n in (1, 37, 60):
+            assert nearest(Q, n, x) == int(np.argmin(((Q[:n] - x) ** 2).sum(axis=1)))
+
+
+def _fk_inputs(tree, act: np.ndarray) -> tuple:
+    return (tree._const, tree._theta, tree._d, tree._revolute, tree.parents,
+            np.ascontiguousarray(tree._moves[act].any(axis=0)))
+
+
+def test_scan_segment_finds_the_first_posture_the_checker_calls_not_free_and_counts_as_the_chunks():
+    checker = CollisionChecker(bay(), MAN.body)
+    tree, act = MAN.tree, np.asarray(ACTIVE, dtype=np.int64)
+    lo, hi = tree.qlim[:, 0].copy(), tree.qlim[:, 1].copy()
+    rng = np.random.default_rng(3)
+    q0 = np.zeros(tree.n)
+    T = tree.fk(q0)
+    fk, inputs = _fk_inputs(tree, act), checker.screen_inputs()
+    res, outcomes = 0.02, set()
+    for trial in range(60):
+        a, b = rng.uniform(lo[act], hi[act]), rng.uniform(lo[act], hi[act])
+        a = 0.3 * a
+        if trial % 10 == 0:
+            b[2] = hi[act[2]] + 0.3                   # leaves the joint limits on the way
+        seg = interpolate(a, b, res)
+        Q = np.repeat(q0[None], len(seg), axis=0)
+        Q[:, act] = seg
+        inside = tree.within_limits(Q)
+        free = inside.copy()
+        free[inside] = ~checker.check(tree.fk(Q[inside])).in_collision
+        first = int(np.argmin(free)) if not free.all() else len(seg)
+        k = n_postures(a, b, res)
+        assert k == len(seg)
+        q, pos, pending, fcl = q0.copy(), 0, -1, 0
+        while True:
+            pos, v = scan_segment(a, b, k, pos, pending, q, act, lo, hi, T, *fk, *inputs)
+            assert v != NON_FINITE
+            if v == 0 or v == PROVEN_HIT:
+                break
+            pending, fcl = int(checker.fcl_rows_collide(v)), fcl + 1
+        assert pos == first, trial
+        outcomes.add((pos == k, fcl > 0))
+        # the plain loop checks chunks of 8, 16, 32, ... up to the one holding the first blocked
+        # posture and counts those within the limits
+        done, size, count = 0, FIRST_CHUNK, 0
+        while done < len(seg):
+            count += int(inside[done:done + size].sum())
+            if not free[done:done + size].all():
+                break
+            done, size = done + size, 2 * size
+        assert counted_checks(a, b, k, pos, q, act, lo, hi) == count
+    assert {True, False} <= {o[0] for o in outcomes}              # free and blocked segments
+    assert any(o[1] for o in outcomes)                             # and some that needed FCL
+
+
+# --------------------------------------------------------------------------- whole plans
+def _same(model, checker, q0, goal, effector, policy, seed, active=None, settings=DEFAULT_SETTINGS):
+    """Plan with the compiled agent and with the plain loop; assert everything is equal."""
+    runs = []
+    for c in (checker, PlainChecker(checker)):
+        rng = np.random.default_rng(seed)
+        r = plan(model, c, q0, [Reach(effector, goal)], active=active, settings=settings, policy=policy(), rng=rng)
+        runs.append((r, rng.bit_generator.state))
+    (a, sa), (b, sb) = runs
+    assert a.status is b.status and a.budget == b.budget
+    assert np.array_equal(a.path, b.path)
+    assert a.interventions == b.interventions
+    assert a.n_collision_checks == b.n_collision_checks
+    assert sa == sb                                    # the Generator moved on the same draws
+    return a
+
+
+def test_compiled_search_gives_the_plain_loops_plans_on_the_rrr():
+    settings = PlannerSettings(step=0.05, eps=0.02)
+    trap = CollisionChecker(bug_trap(), RRR.body)
+    connect_only = lambda: CooperationPolicy([ConnectEscape()])        # noqa: E731 (a factory per plan)
+    statuses = []
+    for seed in range(5):
+        r = _same(RRR, trap, np.array([math.pi / 2, 0.0, 0.0]), np.array([0.34, 0.05, 0.0]), "tip", default_policy,
+                  seed, settings=settings)
+        assert any(e.agent == "rrt_connect" for e in r.interventions)
+        statuses.append(r.status)
+        _same(RRR, trap, np.array([math.pi / 2, 0.0, 0.0]), np.array([0.34, 0.05, 0.0]), "tip", connect_only, seed,
+              settings=settings)
+    assert PlanStatus.REACHED in statuses
+    # a search that spends its budget: the same failure, checks and draws
+    small = lambda: CooperationPolicy([ConnectEscape(max_nodes=40)])   # noqa: E731 (a factory per plan)
+    r = _same(RRR, trap, np.array([math.pi / 2, 0.0, 0.0]), np.array([0.34, 0.05, 0.0]), "tip", small, 0,
+              settings=settings)
+    assert r.status is PlanStatus.BUDGET_SPENT and r.budget == "max_nodes"
+
+
+def test_compiled_search_gives_the_plain_loops_plans_on_the_mannequin():
+    checker = CollisionChecker(bay(), MAN.body)
+    connect_only = lambda: CooperationPolicy([ConnectEscape()])        # noqa: E731 (a factory per plan)
+    q0 = np.zeros(MAN.tree.n)
+    for goal, seed in (([0.45, -0.3, 1.1], 0), ([0.6, -0.3, 1.0], 0), ([0.45, -0.3, 1.1], 1)):
+        r = _same(MAN, checker, q0, np.array(goal), "right_hand", connect_only, seed, active=ACTIVE)
+        assert r.reached and r.interventions[0].agent == "rrt_connect"
+
+
+def test_compiled_search_asks_fcl_for_what_the_screening_leaves():
+    # Without the prefilter every pair whose boxes touch goes to FCL: the run stops at each such
+    # posture, the checker's FCL answers, and the run goes on where it stopped.
+    checker = CollisionChecker(bay(), MAN.body, prefilter=False)
+    connect_only = lambda: CooperationPolicy([ConnectEscape()])        # noqa: E731 (a factory per plan)
+    r = _same(MAN, checker, np.zeros(MAN.tree.n), np.array([0.45, -0.3, 1.1]), "right_hand", connect_only, 0,
+              active=ACTIVE)
+    assert r.reached
