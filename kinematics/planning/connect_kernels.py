@@ -47,6 +47,12 @@ def new_state(n_start: int, n_goal: int) -> np.ndarray:
     return st
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _sq(Q: np.ndarray, i: int, x: np.ndarray, j: int) -> float:  # pragma: no cover - compiled
+    t = Q[i, j] - x[j]
+    return t * t
+
+
 @njit(cache=True, nogil=True)
 def _block(Q: np.ndarray, i: int, x: np.ndarray, start: int, n: int) -> float:  # pragma: no cover
     """sum_j (Q[i, j] - x[j])**2 over j in [start, start + n), n <= PAIRWISE_BLOCK, as numpy's
@@ -57,17 +63,27 @@ def _block(Q: np.ndarray, i: int, x: np.ndarray, start: int, n: int) -> float:  
             t = Q[i, j] - x[j]
             s += t * t
         return s
-    r = np.empty(8)
-    for u in range(8):
-        t = Q[i, start + u] - x[start + u]
-        r[u] = t * t
+    r0 = _sq(Q, i, x, start)
+    r1 = _sq(Q, i, x, start + 1)
+    r2 = _sq(Q, i, x, start + 2)
+    r3 = _sq(Q, i, x, start + 3)
+    r4 = _sq(Q, i, x, start + 4)
+    r5 = _sq(Q, i, x, start + 5)
+    r6 = _sq(Q, i, x, start + 6)
+    r7 = _sq(Q, i, x, start + 7)
     j = 8
     while j < n - n % 8:
-        for u in range(8):
-            t = Q[i, start + j + u] - x[start + j + u]
-            r[u] += t * t
+        b = start + j
+        r0 += _sq(Q, i, x, b)
+        r1 += _sq(Q, i, x, b + 1)
+        r2 += _sq(Q, i, x, b + 2)
+        r3 += _sq(Q, i, x, b + 3)
+        r4 += _sq(Q, i, x, b + 4)
+        r5 += _sq(Q, i, x, b + 5)
+        r6 += _sq(Q, i, x, b + 6)
+        r7 += _sq(Q, i, x, b + 7)
         j += 8
-    s = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    s = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
     while j < n:
         t = Q[i, start + j] - x[start + j]
         s += t * t
@@ -111,12 +127,45 @@ def _pairwise(Q: np.ndarray, i: int, x: np.ndarray) -> float:  # pragma: no cove
 
 @njit(cache=True, nogil=True)
 def nearest(Q: np.ndarray, n: int, x: np.ndarray) -> int:  # pragma: no cover - compiled
-    """``argmin(((Q[:n] - x) ** 2).sum(axis=1))``, bitwise as numpy computes it."""
+    """``argmin(((Q[:n] - x) ** 2).sum(axis=1))``, bitwise as numpy computes it (the first of
+    equal nodes). The common sizes are written out in the loop over the nodes: a call per node
+    would cost more than the sum."""
+    m = x.shape[0]
     best, at = math.inf, 0
-    for i in range(n):
-        s = _pairwise(Q, i, x)
-        if s < best or (i == 0):
-            best, at = s, i
+    if m < 8:
+        for i in range(n):
+            s = 0.0
+            for j in range(m):
+                s += _sq(Q, i, x, j)
+            if s < best:
+                best, at = s, i
+    elif m <= PAIRWISE_BLOCK:
+        top = m - m % 8
+        for i in range(n):
+            r0, r1, r2, r3 = _sq(Q, i, x, 0), _sq(Q, i, x, 1), _sq(Q, i, x, 2), _sq(Q, i, x, 3)
+            r4, r5, r6, r7 = _sq(Q, i, x, 4), _sq(Q, i, x, 5), _sq(Q, i, x, 6), _sq(Q, i, x, 7)
+            j = 8
+            while j < top:
+                r0 += _sq(Q, i, x, j)
+                r1 += _sq(Q, i, x, j + 1)
+                r2 += _sq(Q, i, x, j + 2)
+                r3 += _sq(Q, i, x, j + 3)
+                r4 += _sq(Q, i, x, j + 4)
+                r5 += _sq(Q, i, x, j + 5)
+                r6 += _sq(Q, i, x, j + 6)
+                r7 += _sq(Q, i, x, j + 7)
+                j += 8
+            s = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+            while j < m:
+                s += _sq(Q, i, x, j)
+                j += 1
+            if s < best:
+                best, at = s, i
+    else:
+        for i in range(n):
+            s = _pairwise(Q, i, x)
+            if s < best:
+                best, at = s, i
     return at
 
 
