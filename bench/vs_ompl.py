@@ -407,6 +407,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     chk = CollisionChecker(warm.scene(), robot.body)
     run_soo(robot, chk, warm.scene(), warm)
     run_rrt(ob, og, robot, chk, warm.scene(), warm)
+    for i in range(args.n_scenes):         # and a plan where the complete agent acts (its own kernels)
+        case = make_case(i, args.seeds[0])
+        robot = planar_robot(case.lengths)
+        if "rrt_connect" in (run_soo(robot, CollisionChecker(case.scene(), robot.body), case.scene(),
+                                     case).interventions or {}):
+            break
 
     per_seed = [run_seed(ob, og, seed, args.n_scenes, args.oracle_s) for seed in args.seeds]
     pooled = comparison([x for r in per_seed for x in r["soo"]], [x for r in per_seed for x in r["rrt"]])
