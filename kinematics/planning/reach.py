@@ -7,20 +7,24 @@ Two tests decide that a reach target lies outside the reach envelope (``PlanStat
   the sum of the distances between successive active joint origins and the effector, so a
   target farther than that (by more than eps / weight) is out of reach whatever the joint
   limits; the test is sound (never says "out of reach" for a reachable target);
-* after a plan failed, inverse kinematics ignoring every obstacle (``kinematics.model.IKSolver``,
-  within the joint limits) from the start posture and ``n_starts - 1`` seeded random postures
-  of the active joints (every other one aiming at a random point within eps of the target, so
-  the goal postures are not all pressed against an obstacle beside it): when none brings the
-  effector within eps / weight of the target, the target is taken as out of reach. This
-  catches what joint limits forbid (a shoulder that does not turn backward). IPOPT is a local
-  method, so this test is strong evidence, not a proof.
+* after a plan failed, inverse kinematics ignoring every obstacle, within the joint limits: the
+  compiled damped least squares (:func:`batched_ik`) from the start posture, the plan's closest
+  posture and GOAL_STARTS - 1 seeded random postures of the active joints (every other one
+  aiming at a random point within eps of the target, so the goal postures are not all pressed
+  against an obstacle beside it), stopping at the first that brings the effector within
+  eps / weight of the target; when none does, IPOPT (``kinematics.model.IKSolver``) from the
+  start posture and the least-squares ends nearest the target, REACH_CONFIRM solves in all, and
+  when these miss too the target is taken as out of reach. This catches what joint limits
+  forbid (a shoulder that does not turn backward). Both are local methods, so this test is
+  strong evidence, not a proof. A reachable target costs microseconds (the first start
+  usually reaches); IPOPT runs only for targets that are most likely out of reach.
 
 The goal postures the complete agent (``kinematics.planning.connect.ConnectEscape``) grows its
-goal trees from, and the sampling escape steers at, come from a batched damped least-squares IK
-(:func:`batched_ik`, Levenberg-Marquardt with Sugihara's error-dependent damping) run from all
-GOAL_STARTS starts at once: one FK and one Jacobian call per iteration for every start, no
-Python loop over starts, a hundredth of the cost of as many IPOPT solves. Any of its solutions
-within eps / weight also settles the reach test; IPOPT runs only when none is.
+goal trees from, and the sampling escape steers at, come from the same damped least squares
+(Levenberg-Marquardt with Sugihara's error-dependent damping) run from all GOAL_STARTS starts
+(the reach test's, drawn once per plan), each start in one compiled loop
+(:mod:`kinematics.model.ik_kernels`). Any of its solutions within eps / weight also settles
+the reach test.
 """
 
 from __future__ import annotations
@@ -31,6 +35,7 @@ from collections.abc import Callable
 import numpy as np
 
 from kinematics.model import ArticulatedModel, IKSolver
+from kinematics.model.ik_kernels import dls_ik
 from kinematics.planning.contracts import Reach
 
 _SOLVERS: OrderedDict = OrderedDict()
@@ -57,41 +62,46 @@ DLS_BIAS = 1e-3          # Sugihara's bias w_N of the damping [m^2]
 DLS_MAX_STEP = 0.3       # the largest joint change of one iteration [rad] (infinity norm)
 DLS_STILL = 1e-6         # a start whose step is below this [rad] has stopped
 DLS_DONE = 1e-5          # a start this close to its aim [m] is done (eps is centimetres)
-GOAL_STARTS = 128        # starts of the goal postures' IK: cheap batched, so many, to spread
+GOAL_STARTS = 128        # starts of the goal postures' IK: cheap compiled, so many, to spread
                          # the solutions over the self-motion and find the free ones
+REACH_CONFIRM = 4        # IPOPT solves that must all miss before a target is out of reach
+
+
+def _chain(model: ArticulatedModel, effector: str) -> tuple:
+    """The compiled IK's view of an effector: its frame, offset, the joints that move it
+    (parents first) and the mask of them."""
+    tree, eff = model.tree, model.effector(effector)
+    moves = np.ascontiguousarray(tree.ancestors[eff.frame])
+    return eff.frame, np.ascontiguousarray(eff.offset, dtype=float), np.flatnonzero(moves).astype(np.int64), moves
 
 
 def batched_ik(model: ArticulatedModel, effector: str, active: tuple, Q0: np.ndarray, aims: np.ndarray,
-               iterations: int = DLS_ITERATIONS) -> np.ndarray:
-    """Position IK from many starts at once: damped least squares within the joint limits.
+               iterations: int = DLS_ITERATIONS, target: np.ndarray | None = None,
+               tol: float | None = None) -> tuple[np.ndarray, int]:
+    """Position IK from many starts: damped least squares within the joint limits, compiled
+    (:func:`kinematics.model.ik_kernels.dls_ik`, each start in one compiled loop).
 
     Each iteration moves every start by dq = (J^T J + (|e|^2 / 2 + w_N) I)^-1 J^T e over the
     active joints (e = aim - effector position), the Levenberg-Marquardt step with Sugihara's
     damping (Sugihara 2011), which stays well-behaved at singular postures and unreachable aims;
     the step is capped at DLS_MAX_STEP and the result clipped into the joint limits.
 
-    Q0 : (K, n) starts; aims : (K, 3) targets [m]. Returns (K, n) postures.
+    Q0 : (K, n) starts; aims : (K, 3) targets [m]. With ``target`` and ``tol``, the starts are
+    solved in order up to the first whose result lies within tol of target. Returns the (K, n)
+    postures (rows after the stop are the starts) and the index of that first start (K: none,
+    or no ``tol`` given).
     """
-    tree, eff = model.tree, model.effector(effector)
-    act = np.asarray(active)
-    lo, hi = tree.qlim[act, 0], tree.qlim[act, 1]
+    tree = model.tree
+    act = np.asarray(active, dtype=np.int64)
+    frame, offset, chain, moves = _chain(model, effector)
     Q = np.array(Q0, dtype=float)
-    eye = np.eye(len(act))
-    live = np.arange(len(Q))                 # starts still moving
-    for _ in range(iterations):
-        if not len(live):
-            break
-        T = tree.fk(Q[live])
-        e = aims[live] - eff.position(T)
-        J = tree.jacobian(Q[live], eff.frame, eff.offset, T)[:, :, act]     # (K, 3, a)
-        damping = 0.5 * np.einsum("ki,ki->k", e, e) + DLS_BIAS
-        A = np.einsum("kia,kib->kab", J, J) + damping[:, None, None] * eye
-        dq = np.linalg.solve(A, np.einsum("kia,ki->ka", J, e)[..., None])[..., 0]
-        span = np.abs(dq).max(axis=1)
-        dq *= np.minimum(1.0, DLS_MAX_STEP / np.maximum(span, 1e-12))[:, None]
-        Q[live[:, None], act] = np.clip(Q[live][:, act] + dq, lo, hi)
-        live = live[(span > DLS_STILL) & (np.linalg.norm(e, axis=1) > DLS_DONE)]
-    return Q
+    first = tol is not None
+    aim_at = np.zeros(3) if target is None else np.asarray(target, dtype=float)
+    k = dls_ik(Q, np.ascontiguousarray(aims, dtype=float), aim_at, -1.0 if tol is None else float(tol), first,
+               act, moves, chain, np.ascontiguousarray(tree.qlim[act, 0]), np.ascontiguousarray(tree.qlim[act, 1]),
+               tree.base, tree._const, tree._theta, tree._d, tree._revolute, tree.parents, frame, offset,
+               iterations, DLS_BIAS, DLS_MAX_STEP, DLS_STILL, DLS_DONE)
+    return Q, k
 
 
 class ReachPostures:
@@ -104,78 +114,104 @@ class ReachPostures:
     eps : the plan's stopping threshold [m]
     rng : the plan's Generator; the random IK starts come from a child of it (``spawn``), so
         they are seeded by the plan and leave its own stream alone
-    n_starts : IPOPT starts of the reach test per reach term, the start posture first
+    n_confirm : IPOPT solves per reach term before the reach test says out of reach (only
+        when no least-squares start reached)
     """
 
     def __init__(self, model: ArticulatedModel, terms: tuple, active: tuple, q_start: np.ndarray,
-                 eps: float, rng: np.random.Generator, n_starts: int = 32) -> None:
+                 eps: float, rng: np.random.Generator, n_confirm: int = REACH_CONFIRM) -> None:
         self.model, self.active, self.q_start, self.eps = model, tuple(active), q_start, eps
         self.reaches = tuple(t for t in terms if isinstance(t, Reach))
-        self._plan_rng, self._rng, self.n_starts = rng, None, n_starts
-        self._solved: list[list] = [[] for _ in self.reaches]   # per term: (q, residual) so far
+        self._plan_rng, self._rng, self.n_confirm = rng, None, n_confirm
+        self._solved: list[list] = [[] for _ in self.reaches]   # per term: (q, residual) that reach
+        self._start_sets: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._goals: np.ndarray | None = None
+        self.n_ipopt = 0                                         # IPOPT solves of the reach test
 
-    def _solve(self, i: int) -> tuple[np.ndarray, float]:
-        """One more IK solve of reach term i; the first starts at the start posture."""
-        term, done = self.reaches[i], self._solved[i]
-        act = list(self.active)
-        q0 = self.q_start.copy()
-        if done:
-            lo, hi = self.model.tree.qlim[act, 0], self.model.tree.qlim[act, 1]
-            if self._rng is None:
-                self._rng = self._plan_rng.spawn(1)[0]
-            q0[act] = self._rng.uniform(lo, hi)
-        aim = term.target
-        if len(done) % 2:      # every other start aims anywhere within eps: the exact target may be walled in
-            u = self._rng.normal(size=3)
-            aim = aim + 0.8 * (self.eps / term.weight) * u / max(float(np.linalg.norm(u)), 1e-12)
-        result = _solver(self.model, term.effector, self.active).solve(aim, q0, q_ref=q0)
-        tip = self.model.effector(term.effector).position(self.model.tree.fk(result.q))[0]
-        done.append((result.q, float(np.linalg.norm(tip - term.target))))
-        return done[-1]
+    def _child(self) -> np.random.Generator:
+        if self._rng is None:
+            self._rng = self._plan_rng.spawn(1)[0]
+        return self._rng
 
-    def within_reach(self) -> bool:
-        """Whether IK ignoring obstacles brings every reach term within eps / weight (stops at
-        the first start that does); True when there is no reach term."""
+    def _residual(self, term: Reach, Q: np.ndarray) -> np.ndarray:
+        tip = self.model.effector(term.effector).position(self.model.tree.fk(Q))
+        return np.linalg.norm(tip - term.target, axis=1)
+
+    def within_reach(self, near: np.ndarray | None = None) -> bool:
+        """Whether IK ignoring obstacles brings every reach term within eps / weight; True when
+        there is no reach term.
+
+        Per term: the compiled damped least squares (:func:`batched_ik`) from the start posture,
+        ``near`` (postures the plan already has, e.g. its closest one) and the GOAL_STARTS - 1
+        seeded random starts, stopping at the first that reaches; only when none does, IPOPT
+        (the real solver, within the limits) from the start posture and the least-squares ends
+        nearest the target, ``n_confirm`` solves in all, before the term is taken as out of reach.
+        """
         for i, term in enumerate(self.reaches):
             tol = self.eps / term.weight
-            if any(r <= tol for _, r in self._solved[i]):
+            if self._solved[i]:
                 continue
-            while len(self._solved[i]) < self.n_starts:
-                if self._solve(i)[1] <= tol:
+            # the start posture and the plan's own first: the random starts are drawn only if needed
+            first = self.q_start[None] if near is None else np.vstack([self.q_start[None], np.atleast_2d(near)])
+            ends = []
+            for stage in range(2):
+                Q0, aims = (first, np.repeat(term.target[None], len(first), axis=0)) if stage == 0 else self._starts(i)
+                Q, k = batched_ik(self.model, term.effector, self.active, Q0, aims, target=term.target, tol=tol)
+                if k < len(Q):
+                    self._solved[i].append((Q[k], float(self._residual(term, Q[k:k + 1])[0])))
                     break
-            else:
+                ends.append(Q)
+            if self._solved[i]:
+                continue
+            Q = np.vstack(ends)
+            nearest = Q[np.argsort(self._residual(term, Q), kind="stable")[:max(self.n_confirm - 1, 0)]]
+            if not self._confirm(i, np.vstack([self.q_start[None], nearest])[:self.n_confirm]):
                 return False
         return True
+
+    def _confirm(self, i: int, starts: np.ndarray) -> bool:
+        """IPOPT toward reach term i's target from each start in turn, up to the first that
+        brings the effector within eps / weight (then kept in ``_solved``)."""
+        term = self.reaches[i]
+        solver = _solver(self.model, term.effector, self.active)
+        for q0 in starts:
+            self.n_ipopt += 1
+            q = solver.solve(term.target, q0, q_ref=q0).q
+            r = float(self._residual(term, q[None])[0])
+            if r <= self.eps / term.weight:
+                self._solved[i].append((q, r))
+                return True
+        return False
 
     def _around(self, Q: np.ndarray, term: Reach, tol: float, per: int = 64) -> np.ndarray:
         """Seeded random postures around the IK solutions Q that still bring the effector within
         tol of the target (one batched FK): the solutions may all touch an obstacle beside it."""
         act = list(self.active)
         tree = self.model.tree
-        if self._rng is None:
-            self._rng = self._plan_rng.spawn(1)[0]
+        rng = self._child()
         P = np.repeat(Q, per, axis=0)
         scale = tol * np.geomspace(0.25, 4.0, per)[np.tile(np.arange(per), len(Q))]
-        P[:, act] += scale[:, None] * self._rng.normal(size=(len(P), len(act)))
+        P[:, act] += scale[:, None] * rng.normal(size=(len(P), len(act)))
         P = P[tree.within_limits(P)]
         tip = self.model.effector(term.effector).position(tree.fk(P))
         return P[np.linalg.norm(tip - term.target, axis=1) <= tol]
 
-    def _starts(self) -> tuple[np.ndarray, np.ndarray]:
-        """The IK starts of the first reach term (the start posture, then seeded random postures
-        of the active joints) and their aims (every other one a random point within eps)."""
-        act = list(self.active)
-        term = self.reaches[0]
-        lo, hi = self.model.tree.qlim[act, 0], self.model.tree.qlim[act, 1]
-        if self._rng is None:
-            self._rng = self._plan_rng.spawn(1)[0]
-        Q0 = np.repeat(self.q_start[None], GOAL_STARTS, axis=0)
-        Q0[1:, act] = self._rng.uniform(lo, hi, size=(GOAL_STARTS - 1, len(act)))
-        u = self._rng.normal(size=(GOAL_STARTS, 3))
-        u *= 0.8 * (self.eps / term.weight) / np.maximum(np.linalg.norm(u, axis=1), 1e-12)[:, None]
-        u[::2] = 0.0
-        return Q0, term.target + u
+    def _starts(self, i: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """The IK starts of reach term i (the start posture, then seeded random postures of the
+        active joints) and their aims (every other one a random point within eps), drawn once
+        per plan: the reach test and the goal postures share them."""
+        if i not in self._start_sets:
+            act = list(self.active)
+            term = self.reaches[i]
+            lo, hi = self.model.tree.qlim[act, 0], self.model.tree.qlim[act, 1]
+            rng = self._child()
+            Q0 = np.repeat(self.q_start[None], GOAL_STARTS, axis=0)
+            Q0[1:, act] = rng.uniform(lo, hi, size=(GOAL_STARTS - 1, len(act)))
+            u = rng.normal(size=(GOAL_STARTS, 3))
+            u *= 0.8 * (self.eps / term.weight) / np.maximum(np.linalg.norm(u, axis=1), 1e-12)[:, None]
+            u[::2] = 0.0
+            self._start_sets[i] = Q0, term.target + u
+        return self._start_sets[i]
 
     def goals(self, free: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
         """(k, n) collision-free postures that bring the first reach term's effector within
@@ -188,11 +224,12 @@ class ReachPostures:
                 term = self.reaches[0]
                 tol = self.eps / term.weight
                 Q0, aims = self._starts()
-                Q = batched_ik(self.model, term.effector, self.active, Q0, aims)
+                Q = batched_ik(self.model, term.effector, self.active, Q0, aims)[0]
                 tip = self.model.effector(term.effector).position(self.model.tree.fk(Q))
                 Q = Q[np.linalg.norm(tip - term.target, axis=1) <= tol]
                 if len(Q):
-                    self._solved[0].append((Q[0], 0.0))      # reachable: the reach test needs no IPOPT
+                    if not self._solved[0]:                  # reachable: the reach test needs no IPOPT
+                        self._solved[0].append((Q[0], float(self._residual(term, Q[:1])[0])))
                     Q = np.vstack([Q, self._around(Q, term, tol, per=16)])
                     found = Q[free(Q)]
             self._goals = found

@@ -445,7 +445,8 @@ class SOOPlanner:
         s = _Search(problem, self.checker, self.settings, rng)
         s.deadline = None if self.settings.max_seconds is None else start + self.settings.max_seconds
         status = self._run(s, problem)
-        if status in (PlanStatus.NO_PATH, PlanStatus.BUDGET_SPENT) and not s.reach.within_reach():
+        closest = s.path[int(np.argmin(s.dist_path))]     # an IK start the plan already has
+        if status in (PlanStatus.NO_PATH, PlanStatus.BUDGET_SPENT) and not s.reach.within_reach(closest):
             status, s.budget = PlanStatus.OUT_OF_REACH, None     # IK ignoring obstacles cannot reach either
         elif s.budget == "max_interventions" and not len(s.goal_postures()):
             status, s.budget = PlanStatus.NO_PATH, None          # no free posture reaches: more would not help
