@@ -118,6 +118,19 @@ def candidate_distances(T0: np.ndarray, q: np.ndarray, joints: np.ndarray, delta
 
 
 @njit(cache=True, nogil=True)
+def _moved_frames(T0: np.ndarray, q: np.ndarray, joint: int, delta: float, C: np.ndarray, theta: np.ndarray,
+                  d: np.ndarray, revolute: np.ndarray, parents: np.ndarray, moves: np.ndarray,
+                  Tout: np.ndarray) -> None:  # pragma: no cover - compiled
+    """The frames of q with ``joint`` moved by ``delta`` into Tout (1, n+1, 4, 4), from q's frames
+    T0, recomputing only those the joint carries, as :func:`fk_candidates` builds them."""
+    Tout[0] = T0
+    for j in range(joint, q.shape[0]):
+        if moves[joint, j]:
+            qj = q[j] + delta if j == joint else q[j]
+            _joint_frame(Tout, 0, parents[j] + 1, j + 1, C[j], theta[j], d[j], qj, revolute[j])
+
+
+@njit(cache=True, nogil=True)
 def screen_in_order(T0: np.ndarray, q: np.ndarray, joints: np.ndarray, deltas: np.ndarray, order: np.ndarray,
                     start: int, C: np.ndarray, theta: np.ndarray, d: np.ndarray, revolute: np.ndarray,
                     parents: np.ndarray, moves: np.ndarray, Tout: np.ndarray, shape_f: np.ndarray,
@@ -134,15 +147,9 @@ def screen_in_order(T0: np.ndarray, q: np.ndarray, joints: np.ndarray, deltas: n
     screening does not prove in collision and returns (its position in ``order``, its verdict:
     0 free, rows for FCL, or NON_FINITE); (len(order), PROVEN_HIT) when every one collides.
     """
-    n = q.shape[0]
     for pos in range(start, order.shape[0]):
         k = order[pos]
-        a = joints[k]
-        Tout[0] = T0
-        for j in range(a, n):
-            if moves[a, j]:
-                qj = q[j] + deltas[k] if j == a else q[j]
-                _joint_frame(Tout, 0, parents[j] + 1, j + 1, C[j], theta[j], d[j], qj, revolute[j])
+        _moved_frames(T0, q, joints[k], deltas[k], C, theta, d, revolute, parents, moves, Tout)
         v = screen(Tout, 0, shape_f, shape_i, local, parts, part_kind, part_f, prism_v, mesh_t, mesh_c, spairs,
                    free_above, hit_below, reach, exact, out, R_out, t_out)
         if v != PROVEN_HIT:
@@ -209,13 +216,8 @@ def screen_motion(T0: np.ndarray, q: np.ndarray, joint: int, between: np.ndarray
     ``between[start]``, ``between[start + 1]``, ... (frames in ``Tout`` as :func:`fk_candidates`
     builds them). Stops at the first that the screening does not prove free: (its index, its
     verdict: PROVEN_HIT, rows for FCL, or NON_FINITE); (len(between), 0) when all are free."""
-    n = q.shape[0]
     for i in range(start, between.shape[0]):
-        Tout[0] = T0
-        for j in range(joint, n):
-            if moves[joint, j]:
-                qj = q[j] + between[i] if j == joint else q[j]
-                _joint_frame(Tout, 0, parents[j] + 1, j + 1, C[j], theta[j], d[j], qj, revolute[j])
+        _moved_frames(T0, q, joint, between[i], C, theta, d, revolute, parents, moves, Tout)
         v = screen(Tout, 0, shape_f, shape_i, local, parts, part_kind, part_f, prism_v, mesh_t, mesh_c, spairs,
                    free_above, hit_below, reach, exact, out, R_out, t_out)
         if v != 0:

@@ -8,6 +8,7 @@ import trimesh
 from kinematics.model import Anthropometry, mannequin
 from kinematics.planning import Gaze, Reach
 from kinematics.planning.kernels import (
+    _moved_frames,
     candidate_distances,
     greedy_pick,
     screen_in_order,
@@ -161,3 +162,17 @@ def test_screen_motion_stops_at_the_first_posture_on_the_way_not_proven_free():
             assert (i, v) == (not_free[0], plain[not_free[0]]) and np.array_equal(Tm[0], Tc[i])
             seen.add("stopped")
     assert seen == {"free", "stopped"}
+
+
+def test_moved_frames_are_bitwise_those_of_the_candidate_fk():
+    man, tree, _, _, _ = _setup()
+    rng = np.random.default_rng(2)
+    lo, hi = tree.qlim[:, 0], tree.qlim[:, 1]
+    out = np.empty((1, tree.n + 1, 4, 4))
+    for _ in range(20):
+        q = np.clip(man.q_home + rng.normal(0.0, 0.3, tree.n), lo, hi)
+        T0 = tree.fk(q)[0]
+        j, delta = int(rng.integers(tree.n)), float(rng.uniform(-0.5, 0.5))
+        _moved_frames(T0, q, j, delta, tree._const, tree._theta, tree._d, tree._revolute, tree.parents,
+                      tree._moves, out)
+        assert np.array_equal(out[0], tree.fk_candidates(T0, q, np.array([j]), np.array([delta]))[0])
