@@ -4,10 +4,10 @@ RRT-Connect (Kuffner & LaValle 2000, "RRT-Connect: An efficient approach to sing
 planning", ICRA) grows two trees and tries to join them at every step; it is probabilistically
 complete: if a collision-free path exists, the chance of missing it goes to zero as the trees
 grow. Here it runs in the task's active joint space (the other joints keep their values) from
-the stuck posture to the SET of collision-free inverse-kinematics goal postures (the goal tree
-has one root per posture, ``PlannerState.goal_postures``). The path found is shortened by
-seeded random shortcutting and handed back to the greedy planner, which makes the final
-approach itself.
+the stuck posture, and the trajectory that led there, to the SET of collision-free inverse-
+kinematics goal postures (the goal tree has one root per posture, ``PlannerState.goal_postures``).
+The path found is shortened by seeded random shortcutting and handed back to the greedy planner,
+which makes the final approach itself.
 
 Everything is batched: each edge, each connection and each shortcut is one straight segment
 whose postures (no farther apart than the planner's motion resolution) are checked in a few
@@ -55,6 +55,15 @@ class _Tree:
         while self.parent[out[-1]] >= 0:
             out.append(int(self.parent[out[-1]]))
         return self.q[out]
+
+
+def _spaced(trail: np.ndarray, gap: float) -> np.ndarray:
+    """Indices of the trail's postures at least ``gap`` apart along it (infinity norm of the
+    joint steps added up), the first and the last always."""
+    step = np.r_[0.0, np.abs(np.diff(trail, axis=0)).max(axis=1)]
+    along = np.cumsum(step)
+    keep = np.unique(np.searchsorted(along, np.arange(0.0, along[-1], gap)))
+    return np.union1d(keep, [len(trail) - 1])
 
 
 class ConnectEscape:
@@ -144,7 +153,13 @@ class ConnectEscape:
         # on growing it instead of starting again (the work of a failed search is not lost).
         if self._goal_tree is None or self._goal_tree[0] != res:
             self._goal_tree = (res, _Tree(goals[:, act]))
-        start, goal = _Tree(state.q[act]), self._goal_tree[1]
+        # The start tree is rooted along the trajectory so far (postures an edge length apart,
+        # the current one and the plan's start included): each is reached from here by walking
+        # the trajectory back, and the greedy descent may have led into a pocket that an earlier
+        # posture lies outside of (vs_ompl seed 4 scene 37: ~45 nodes instead of ~1900).
+        trail = state.path[::-1, act]
+        start, goal = _Tree(trail[_spaced(trail, reach)]), self._goal_tree[1]
+        n_roots = start.n
         a, b = start, goal
         work, joined = 0, None
         while work < budget and joined is None:
@@ -164,7 +179,9 @@ class ConnectEscape:
         if joined is None:
             state.spend("max_nodes")
             return None
-        path = np.vstack([start.branch(joined[0])[::-1], goal.branch(joined[1])[1:]])
+        head = start.branch(joined[0])[::-1]        # from a trajectory posture: walk back to it first
+        root = int(np.flatnonzero((trail == head[0]).all(axis=1))[0])
+        path = np.vstack([trail[:root], head, goal.branch(joined[1])[1:]])
         path = self._shortcut(path, free_run, state.rng)
         out = []      # postures at the checking resolution: the planner re-checks exactly these
         for p, q in zip(path[:-1], path[1:], strict=True):
@@ -178,7 +195,7 @@ class ConnectEscape:
             near = np.flatnonzero(state.objective(Q) <= self.handover)
             if len(near):
                 Q = Q[:near[0] + 1]
-        return Proposal(postures=Q, detail=f"RRT-Connect of {start.n + goal.n - len(goals)} nodes to "
+        return Proposal(postures=Q, detail=f"RRT-Connect of {start.n + goal.n - len(goals) - n_roots} nodes to "
                                            f"{len(goals)} goal postures, {len(path)} waypoints after shortcuts")
 
     def _shortcut(self, path: np.ndarray, free_run, rng: np.random.Generator) -> np.ndarray:
