@@ -32,7 +32,7 @@ from kinematics.scene import Scene
 
 from . import rula
 from .accessibility import reach_margin
-from .fatigue import fatigue_over_trajectory, planar_fatigue_over_trajectory
+from .fatigue import MA_2009_K_PER_S, fatigue_over_trajectory, planar_fatigue_over_trajectory
 from .objectives import NAMES as OBJECTIVES
 from .objectives import spec
 from .posture import Posture, mannequin_posture, planar_arm_posture
@@ -60,8 +60,8 @@ class EvaluationSettings:
     aggregate : "mean" over cases, or "worst" case, for the rula and fatigue objectives
     rrr_link_mass_kg, rrr_strength_nm : mass of each RRR link and strength of each joint, for
         the robot's fatigue (the paper gives none; these are study settings)
-    rrr_k_per_s : the robot joints' fatigue rate [1/s]; 1/60, the k = 1 min^-1 of Ma et al.
-        (2009)
+    rrr_k_per_s : the robot joints' fatigue rate [1/s]; by default ``ergo.fatigue.MA_2009_K_PER_S``,
+        Ma et al.'s (2009) k = 1 min^-1 (a mannequin's joints use the per-joint fit instead)
     rrr_eye : (3,) fixed eye point watching a robot's tip [m], None if robots are not watched
     """
 
@@ -75,7 +75,7 @@ class EvaluationSettings:
     aggregate: str = "mean"
     rrr_link_mass_kg: float = 1.0
     rrr_strength_nm: float = 20.0
-    rrr_k_per_s: float = 1.0 / 60.0
+    rrr_k_per_s: float = MA_2009_K_PER_S
     rrr_eye: tuple | None = None
 
     def __post_init__(self) -> None:

@@ -17,8 +17,11 @@ Recovery (Ma et al. 2010, Virtual and Physical Prototyping 5(3):123-137) adds R 
 applied only while resting (f <= ``rest_below``, ``recovery="rest"``, the default) or at all times
 (``recovery="always"``). R defaults to 0 (no recovery): the caller gives it.
 
-``k`` is fitted per joint to Frey-Law & Avin's (2010) endurance curves (:func:`fit_k`,
-:data:`K_FIT_PER_MIN`); no fatigue rate is taken from Ma et al.
+The fatigue rate ``k`` has two sources, both defined here and nowhere else: a mannequin's
+joints use a ``k`` fitted per joint to Frey-Law & Avin's (2010) endurance curves (:func:`fit_k`,
+:data:`K_FIT_PER_MIN`); a planar robot's joints, which have no muscle group to fit, default to
+Ma et al.'s constant ``k = 1 min^-1`` (:data:`MA_2009_K_PER_MIN`, :data:`MA_2009_K_PER_S`), which
+``ergo.evaluate.EvaluationSettings.rrr_k_per_s`` takes as its default.
 
 For a piecewise-constant load the model is linear in x with constant coefficients on each step,
 so the exact closed form per step is x_{i+1} = x_inf + (x_i - x_inf) exp(-(k f_i + R) dt_i),
@@ -65,6 +68,7 @@ from .statics import (
 __all__ = [
     "InputError", "residual_capacity", "max_endurance_time", "rohmert_met_min",
     "power_model_et_min", "fit_k", "FIT_RANGE", "FREY_LAW_AVIN_POWER", "K_FIT_PER_MIN", "JOINT_REGION",
+    "MA_2009_K_PER_MIN", "MA_2009_K_PER_S",
     "STATIC_JOINTS", "REST_BELOW", "JointStrength", "joint_strength", "JointTorques", "joint_torques",
     "planar_joint_torques", "FatigueResult", "fatigue_from_torques", "fatigue_over_trajectory",
     "planar_fatigue_over_trajectory", "Method", "Recovery",
@@ -103,6 +107,15 @@ def _short(a: np.ndarray):
 
 
 # --------------------------------------------------------------------------- empirical endurance
+# --------------------------------------------------------------------------- Ma et al.'s constant k
+# The fatigue rate Ma et al. use for their model: k = 1 min^-1 (Ma, Chablat, Bennis & Zhang 2009,
+# "A new simple dynamic muscle fatigue model and its validation", Int. J. Ind. Ergon.
+# 39(1):211-220, as quoted by later papers; cedo's fit to Rohmert's curve, K_FIT_PER_MIN["rohmert"]
+# = 1.08 min^-1, agrees). The planar robot's default; a mannequin's joints use K_FIT_PER_MIN.
+MA_2009_K_PER_MIN = 1.0
+MA_2009_K_PER_S = MA_2009_K_PER_MIN / 60.0
+
+
 # Frey-Law & Avin 2010, Ergonomics 53(1):109-129, Table 2, power model ET = b0 * f**b1,
 # f the fraction of MVC in (0, 1], ET in SECONDS; fitted on 10-100% MVC.
 FREY_LAW_AVIN_POWER = FrozenMap({
@@ -528,15 +541,17 @@ def fatigue_over_trajectory(mannequin: Mannequin, path: ArrayLike, dt_per_step: 
 
 
 def planar_fatigue_over_trajectory(robot: PlanarRobot, path: ArrayLike, dt_per_step: float, hold_s: float, *,
-                                   link_mass_kg: ArrayLike, strength_nm: ArrayLike, k: ArrayLike,
+                                   link_mass_kg: ArrayLike, strength_nm: ArrayLike,
+                                   k: ArrayLike = MA_2009_K_PER_S,
                                    R: ArrayLike = 0.0, payload_kg: float = 0.0,
                                    recovery: Recovery | str = "rest", rest_below: float = REST_BELOW,
                                    method: Method | str = "closed", g: float = G,
                                    gravity_direction: ArrayLike = (0.0, -1.0, 0.0)) -> FatigueResult:
     """Fatigue of a planar robot's joints (the paper's RRR) along a path and a hold.
 
-    ``link_mass_kg`` [kg], ``strength_nm`` (float or (n,), > 0 [N.m]) and ``k`` [1/s] are not
-    given by the paper and must be given here; see :func:`ergo.statics.planar_joint_torques`.
+    ``link_mass_kg`` [kg] and ``strength_nm`` (float or (n,), > 0 [N.m]) are not given by the
+    paper and must be given here; see :func:`ergo.statics.planar_joint_torques`. ``k`` [1/s]
+    defaults to Ma et al.'s :data:`MA_2009_K_PER_S` (1 min^-1).
     The other parameters are as in :func:`fatigue_from_torques`.
 
     Returns

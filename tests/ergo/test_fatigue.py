@@ -1,6 +1,8 @@
 """Ma et al. (2009) fatigue: closed form vs ODE, MET, recovery, literature curves, task fatigue, bad input."""
 
+import ast
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -9,6 +11,7 @@ from hypothesis import strategies as st
 
 from ergo import fatigue as fm
 from ergo import statics
+from ergo.evaluate import EvaluationSettings
 from ergo.fatigue import (
     FIT_POINTS,
     FIT_RANGE,
@@ -343,3 +346,28 @@ def test_error_message_names_field_value_and_allowed():
         max_endurance_time(1.5, 1.0)
     assert "f=" in str(e.value) and "1.5" in str(e.value) and "(0, 1]" in str(e.value)
     assert fm.InputError is InputError
+
+
+def test_the_robots_k_has_one_source():
+    """The RRR robot's fatigue rate is Ma et al.'s k = 1 min^-1 as ergo.fatigue defines it, and
+    no module writes 1/60 s^-1 a second time."""
+    assert fm.MA_2009_K_PER_MIN == 1.0
+    assert fm.MA_2009_K_PER_S == fm.MA_2009_K_PER_MIN / 60.0
+    assert EvaluationSettings().rrr_k_per_s == fm.MA_2009_K_PER_S
+    robot = planar_robot((0.3, 0.25, 0.15))
+    path = np.zeros((4, 3))
+    default = planar_fatigue_over_trajectory(robot, path, 0.1, 30.0, link_mass_kg=1.0, strength_nm=20.0)
+    assert np.all(default.k_per_s == fm.MA_2009_K_PER_S)
+    root = Path(__file__).resolve().parents[2]
+    bad = []
+    for package in ("kinematics", "ergo", "moo", "studies"):
+        for path_ in sorted((root / package).rglob("*.py")):
+            for node in ast.walk(ast.parse(path_.read_text(encoding="utf-8"))):
+                if isinstance(node, ast.Constant) and isinstance(node.value, float) \
+                        and math.isclose(node.value, 1 / 60, rel_tol=1e-3):
+                    bad.append(f"{path_.relative_to(root)}:{node.lineno}")
+                if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Div) \
+                        and all(isinstance(v, ast.Constant) for v in (node.left, node.right)) \
+                        and (node.left.value, node.right.value) in ((1, 60), (1.0, 60.0), (1, 60.0), (1.0, 60)):
+                    bad.append(f"{path_.relative_to(root)}:{node.lineno}")
+    assert not bad, "a second literal of k = 1/60 s^-1: " + ", ".join(bad)
