@@ -4,7 +4,7 @@ Angles that are one joint of cedo's mannequin (neck and trunk twist, neck flexio
 relative to the trunk, wrist flexion and deviation, forearm pronation) are read from q: the
 mannequin's joints are those anatomical rotations by construction (``kinematics.model.human``).
 Compound angles are measured on the frames, as a goniometer would: the trunk's inclination from
-the vertical, the upper arm's flexion and abduction in the trunk's sagittal and frontal planes,
+the vertical, the upper arm's flexion in the trunk's sagittal plane and its abduction out of it,
 the elbow angle between the segments, and where the hand works relative to the body.
 
 All angles are in radians; degrees appear only at the RULA boundary (``ergo.rula``). Arrays over
@@ -22,6 +22,8 @@ from numpy.typing import ArrayLike
 from kinematics.errors import check_finite_array, fail
 from kinematics.model import JOINT_NAMES, Mannequin, Side, joint_limits
 
+from .rula_worksheet import NEUTRAL_TOL_DEG
+
 # Modelling choices, written where they are used:
 # the arm works out to the side when the forearm points out more than 45 deg from the
 # forward-backward line in the transverse plane, and is within 60 deg of the horizontal (a
@@ -34,6 +36,13 @@ TWIST_NEAR_END_FRACTION = 0.75
 # elevated beyond 90 deg, where the scapula elevates with it (scapulohumeral rhythm, Inman,
 # Saunders & Abbott 1944, J. Bone Joint Surg. 26:1-30).
 SHOULDER_RAISED_ELEVATION = math.radians(90.0)
+# RULA's upper-arm flexion is read in the trunk's sagittal plane (McAtamney & Corlett 1993: the
+# worksheet's side view, flexion/extension bands, abduction a separate +1). An arm within 10 deg
+# of the trunk's lateral axis is seen end-on from the side (its sagittal projection is shorter
+# than sin 10 deg of its length) and shows no readable flexion: cedo reads 0 there, and the arm
+# scores by its abduction. The 10 deg is cedo's choice (the width of RULA's first neck band,
+# as ``EvaluationSettings.flag_threshold_deg``).
+END_ON_FROM_LATERAL = math.radians(10.0)
 
 _J = {name: i for i, name in enumerate(JOINT_NAMES)}
 
@@ -43,7 +52,9 @@ class Posture:
     """Anatomical angles over F frames [rad]; per-arm arrays are (2, F): right, left.
 
     upper_arm_elevation : angle between the upper arm and the trunk's downward axis
-    upper_arm_flexion : the elevation, negative (extension) when the elbow is behind the shoulder
+    upper_arm_flexion : the angle of the upper arm's projection on the trunk's sagittal plane,
+        from the trunk's downward axis, + forward (flexion), - backward (extension); 0 for an arm
+        within ``END_ON_FROM_LATERAL`` of the trunk's lateral axis (no readable projection)
     upper_arm_abduction : the upper arm's angle out of the trunk's sagittal plane, + outward
     shoulder_raised, arm_across_midline, arm_out_to_side : (2, F) bool
     lower_arm_flexion : elbow angle, 0 straight
@@ -130,10 +141,16 @@ def mannequin_posture(mannequin: Mannequin, Q: ArrayLike) -> Posture:
         u = u / np.linalg.norm(u, axis=1, keepdims=True)
         elevation = np.arccos(np.clip(-u[:, 2], -1.0, 1.0))
         arms["elev"][row] = elevation
-        # Flexion is the elevation, negative (extension) with the elbow behind the shoulder;
-        # abduction is the angle out of the sagittal plane, + away from the body. Both stay
-        # defined when the arm is horizontal, where plane projections are not.
-        arms["flex"][row] = np.where(u[:, 0] < -1e-12, -elevation, elevation)
+        # RULA's two upper-arm measures, separated as the worksheet does: flexion (+) or
+        # extension (-) is the angle of the arm's projection on the trunk's sagittal plane
+        # (x-z), seen from the side; abduction is the angle out of that plane, + away from the
+        # body, scored as the worksheet's +1 (``EvaluationSettings.abducted_threshold_deg``).
+        # An arm raised sideways therefore has no flexion and is not scored on the flexion
+        # bands a second time. (The mannequin's shoulder flexes about the trunk's lateral axis,
+        # then abducts: its two joints are exactly these angles while the arm is below the
+        # lateral axis.) Seen end-on, near the lateral axis, the projection has no direction.
+        sagittal = np.hypot(u[:, 0], u[:, 2])
+        arms["flex"][row] = np.where(sagittal > math.sin(END_ON_FROM_LATERAL), np.arctan2(u[:, 0], -u[:, 2]), 0.0)
         arms["abd"][row] = np.arcsin(np.clip(s * u[:, 1], -1.0, 1.0))
         arms["elbow"][row] = _angle(elbow - shoulder, wrist - elbow)
         arms["wflex"][row] = Q[:, _J[f"{side}_wrist_flexion"]]
@@ -142,7 +159,9 @@ def mannequin_posture(mannequin: Mannequin, Q: ArrayLike) -> Posture:
         arms["twist"][row] = twist
         lo, hi = joint_limits(f"{side}_forearm_pronation")
         flags["twist_end"][row] = (twist >= TWIST_NEAR_END_FRACTION * hi) | (twist <= TWIST_NEAR_END_FRACTION * lo)
-        flags["raised"][row] = arms["elev"][row] > SHOULDER_RAISED_ELEVATION
+        # "beyond 90 deg" with the worksheet's boundary tolerance: an arm at 90 deg through
+        # forward kinematics (90 + 1e-14) is at the boundary, not beyond it.
+        flags["raised"][row] = arms["elev"][row] > SHOULDER_RAISED_ELEVATION + math.radians(NEUTRAL_TOL_DEG)
         # Where the hand works: across the trunk's midsagittal plane, or out to the side.
         trunk_origin = T[:, _J["spine_rotation"] + 1, :3, 3]
         h = in_trunk(hand - trunk_origin)

@@ -5,7 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from ergo.posture import mannequin_posture, planar_arm_posture
+from ergo import rula
+from ergo.evaluate import EvaluationSettings, _rula_input
+from ergo.posture import END_ON_FROM_LATERAL, mannequin_posture, planar_arm_posture
 from kinematics import InputError
 from kinematics.model import JOINT_NAMES, Anthropometry, Side, mannequin
 
@@ -49,6 +51,63 @@ def test_abduction_out_of_the_sagittal_plane(angle):
     assert deg(p.upper_arm_abduction[:, 0]) == pytest.approx([angle, angle])
     assert deg(p.upper_arm_elevation[:, 0]) == pytest.approx([angle, angle])
     assert p.arm_out_to_side[:, 0].tolist() == [angle >= 60] * 2
+
+
+def _upper_arm_score(Q) -> np.ndarray:
+    """(2, F) RULA upper-arm scores of postures Q, through evaluate's reading of the frames."""
+    p = mannequin_posture(M, np.atleast_2d(Q))
+    return rula.score(_rula_input(p, EvaluationSettings(), Side.RIGHT, 0.0, 0.0)).upper_arm
+
+
+# A trunk flexed, side-bent and twisted: the arm's angles are read in the trunk's planes.
+TRUNK = dict(spine_flexion=25, spine_lateral_bend=-10, spine_rotation=30)
+
+
+@pytest.mark.parametrize("trunk", [{}, TRUNK])
+def test_arm_raised_sideways_is_abduction_not_flexion(trunk):
+    # RULA (McAtamney & Corlett 1993): 90 deg of abduction and no flexion is the -20..20 flexion
+    # band (1), +1 abducted = 2; read as elevation it was the 45-90 band (3), +1 = 4.
+    Q = q(q(**trunk), right_shoulder_abduction=90, left_shoulder_abduction=90)
+    p = mannequin_posture(M, Q)
+    assert deg(p.upper_arm_abduction[:, 0]) == pytest.approx([90, 90])
+    assert deg(p.upper_arm_flexion[:, 0]) == pytest.approx([0, 0], abs=1e-9)
+    assert not p.shoulder_raised.any()            # at 90 deg, not beyond
+    assert _upper_arm_score(Q)[:, 0].tolist() == [2, 2]
+
+
+@pytest.mark.parametrize("trunk", [{}, TRUNK])
+def test_arm_raised_forward_is_flexion(trunk):
+    Q = np.stack([q(q(**trunk), right_shoulder_flexion=a) for a in (15, 40, 60, 100)])
+    p = mannequin_posture(M, Q)
+    assert deg(p.upper_arm_flexion[0]) == pytest.approx([15, 40, 60, 100])
+    assert deg(p.upper_arm_abduction[0]) == pytest.approx([0, 0, 0, 0], abs=1e-9)
+    assert _upper_arm_score(Q)[0].tolist() == [1, 2, 3, 5]     # bands 1, 2, 3, 4 (+1 raised past 90)
+
+
+@pytest.mark.parametrize("trunk", [{}, TRUNK])
+def test_arm_raised_forward_and_sideways(trunk):
+    # 30 deg forward then 60 deg out: flexion 30 in the sagittal plane (band 2) +1 abducted = 3;
+    # its elevation, 64 deg, would have been band 3 + 1 = 4.
+    Q = q(q(**trunk), right_shoulder_flexion=30, right_shoulder_abduction=60)
+    p = mannequin_posture(M, Q)
+    assert deg(p.upper_arm_flexion[0, 0]) == pytest.approx(30)
+    assert deg(p.upper_arm_abduction[0, 0]) == pytest.approx(60)
+    assert deg(p.upper_arm_elevation[0, 0]) == pytest.approx(deg(math.acos(math.cos(math.radians(30)) * 0.5)))
+    assert _upper_arm_score(Q)[0, 0] == 3
+    # 60 forward, 30 out: band 3, +1 abducted.
+    assert _upper_arm_score(q(q(**trunk), right_shoulder_flexion=60, right_shoulder_abduction=30))[0, 0] == 4
+
+
+def test_arm_seen_end_on_and_raised_above_the_shoulder():
+    # Within END_ON_FROM_LATERAL of the lateral axis the side view shows no flexion: 0. Raised
+    # sideways above that, the arm's projection points up: the > 90 band (4), +1 abducted,
+    # +1 raised shoulder.
+    edge = 90 + deg(END_ON_FROM_LATERAL)
+    Q = np.stack([q(right_shoulder_flexion=40, right_shoulder_abduction=85),
+                  q(right_shoulder_abduction=edge - 1), q(right_shoulder_abduction=120)])
+    p = mannequin_posture(M, Q)
+    assert deg(p.upper_arm_flexion[0]) == pytest.approx([0, 0, 180], abs=1e-9)
+    assert _upper_arm_score(Q)[0].tolist() == [2, 3, 6]
 
 
 def test_angles_are_relative_to_the_trunk():
