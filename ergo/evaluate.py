@@ -10,11 +10,18 @@ gaze target is seen, the reach margin and the plan's status and interventions.
 * accessibility: N, the number of cases whose plan reached its target;
 * visibility: the share of cases, among those with something to see, whose target is visible
   in the final posture;
-* rula: the RULA grand score of the final posture, averaged over cases (or the worst case);
-* fatigue: the fatigue index 1 - min residual capacity, averaged over cases (or the worst).
+* rula: the RULA grand score of the final posture, averaged over the cases that reached (or
+  the worst of them);
+* fatigue: the fatigue index 1 - min residual capacity, averaged over the cases that reached
+  (or the worst of them).
 
-An unreached case is still scored in the posture it ended in: a person who strains and fails
-is part of the design's cost.
+Posture and fatigue mean something only where the task was done: an unreached case ends in
+whatever posture the planner gave up in, so it is scored and shown in its breakdown but left
+out of the design's RULA and fatigue. A design where no case reached has no posture to score:
+its RULA and fatigue are the worst ends of their natural ranges (:data:`UNREACHED`: RULA 7,
+fatigue 1, as ``ergo.objectives`` gives them), the values a failed design gets, so it can never
+be best on posture and no NaN reaches a plot or a hypervolume. (The optimiser also makes
+"everyone reaches" a constraint by default: ``moo.study.Study.reach_constraint``.)
 """
 
 from __future__ import annotations
@@ -26,6 +33,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from kinematics.errors import check_choice, check_finite_array, check_finite_number, fail
+from kinematics.frozen import FrozenMap
 from kinematics.model import ArticulatedModel, Mannequin, PlanarRobot, Side
 from kinematics.planning import PlanResult, PlanStatus
 from kinematics.scene import Scene
@@ -39,6 +47,10 @@ from .posture import Posture, mannequin_posture, planar_arm_posture
 from .visibility import DEFAULT_HALF_ANGLE, fixed_eye_visibility, model_visibility
 
 AGGREGATES = ("mean", "worst")
+# The objectives computed over the reached cases only, and what they are when no case reached:
+# the worst end of each one's natural range (ergo.objectives).
+POSTURE_OBJECTIVES = ("rula", "fatigue")
+UNREACHED = FrozenMap({n: spec(n).low if spec(n).maximised else spec(n).high for n in POSTURE_OBJECTIVES})
 
 
 @dataclass(frozen=True)
@@ -57,7 +69,8 @@ class EvaluationSettings:
         sagittal plane [deg]; cedo's choice, the width of RULA's neutral upper-arm band (20 deg)
     seated_trunk_supported : seated mannequins have their trunk well supported (RULA trunk 1)
     recovery_R : fatigue recovery rate [1/s] (0: none; see ``ergo.fatigue``)
-    aggregate : "mean" over cases, or "worst" case, for the rula and fatigue objectives
+    aggregate : "mean" over the reached cases, or the "worst" of them, for the rula and fatigue
+        objectives
     rrr_link_mass_kg, rrr_strength_nm : mass of each RRR link and strength of each joint, for
         the robot's fatigue (the paper gives none; these are study settings)
     rrr_k_per_s : the robot joints' fatigue rate [1/s]; by default ``ergo.fatigue.MA_2009_K_PER_S``,
@@ -269,15 +282,20 @@ def _last(p: Posture) -> Posture:
 
 
 def aggregate(scores: Sequence[CaseScore], how: str = "mean") -> Evaluation:
-    """The objectives from case scores."""
+    """The objectives from case scores: accessibility counts the reached cases, visibility is
+    over the cases with something to see, RULA and fatigue over the reached cases only
+    (:data:`UNREACHED` when none reached); every case stays in ``cases``."""
     check_choice("aggregate", how, AGGREGATES)
     scores = tuple(scores)
     if not scores:
         raise fail("cases", scores, "a design needs at least one (mannequin, task) case")
     seen = [c.visible for c in scores if c.visible is not None]
+    reached = [c for c in scores if c.reached]
 
     def pick(name: str) -> float:
-        values = [getattr(c, name) for c in scores]
+        if not reached:
+            return float(UNREACHED[name])
+        values = [getattr(c, name) for c in reached]
         if how == "mean":
             return float(np.mean(values))
         worst = np.min if spec(name).maximised else np.max

@@ -73,11 +73,12 @@ OBJECTIVES = FrozenMap({
         "visibility", Sense.MAX, 0.0, 1.0, "share seeing", "share of cases seeing the target, 0-1",
         "the share of cases, among those with something to see, that see their target"),
     "rula": ObjectiveSpec(
-        "rula", Sense.MIN, 1.0, 7.0, "score 1-7", "RULA grand score 1-7, {aggregate} over cases",
-        "the RULA grand score of the held posture (McAtamney & Corlett 1993)"),
+        "rula", Sense.MIN, 1.0, 7.0, "score 1-7", "RULA grand score 1-7, {aggregate} over reached cases",
+        "the RULA grand score of the held posture, over the cases that reached (McAtamney & Corlett 1993)"),
     "fatigue": ObjectiveSpec(
-        "fatigue", Sense.MIN, 0.0, 1.0, "index 0-1", "fatigue index 0-1, {aggregate} over cases",
-        "1 - the smallest residual capacity of any joint after the motion and the hold (Ma et al. 2009)"),
+        "fatigue", Sense.MIN, 0.0, 1.0, "index 0-1", "fatigue index 0-1, {aggregate} over reached cases",
+        "1 - the smallest residual capacity of any joint after the motion and the hold, over the cases "
+        "that reached (Ma et al. 2009)"),
 })
 
 NAMES = tuple(OBJECTIVES)

@@ -16,6 +16,7 @@ study whose digest differs, naming the parts that changed. What is hashed, part 
 * ``evaluation``: every field of the EvaluationSettings;
 * ``objectives``: their names, in order;
 * ``constraints``: each constraint function's qualified name and source code;
+* ``reach_constraint``: the study's reach constraint setting ("everyone" or "none");
 * ``build_scene``: the qualified name (without the module) and source code of the scene builder function
   (``inspect.getsource``; the bytecode and constants where no source can be found).
 
@@ -52,6 +53,7 @@ PARTS = {
     "evaluation": "the evaluation settings",
     "objectives": "the objectives",
     "constraints": "the constraints",
+    "reach_constraint": "the reach constraint (Study.reach_constraint)",
     "build_scene": "the scene builder's code",
 }
 
@@ -121,6 +123,7 @@ def definition(study: Study) -> dict:
         "evaluation": _data(study.evaluation),
         "objectives": list(study.objectives),
         "constraints": [code_text(c) for c in study.constraints],
+        "reach_constraint": study.reach_constraint,
         "build_scene": code_text(study.build_scene),
     }
 

@@ -65,14 +65,15 @@ def design_failure(study: Study, x: np.ndarray, exc: BaseException, seconds: flo
 
 def penalty(study: Study) -> tuple[np.ndarray, np.ndarray]:
     """(F, G) NSGA-II sees for a failed design: each objective at the worst end of its natural
-    range (minimised form), every study constraint violated by ``FAILED_VIOLATION``."""
+    range (minimised form), every constraint (``Study.constraint_names``) violated by
+    ``FAILED_VIOLATION``."""
     worst = []
     for name in study.objectives:
         spec = registry.spec(name)
         low, high = spec.natural_range(n_cases(study))
         worst.append(low if spec.maximised else high)
     F = registry.minimised(study.objectives, worst)[0]
-    return F, np.full(len(study.constraints), FAILED_VIOLATION)
+    return F, np.full(len(study.constraint_names), FAILED_VIOLATION)
 
 
 def describe_design(design: dict) -> str:

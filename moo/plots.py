@@ -23,11 +23,15 @@ Selected designs (``select_designs``), all taken from the front:
 
 * ``best_<objective>``: the front design best on that objective; ties are broken by the
   distance to the ideal point (below), then by the lower design index;
-* ``knee``: the front design nearest the ideal point in the normalised objective space. Each
-  objective is scaled over the front so that the best front value is 0 and the worst is 1
-  (an objective constant over the front is 0 for every design); the knee minimises the
-  Euclidean norm of that vector (ties: the lower design index). It is the best compromise
-  when every objective's span over the front counts as much as any other's.
+* ``knee``: among the front designs with the front's best accessibility, the one nearest the
+  ideal point in the normalised objective space. Each objective is scaled over the front so
+  that the best front value is 0 and the worst is 1 (an objective constant over the front is
+  0 for every design); the knee minimises the Euclidean norm of that vector (ties: the lower
+  design index). It is the best compromise when every objective's span over the front counts
+  as much as any other's, but never one where fewer people reach than could: a trade of reach
+  for posture is the designer's call, shown by the extremes, not a default. Accessibility is
+  the objective when the study has it, else the number of reached cases in the breakdowns
+  (``reach_counts``).
 
 A design is named by its index in ``result.X`` ("design #7"), the same in every plot and in
 the report.
@@ -134,17 +138,32 @@ def ideal_distance(result: StudyResult) -> np.ndarray:
     return np.linalg.norm((Fm - lo) / span, axis=1)
 
 
+def reach_counts(result: StudyResult) -> np.ndarray | None:
+    """(E,) how well each design reaches: its accessibility objective, or else the number of
+    its cases that reached (from the breakdowns); None when neither is known."""
+    objectives = list(result.study.objectives)
+    if "accessibility" in objectives:
+        return np.asarray(result.F, dtype=float)[:, objectives.index("accessibility")]
+    if len(result.breakdowns) == len(result.X) and all(result.breakdowns):
+        return np.array([float(sum(bool(c.get("reached")) for c in b)) for b in result.breakdowns])
+    return None
+
+
 def select_designs(result: StudyResult) -> dict[str, int]:
     """The designs worth a picture: {"knee": index, "best_<objective>": index, ...}.
 
     Indices are rows of ``result.X``, all on the front; several labels may name one design.
-    The knee comes first, then the extremes in the study's objective order.
+    The knee (taken among the front designs with the front's best accessibility) comes first,
+    then the extremes in the study's objective order.
     """
     front = np.asarray(result.front, dtype=int)
     if len(front) == 0:
         return {}
     d = ideal_distance(result)
-    out = {"knee": int(front[int(np.argmin(d))])}
+    reach = reach_counts(result)
+    eligible = np.ones(len(front), dtype=bool) if reach is None else reach[front] == reach[front].max()
+    knee = np.flatnonzero(eligible)[int(np.argmin(d[eligible]))]
+    out = {"knee": int(front[knee])}
     Fm = minimised(result.study, result.F[front])
     for k, o in enumerate(result.study.objectives):
         order = np.lexsort((front, d, Fm[:, k]))       # best on o, then nearest the ideal, then lowest index

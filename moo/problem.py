@@ -7,10 +7,11 @@ enclosing ``joblib.parallel_config`` is respected when n_jobs and backend are le
 ``dask`` for a Dask cluster) and each is archived as soon as it completes.
 
 Faults (:mod:`moo.faults`): a design whose evaluation raises in the study's code is archived as
-a failure and penalised (infeasible, worst objectives); a study without constraints of its own
-then gets one internal constraint "evaluation succeeded" (0 when it did, so runs without
-failures are unchanged). A loky worker that dies costs only the designs not yet archived: they
-are evaluated again on a fresh pool, up to ``max_worker_restarts`` times in a run.
+a failure and penalised (infeasible, worst objectives); a study without constraints (none of
+its own and ``reach_constraint="none"``) then gets one internal constraint "evaluation
+succeeded" (0 when it did, so runs without failures are unchanged). A loky worker that dies
+costs only the designs not yet archived: they are evaluated again on a fresh pool, up to
+``max_worker_restarts`` times in a run.
 """
 
 from __future__ import annotations
@@ -33,16 +34,18 @@ DEFAULT_N_JOBS = 2
 
 class LayoutProblem(Problem):
     """The study as pymoo sees it: n_var reals in the design bounds, minimised objectives
-    (-accessibility, -visibility, rula, fatigue, those of the study), constraints G <= 0; a
-    study without constraints gets the internal one "evaluation succeeded" (0, or 1 for a
-    failed design), so that NSGA-II sees failures as infeasible."""
+    (-accessibility, -visibility, rula, fatigue, those of the study), constraints G <= 0 (the
+    study's, then "everyone reaches": ``Study.constraint_names``); a study without any gets the
+    internal one "evaluation succeeded" (0, or 1 for a failed design), so that NSGA-II sees
+    failures as infeasible."""
 
     def __init__(self, study: Study, evaluator: Evaluator) -> None:
         self.study = study
         self.evaluator = evaluator
-        self.internal_constraint = not study.constraints
+        n_constr = len(study.constraint_names)
+        self.internal_constraint = not n_constr
         super().__init__(n_var=len(study.space), n_obj=len(study.objectives),
-                         n_ieq_constr=len(study.constraints) or 1, xl=study.space.xl, xu=study.space.xu)
+                         n_ieq_constr=n_constr or 1, xl=study.space.xl, xu=study.space.xu)
 
     def _evaluate(self, X, out, *args, **kwargs):
         F, G, failed = self.evaluator.evaluate(np.atleast_2d(X))

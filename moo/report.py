@@ -65,7 +65,7 @@ from .plots import (
     variable_label,
 )
 from .replay3d import make_replay, replay_html
-from .results import StudyResult, result_from_archive, versions
+from .results import StudyResult, reach_rule, result_from_archive, versions
 from .space import VariableKind
 from .study import Study
 from .summary import StudySummary, member_text
@@ -446,7 +446,8 @@ def _summary(result: StudyResult) -> str:
                         f"n_jobs {cfg.get('n_jobs') if cfg.get('n_jobs') is not None else 'default'}, "
                         f"backend {cfg.get('backend') or 'loky'}")),
         ("run time", esc(f"{result.seconds:.1f} s")),
-        ("aggregate over cases", esc(study.evaluation.aggregate)),
+        ("aggregate over reached cases", esc(study.evaluation.aggregate)),
+        ("reach", esc(reach_rule(result))),
         ("results folder", esc(result.out if result.out is not None else "\u2014")),
         ("study reference", esc(cfg.get("study_ref") or "\u2014")),
         ("versions", esc(", ".join(f"{k} {v}" for k, v in (result.versions or {}).items() if v))),
@@ -517,9 +518,10 @@ def _selected_section(result, files: dict) -> str:
     selected = select_designs(result)
     groups = labels_by_design(selected)
     parts = ['<section id="selected"><h2>Selected designs</h2>',
-             '<p class="note">The <b>knee point</b> is the front design nearest the ideal point: each objective is '
-             "scaled over the front so that the best front value is 0 and the worst is 1 (an objective constant over "
-             "the front counts 0), and the knee has the smallest Euclidean norm of that vector. The <b>extremes</b> "
+             '<p class="note">The <b>knee point</b> is, among the front designs with the front\'s best accessibility, '
+             "the one nearest the ideal point: each objective is scaled over the front so that the best front value "
+             "is 0 and the worst is 1 (an objective constant over the front counts 0), and the knee has the smallest "
+             "Euclidean norm of that vector; it never trades reach for posture. The <b>extremes</b> "
              "are the front designs best on each objective (ties broken by the distance to the ideal point). Each "
              "picture is the design re-planned with the study seed: every robot or mannequin, its trajectory, and "
              "where interventions fired.</p>"]

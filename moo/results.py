@@ -23,7 +23,7 @@ from kinematics.errors import fail
 
 from .archive import ARCHIVE, read_snapshot
 from .indicators import hypervolume, natural, non_dominated
-from .study import Study
+from .study import EVERYONE_REACHES, Study
 from .summary import StudySummary, summary_from_record
 
 PACKAGES = ("cedo", "numpy", "pymoo", "python-fcl", "trimesh", "casadi", "joblib", "numba")
@@ -85,6 +85,30 @@ class StudyResult:
             row.update({o: float(v) for o, v in zip(self.study.objectives, self.F[i], strict=True)})
             rows.append(row)
         return rows
+
+
+def reach_rule(result: StudyResult) -> str:
+    """One line on how reach limits the front, for the report, ``cedo view`` and the command
+    line: the reach constraint (``Study.reach_constraint``), how many designs meet it, and
+    what the front is drawn from."""
+    study = result.study
+    names = list(study.constraint_names)
+    G = np.asarray(result.G, dtype=float).reshape(len(result.X), -1)
+    posture = "RULA and fatigue are over the cases that reached (none reached: RULA 7, fatigue 1)"
+    if EVERYONE_REACHES not in names or names.index(EVERYONE_REACHES) >= G.shape[1]:
+        return ("no reach constraint (reach_constraint='none'): designs where some case does not reach compete "
+                f"on the objectives; {posture}")
+    missed = G[:, names.index(EVERYONE_REACHES)]
+    meet = int(np.sum(missed <= 0))
+    feasible = int(np.sum(np.all(G <= 0, axis=1)))
+    rule = (f"constraint: everyone reaches (reach_constraint='everyone'); {meet} of {len(result.X)} designs have "
+            "every (person, task) case reached")
+    if feasible:
+        front = "the front holds only designs that meet every constraint"
+    else:
+        front = (f"no design meets every constraint, so the front is drawn from all designs (the fewest cases "
+                 f"missed: {format(float(missed.min()), 'g') if len(missed) else '-'})")
+    return f"{rule}; {front}; {posture}"
 
 
 def _write_front_csv(result: StudyResult, path: Path) -> None:

@@ -235,7 +235,7 @@ def run_study(study: Study, seed: int = 1, pop_size: int = 20, n_gen: int = 10, 
         raise RunStopped(f"every design failed in the study's code; the first: "
                          f"{next(iter(evaluator.failures.values())).message}")
     X, Fmin = X[ok], Fmin[ok]
-    G = algorithm.pop.get("G")[ok] if study.constraints else np.zeros((len(X), 0))
+    G = algorithm.pop.get("G")[ok] if study.constraint_names else np.zeros((len(X), 0))
     designs = [study.space.decode(x) for x in X]
     return StudyResult(study=study, seed=seed, X=X, F=natural(study, Fmin), G=G, front=non_dominated(Fmin, G),
                        designs=designs, breakdowns=[[] for _ in designs], history=history, config=config,

@@ -36,6 +36,11 @@ from kinematics.scene import CollisionChecker, Scene
 from .space import DesignSpace
 
 POSTURES = ("standing", "seated")
+# Study.reach_constraint: "everyone" makes "every (person, task) case reached" a constraint
+# (G = the number of cases that did not reach, feasible at 0); "none" leaves reach to the
+# accessibility objective alone.
+REACH_CONSTRAINTS = ("everyone", "none")
+EVERYONE_REACHES = "everyone_reaches"       # the constraint's name in reports and G's last column
 
 
 @dataclass(frozen=True)
@@ -135,6 +140,13 @@ class Study:
         returning a fresh policy
     evaluation : EvaluationSettings
     constraints : callables ``(design dict, Evaluation) -> float``, feasible when <= 0
+    reach_constraint : "everyone" (default): a design is feasible only if every (person, task)
+        case reached, a constraint after the study's own (``EVERYONE_REACHES``, G = the number
+        of cases that did not reach); NSGA-II prefers any feasible design to an infeasible one
+        and ranks infeasible ones by how many cases missed, and the front holds feasible
+        designs whenever one exists. "none": no such constraint; reach counts only through the
+        accessibility objective (RULA and fatigue are over the reached cases either way,
+        ``ergo.evaluate``)
     description : one line for reports
     pop_size, n_gen : the NSGA-II settings a plain run uses
     quick : (pop_size, n_gen) of a ``--quick`` run (a smoke test)
@@ -150,6 +162,7 @@ class Study:
     policy: object = "default"
     evaluation: EvaluationSettings = field(default_factory=EvaluationSettings)
     constraints: tuple = ()
+    reach_constraint: str = "everyone"
     description: str = ""
     pop_size: int = 20
     n_gen: int = 10
@@ -204,6 +217,7 @@ class Study:
         for c in self.constraints:
             if not callable(c):
                 raise fail("constraints", c, "expected callables (design, evaluation) -> float, feasible <= 0")
+        check_choice("reach_constraint", self.reach_constraint, REACH_CONSTRAINTS)
         if "visibility" in self.objectives and not _something_to_see(tasks, members, self.evaluation):
             # Found here, not at the first design: the objective would be undefined for every design.
             raise fail("objectives", self.objectives,
@@ -213,6 +227,13 @@ class Study:
     @property
     def members(self) -> list:
         return list(self.population)
+
+    @property
+    def constraint_names(self) -> tuple:
+        """The names of G's columns: the study's constraint functions, then ``EVERYONE_REACHES``
+        with ``reach_constraint="everyone"``."""
+        return constraint_names([getattr(c, "__name__", type(c).__name__) for c in self.constraints],
+                                self.reach_constraint)
 
     def make_policy(self) -> Any:
         """A fresh policy for one plan: None (plain SOO), the default co-operation policy, or the study's own."""
@@ -230,7 +251,7 @@ class DesignResult:
     x : (n_var,) canonical design vector; design : the decoded values by name
     evaluation : ergo.evaluate.Evaluation (objectives in their natural sense, the breakdown)
     F : (n_obj,) the objectives as minimised (maximised ones negated), study order
-    G : (n_constr,) constraint values, feasible when <= 0
+    G : (n_constr,) constraint values, feasible when <= 0, named by ``Study.constraint_names``
     seconds : wall time of the evaluation
     """
 
@@ -244,6 +265,16 @@ class DesignResult:
     @property
     def objectives(self) -> dict:
         return self.evaluation.objectives()
+
+
+def constraint_names(functions: Sequence[str], reach_constraint: str) -> tuple:
+    """G's column names from the constraint functions' names and the reach constraint setting."""
+    return tuple(functions) + ((EVERYONE_REACHES,) if reach_constraint == "everyone" else ())
+
+
+def unreached(evaluation: Evaluation) -> float:
+    """The everyone-reaches constraint's value: the number of cases that did not reach (<= 0 feasible)."""
+    return float(sum(not c.reached for c in evaluation.cases))
 
 
 def design_entropy(x: np.ndarray) -> list[int]:
@@ -370,7 +401,8 @@ def evaluate_design(study: Study, x: np.ndarray | Sequence[float] | Mapping[str,
 
 def design_result(study: Study, x: np.ndarray, scores: list[CaseScore], seconds: float) -> DesignResult:
     """The DesignResult of design x (canonical) from its cases' scores in the study's order
-    (member, then task): the aggregate, the objectives (minimised) and the constraints."""
+    (member, then task): the aggregate, the objectives (minimised) and the constraints (the
+    study's, then the reach constraint: ``Study.constraint_names``)."""
     design = study.space.decode(x)
     evaluation = aggregate(scores, study.evaluation.aggregate)
     values = evaluation.objectives(study.objectives)
@@ -379,5 +411,6 @@ def design_result(study: Study, x: np.ndarray, scores: list[CaseScore], seconds:
             raise fail(f"objective {name}", v, "is not defined for this study (e.g. visibility needs a gaze "
                                                "target or an eye point); remove it from the objectives")
     F = registry.minimised(study.objectives, [values[o] for o in study.objectives])[0]
-    G = np.array([float(c(design, evaluation)) for c in study.constraints])
+    G = np.array([float(c(design, evaluation)) for c in study.constraints]
+                 + ([unreached(evaluation)] if study.reach_constraint == "everyone" else []))
     return DesignResult(x=x, design=design, evaluation=evaluation, F=F, G=G, seconds=seconds)

@@ -1,7 +1,8 @@
 """A study as data: what the report and the plots read, stored in the archive at run time.
 
 ``study_record(study)`` is a JSON-able dict of the study's description: name, description,
-the design space (names, kinds, bounds, choices, units), objectives, constraint names, the
+the design space (names, kinds, bounds, choices, units), objectives, constraint names and the
+reach constraint setting, the
 population (labels and a line describing each member), the tasks, the evaluation settings the
 plots read (aggregate, the RRR eye) and the number of cases. A run stores it in its archive's
 meta (``study_record``); :func:`summary_from_record` rebuilds a read-only
@@ -16,11 +17,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kinematics.errors import InputError, fail
+from kinematics.errors import InputError, check_choice, fail
 from kinematics.model import Mannequin, PlanarRobot
 
 from .space import DesignSpace, Variable
-from .study import Study, Task
+from .study import REACH_CONSTRAINTS, Study, Task, constraint_names
 
 RECORD_FORMAT = "cedo-study-record/1"
 
@@ -49,6 +50,8 @@ class StudySummary:
     constraints : the constraint functions' names; members : tuple of MemberRecord
     tasks : tuple of Task; evaluation : EvaluationRecord; reference : where the run loaded the
     study from (a hint for messages, never loaded)
+    reach_constraint : ``Study.reach_constraint`` ("none" for a run recorded before it existed,
+        which had no such constraint)
     """
 
     name: str
@@ -60,10 +63,16 @@ class StudySummary:
     tasks: tuple
     evaluation: EvaluationRecord
     reference: str | None = None
+    reach_constraint: str = "none"
 
     @property
     def population(self) -> tuple:
         return self.members
+
+    @property
+    def constraint_names(self) -> tuple:
+        """The names of G's columns, as ``Study.constraint_names``."""
+        return constraint_names(self.constraints, self.reach_constraint)
 
 
 def member_text(m: object) -> str:
@@ -94,6 +103,7 @@ def study_record(study: Study, reference: str | None = None) -> dict:
                        "choices": list(v.choices)} for v in study.space.variables],
         "objectives": list(study.objectives),
         "constraints": [getattr(c, "__name__", type(c).__name__) for c in study.constraints],
+        "reach_constraint": study.reach_constraint,
         "members": [{"label": m.label, "text": member_text(m)} for m in study.members],
         "tasks": [{"name": t.name, "effector": t.effector, "target": _point(t.target), "gaze": _point(t.gaze),
                    "load_kg": t.load_kg, "hold_s": t.hold_s, "active": None if t.active is None else list(t.active),
@@ -120,7 +130,9 @@ def summary_from_record(record: object, folder: object = None) -> StudySummary:
             members=tuple(MemberRecord(str(m["label"]), str(m["text"])) for m in record["members"]),
             tasks=tasks, evaluation=EvaluationRecord(str(record["evaluation"].get("aggregate", "mean")),
                                                      None if eye is None else tuple(eye)),
-            reference=record.get("reference"))
+            reference=record.get("reference"),
+            reach_constraint=check_choice("reach_constraint", record.get("reach_constraint", "none"),
+                                          REACH_CONSTRAINTS))
     except InputError as exc:
         raise fail("results folder", str(folder), f"its archive's description of the study is invalid ({exc})") \
             from None

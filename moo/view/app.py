@@ -20,7 +20,8 @@ import numpy as np
 from ergo.evaluate import Case, score_case
 from kinematics.errors import InputError, fail
 
-from ..results import StudyResult, result_from_archive
+from ..plots import select_designs
+from ..results import StudyResult, reach_rule, result_from_archive
 from ..study import Study, plan_design
 from .operator import OperatorSession, log_path
 from .stage import ALL, FPS, GAZE_COLOUR, INSTALL, TARGET_RADIUS, Stage, fmt, free_port
@@ -60,13 +61,17 @@ class Viewer(Stage):
         return rows
 
     def front_labels(self) -> list[str]:
-        """The dropdown's text of each front design: its number and objectives."""
+        """The dropdown's text of each front design: its number, objectives, and "knee" on the
+        knee point (``moo.plots.select_designs``)."""
+        knee = select_designs(self.result).get("knee")
         return [f"#{k + 1}: " + ", ".join(f"{o} {fmt(row[o])}" for o in self.study.objectives)
-                for k, row in enumerate(self.front_rows())]
+                + (" (knee)" if i == knee else "") for k, (i, row) in enumerate(zip(self.front, self.front_rows(),
+                                                                                    strict=True))]
 
     def front_markdown(self) -> str:
+        """The front as a table, after the line on how reach limits it (``moo.results.reach_rule``)."""
         names = list(self.study.space.names) + list(self.study.objectives)
-        lines = ["| # | " + " | ".join(names) + " |", "|" + "---|" * (len(names) + 1)]
+        lines = [reach_rule(self.result), "", "| # | " + " | ".join(names) + " |", "|" + "---|" * (len(names) + 1)]
         for k, row in enumerate(self.front_rows()):
             lines.append(f"| {k + 1} | " + " | ".join(fmt(row[n]) for n in names) + " |")
         return "\n".join(lines)

@@ -394,7 +394,8 @@ class DesignSession(Stage):
             lines.append(f"request {latest.request}, seed {self.seed}: {latest.seconds:.2f} s")
             lines += ["", "| objective | value |", "|---|---|"]
             lines += [f"| {o} | {fmt(v)} |" for o, v in self.objectives.items()]
-            lines += [f"| constraint {k + 1} (<= 0) | {fmt(float(g))} |" for k, g in enumerate(r.G)]
+            lines += [f"| constraint {name} (<= 0) | {fmt(float(g))} |"
+                      for name, g in zip(self.study.constraint_names, r.G, strict=True)]
         if self.message:
             lines += ["", self.message]
         return "\n".join(lines)

@@ -9,7 +9,9 @@ import pytest
 from ergo import rula
 from ergo.evaluate import (
     OBJECTIVES,
+    UNREACHED,
     Case,
+    CaseScore,
     Evaluation,
     EvaluationSettings,
     _last,
@@ -19,7 +21,7 @@ from ergo.evaluate import (
     evaluate,
     score_case,
 )
-from ergo.objectives import NAMES
+from ergo.objectives import NAMES, spec
 from ergo.posture import mannequin_posture
 from kinematics import InputError, planar_robot
 from kinematics.model import Anthropometry, Side, mannequin
@@ -85,9 +87,43 @@ def test_an_unreached_case_counts_against_accessibility():
     assert far.status == "out_of_reach" and not far.reached and far.reach_margin < 0
     e = aggregate([near, far])
     assert e.accessibility == 1.0 and e.visibility == pytest.approx(0.5 * (near.visible + far.visible))
-    assert e.rula == pytest.approx((near.rula + far.rula) / 2)
-    assert aggregate([near, far], "worst").rula == max(near.rula, far.rula)
+    # Posture and fatigue over the reached case only; the unreached one stays in the breakdown.
+    assert e.rula == near.rula and e.fatigue == near.fatigue and e.cases == (near, far)
+    assert aggregate([near, far], "worst").rula == near.rula
     assert set(e.objectives()) == {"accessibility", "visibility", "rula", "fatigue"}
+
+
+def scored(rula_score, fatigue, reached, label="P"):
+    """A CaseScore as score_case returns it, with the fields the aggregate reads set."""
+    return CaseScore(label=label, task="t", status="reached" if reached else "out_of_reach", reached=reached,
+                     distance=0.0 if reached else 0.3, n_steps=10, interventions=(), reach_margin=0.1,
+                     rula=rula_score, rula_worst=rula_score, rula_action_level=1, rula_arm="right",
+                     rula_driver="upper_arm", rula_load_driven=False, fatigue=fatigue, fatigue_joint="right_shoulder",
+                     exhausted=(), visible=None, visible_fraction=None, gaze_angle_deg=None)
+
+
+def test_rula_and_fatigue_are_over_the_reached_cases():
+    # Two reached (3, 0.2) and (5, 0.4); two that gave up in easy postures (1, 0.01): they would
+    # pull the mean down to 2.5 / 0.155 if they counted.
+    cases = [scored(3, 0.2, True), scored(1, 0.01, False), scored(5, 0.4, True), scored(1, 0.01, False)]
+    e = aggregate(cases)
+    assert e.accessibility == 2.0
+    assert e.rula == pytest.approx(4.0) and e.fatigue == pytest.approx(0.3)
+    worst = aggregate(cases, "worst")
+    assert worst.rula == 5.0 and worst.fatigue == pytest.approx(0.4)
+    assert aggregate(cases[:2]).rula == 3.0                     # one reached case: its own score
+
+
+@pytest.mark.parametrize("how", ["mean", "worst"])
+def test_a_design_where_nobody_reaches_has_the_worst_posture(how):
+    # Nobody reached, in relaxed postures: its RULA and fatigue are the worst of their ranges
+    # (7 and 1), never NaN, and worse than any design where someone reached.
+    nobody = aggregate([scored(1, 0.0, False), scored(2, 0.05, False)], how)
+    assert nobody.accessibility == 0.0
+    assert (nobody.rula, nobody.fatigue) == (UNREACHED["rula"], UNREACHED["fatigue"]) == (7.0, 1.0)
+    assert (spec("rula").high, spec("fatigue").high) == (7.0, 1.0)
+    someone = aggregate([scored(6, 0.9, True), scored(1, 0.0, False)], how)
+    assert someone.rula < nobody.rula and someone.fatigue < nobody.fatigue
 
 
 def test_the_planar_rrr_is_scored_as_a_sagittal_arm_watched_from_a_fixed_eye():

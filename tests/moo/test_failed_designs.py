@@ -2,6 +2,7 @@
 traceback), infeasible for NSGA-II, listed in the report; the run goes on. ``--fail-fast``
 stops instead; resume re-uses failures unless ``--retry-failed``."""
 
+import dataclasses
 import json
 import os
 import subprocess
@@ -11,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from moo.archive import ARCHIVE, Archive
+from moo.faults import FAILED_VIOLATION
 from moo.problem import Evaluator
 from moo.run import resume, run_study
 from tests.moo import fault_studies
@@ -56,7 +58,10 @@ def test_a_failed_design_is_infeasible_at_the_worst_of_each_objective():
     F, G, failed = Evaluator(FAILING, 1, n_jobs=1).evaluate(X)
     assert failed.tolist() == [False, True]
     assert F[1].tolist() == [0.0, 1.0]                      # accessibility 0 (of 1 case), fatigue 1
-    assert G.shape == (2, 0)                                # the study has no constraints of its own
+    # the study's one constraint, everyone reaches: met by the first, violated by the failure
+    assert G.shape == (2, 1) and G[0, 0] <= 0 and G[1, 0] == FAILED_VIOLATION
+    free = dataclasses.replace(FAILING, reach_constraint="none")
+    assert Evaluator(free, 1, n_jobs=1).evaluate(X)[1].shape == (2, 0)      # no constraints at all
 
 
 def test_the_cli_lists_the_failures_and_debug_prints_the_first_traceback(tmp_path):

@@ -198,10 +198,12 @@ STUDY = {"name": st.sampled_from(["s", "small"]), "space": st.just(SPACE), "buil
          "objectives": st.sampled_from([("accessibility",), ("rula", "fatigue"), ("accessibility", "accessibility")]),
          "planner": st.just(PlannerSettings()), "policy": st.sampled_from(["default", None]),
          "evaluation": st.just(EvaluationSettings()), "constraints": st.just(()), "description": st.just("d"),
-         "pop_size": st.integers(2, 30), "n_gen": st.integers(1, 10),
+         "reach_constraint": st.sampled_from(["everyone", "none"]), "pop_size": st.integers(2, 30),
+         "n_gen": st.integers(1, 10),
          "quick": st.tuples(st.integers(2, 8), st.integers(1, 3))}
 STUDY_TOKENS = ("study name", "space", "build_scene", "population", "tasks", "task names", "objective", "planner",
-                "policy", "evaluation", "constraints", "description", "pop_size", "n_gen", "quick")
+                "policy", "evaluation", "constraints", "reach_constraint", "description", "pop_size", "n_gen",
+                "quick")
 
 
 @FUZZ
@@ -255,6 +257,7 @@ def _study(**changes):
     (lambda: _study(quick=None), "quick"),                                         # TypeError
     (lambda: _study(constraints=None), "constraints"),                             # TypeError
     (lambda: _study(description=None), "description"),                             # accepted
+    (lambda: _study(reach_constraint=np.array(["everyone"])), "reach_constraint"),
 ])
 def test_bad_definition_is_an_input_error_naming_the_field(build, field):
     with pytest.raises(InputError, match=re.escape(field)):
