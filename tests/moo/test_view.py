@@ -16,6 +16,8 @@ import trimesh
 from kinematics.model import Population, planar_robot
 from kinematics.scene import Scene
 from moo.cli import main
+from moo.plots import select_designs
+from moo.results import reach_rule
 from moo.study import plan_design
 from moo.view import Viewer, body_meshes, scene_meshes, shape_mesh, shape_poses
 from moo.view.app import INSTALL
@@ -138,6 +140,14 @@ def test_choosing_a_design_replans_it_as_the_run_did(viewer, folder):
     assert viewer.design == 0
     with pytest.raises(Exception, match="front design"):
         viewer.choose_design(len(viewer.front))
+
+
+def test_the_front_panel_says_the_reach_rule_and_marks_the_knee(folder):
+    v = Viewer(folder, small_study.STUDY)                  # no server needed to read the panel's text
+    assert v.front_markdown().splitlines()[0] == reach_rule(v.result)
+    assert "constraint: everyone reaches" in v.front_markdown()
+    knee = select_designs(v.result)["knee"]
+    assert [label.endswith(" (knee)") for label in v.front_labels()] == [i == knee for i in v.front]
 
 
 def test_scrubbing_the_timeline_moves_the_person_to_that_posture(viewer):
