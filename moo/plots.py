@@ -31,7 +31,7 @@ Selected designs (``select_designs``), all taken from the front:
   as much as any other's, but never one where fewer people reach than could: a trade of reach
   for posture is the designer's call, shown by the extremes, not a default. Accessibility is
   the objective when the study has it, else the number of reached cases in the breakdowns
-  (``reach_counts``).
+  (``moo.results.reach_counts``).
 
 A design is named by its index in ``result.X`` ("design #7"), the same in every plot and in
 the report.
@@ -51,7 +51,7 @@ from kinematics.errors import check_choice, fail
 from kinematics.scene import Scene
 
 from .indicators import HV_REFERENCE, minimised, n_cases, non_dominated
-from .results import StudyResult
+from .results import StudyResult, reach_counts
 from .space import Variable, VariableKind
 from .study import Study, plan_design
 from .summary import StudySummary
@@ -136,17 +136,6 @@ def ideal_distance(result: StudyResult) -> np.ndarray:
     lo, hi = Fm.min(axis=0), Fm.max(axis=0)
     span = np.where(hi > lo, hi - lo, 1.0)
     return np.linalg.norm((Fm - lo) / span, axis=1)
-
-
-def reach_counts(result: StudyResult) -> np.ndarray | None:
-    """(E,) how well each design reaches: its accessibility objective, or else the number of
-    its cases that reached (from the breakdowns); None when neither is known."""
-    objectives = list(result.study.objectives)
-    if "accessibility" in objectives:
-        return np.asarray(result.F, dtype=float)[:, objectives.index("accessibility")]
-    if len(result.breakdowns) == len(result.X) and all(result.breakdowns):
-        return np.array([float(sum(bool(c.get("reached")) for c in b)) for b in result.breakdowns])
-    return None
 
 
 def select_designs(result: StudyResult) -> dict[str, int]:

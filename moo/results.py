@@ -87,6 +87,17 @@ class StudyResult:
         return rows
 
 
+def reach_counts(result: StudyResult) -> np.ndarray | None:
+    """(E,) how well each design reaches: its accessibility objective, or else the number of
+    its cases that reached (from the breakdowns); None when neither is known."""
+    objectives = list(result.study.objectives)
+    if "accessibility" in objectives:
+        return np.asarray(result.F, dtype=float)[:, objectives.index("accessibility")]
+    if len(result.breakdowns) == len(result.X) and all(result.breakdowns):
+        return np.array([float(sum(bool(c.get("reached")) for c in b)) for b in result.breakdowns])
+    return None
+
+
 def reach_rule(result: StudyResult) -> str:
     """One line on how reach limits the front, for the report, ``cedo view`` and the command
     line: the reach constraint (``Study.reach_constraint``), how many designs meet it, and
