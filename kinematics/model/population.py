@@ -1,6 +1,7 @@
-"""Populations: ordered sets of labelled people (percentile people, boundary manikins), iterated as
-mannequins. Figures from the shipped ANSUR II summary (Gordon et al. 2014, NATICK/TR-15/007);
-boundary manikins as in IPS IMMA (Brolin, Hogberg & Hanson 2012)."""
+"""Populations: ordered sets of labelled people (percentile people, boundary manikins, people
+sampled from the survey), iterated as mannequins. Figures from the shipped ANSUR II summary
+(Gordon et al. 2014, NATICK/TR-15/007); boundary manikins as in IPS IMMA (Brolin, Hogberg &
+Hanson 2012); sampled people by the Gaussian copula of :mod:`kinematics.model.ansur_sample`."""
 
 from __future__ import annotations
 
@@ -11,9 +12,9 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from kinematics.errors import InputError, check_choice, check_finite_number, fail, is_int
+from kinematics.errors import InputError, check_choice, check_finite_number, check_int, fail, is_int
 from kinematics.frozen import FrozenMap
-from kinematics.model import ansur
+from kinematics.model import ansur, ansur_sample
 from kinematics.model.anthropometry import SEXES, Anthropometry
 from kinematics.model.human import POSTURES, Mannequin, mannequin
 
@@ -282,6 +283,58 @@ class Population:
                            "use a smaller coverage") from None
             members.append((label, anth))
             values[label] = {n: x[n] for n in names}
+        return cls(members, posture=posture, measures=values)
+
+    @classmethod
+    def sampled(cls, n: int, *, seed: int = 0, share_female: float = 0.5,
+                posture: str = "standing") -> Population:
+        """n people drawn at random from ANSUR II, every key measure correlated as in the survey.
+
+        Each person's :data:`KEY_MEASURES` (stature, mass and the seven segment measures) are
+        drawn together from the shipped figures of their sex (Gordon et al. 2014) by a Gaussian
+        copula: normal scores with the survey's correlations, each mapped through that
+        measure's shipped percentiles, so the draw keeps the survey's percentiles (skewed mass
+        included) and its correlations (:mod:`kinematics.model.ansur_sample` says how, and how
+        closely). Every drawn measure reaches the mannequin, as a boundary manikin's key
+        measures do (the table of :meth:`boundary`); lengths that are not key measures follow
+        Drillis & Contini from the drawn stature.
+
+        Parameters
+        ----------
+        n : int
+            The number of people, >= 1.
+        seed : int
+            >= 0. The same seed gives the same people; person i depends only on (seed, i and
+            their sex), not on n or on the order the mannequins are built in, so the first 20
+            of ``sampled(30, seed=1)`` are ``sampled(20, seed=1)`` (with the default share).
+        share_female : float
+            The share of women, in [0, 1] (default 0.5). The sexes are not drawn: the first i
+            people hold ``floor(i * share_female + 1/2)`` women, so the mix is the one asked
+            for, evenly spread (``share_female=0.5``: F, M, F, M, ...).
+        posture : {"standing", "seated"}
+
+        Returns
+        -------
+        Population
+            Labels "F-001", "M-002", ...: the sex, then the person's place in the population
+            (1-based, at least three digits). ``measures[label]`` holds the drawn value of
+            every key measure [m, or kg for mass].
+        """
+        n = check_int("n", n, low=1)
+        seed = check_int("seed", seed, low=0)
+        share_female = check_finite_number("share_female", share_female, low=0.0, high=1.0)
+        check_choice("posture", posture, POSTURES)
+        names = list(KEY_MEASURES)
+        who, X = ansur_sample.draw(n, seed, share_female, [KEY_MEASURES[m].column for m in names])
+        width = max(3, len(str(n)))
+        members, values = [], {}
+        for i, (sex, row) in enumerate(zip(who, X.tolist(), strict=True)):
+            label = f"{sex[0].upper()}-{i + 1:0{width}d}"
+            x = dict(zip(names, row, strict=True))
+            lengths = {KEY_MEASURES[m].target: x[m] for m in names if m not in ("stature", "mass")}
+            members.append((label, Anthropometry(stature_m=x["stature"], mass_kg=x["mass"], sex=sex,
+                                                 lengths=lengths)))
+            values[label] = x
         return cls(members, posture=posture, measures=values)
 
     # ---- access --------------------------------------------------------------------------
