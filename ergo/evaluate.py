@@ -1,4 +1,4 @@
-"""From a design's plans to its four objectives, and the breakdown a designer reads.
+"""From a design's plans to its objectives, and the breakdown a designer reads.
 
 Each (mannequin, task) plan is a :class:`Case`. :func:`score_case` reads its trajectory as an
 ergonomist would: RULA of the final (held) posture and of the worst frame, the body part that
@@ -8,6 +8,8 @@ gaze target is seen, the reach margin and the plan's status and interventions.
 (their sense, range, unit and wording are there), in their natural sense:
 
 * accessibility: N, the number of cases whose plan reached its target;
+* accommodation: the share of people accommodated, a person (a case label) being accommodated
+  when every one of their tasks reached (the ergonomist's "does it fit 90 % of our users?");
 * visibility: the share of cases, among those with something to see, whose target is visible
   in the final posture;
 * rula: the RULA grand score of the final posture, averaged over the cases that reached (or
@@ -176,6 +178,7 @@ class Evaluation:
     """The objectives of one design (natural sense) and the breakdown per case."""
 
     accessibility: float
+    accommodation: float          # share of people (case labels) all of whose cases reached
     visibility: float
     rula: float
     fatigue: float
@@ -281,9 +284,19 @@ def _last(p: Posture) -> Posture:
     return Posture(**out)
 
 
+def accommodated(scores: Sequence[CaseScore]) -> tuple[int, int]:
+    """(people accommodated, people): people are the cases' labels; one is accommodated when
+    every one of their cases reached."""
+    every: dict[str, bool] = {}
+    for c in scores:
+        every[c.label] = every.get(c.label, True) and bool(c.reached)
+    return sum(every.values()), len(every)
+
+
 def aggregate(scores: Sequence[CaseScore], how: str = "mean") -> Evaluation:
-    """The objectives from case scores: accessibility counts the reached cases, visibility is
-    over the cases with something to see, RULA and fatigue over the reached cases only
+    """The objectives from case scores: accessibility counts the reached cases, accommodation is
+    the share of people (labels) all of whose cases reached, visibility is over the cases with
+    something to see, RULA and fatigue over the reached cases only
     (:data:`UNREACHED` when none reached); every case stays in ``cases``."""
     check_choice("aggregate", how, AGGREGATES)
     scores = tuple(scores)
@@ -301,8 +314,10 @@ def aggregate(scores: Sequence[CaseScore], how: str = "mean") -> Evaluation:
         worst = np.min if spec(name).maximised else np.max
         return float(worst(values))
 
+    fitted, people = accommodated(scores)
     return Evaluation(
         accessibility=float(sum(c.reached for c in scores)),
+        accommodation=fitted / people,
         visibility=float(np.mean(seen)) if seen else float("nan"),
         rula=pick("rula"),
         fatigue=pick("fatigue"),
@@ -312,7 +327,7 @@ def aggregate(scores: Sequence[CaseScore], how: str = "mean") -> Evaluation:
 
 def evaluate(cases: Sequence[Case], scene: Scene | None,
              settings: EvaluationSettings = EvaluationSettings()) -> Evaluation:
-    """Score every case of a design and aggregate the four objectives.
+    """Score every case of a design and aggregate the objectives.
 
     ``visibility`` is NaN when no case has anything to see (no gaze target, no watching eye).
     """

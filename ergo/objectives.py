@@ -69,6 +69,10 @@ OBJECTIVES = FrozenMap({
     "accessibility": ObjectiveSpec(
         "accessibility", Sense.MAX, 0.0, None, "cases reached", "cases reached, of {n_cases}",
         "the number of (person, task) cases whose plan reached its target"),
+    "accommodation": ObjectiveSpec(
+        "accommodation", Sense.MAX, 0.0, 1.0, "share accommodated",
+        "share of people accommodated (every task reached), 0-1",
+        "the share of the population accommodated: people all of whose tasks reached their target"),
     "visibility": ObjectiveSpec(
         "visibility", Sense.MAX, 0.0, 1.0, "share seeing", "share of cases seeing the target, 0-1",
         "the share of cases, among those with something to see, that see their target"),
@@ -82,6 +86,9 @@ OBJECTIVES = FrozenMap({
 })
 
 NAMES = tuple(OBJECTIVES)
+# A study's objectives when it names none: accommodation is there to choose (it is a function of
+# the same reached cases as accessibility, coarser: per person rather than per case).
+DEFAULT_OBJECTIVES = ("accessibility", "visibility", "rula", "fatigue")
 MAXIMISED = tuple(n for n, spec in OBJECTIVES.items() if spec.maximised)
 
 

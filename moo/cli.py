@@ -57,7 +57,7 @@ from .faults import (
 from .loader import STUDIES_PACKAGE, builtin_studies, resolve_study, study_for_folder, study_reference
 from .lock import LOCK, FolderLock
 from .report import REPORT, report_from_folder
-from .results import StudyResult, reach_rule
+from .results import StudyResult, accommodation_line, reach_rule
 from .run import resume, run_study
 from .space import VariableKind
 from .study import Study, plan_design
@@ -204,6 +204,7 @@ def _summary(result: StudyResult, report: Path) -> None:
     print(f"front: {len(result.front)} designs of {len(result.X)} evaluated, hypervolume {hv:.4f}, "
           f"{result.seconds:.1f} s")
     print(f"reach: {reach_rule(result)}")
+    print(f"accommodation: {accommodation_line(result)}")
 
 
 def _incidents(out: Path, debug: bool) -> None:

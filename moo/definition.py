@@ -16,7 +16,8 @@ study whose digest differs, naming the parts that changed. What is hashed, part 
 * ``evaluation``: every field of the EvaluationSettings;
 * ``objectives``: their names, in order;
 * ``constraints``: each constraint function's qualified name and source code;
-* ``reach_constraint``: the study's reach constraint setting ("everyone" or "none");
+* ``reach_constraint``: the study's reach constraint setting ("everyone", "none" or a share of
+  people to accommodate, e.g. 0.9);
 * ``build_scene``: the qualified name (without the module) and source code of the scene builder function
   (``inspect.getsource``; the bytecode and constants where no source can be found).
 

@@ -35,7 +35,7 @@ DEFAULT_N_JOBS = 2
 class LayoutProblem(Problem):
     """The study as pymoo sees it: n_var reals in the design bounds, minimised objectives
     (-accessibility, -visibility, rula, fatigue, those of the study), constraints G <= 0 (the
-    study's, then "everyone reaches": ``Study.constraint_names``); a study without any gets the
+    study's, then the reach constraint: ``Study.constraint_names``); a study without any gets the
     internal one "evaluation succeeded" (0, or 1 for a failed design), so that NSGA-II sees
     failures as infeasible."""
 

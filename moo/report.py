@@ -65,7 +65,7 @@ from .plots import (
     variable_label,
 )
 from .replay3d import make_replay, replay_html
-from .results import StudyResult, reach_rule, result_from_archive, versions
+from .results import StudyResult, accommodation, accommodation_line, reach_rule, result_from_archive, versions
 from .space import VariableKind
 from .study import Study
 from .summary import StudySummary, member_text
@@ -448,6 +448,7 @@ def _summary(result: StudyResult) -> str:
         ("run time", esc(f"{result.seconds:.1f} s")),
         ("aggregate over reached cases", esc(study.evaluation.aggregate)),
         ("reach", esc(reach_rule(result))),
+        ("accommodation", esc(accommodation_line(result))),
         ("results folder", esc(result.out if result.out is not None else "\u2014")),
         ("study reference", esc(cfg.get("study_ref") or "\u2014")),
         ("versions", esc(", ".join(f"{k} {v}" for k, v in (result.versions or {}).items() if v))),
@@ -567,20 +568,24 @@ def _front_section(result) -> str:
     groups = labels_by_design(select_designs(result))
     front = sorted(int(i) for i in result.front)
     header = ["design", "selected as"] + [esc(variable_label(v)) for v in study.space.variables] \
-        + [esc(objective_label(study, o, unit=False)) for o in study.objectives] + ["reached", ""]
+        + [esc(objective_label(study, o, unit=False)) for o in study.objectives] + ["reached", "accommodated", ""]
     rows, classes = [], []
+    fitted, people = accommodation(result), len(study.members)
     for i in front:
         cases = result.breakdowns[i] if i < len(result.breakdowns) else []
         reached = f"{sum(bool(c.get('reached')) for c in cases)} / {len(cases)}" if cases else "\u2014"
+        share = f"{fitted[i] * people:.0f} / {people}" if np.isfinite(fitted[i]) else "\u2014"
         rows.append([f"#{i}", _tags(groups.get(i, []))]
                     + [f'<td class="num">{esc(format_value(result.designs[i][v.name]))}</td>'
                        for v in study.space.variables]
                     + [f'<td class="num">{esc(format_value(float(f)))}</td>' for f in result.F[i]]
-                    + [f'<td class="num">{esc(reached)}</td>', f'<a href="#design-{i}">breakdown</a>'])
+                    + [f'<td class="num">{esc(reached)}</td>', f'<td class="num">{esc(share)}</td>',
+                       f'<a href="#design-{i}">breakdown</a>'])
         classes.append("selected" if i in groups else "")
     parts = ['<section id="front"><h2>The Pareto front</h2>',
              f'<p class="note">{len(front)} designs that no other evaluated design beats on every objective, '
-             "by design index (the same index as in the plots). Objectives in their natural sense.</p>",
+             "by design index (the same index as in the plots). Objectives in their natural sense; reached: the "
+             "(person, task) cases that reached; accommodated: the people all of whose tasks reached.</p>",
              _table(header, rows, row_classes=classes),
              "<h3>Breakdown per (mannequin, task)</h3>"
              '<p class="note">Reach: whether the plan reached the target and, if not, why (and whether the target was '

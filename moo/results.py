@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import platform
 from dataclasses import dataclass, field
 from importlib import metadata
@@ -23,7 +24,7 @@ from kinematics.errors import fail
 
 from .archive import ARCHIVE, read_snapshot
 from .indicators import hypervolume, natural, non_dominated
-from .study import EVERYONE_REACHES, Study
+from .study import EVERYONE_REACHES, SHARE_ACCOMMODATED, Study
 from .summary import StudySummary, summary_from_record
 
 PACKAGES = ("cedo", "numpy", "pymoo", "python-fcl", "trimesh", "casadi", "joblib", "numba")
@@ -98,6 +99,46 @@ def reach_counts(result: StudyResult) -> np.ndarray | None:
     return None
 
 
+def accommodation(result: StudyResult) -> np.ndarray:
+    """(E,) the share of people each design accommodates (every task of theirs reached, 0-1):
+    its accommodation objective, or else from its breakdown; NaN for a design without one (a
+    failed design)."""
+    objectives = list(result.study.objectives)
+    if "accommodation" in objectives:
+        return np.asarray(result.F, dtype=float)[:, objectives.index("accommodation")]
+    out = np.full(len(result.X), np.nan)
+    for i, cases in enumerate(result.breakdowns[:len(result.X)]):
+        every: dict = {}
+        for c in cases or ():
+            every[c.get("label")] = every.get(c.get("label"), True) and bool(c.get("reached"))
+        if every:
+            out[i] = sum(every.values()) / len(every)
+    return out
+
+
+def _people(share: float, n: int) -> str:
+    return f"{share * n:.0f} of {n} ({share:.0%})"
+
+
+def accommodation_line(result: StudyResult) -> str:
+    """One line on the share of the population accommodated (a person is accommodated when every
+    one of their tasks reached): the best design and the front's range, for the report, ``cedo
+    view`` and the command line."""
+    n = len(result.study.members)
+    share = accommodation(result)
+    known = share[np.isfinite(share)]
+    if not len(known):
+        return "accommodated (every task reached): — (no design has a breakdown)"
+    front = share[np.asarray(result.front, dtype=int)]
+    front = front[np.isfinite(front)]
+    text = f"people accommodated (every task reached): best design {_people(float(known.max()), n)}"
+    if len(front):
+        lo, hi = float(front.min()), float(front.max())
+        span = _people(lo, n) if lo == hi else f"{lo * n:.0f}\u2013{hi * n:.0f} of {n} ({lo:.0%}\u2013{hi:.0%})"
+        text += f"; front designs {span}"
+    return text
+
+
 def reach_rule(result: StudyResult) -> str:
     """One line on how reach limits the front, for the report, ``cedo view`` and the command
     line: the reach constraint (``Study.reach_constraint``), how many designs meet it, and
@@ -106,19 +147,28 @@ def reach_rule(result: StudyResult) -> str:
     names = list(study.constraint_names)
     G = np.asarray(result.G, dtype=float).reshape(len(result.X), -1)
     posture = "RULA and fatigue are over the cases that reached (none reached: RULA 7, fatigue 1)"
-    if EVERYONE_REACHES not in names or names.index(EVERYONE_REACHES) >= G.shape[1]:
+    column = next((c for c in (EVERYONE_REACHES, SHARE_ACCOMMODATED) if c in names), None)
+    if column is None or names.index(column) >= G.shape[1]:
         return ("no reach constraint (reach_constraint='none'): designs where some case does not reach compete "
                 f"on the objectives; {posture}")
-    missed = G[:, names.index(EVERYONE_REACHES)]
+    missed = G[:, names.index(column)]
     meet = int(np.sum(missed <= 0))
     feasible = int(np.sum(np.all(G <= 0, axis=1)))
-    rule = (f"constraint: everyone reaches (reach_constraint='everyone'); {meet} of {len(result.X)} designs have "
-            "every (person, task) case reached")
+    if column == EVERYONE_REACHES:
+        rule = (f"constraint: everyone reaches (reach_constraint='everyone'); {meet} of {len(result.X)} designs "
+                "have every (person, task) case reached")
+        fewest = "cases missed"
+    else:
+        s, n = float(study.reach_constraint), len(study.members)
+        rule = (f"constraint: at least {s:.0%} of the people accommodated (reach_constraint={s:g}: "
+                f"{math.ceil(s * n - 1e-9)} of {n} people with every task reached); {meet} of {len(result.X)} "
+                "designs meet it")
+        fewest = "people short"
     if feasible:
         front = "the front holds only designs that meet every constraint"
     else:
-        front = (f"no design meets every constraint, so the front is drawn from all designs (the fewest cases "
-                 f"missed: {format(float(missed.min()), 'g') if len(missed) else '-'})")
+        front = (f"no design meets every constraint, so the front is drawn from all designs (the fewest {fewest}: "
+                 f"{format(float(missed.min()), 'g') if len(missed) else '-'})")
     return f"{rule}; {front}; {posture}"
 
 

@@ -19,7 +19,16 @@ from typing import Any
 import numpy as np
 
 from ergo import objectives as registry
-from ergo.evaluate import OBJECTIVES, Case, CaseScore, Evaluation, EvaluationSettings, aggregate, score_case
+from ergo.evaluate import (
+    OBJECTIVES,
+    Case,
+    CaseScore,
+    Evaluation,
+    EvaluationSettings,
+    accommodated,
+    aggregate,
+    score_case,
+)
 from kinematics.errors import (
     InputError,
     check_choice,
@@ -37,10 +46,25 @@ from .space import DesignSpace
 
 POSTURES = ("standing", "seated")
 # Study.reach_constraint: "everyone" makes "every (person, task) case reached" a constraint
-# (G = the number of cases that did not reach, feasible at 0); "none" leaves reach to the
-# accessibility objective alone.
+# (G = the number of cases that did not reach, feasible at 0); a share s in (0, 1] makes "at
+# least s of the people accommodated" one (G = the people short of ceil(s * people)); "none"
+# leaves reach to the objectives alone.
 REACH_CONSTRAINTS = ("everyone", "none")
 EVERYONE_REACHES = "everyone_reaches"       # the constraint's name in reports and G's last column
+SHARE_ACCOMMODATED = "share_accommodated"   # the same, for a share
+
+
+def check_reach_constraint(value: object) -> str | float:
+    """A ``Study.reach_constraint``: "everyone", "none", or a share of people in (0, 1] (a float)."""
+    if isinstance(value, str):
+        return check_choice("reach_constraint", value, REACH_CONSTRAINTS)
+    allowed = "allowed: 'everyone', 'none', or a share of people to accommodate in (0, 1], e.g. 0.9"
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise fail("reach_constraint", value, allowed)
+    share = float(value)
+    if not (math.isfinite(share) and 0.0 < share <= 1.0):
+        raise fail("reach_constraint", value, allowed)
+    return share
 
 
 @dataclass(frozen=True)
@@ -134,7 +158,9 @@ class Study:
     population : the people (a ``kinematics.model.population.Population``) or robots, iterable
         over ArticulatedModels with a ``label``
     tasks : sequence of Task
-    objectives : subset of ("accessibility", "visibility", "rula", "fatigue"), in that order
+    objectives : subset of ("accessibility", "accommodation", "visibility", "rula", "fatigue"),
+        kept in that order; default the four without "accommodation"
+        (``ergo.objectives.DEFAULT_OBJECTIVES``)
     planner : PlannerSettings
     policy : "default" (the automatic co-operation policy), None (plain SOO), or a callable
         returning a fresh policy
@@ -146,7 +172,11 @@ class Study:
         and ranks infeasible ones by how many cases missed, and the front holds feasible
         designs whenever one exists. "none": no such constraint; reach counts only through the
         accessibility objective (RULA and fatigue are over the reached cases either way,
-        ``ergo.evaluate``)
+        ``ergo.evaluate``). A share s in (0, 1], e.g. 0.9: feasible when at least s of the
+        people are accommodated (every task of theirs reached), a constraint named
+        ``SHARE_ACCOMMODATED``, G = the people short of ceil(s * people); for a sampled
+        population, where one person of 30 missing one task would make "everyone" infeasible.
+        ``1.0`` is "everyone" counted in people rather than cases
     description : one line for reports
     pop_size, n_gen : the NSGA-II settings a plain run uses
     quick : (pop_size, n_gen) of a ``--quick`` run (a smoke test)
@@ -157,12 +187,12 @@ class Study:
     build_scene: Callable
     population: object
     tasks: tuple
-    objectives: tuple = OBJECTIVES
+    objectives: tuple = registry.DEFAULT_OBJECTIVES
     planner: PlannerSettings = field(default_factory=PlannerSettings)
     policy: object = "default"
     evaluation: EvaluationSettings = field(default_factory=EvaluationSettings)
     constraints: tuple = ()
-    reach_constraint: str = "everyone"
+    reach_constraint: str | float = "everyone"
     description: str = ""
     pop_size: int = 20
     n_gen: int = 10
@@ -217,7 +247,7 @@ class Study:
         for c in self.constraints:
             if not callable(c):
                 raise fail("constraints", c, "expected callables (design, evaluation) -> float, feasible <= 0")
-        check_choice("reach_constraint", self.reach_constraint, REACH_CONSTRAINTS)
+        object.__setattr__(self, "reach_constraint", check_reach_constraint(self.reach_constraint))
         if "visibility" in self.objectives and not _something_to_see(tasks, members, self.evaluation):
             # Found here, not at the first design: the objective would be undefined for every design.
             raise fail("objectives", self.objectives,
@@ -231,7 +261,7 @@ class Study:
     @property
     def constraint_names(self) -> tuple:
         """The names of G's columns: the study's constraint functions, then ``EVERYONE_REACHES``
-        with ``reach_constraint="everyone"``."""
+        with ``reach_constraint="everyone"`` or ``SHARE_ACCOMMODATED`` with a share."""
         return constraint_names([getattr(c, "__name__", type(c).__name__) for c in self.constraints],
                                 self.reach_constraint)
 
@@ -267,14 +297,32 @@ class DesignResult:
         return self.evaluation.objectives()
 
 
-def constraint_names(functions: Sequence[str], reach_constraint: str) -> tuple:
+def constraint_names(functions: Sequence[str], reach_constraint: str | float) -> tuple:
     """G's column names from the constraint functions' names and the reach constraint setting."""
-    return tuple(functions) + ((EVERYONE_REACHES,) if reach_constraint == "everyone" else ())
+    if reach_constraint == "none":
+        return tuple(functions)
+    return tuple(functions) + ((EVERYONE_REACHES,) if reach_constraint == "everyone" else (SHARE_ACCOMMODATED,))
 
 
 def unreached(evaluation: Evaluation) -> float:
     """The everyone-reaches constraint's value: the number of cases that did not reach (<= 0 feasible)."""
     return float(sum(not c.reached for c in evaluation.cases))
+
+
+def short_of_share(evaluation: Evaluation, share: float) -> float:
+    """The share constraint's value: how many people short of ceil(share * people) the design
+    accommodates (<= 0 feasible)."""
+    fitted, people = accommodated(evaluation.cases)
+    return float(math.ceil(share * people - 1e-9) - fitted)
+
+
+def reach_values(evaluation: Evaluation, reach_constraint: str | float) -> list[float]:
+    """The reach constraint's G entries for a design: none, the cases missed, or the people short."""
+    if reach_constraint == "none":
+        return []
+    if reach_constraint == "everyone":
+        return [unreached(evaluation)]
+    return [short_of_share(evaluation, float(reach_constraint))]
 
 
 def design_entropy(x: np.ndarray) -> list[int]:
@@ -412,5 +460,5 @@ def design_result(study: Study, x: np.ndarray, scores: list[CaseScore], seconds:
                                                "target or an eye point); remove it from the objectives")
     F = registry.minimised(study.objectives, [values[o] for o in study.objectives])[0]
     G = np.array([float(c(design, evaluation)) for c in study.constraints]
-                 + ([unreached(evaluation)] if study.reach_constraint == "everyone" else []))
+                 + reach_values(evaluation, study.reach_constraint))
     return DesignResult(x=x, design=design, evaluation=evaluation, F=F, G=G, seconds=seconds)

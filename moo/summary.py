@@ -17,11 +17,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kinematics.errors import InputError, check_choice, fail
+from kinematics.errors import InputError, fail
 from kinematics.model import Mannequin, PlanarRobot
 
 from .space import DesignSpace, Variable
-from .study import REACH_CONSTRAINTS, Study, Task, constraint_names
+from .study import Study, Task, check_reach_constraint, constraint_names
 
 RECORD_FORMAT = "cedo-study-record/1"
 
@@ -50,8 +50,8 @@ class StudySummary:
     constraints : the constraint functions' names; members : tuple of MemberRecord
     tasks : tuple of Task; evaluation : EvaluationRecord; reference : where the run loaded the
     study from (a hint for messages, never loaded)
-    reach_constraint : ``Study.reach_constraint`` ("none" for a run recorded before it existed,
-        which had no such constraint)
+    reach_constraint : ``Study.reach_constraint`` ("everyone", "none" or a share of people;
+        "none" for a run recorded before it existed, which had no such constraint)
     """
 
     name: str
@@ -63,7 +63,7 @@ class StudySummary:
     tasks: tuple
     evaluation: EvaluationRecord
     reference: str | None = None
-    reach_constraint: str = "none"
+    reach_constraint: str | float = "none"
 
     @property
     def population(self) -> tuple:
@@ -131,8 +131,7 @@ def summary_from_record(record: object, folder: object = None) -> StudySummary:
             tasks=tasks, evaluation=EvaluationRecord(str(record["evaluation"].get("aggregate", "mean")),
                                                      None if eye is None else tuple(eye)),
             reference=record.get("reference"),
-            reach_constraint=check_choice("reach_constraint", record.get("reach_constraint", "none"),
-                                          REACH_CONSTRAINTS))
+            reach_constraint=check_reach_constraint(record.get("reach_constraint", "none")))
     except InputError as exc:
         raise fail("results folder", str(folder), f"its archive's description of the study is invalid ({exc})") \
             from None

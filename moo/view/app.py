@@ -21,7 +21,7 @@ from ergo.evaluate import Case, score_case
 from kinematics.errors import InputError, fail
 
 from ..plots import select_designs
-from ..results import StudyResult, reach_rule, result_from_archive
+from ..results import StudyResult, accommodation, accommodation_line, reach_rule, result_from_archive
 from ..study import Study, plan_design
 from .operator import OperatorSession, log_path
 from .stage import ALL, FPS, GAZE_COLOUR, INSTALL, TARGET_RADIUS, Stage, fmt, free_port
@@ -69,11 +69,16 @@ class Viewer(Stage):
                                                                                     strict=True))]
 
     def front_markdown(self) -> str:
-        """The front as a table, after the line on how reach limits it (``moo.results.reach_rule``)."""
+        """The front as a table, after the lines on how reach limits it and on the people
+        accommodated (``moo.results.reach_rule``, ``accommodation_line``); its last column is
+        the people accommodated by each design."""
         names = list(self.study.space.names) + list(self.study.objectives)
-        lines = [reach_rule(self.result), "", "| # | " + " | ".join(names) + " |", "|" + "---|" * (len(names) + 1)]
-        for k, row in enumerate(self.front_rows()):
-            lines.append(f"| {k + 1} | " + " | ".join(fmt(row[n]) for n in names) + " |")
+        fitted, people = accommodation(self.result), len(self.study.members)
+        lines = [reach_rule(self.result), "", accommodation_line(self.result), "",
+                 "| # | " + " | ".join(names) + " | accommodated |", "|" + "---|" * (len(names) + 2)]
+        for k, (i, row) in enumerate(zip(self.front, self.front_rows(), strict=True)):
+            share = f"{fitted[i] * people:.0f} / {people}" if np.isfinite(fitted[i]) else "-"
+            lines.append(f"| {k + 1} | " + " | ".join(fmt(row[n]) for n in names) + f" | {share} |")
         return "\n".join(lines)
 
     # ----------------------------------------------------------------- callbacks

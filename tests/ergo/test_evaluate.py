@@ -17,6 +17,7 @@ from ergo.evaluate import (
     _last,
     _last_scores,
     _rula_input,
+    accommodated,
     aggregate,
     evaluate,
     score_case,
@@ -90,7 +91,8 @@ def test_an_unreached_case_counts_against_accessibility():
     # Posture and fatigue over the reached case only; the unreached one stays in the breakdown.
     assert e.rula == near.rula and e.fatigue == near.fatigue and e.cases == (near, far)
     assert aggregate([near, far], "worst").rula == near.rula
-    assert set(e.objectives()) == {"accessibility", "visibility", "rula", "fatigue"}
+    assert set(e.objectives()) == {"accessibility", "accommodation", "visibility", "rula", "fatigue"}
+    assert e.accommodation == 0.0          # M50 missed one of two tasks: not accommodated
 
 
 def scored(rula_score, fatigue, reached, label="P"):
@@ -112,6 +114,21 @@ def test_rula_and_fatigue_are_over_the_reached_cases():
     worst = aggregate(cases, "worst")
     assert worst.rula == 5.0 and worst.fatigue == pytest.approx(0.4)
     assert aggregate(cases[:2]).rula == 3.0                     # one reached case: its own score
+
+
+def test_accommodation_is_the_share_of_people_with_every_task_reached():
+    # Two people, two tasks each, two cases reached in both designs: accessibility cannot tell
+    # them apart, accommodation can. A: P reached both, Q neither; B: each reached one.
+    a = aggregate([scored(3, 0.2, True, "P"), scored(3, 0.2, True, "P"),
+                   scored(1, 0.0, False, "Q"), scored(1, 0.0, False, "Q")])
+    b = aggregate([scored(3, 0.2, True, "P"), scored(1, 0.0, False, "P"),
+                   scored(1, 0.0, False, "Q"), scored(3, 0.2, True, "Q")])
+    assert a.accessibility == b.accessibility == 2.0
+    assert a.accommodation == 0.5 and b.accommodation == 0.0
+    assert accommodated(a.cases) == (1, 2) and accommodated(b.cases) == (0, 2)
+    everyone = aggregate([scored(3, 0.2, True, label) for label in ("P", "Q", "R")])
+    assert everyone.accommodation == 1.0 and everyone.objectives(["accommodation"]) == {"accommodation": 1.0}
+    assert (spec("accommodation").low, spec("accommodation").high, spec("accommodation").maximised) == (0.0, 1.0, True)
 
 
 @pytest.mark.parametrize("how", ["mean", "worst"])

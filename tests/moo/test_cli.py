@@ -144,6 +144,7 @@ def test_a_user_study_file_by_path_on_two_workers(tiny, tmp_path, capsys):
     assert main(["run", str(tiny), "--quick", "--out", str(out), "--n-jobs", "2", "--seed", "4"]) == 0
     printed = capsys.readouterr().out
     assert "front: " in printed and str(out / "front.csv") in printed
+    assert "\naccommodation: people accommodated (every task reached): best design " in printed
     doc = json.loads((out / "study.json").read_text())
     assert doc["study"] == "tiny" and doc["seed"] == 4 and doc["config"]["pop_size"] == 4
     assert doc["config"]["study_ref"] == f"{tiny.resolve()}:STUDY"

@@ -195,10 +195,11 @@ ROBOT = planar_robot((0.2, 0.2, 0.25))
 SPACE = DesignSpace([Variable("part_x", -0.45, 0.45), Variable("part_y", 0.05, 0.55)])
 STUDY = {"name": st.sampled_from(["s", "small"]), "space": st.just(SPACE), "build_scene": st.just(part_scene),
          "population": st.just([ROBOT]), "tasks": st.just([Task("pick", effector="tip", target="part")]),
-         "objectives": st.sampled_from([("accessibility",), ("rula", "fatigue"), ("accessibility", "accessibility")]),
+         "objectives": st.sampled_from([("accessibility",), ("rula", "fatigue"), ("accessibility", "accessibility"),
+                                        ("accommodation", "rula")]),
          "planner": st.just(PlannerSettings()), "policy": st.sampled_from(["default", None]),
          "evaluation": st.just(EvaluationSettings()), "constraints": st.just(()), "description": st.just("d"),
-         "reach_constraint": st.sampled_from(["everyone", "none"]), "pop_size": st.integers(2, 30),
+         "reach_constraint": st.sampled_from(["everyone", "none", 0.9, 1.0]), "pop_size": st.integers(2, 30),
          "n_gen": st.integers(1, 10),
          "quick": st.tuples(st.integers(2, 8), st.integers(1, 3))}
 STUDY_TOKENS = ("study name", "space", "build_scene", "population", "tasks", "task names", "objective", "planner",
