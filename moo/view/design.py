@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 from joblib.executor import get_memmapping_executor
 
-from ergo.evaluate import Case, CaseScore, score_case
+from ergo.evaluate import Case, CaseScore, accommodated, score_case
 from kinematics.errors import InputError, check_int, fail
 from kinematics.scene import Scene
 
@@ -379,8 +379,8 @@ class DesignSession(Stage):
         self.stop()
 
     def panel_markdown(self) -> str:
-        """The design panel's text: the newest request's state, the shown design's objectives
-        and constraints, the last store."""
+        """The design panel's text: the newest request's state, the shown design's objectives,
+        constraints and people accommodated, the last store."""
         with self._cond:
             newest, latest = self._requested, self.latest
             state = self.status.get(newest)
@@ -396,6 +396,8 @@ class DesignSession(Stage):
             lines += [f"| {o} | {fmt(v)} |" for o, v in self.objectives.items()]
             lines += [f"| constraint {name} (<= 0) | {fmt(float(g))} |"
                       for name, g in zip(self.study.constraint_names, r.G, strict=True)]
+            fitted, people = accommodated(r.evaluation.cases)
+            lines.append(f"| people accommodated (every task reached) | {fitted} / {people} |")
         if self.message:
             lines += ["", self.message]
         return "\n".join(lines)

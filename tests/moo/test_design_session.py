@@ -93,6 +93,8 @@ def test_moving_a_control_replans_and_updates_the_objectives_and_the_breakdown(k
     panel = kinds._gui["panel"].content
     assert f"request {after.request}" in panel and "| fatigue |" in panel
     assert f"{kinds.objectives['fatigue']:.4g}" in panel
+    fitted = sum(c.reached for c in after.result.evaluation.cases)        # one robot, one task
+    assert f"| people accommodated (every task reached) | {fitted} / 1 |" in panel
     kinds.set_value("part_x", 0.3)                           # from Python: the control follows
     assert kinds._gui["variable:part_x"].value == 0.3
     _same_evaluation(kinds.wait().result, evaluate_design(small_study.KINDS, kinds.values, kinds.seed))
