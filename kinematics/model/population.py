@@ -322,7 +322,11 @@ class Population:
         """
         n = check_int("n", n, low=1)
         seed = check_int("seed", seed, low=0)
-        share_female = check_finite_number("share_female", share_female, low=0.0, high=1.0)
+        try:
+            share_female = check_finite_number("share_female", share_female, low=0.0, high=1.0)
+        except InputError:
+            raise fail("share_female", share_female, "expected the share of women, a number in [0, 1] "
+                                                     "(0.5: half)") from None
         check_choice("posture", posture, POSTURES)
         names = list(KEY_MEASURES)
         who, X = ansur_sample.draw(n, seed, share_female, [KEY_MEASURES[m].column for m in names])

@@ -183,6 +183,10 @@ def test_reproducible_whatever_the_order_of_use():
     assert Population.sampled(12, seed=6).members != a.members
 
 
+ALLOWED = {"n": r"integer >= 1", "seed": r"integer >= 0", "share_female": r"in \[0, 1\]",
+           "posture": r"'standing', 'seated'"}
+
+
 @pytest.mark.parametrize("kwargs, field", [
     ({"n": 0}, "n"), ({"n": 2.5}, "n"), ({"n": True}, "n"), ({"n": "3"}, "n"),
     ({"n": 3, "seed": -1}, "seed"), ({"n": 3, "seed": 1.5}, "seed"), ({"n": 3, "seed": None}, "seed"),
@@ -190,7 +194,7 @@ def test_reproducible_whatever_the_order_of_use():
     ({"n": 3, "share_female": float("nan")}, "share_female"), ({"n": 3, "share_female": "half"}, "share_female"),
     ({"n": 3, "posture": "lying"}, "posture"),
 ])
-def test_bad_input_names_the_field(kwargs, field):
+def test_bad_input_names_the_field_and_the_allowed_values(kwargs, field):
     n = kwargs.pop("n")
-    with pytest.raises(InputError, match=rf"^{field}="):
+    with pytest.raises(InputError, match=rf"^{field}=.*{ALLOWED[field]}"):
         Population.sampled(n, **kwargs)
