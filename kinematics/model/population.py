@@ -306,7 +306,7 @@ class Population:
         seed : int
             >= 0. The same seed gives the same people; person i depends only on (seed, i and
             their sex), not on n or on the order the mannequins are built in, so the first 20
-            of ``sampled(30, seed=1)`` are ``sampled(20, seed=1)`` (with the default share).
+            of ``sampled(30, seed=1)`` are ``sampled(20, seed=1)`` (for one share_female).
         share_female : float
             The share of women, in [0, 1] (default 0.5). The sexes are not drawn: the first i
             people hold ``floor(i * share_female + 1/2)`` women, so the mix is the one asked
