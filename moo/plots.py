@@ -23,11 +23,15 @@ Selected designs (``select_designs``), all taken from the front:
 
 * ``best_<objective>``: the front design best on that objective; ties are broken by the
   distance to the ideal point (below), then by the lower design index;
-* ``knee``: the front design nearest the ideal point in the normalised objective space. Each
-  objective is scaled over the front so that the best front value is 0 and the worst is 1
-  (an objective constant over the front is 0 for every design); the knee minimises the
-  Euclidean norm of that vector (ties: the lower design index). It is the best compromise
-  when every objective's span over the front counts as much as any other's.
+* ``knee``: among the front designs with the front's best accessibility, the one nearest the
+  ideal point in the normalised objective space. Each objective is scaled over the front so
+  that the best front value is 0 and the worst is 1 (an objective constant over the front is
+  0 for every design); the knee minimises the Euclidean norm of that vector (ties: the lower
+  design index). It is the best compromise when every objective's span over the front counts
+  as much as any other's, but never one where fewer people reach than could: a trade of reach
+  for posture is the designer's call, shown by the extremes, not a default. Accessibility is
+  the objective when the study has it, else the number of reached cases in the breakdowns
+  (``moo.results.reach_counts``).
 
 A design is named by its index in ``result.X`` ("design #7"), the same in every plot and in
 the report.
@@ -47,7 +51,7 @@ from kinematics.errors import check_choice, fail
 from kinematics.scene import Scene
 
 from .indicators import HV_REFERENCE, minimised, n_cases, non_dominated
-from .results import StudyResult
+from .results import StudyResult, reach_counts
 from .space import Variable, VariableKind
 from .study import Study, plan_design
 from .summary import StudySummary
@@ -138,13 +142,17 @@ def select_designs(result: StudyResult) -> dict[str, int]:
     """The designs worth a picture: {"knee": index, "best_<objective>": index, ...}.
 
     Indices are rows of ``result.X``, all on the front; several labels may name one design.
-    The knee comes first, then the extremes in the study's objective order.
+    The knee (taken among the front designs with the front's best accessibility) comes first,
+    then the extremes in the study's objective order.
     """
     front = np.asarray(result.front, dtype=int)
     if len(front) == 0:
         return {}
     d = ideal_distance(result)
-    out = {"knee": int(front[int(np.argmin(d))])}
+    reach = reach_counts(result)
+    eligible = np.ones(len(front), dtype=bool) if reach is None else reach[front] == reach[front].max()
+    knee = np.flatnonzero(eligible)[int(np.argmin(d[eligible]))]
+    out = {"knee": int(front[knee])}
     Fm = minimised(result.study, result.F[front])
     for k, o in enumerate(result.study.objectives):
         order = np.lexsort((front, d, Fm[:, k]))       # best on o, then nearest the ideal, then lowest index

@@ -20,7 +20,8 @@ import numpy as np
 from ergo.evaluate import Case, score_case
 from kinematics.errors import InputError, fail
 
-from ..results import StudyResult, result_from_archive
+from ..plots import select_designs
+from ..results import StudyResult, accommodation, accommodation_line, reach_rule, result_from_archive
 from ..study import Study, plan_design
 from .operator import OperatorSession, log_path
 from .stage import ALL, FPS, GAZE_COLOUR, INSTALL, TARGET_RADIUS, Stage, fmt, free_port
@@ -60,15 +61,24 @@ class Viewer(Stage):
         return rows
 
     def front_labels(self) -> list[str]:
-        """The dropdown's text of each front design: its number and objectives."""
+        """The dropdown's text of each front design: its number, objectives, and "knee" on the
+        knee point (``moo.plots.select_designs``)."""
+        knee = select_designs(self.result).get("knee")
         return [f"#{k + 1}: " + ", ".join(f"{o} {fmt(row[o])}" for o in self.study.objectives)
-                for k, row in enumerate(self.front_rows())]
+                + (" (knee)" if i == knee else "") for k, (i, row) in enumerate(zip(self.front, self.front_rows(),
+                                                                                    strict=True))]
 
     def front_markdown(self) -> str:
+        """The front as a table, after the lines on how reach limits it and on the people
+        accommodated (``moo.results.reach_rule``, ``accommodation_line``); its last column is
+        the people accommodated by each design."""
         names = list(self.study.space.names) + list(self.study.objectives)
-        lines = ["| # | " + " | ".join(names) + " |", "|" + "---|" * (len(names) + 1)]
-        for k, row in enumerate(self.front_rows()):
-            lines.append(f"| {k + 1} | " + " | ".join(fmt(row[n]) for n in names) + " |")
+        fitted, people = accommodation(self.result), len(self.study.members)
+        lines = [reach_rule(self.result), "", accommodation_line(self.result), "",
+                 "| # | " + " | ".join(names) + " | accommodated |", "|" + "---|" * (len(names) + 2)]
+        for k, (i, row) in enumerate(zip(self.front, self.front_rows(), strict=True)):
+            share = f"{fitted[i] * people:.0f} / {people}" if np.isfinite(fitted[i]) else "-"
+            lines.append(f"| {k + 1} | " + " | ".join(fmt(row[n]) for n in names) + f" | {share} |")
         return "\n".join(lines)
 
     # ----------------------------------------------------------------- callbacks

@@ -195,13 +195,16 @@ ROBOT = planar_robot((0.2, 0.2, 0.25))
 SPACE = DesignSpace([Variable("part_x", -0.45, 0.45), Variable("part_y", 0.05, 0.55)])
 STUDY = {"name": st.sampled_from(["s", "small"]), "space": st.just(SPACE), "build_scene": st.just(part_scene),
          "population": st.just([ROBOT]), "tasks": st.just([Task("pick", effector="tip", target="part")]),
-         "objectives": st.sampled_from([("accessibility",), ("rula", "fatigue"), ("accessibility", "accessibility")]),
+         "objectives": st.sampled_from([("accessibility",), ("rula", "fatigue"), ("accessibility", "accessibility"),
+                                        ("accommodation", "rula")]),
          "planner": st.just(PlannerSettings()), "policy": st.sampled_from(["default", None]),
          "evaluation": st.just(EvaluationSettings()), "constraints": st.just(()), "description": st.just("d"),
-         "pop_size": st.integers(2, 30), "n_gen": st.integers(1, 10),
+         "reach_constraint": st.sampled_from(["everyone", "none", 0.9, 1.0]), "pop_size": st.integers(2, 30),
+         "n_gen": st.integers(1, 10),
          "quick": st.tuples(st.integers(2, 8), st.integers(1, 3))}
 STUDY_TOKENS = ("study name", "space", "build_scene", "population", "tasks", "task names", "objective", "planner",
-                "policy", "evaluation", "constraints", "description", "pop_size", "n_gen", "quick")
+                "policy", "evaluation", "constraints", "reach_constraint", "description", "pop_size", "n_gen",
+                "quick")
 
 
 @FUZZ
@@ -255,6 +258,7 @@ def _study(**changes):
     (lambda: _study(quick=None), "quick"),                                         # TypeError
     (lambda: _study(constraints=None), "constraints"),                             # TypeError
     (lambda: _study(description=None), "description"),                             # accepted
+    (lambda: _study(reach_constraint=np.array(["everyone"])), "reach_constraint"),
 ])
 def test_bad_definition_is_an_input_error_naming_the_field(build, field):
     with pytest.raises(InputError, match=re.escape(field)):
