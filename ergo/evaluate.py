@@ -2,14 +2,17 @@
 
 Each (mannequin, task) plan is a :class:`Case`. :func:`score_case` reads its trajectory as an
 ergonomist would: RULA of the final (held) posture and of the worst frame, the body part that
-drove the final score, the fatigue of each joint after the motion and the hold, whether the
-gaze target is seen, the reach margin and the plan's status and interventions.
+drove the final score, the fatigue of each joint after the motion and the hold, how much of
+the object to see is seen (along the motion and in the held posture), the reach margin and the
+plan's status and interventions.
 :func:`evaluate` aggregates the cases into the objectives of :data:`ergo.objectives.OBJECTIVES`
 (their sense, range, unit and wording are there), in their natural sense:
 
 * accessibility: N, the number of cases whose plan reached its target;
-* visibility: the share of cases, among those with something to see, whose target is visible
-  in the final posture;
+* visibility: the mean, over the cases with something to see, of each case's graded
+  visibility (:func:`case_visibility`): the weighted share of the object's surface the eyes see
+  (``ergo.visibility.object_visibility``), over the task's time: the motion's frames and the
+  held posture, each second counting alike;
 * rula: the RULA grand score of the final posture, averaged over cases (or the worst case);
 * fatigue: the fatigue index 1 - min residual capacity, averaged over cases (or the worst).
 
@@ -36,7 +39,9 @@ from .fatigue import fatigue_over_trajectory, planar_fatigue_over_trajectory
 from .objectives import NAMES as OBJECTIVES
 from .objectives import spec
 from .posture import Posture, mannequin_posture, planar_arm_posture
-from .visibility import DEFAULT_HALF_ANGLE, fixed_eye_visibility, model_visibility
+from .sight import SightTarget, point_target
+from .visibility import DEFAULT_HALF_ANGLE, DEFAULT_OPTIMUM_ANGLE, fixed_eye_visibility, model_object_visibility
+from .visual_field import eye_rotation_weight
 
 AGGREGATES = ("mean", "worst")
 
@@ -45,7 +50,10 @@ AGGREGATES = ("mean", "worst")
 class EvaluationSettings:
     """How trajectories are read.
 
-    half_angle : view cone half-angle [rad] (default from ``ergo.visibility``)
+    half_angle : view cone half-angle [rad]: the largest eye rotation, where a sample's weight
+        reaches 0 (default from ``ergo.visibility``, 35 deg)
+    optimum_angle : up to this eye rotation [rad] a sample counts whole (15 deg)
+    self_occlusion : the person's own body (arms, hands) hides what lies behind it
     step_time_s : duration of one planner step along the trajectory [s]
     static_after_s : a posture held longer than this is static muscle use in RULA (60 s, the
         worksheet's "held for longer than 1 minute"), and its load "static" rather than
@@ -66,6 +74,8 @@ class EvaluationSettings:
     """
 
     half_angle: float = DEFAULT_HALF_ANGLE
+    optimum_angle: float = DEFAULT_OPTIMUM_ANGLE
+    self_occlusion: bool = True
     step_time_s: float = 0.1
     static_after_s: float = 60.0
     flag_threshold_deg: float = 10.0
@@ -82,12 +92,16 @@ class EvaluationSettings:
         for name, low in (("half_angle", 0.0), ("step_time_s", 0.0), ("rrr_link_mass_kg", 0.0),
                           ("rrr_strength_nm", 0.0), ("rrr_k_per_s", 0.0)):
             object.__setattr__(self, name, check_finite_number(name, getattr(self, name), low=low, low_open=True))
-        for name in ("static_after_s", "flag_threshold_deg", "abducted_threshold_deg", "recovery_R"):
+        for name in ("optimum_angle", "static_after_s", "flag_threshold_deg", "abducted_threshold_deg",
+                     "recovery_R"):
             object.__setattr__(self, name, check_finite_number(name, getattr(self, name), low=0.0))
         check_choice("aggregate", self.aggregate, AGGREGATES)
         if not isinstance(self.seated_trunk_supported, (bool, np.bool_)):
             raise fail("seated_trunk_supported", self.seated_trunk_supported, "expected True or False")
         object.__setattr__(self, "seated_trunk_supported", bool(self.seated_trunk_supported))
+        if not isinstance(self.self_occlusion, (bool, np.bool_)):
+            raise fail("self_occlusion", self.self_occlusion, "expected True or False")
+        object.__setattr__(self, "self_occlusion", bool(self.self_occlusion))
         if self.rrr_eye is not None:
             object.__setattr__(self, "rrr_eye", tuple(check_finite_array("rrr_eye", self.rrr_eye, (3,)).tolist()))
 
@@ -98,7 +112,8 @@ class Case:
 
     label, task : names; model : the mannequin or robot; result : its PlanResult
     effector, target (3,) : what had to reach where; active : the joints that moved
-    gaze_target : (3,) or None, what the eyes must see
+    gaze_target : (3,) or None, where the eyes aim (the planner's gaze point)
+    sight : SightTarget or None, the object the eyes must see; None: the gaze target as a point
     load_kg, hold_s : the load in the hand and how long the final posture is held
     """
 
@@ -112,6 +127,7 @@ class Case:
     gaze_target: np.ndarray | None = None
     load_kg: float = 0.0
     hold_s: float = 0.0
+    sight: SightTarget | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.result, PlanResult):
@@ -119,6 +135,8 @@ class Case:
         object.__setattr__(self, "target", check_finite_array("target", self.target, (3,)))
         if self.gaze_target is not None:
             object.__setattr__(self, "gaze_target", check_finite_array("gaze_target", self.gaze_target, (3,)))
+        if self.sight is not None and not isinstance(self.sight, SightTarget):
+            raise fail("sight", type(self.sight).__name__, "expected an ergo.sight.SightTarget or None")
         object.__setattr__(self, "load_kg", check_finite_number("load_kg", self.load_kg, low=0.0))
         object.__setattr__(self, "hold_s", check_finite_number("hold_s", self.hold_s, low=0.0))
 
@@ -144,11 +162,14 @@ class CaseScore:
     fatigue: float                # fatigue index
     fatigue_joint: str            # the joint that fatigued most
     exhausted: tuple              # joints whose endurance time was exceeded
-    visible: bool | None          # target seen in the final posture (None: nothing to see)
-    visible_fraction: float | None
-    gaze_angle_deg: float | None  # angle off the line of sight in the final posture
+    visible: bool | None          # some of the object seen in the final posture (None: nothing to see)
+    visible_fraction: float | None  # the share of frames where some of it is seen
+    gaze_angle_deg: float | None  # the object's centre off the line of sight in the final posture
     budget: str | None = None     # with status budget_spent: the PlannerSettings field that ran out
     short_m: float | None = None  # [m] the effector's distance to the target where the plan ended
+    visibility: float | None = None         # the case's graded visibility (case_visibility)
+    visibility_held: float | None = None    # the weighted share seen in the held (final) posture
+    visibility_motion: float | None = None  # the weighted share seen, averaged over the motion's frames
 
     def as_dict(self) -> dict:
         """The breakdown as JSON-ready builtins."""
@@ -216,17 +237,25 @@ def score_case(case: Case, scene: Scene | None,
     if isinstance(model, Mannequin):
         posture = mannequin_posture(model, path)
         fat = fatigue_over_trajectory(model, path, dt, case.hold_s, case.load_kg, hand=side, R=settings.recovery_R)
-        vis = None if case.gaze_target is None else model_visibility(
-            model, path, case.gaze_target, scene, half_angle=settings.half_angle)
+        sight = case.sight if case.sight is not None or case.gaze_target is None \
+            else point_target(case.gaze_target, "gaze")
+        vis = None
+        if sight is not None:
+            ov = model_object_visibility(model, path, sight, scene, half_angle=settings.half_angle,
+                                         optimum_angle=settings.optimum_angle,
+                                         self_occlusion=settings.self_occlusion)
+            vis = (ov.per_frame, ov.angle[-1])
     elif isinstance(model, PlanarRobot):
         posture = planar_arm_posture(path, arm=side)
         fat = planar_fatigue_over_trajectory(model, path, dt, case.hold_s, link_mass_kg=settings.rrr_link_mass_kg,
                                              strength_nm=settings.rrr_strength_nm, k=settings.rrr_k_per_s,
                                              payload_kg=case.load_kg, R=settings.recovery_R)
         vis = None
-        if settings.rrr_eye is not None:
-            vis = fixed_eye_visibility(settings.rrr_eye, result.effector_path, scene, look_at=case.target,
-                                       half_angle=settings.half_angle)
+        if settings.rrr_eye is not None:     # the tip, a point, weighted by the eye's rotation to it
+            r = fixed_eye_visibility(settings.rrr_eye, result.effector_path, scene, look_at=case.target,
+                                     half_angle=settings.half_angle)
+            weight = eye_rotation_weight(r.angle, optimum=settings.optimum_angle, maximum=settings.half_angle)
+            vis = (np.where(r.visible, weight, 0.0), r.angle[-1])
     else:
         raise fail("model", type(model).__name__, "expected a Mannequin or a PlanarRobot")
     scores = rula.score(_rula_input(posture, settings, side, case.load_kg, case.hold_s))
@@ -247,11 +276,30 @@ def score_case(case: Case, scene: Scene | None,
         rula_load_driven=bool(worst.load_reduction > worst.reduction),
         fatigue=float(fat.fatigue_index), fatigue_joint=fat.most_fatigued,
         exhausted=tuple(j for j, e in zip(fat.joints, fat.exhausted, strict=True) if e),
-        visible=None if vis is None else bool(vis.visible[-1]),
-        visible_fraction=None if vis is None else float(vis.fraction),
-        gaze_angle_deg=None if vis is None else float(np.degrees(vis.angle[-1])),
+        visible=None if vis is None else bool(vis[0][-1] > 0),
+        visible_fraction=None if vis is None else float(np.mean(vis[0] > 0)),
+        gaze_angle_deg=None if vis is None else float(np.degrees(vis[1])),
         budget=result.budget, short_m=short,
+        visibility=None if vis is None else case_visibility(vis[0], dt, case.hold_s),
+        visibility_held=None if vis is None else float(vis[0][-1]),
+        visibility_motion=None if vis is None else float(np.mean(vis[0])),
     )
+
+
+def case_visibility(per_frame: np.ndarray, step_time_s: float, hold_s: float) -> float:
+    """A case's visibility: the share seen over the task's time, each second alike.
+
+    The motion's F frames are ``step_time_s`` apart (F - 1 steps), then the final posture is
+    held ``hold_s``: (motion time x mean over the frames + hold_s x the final frame's share) /
+    (motion time + hold_s); the final frame's share when both are 0. Why: what matters is how
+    long the person sees the object, so a long hold (watching a screen) is read in the held
+    posture and a quick touch mostly along its motion.
+    """
+    v = np.asarray(per_frame, dtype=float)
+    motion = (len(v) - 1) * step_time_s
+    if motion + hold_s <= 0:
+        return float(v[-1])
+    return float((motion * v.mean() + hold_s * v[-1]) / (motion + hold_s))
 
 
 def _last_scores(r: rula.RulaResult) -> rula.RulaResult:
@@ -274,7 +322,7 @@ def aggregate(scores: Sequence[CaseScore], how: str = "mean") -> Evaluation:
     scores = tuple(scores)
     if not scores:
         raise fail("cases", scores, "a design needs at least one (mannequin, task) case")
-    seen = [c.visible for c in scores if c.visible is not None]
+    seen = [c.visibility for c in scores if c.visibility is not None]
 
     def pick(name: str) -> float:
         values = [getattr(c, name) for c in scores]

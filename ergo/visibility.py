@@ -1,12 +1,21 @@
-"""Visibility: can the eyes see a target, frame by frame along a trajectory (paper 2.3.1).
+"""Visibility: how much of an object the eyes see, frame by frame along a trajectory (paper 2.3.1).
 
-A target is visible when it lies inside the view cone about the line of sight and no obstacle
-is hit closer than the target along the ray from the eyes to it. Rays are infinite: the first
-hit distance is compared with the target distance, so an obstacle behind the target does not
-hide it, and a target lying on an obstacle's surface (a screen's centre) is seen.
+:func:`object_visibility` grades an object (:class:`ergo.sight.SightTarget`: weighted surface
+samples): in each frame, the share of the samples' weight that is seen, each sample counted
+with its field weight (:mod:`ergo.visual_field`: eye rotation, facing, and for displays the
+zone below eye level and the viewing distance) when the ray from the eyes to it meets no
+obstacle of the scene and no shape of the person's own body first. The body's shapes are the
+capsules and boxes the collision checker uses (``ArticulatedModel.body``), posed by the frame's
+forward kinematics; a shape that contains the eyes (the head) is not an occluder.
 
-Rays meet primitives exactly (box slabs, sphere and cylinder quadrics, capsules) and meshes and
-prisms triangle by triangle (Moller & Trumbore 1997), vectorised over rays.
+:func:`visibility` is the point test of one ray per frame (a point inside the view cone and not
+occluded), kept for points and for the fixed-eye observer of a robot.
+
+Rays are infinite: the first hit distance is compared with the target distance, so an obstacle
+behind the target does not hide it, and a target lying on an obstacle's surface (a screen's
+face) is seen. Rays meet primitives exactly (box slabs, sphere and cylinder quadrics, capsules)
+and meshes and prisms triangle by triangle (Moller & Trumbore 1997), vectorised over rays; the
+body's capsules in one compiled loop.
 """
 
 from __future__ import annotations
@@ -19,12 +28,24 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from kinematics.errors import check_finite_array, check_finite_number, fail
-from kinematics.model import ArticulatedModel
+from kinematics.model import ArticulatedModel, Box, Capsule
 from kinematics.scene import Scene
+
+from .sight import SAMPLE_TOLERANCE, SightTarget
+from .visual_field import (
+    OPTIMUM_EYE_ROTATION_DEG,
+    distance_weight,
+    eye_rotation_weight,
+    facing_weight,
+    zone_weight,
+)
 
 # Default half-angle of the view cone: 35 deg, the largest eye rotation from the normal line of
 # sight without turning the head (MIL-STD-1472, visual fields: optimum 15 deg, maximum 35 deg).
 DEFAULT_HALF_ANGLE = math.radians(35.0)
+# Up to this eye rotation a sample counts whole; it fades to 0 at the half-angle (MIL-STD-1472,
+# optimum 15 deg; ergo.visual_field).
+DEFAULT_OPTIMUM_ANGLE = math.radians(OPTIMUM_EYE_ROTATION_DEG)
 # A target closer than this to the first hit still counts as seen (it lies on that surface).
 SURFACE_TOLERANCE = 1e-6
 
@@ -63,6 +84,27 @@ def _slab(o: np.ndarray, d: np.ndarray, half: np.ndarray) -> np.ndarray:
     hi = np.nanmin(np.maximum(t1, t2), axis=1)
     t = np.where(lo > 0, lo, hi)           # a ray starting inside exits at hi
     return np.where((hi >= lo) & (hi > 0), t, np.inf)
+
+
+@numba.njit(cache=True, nogil=True)
+def _box_hits(o, d, R, p, half):  # pragma: no cover - compiled
+    """The slab test of :func:`_slab` for world rays o + t d against one box posed (R, p), in one
+    loop: the entry distance, the exit for a ray starting inside, inf on a miss."""
+    out = np.full(o.shape[0], np.inf)
+    for i in range(o.shape[0]):
+        lo, hi = -np.inf, np.inf
+        for k in range(3):                 # the ray in the box's frame, axis k
+            ok = (o[i, 0] - p[0]) * R[0, k] + (o[i, 1] - p[1]) * R[1, k] + (o[i, 2] - p[2]) * R[2, k]
+            dk = d[i, 0] * R[0, k] + d[i, 1] * R[1, k] + d[i, 2] * R[2, k]
+            if dk == 0.0:
+                if ok < -half[k] or ok > half[k]:
+                    lo, hi = np.inf, -np.inf
+                continue
+            t1, t2 = (-half[k] - ok) / dk, (half[k] - ok) / dk
+            lo, hi = max(lo, min(t1, t2)), min(hi, max(t1, t2))
+        if hi >= lo and hi > 0.0:
+            out[i] = lo if lo > 0.0 else hi
+    return out
 
 
 def _sphere(o: np.ndarray, d: np.ndarray, r: float) -> np.ndarray:
@@ -173,7 +215,7 @@ def ray_hits(scene: Scene, origins: ArrayLike, directions: ArrayLike) -> np.ndar
         lo, ld = (o - p) @ R, d @ R                      # rays in the obstacle's frame
         g = ob.geometry
         if ob.kind == "box":
-            t = _slab(lo, ld, np.asarray(g["size"]) / 2)
+            t = _box_hits(o, d, np.ascontiguousarray(R), np.ascontiguousarray(p), np.asarray(g["size"], float) / 2)
         elif ob.kind == "sphere":
             t = _sphere(lo, ld, g["radius"])
         elif ob.kind == "cylinder":
@@ -264,3 +306,213 @@ def fixed_eye_visibility(eye: ArrayLike, points: ArrayLike, scene: Scene | None,
         raise fail("look_at", aim.tolist(), "must differ from the eye position")
     return visibility(np.broadcast_to(eye, P.shape), np.broadcast_to(aim - eye, P.shape), P, scene,
                       half_angle=half_angle)
+
+
+# --------------------------------------------------------------------------- the body as an occluder
+@numba.njit(cache=True, nogil=True)
+def _segment_dist2(px, py, pz, ax, ay, az, bx, by, bz):  # pragma: no cover - compiled
+    """Squared distance of p to the segment a-b."""
+    ux, uy, uz = bx - ax, by - ay, bz - az
+    L2 = ux * ux + uy * uy + uz * uz
+    s = ((px - ax) * ux + (py - ay) * uy + (pz - az) * uz) / L2 if L2 > 0.0 else 0.0
+    s = min(max(s, 0.0), 1.0)
+    ex, ey, ez = px - ax - s * ux, py - ay - s * uy, pz - az - s * uz
+    return ex * ex + ey * ey + ez * ez
+
+
+@numba.njit(cache=True, nogil=True)
+def _capsule_hits(o, d, far, frame, A, B, radius, part, skip_part):  # pragma: no cover - compiled
+    """Smallest entry t > 0 of each ray o + t d (d unit) into the capsules of its frame.
+
+    far (R,): the distance of each ray's target; A, B (F, K, 3) segment ends; radius (K,);
+    part (K,) each capsule's body part; skip_part (R, P) bool, parts not to test, updated in
+    place: a part with a capsule holding the ray's origin or its target is skipped.
+    inf where no capsule is entered.
+    """
+    out = np.full(o.shape[0], np.inf)
+    for i in range(o.shape[0]):
+        f = frame[i]
+        ox, oy, oz, dx, dy, dz = o[i, 0], o[i, 1], o[i, 2], d[i, 0], d[i, 1], d[i, 2]
+        qx, qy, qz = ox + far[i] * dx, oy + far[i] * dy, oz + far[i] * dz
+        for k in range(A.shape[1]):
+            r2 = radius[k] * radius[k]
+            a0, a1, a2, b0, b1, b2 = A[f, k, 0], A[f, k, 1], A[f, k, 2], B[f, k, 0], B[f, k, 1], B[f, k, 2]
+            if _segment_dist2(ox, oy, oz, a0, a1, a2, b0, b1, b2) <= r2 or \
+                    _segment_dist2(qx, qy, qz, a0, a1, a2, b0, b1, b2) <= r2:
+                skip_part[i, part[k]] = True
+        for k in range(A.shape[1]):
+            if skip_part[i, part[k]]:
+                continue
+            r2 = radius[k] * radius[k]
+            bx, by, bz = B[f, k, 0] - A[f, k, 0], B[f, k, 1] - A[f, k, 1], B[f, k, 2] - A[f, k, 2]
+            ax, ay, az = ox - A[f, k, 0], oy - A[f, k, 1], oz - A[f, k, 2]
+            baba = bx * bx + by * by + bz * bz
+            bard = bx * dx + by * dy + bz * dz
+            baoa = bx * ax + by * ay + bz * az
+            rdoa = dx * ax + dy * ay + dz * az
+            oaoa = ax * ax + ay * ay + az * az
+            a = baba - bard * bard
+            if a > 1e-18:                                   # the side: |p - axis|^2 = r^2, 0 < y < |ba|^2
+                b = baba * rdoa - baoa * bard
+                c = baba * oaoa - baoa * baoa - r2 * baba
+                h = b * b - a * c
+                if h >= 0.0:
+                    t = (-b - math.sqrt(h)) / a
+                    y = baoa + t * bard
+                    if t > 0.0 and 0.0 < y < baba and t < out[i]:
+                        out[i] = t
+            for end in range(2):                            # the two spheres
+                if end == 0:
+                    cx, cy, cz = ax, ay, az
+                else:
+                    cx, cy, cz = ox - B[f, k, 0], oy - B[f, k, 1], oz - B[f, k, 2]
+                b = cx * dx + cy * dy + cz * dz
+                h = b * b - (cx * cx + cy * cy + cz * cz - r2)
+                if h >= 0.0:
+                    t = -b - math.sqrt(h)
+                    if t > 0.0 and t < out[i]:
+                        out[i] = t
+    return out
+
+
+def body_ray_hits(model: ArticulatedModel, T: np.ndarray, origins: np.ndarray, directions: np.ndarray,
+                  frame: np.ndarray, far: np.ndarray) -> np.ndarray:
+    """Distance along each ray to the first shape of the model's own body in the ray's frame.
+
+    T : (F, n+1, 4, 4) the frames of F postures; origins, directions : (R, 3), directions unit;
+    frame : (R,) int, the posture of each ray; far : (R,) the distance of each ray's target [m].
+    A body part (all its shapes) with a shape containing the ray's origin (the head holding the
+    eyes) or its target (the hand around what it grips) does not hide it. Returns (R,) [m], inf
+    on no hit.
+    """
+    shapes = model.body.shapes
+    o = np.ascontiguousarray(origins, dtype=float)
+    d = np.ascontiguousarray(directions, dtype=float)
+    far = np.ascontiguousarray(far, dtype=float)
+    frame = np.ascontiguousarray(frame, dtype=np.int64)
+    parts = list(model.body.parts)
+    part = np.array([parts.index(s.part) for s in shapes], dtype=np.int64)
+    skip = np.zeros((len(o), len(parts)), dtype=bool)
+    boxes = []
+    for k, s in enumerate(shapes):
+        if isinstance(s, Box):                             # rays in the box's frame
+            P = s.world_pose(T)[frame]
+            R, c = P[:, :3, :3], P[:, :3, 3]
+            lo, ld = np.einsum("rji,rj->ri", R, o - c), np.einsum("rji,rj->ri", R, d)
+            lq = lo + ld * far[:, None]
+            skip[:, part[k]] |= np.all(np.abs(lo) <= s.half_extents, 1) | np.all(np.abs(lq) <= s.half_extents, 1)
+            boxes.append((k, lo, ld))
+    caps = [k for k, s in enumerate(shapes) if isinstance(s, Capsule)]
+    best = np.full(len(o), np.inf)
+    if caps:
+        ends = [shapes[k].world_segment(T) for k in caps]
+        A = np.ascontiguousarray(np.stack([e[0] for e in ends], axis=1))        # (F, K, 3)
+        B = np.ascontiguousarray(np.stack([e[1] for e in ends], axis=1))
+        radius = np.array([shapes[k].radius for k in caps])
+        best = _capsule_hits(o, d, far, frame, A, B, radius, part[caps], skip)
+    for k, lo, ld in boxes:
+        t = _slab(lo, ld, np.asarray(shapes[k].half_extents))
+        best = np.minimum(best, np.where(skip[:, part[k]], np.inf, t))
+    return best
+
+
+# --------------------------------------------------------------------------- graded visibility
+@dataclass(frozen=True, eq=False)
+class ObjectVisibility:
+    """Graded visibility of an object over F frames (S samples).
+
+    per_frame : (F,) float in [0, 1], the weighted share of the object seen in each frame
+    field : (F, S) float, each sample's field weight (``ergo.visual_field``)
+    occluded_scene, occluded_body : (F, S) bool, the ray met the scene / the body first (only
+        rays with a field weight > 0 are cast; the others are False)
+    angle : (F,) float, the object's centre off the line of sight [rad]
+    distance : (F,) float, eyes to the object's centre [m]
+    """
+
+    per_frame: np.ndarray
+    field: np.ndarray
+    occluded_scene: np.ndarray
+    occluded_body: np.ndarray
+    angle: np.ndarray
+    distance: np.ndarray
+
+    @property
+    def held(self) -> float:
+        """The share seen in the last frame (the held posture)."""
+        return float(self.per_frame[-1])
+
+    @property
+    def motion(self) -> float:
+        """The share seen, averaged over the frames of the motion."""
+        return float(self.per_frame.mean())
+
+
+def object_visibility(eyes: ArrayLike, sight: ArrayLike, target: SightTarget, scene: Scene | None, *,
+                      half_angle: float = DEFAULT_HALF_ANGLE, optimum_angle: float = DEFAULT_OPTIMUM_ANGLE,
+                      body: tuple | None = None) -> ObjectVisibility:
+    """How much of ``target`` the eyes see in each of F frames.
+
+    Parameters
+    ----------
+    eyes : (F, 3) eye positions [m]; sight : (F, 3) lines of sight (need not be unit)
+    target : SightTarget; scene : Scene or None
+    half_angle : the largest eye rotation [rad], where a sample's weight reaches 0
+    optimum_angle : up to this eye rotation [rad] a sample counts whole
+    body : (model, T) to count the person's own body as an occluder (T their (F, n+1, 4, 4)
+        frames), or None
+    """
+    if not isinstance(target, SightTarget):
+        raise fail("target", type(target).__name__, "expected an ergo.sight.SightTarget")
+    E = check_finite_array("eyes", np.atleast_2d(eyes), (None, 3))
+    U = check_finite_array("sight", np.atleast_2d(sight), (len(E), 3))
+    half_angle = check_finite_number("half_angle", half_angle, low=0.0, high=math.pi, low_open=True)
+    optimum_angle = check_finite_number("optimum_angle", optimum_angle, low=0.0, high=math.pi)
+    un = np.linalg.norm(U, axis=1)
+    if np.any(un < 1e-12):
+        raise fail("sight", "a zero vector", "every frame needs a line of sight")
+    U = U / un[:, None]
+    V = target.points[None, :, :] - E[:, None, :]                  # (F, S, 3) eyes to samples
+    dist = np.linalg.norm(V, axis=2)
+    D = V / np.maximum(dist, 1e-12)[..., None]
+    cos = np.clip(np.einsum("fsk,fk->fs", D, U), -1.0, 1.0)
+    field = eye_rotation_weight(np.arccos(cos), optimum=optimum_angle, maximum=half_angle)
+    if target.normals is not None:
+        field = field * facing_weight(-np.einsum("fsk,sk->fs", D, target.normals))
+    if target.display:
+        field = field * zone_weight(np.arcsin(np.clip(-D[..., 2], -1.0, 1.0)))
+        field = field * distance_weight(dist, target.character_height)
+    field = np.where(dist > 1e-12, field, 0.0)
+    cast = field > 0
+    f_idx, s_idx = np.nonzero(cast)
+    occ_scene = np.zeros(field.shape, dtype=bool)
+    occ_body = np.zeros(field.shape, dtype=bool)
+    if len(f_idx):
+        o, d, reach = E[f_idx], D[f_idx, s_idx], dist[f_idx, s_idx] - SAMPLE_TOLERANCE
+        if scene is not None and scene.obstacles:
+            occ_scene[f_idx, s_idx] = ray_hits(scene, o, d) < reach
+        if body is not None:
+            model, T = body
+            occ_body[f_idx, s_idx] = body_ray_hits(model, T, o, d, f_idx, dist[f_idx, s_idx]) < reach
+    seen = np.where(occ_scene | occ_body, 0.0, field)
+    centre = target.centre
+    to_c = centre - E
+    dc = np.linalg.norm(to_c, axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ca = (to_c * U).sum(1) / dc
+    angle = np.where(dc > 1e-12, np.arccos(np.clip(ca, -1.0, 1.0)), 0.0)
+    return ObjectVisibility(per_frame=np.clip(seen @ target.weights, 0.0, 1.0), field=field,
+                            occluded_scene=occ_scene, occluded_body=occ_body, angle=angle, distance=dc)
+
+
+def model_object_visibility(model: ArticulatedModel, Q: ArrayLike, target: SightTarget, scene: Scene | None, *,
+                            effector: str = "eyes", half_angle: float = DEFAULT_HALF_ANGLE,
+                            optimum_angle: float = DEFAULT_OPTIMUM_ANGLE,
+                            self_occlusion: bool = True) -> ObjectVisibility:
+    """Graded visibility of ``target`` from a model's eyes along postures Q (F, n), the model's
+    own body occluding (``self_occlusion``)."""
+    e = model.effector(effector)
+    if e.direction is None:
+        raise fail("effector", effector, "needs an effector with a line of sight (e.g. 'eyes')")
+    T = model.fk(np.atleast_2d(Q))
+    return object_visibility(e.position(T), e.world_direction(T), target, scene, half_angle=half_angle,
+                             optimum_angle=optimum_angle, body=(model, T) if self_occlusion else None)

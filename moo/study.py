@@ -20,6 +20,7 @@ import numpy as np
 
 from ergo import objectives as registry
 from ergo.evaluate import OBJECTIVES, Case, CaseScore, Evaluation, EvaluationSettings, aggregate, score_case
+from ergo.sight import SIGHT_SPECS, SightTarget
 from kinematics.errors import (
     InputError,
     check_choice,
@@ -49,12 +50,16 @@ class Task:
         a task of looking only, "eyes" with ``target=None``
     target : the scene target to reach (its name), or a point (3,) [m]; None for a task of
         looking only (then ``gaze`` is required)
-    gaze : a scene target (name) or point the eyes must see, or None
+    gaze : a scene target (name) or point the eyes aim at (and must see, when ``sight`` is
+        None), or None
     load_kg : the load in the hand [kg] >= 0
     hold_s : how long the final posture is held [s] >= 0
     active : joint groups (e.g. ("spine", "neck", "right_arm")) or joint indices; None: all
     posture : "standing" or "seated" (mannequins only)
     gaze_weight : weight of the gaze term in the planner's objective [m/rad]
+    sight : the object the eyes must see, built in each design's scene: an
+        ``ergo.sight.ScreenFace`` (a display: a box obstacle's face) or ``ergo.sight.Surface``
+        (an obstacle's surface); None: the gaze point. With no ``gaze``, the eyes aim at its centre.
     """
 
     name: str
@@ -66,6 +71,7 @@ class Task:
     active: tuple | None = None
     posture: str = "standing"
     gaze_weight: float = 0.05
+    sight: object = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -82,7 +88,10 @@ class Task:
             object.__setattr__(self, key, _check_ref(f"task {self.name!r}.{key}", getattr(self, key)))
         if self.active is not None:
             object.__setattr__(self, "active", _check_active(f"task {self.name!r}.active", self.active))
-        if self.target is None and self.gaze is None:
+        if self.sight is not None and not isinstance(self.sight, SIGHT_SPECS):
+            raise fail(f"task {self.name!r}.sight", self.sight,
+                       "expected ergo.sight.ScreenFace(obstacle), ergo.sight.Surface(obstacle) or None")
+        if self.target is None and self.gaze is None and self.sight is None:
             raise fail(f"task {self.name!r}.target", None, "give a target to reach, or a gaze target to look at")
 
 
@@ -275,15 +284,36 @@ def _something_to_see(tasks: tuple, members: list, evaluation: EvaluationSetting
     a mannequin with a task that has a gaze target, or a robot watched by a fixed eye."""
     mannequins = any(isinstance(m, Mannequin) for m in members)
     robots = any(not isinstance(m, Mannequin) for m in members)
-    return ((mannequins and any(t.gaze is not None for t in tasks))
+    return ((mannequins and any(t.gaze is not None or t.sight is not None for t in tasks))
             or (robots and evaluation.rrr_eye is not None))
 
 
+def task_sight(scene: Scene, task: Task, sights: dict | None = None) -> SightTarget | None:
+    """The object the task's eyes must see in this design's scene (built once, kept in ``sights``)."""
+    if task.sight is None:
+        return None
+    if sights is not None and task.name in sights:
+        return sights[task.name]
+    names = [o.name for o in scene.obstacles]
+    if task.sight.obstacle not in names:
+        raise fail(f"task {task.name!r}.sight.obstacle", task.sight.obstacle,
+                   "allowed: " + (", ".join(names) or "(the scene has no obstacles)"))
+    target = task.sight.build(scene)
+    if sights is not None:
+        sights[task.name] = target
+    return target
+
+
 def plan_case(study: Study, scene: Scene, member: ArticulatedModel, mi: int, task: Task, ti: int,
-              x: np.ndarray, seed: int, checkers: dict | None = None, policy: Any = None) -> Case:
-    """Plan one (mannequin, task) in a built scene; returns the ergo Case."""
+              x: np.ndarray, seed: int, checkers: dict | None = None, policy: Any = None,
+              sights: dict | None = None) -> Case:
+    """Plan one (mannequin, task) in a built scene; returns the ergo Case. ``checkers`` and
+    ``sights`` keep the collision checkers and the objects to see of a design across its cases."""
     model = _model_for(member, task)
+    sight = task_sight(scene, task, sights)
     gaze = None if task.gaze is None else _point(scene, task.gaze, f"task {task.name!r}.gaze")
+    if gaze is None and sight is not None:
+        gaze = sight.centre
     if task.target is None:           # a task of looking: the eyes' line of sight is the objective
         target, terms = gaze, [Gaze(gaze, effector=task.effector, weight=task.gaze_weight)]
     else:
@@ -301,7 +331,8 @@ def plan_case(study: Study, scene: Scene, member: ArticulatedModel, mi: int, tas
     result = plan(model, checker, model.q_home, terms, active=active, settings=study.planner,
                   policy=study.make_policy() if policy is None else policy, rng=case_rng(seed, x, mi, ti))
     return Case(label=model.label, task=task.name, model=model, result=result, effector=task.effector,
-                target=target, active=active, gaze_target=gaze, load_kg=task.load_kg, hold_s=task.hold_s)
+                target=target, active=active, gaze_target=gaze, load_kg=task.load_kg, hold_s=task.hold_s,
+                sight=sight)
 
 
 def build_scene(study: Study, design: dict) -> Scene:
@@ -328,6 +359,7 @@ def plan_design(study: Study, x: np.ndarray | Sequence[float], seed: int, *, mem
     x = study.space.canonical(x)
     scene = build_scene(study, study.space.decode(x))
     checkers: dict = {}
+    sights: dict = {}
     cases = []
     all_members = study.members
     labels = [m.label for m in all_members]
@@ -341,7 +373,8 @@ def plan_design(study: Study, x: np.ndarray | Sequence[float], seed: int, *, mem
         for ti, task in enumerate(study.tasks):
             if tasks and task.name not in tasks:
                 continue
-            cases.append(plan_case(study, scene, member, mi, task, ti, x, seed, checkers, policy=policy))
+            cases.append(plan_case(study, scene, member, mi, task, ti, x, seed, checkers, policy=policy,
+                                   sights=sights))
     return scene, cases
 
 

@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
+from ergo.sight import Surface
 from kinematics.model import Population
 from kinematics.planning import PlannerSettings
 from kinematics.scene import Scene
@@ -234,9 +235,10 @@ STUDY = Study(
     build_scene=maintenance_bay,
     population=Population.ansur_percentiles(["F5", "F50", "M50", "M95"]),
     tasks=[
-        Task("reach_filter", effector="right_hand", target="filter", gaze="filter_face",
+        # The eyes must see the canister's and the latch's surfaces (samples drawn by area).
+        Task("reach_filter", effector="right_hand", target="filter", gaze="filter_face", sight=Surface("filter"),
              active=("spine", "neck", "right_arm"), load_kg=1.5, hold_s=30.0),
-        Task("turn_latch", effector="left_hand", target="latch", gaze="latch_face",
+        Task("turn_latch", effector="left_hand", target="latch", gaze="latch_face", sight=Surface("latch"),
              active=("spine", "neck", "left_arm"), load_kg=0.0, hold_s=3.0),
     ],
     objectives=("accessibility", "visibility", "rula", "fatigue"),

@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from ergo.sight import ScreenFace
 from kinematics.model import Population
 from kinematics.planning import PlannerSettings
 from kinematics.scene import Scene
@@ -25,6 +26,10 @@ DESK_WIDTH = 1.40
 TOP = 0.03                # desk top thickness [m]
 SCREEN = (0.02, 0.55, 0.33)   # screen depth, width, height [m]
 TOUCH_OFFSET = 0.08       # the grip point stands off the screen by the fingers' length [m]
+# What the eyes must see: the screen's face (its -x side faces the sitter), its text 3.5 mm high
+# (a study setting: 12-13 px capitals at a 0.28 mm pixel pitch), read best 0.50-0.75 m away
+# (characters of 24 to 16 arcmin; ergo.visual_field).
+SCREEN_FACE = ScreenFace("screen", face="-x", character_height=0.0035)
 
 
 def pose(x=0.0, y=0.0, z=0.0, pitch=0.0) -> np.ndarray:
@@ -72,9 +77,9 @@ STUDY = Study(
         Task("take_mouse", effector="right_hand", target="mouse", active=("spine", "right_arm"),
              posture="seated", load_kg=0.1, hold_s=120.0),
         Task("touch_screen", effector="right_hand", target="screen_touch", active=("spine", "neck", "right_arm"),
-             gaze="screen_centre", posture="seated", hold_s=3.0),
-        Task("see_screen", effector="eyes", target=None, gaze="screen_centre", active=("spine", "neck"),
-             posture="seated", hold_s=600.0, gaze_weight=0.1),
+             gaze="screen_centre", sight=SCREEN_FACE, posture="seated", hold_s=3.0),
+        Task("see_screen", effector="eyes", target=None, gaze="screen_centre", sight=SCREEN_FACE,
+             active=("spine", "neck"), posture="seated", hold_s=600.0, gaze_weight=0.1),
     ],
     planner=PlannerSettings(step=0.04, eps=0.02, max_steps=400, max_interventions=20),
     pop_size=24, n_gen=12, quick=(4, 2),

@@ -84,7 +84,7 @@ def test_an_unreached_case_counts_against_accessibility():
     near = score_case(reach_case(np.array([0.45, -0.25, 1.15]), scene), scene)
     assert far.status == "out_of_reach" and not far.reached and far.reach_margin < 0
     e = aggregate([near, far])
-    assert e.accessibility == 1.0 and e.visibility == pytest.approx(0.5 * (near.visible + far.visible))
+    assert e.accessibility == 1.0 and e.visibility == pytest.approx(0.5 * (near.visibility + far.visibility))
     assert e.rula == pytest.approx((near.rula + far.rula) / 2)
     assert aggregate([near, far], "worst").rula == max(near.rula, far.rula)
     assert set(e.objectives()) == {"accessibility", "visibility", "rula", "fatigue"}
@@ -97,7 +97,9 @@ def test_the_planar_rrr_is_scored_as_a_sagittal_arm_watched_from_a_fixed_eye():
              settings=PlannerSettings(step=0.08, eps=0.02))
     case = Case("RRR(20,10,20)", "reach", rob, r, "tip", goal, (0, 1, 2), hold_s=10.0)
     watched = evaluate([case], Scene(), EvaluationSettings(rrr_eye=(0.0, -0.5, 0.0)))
-    assert watched.accessibility == 1.0 and watched.visibility == 1.0
+    assert watched.accessibility == 1.0 and watched.cases[0].visibility_held == 1.0
+    # graded: along the motion the tip swings out beyond the optimum eye rotation (15 deg)
+    assert 0.5 < watched.cases[0].visibility_motion < watched.visibility < 1.0
     wall = Scene().add_prism("wall", [[-0.4, -0.2], [0.4, -0.2], [0.4, -0.15], [-0.4, -0.15]], z=(-0.05, 0.05))
     hidden = score_case(case, wall, EvaluationSettings(rrr_eye=(0.0, -0.5, 0.0)))
     assert hidden.visible is False

@@ -31,9 +31,9 @@ def test_one_design_is_evaluated_for_both_women_and_three_tasks():
     assert [(c.label, c.task) for c in cases] == [(p, t) for p in ("F5", "F95")
                                                  for t in ("take_mouse", "touch_screen", "see_screen")]
     assert all(np.isfinite(list(r.objectives.values())))
-    assert r.objectives["accessibility"] >= 4 and r.objectives["visibility"] == 1.0
+    assert r.objectives["accessibility"] >= 4 and 0.0 < r.objectives["visibility"] < 1.0   # graded
     see = [c for c in cases if c.task == "see_screen"]
-    assert all(c.reached and c.visible for c in see)
+    assert all(c.reached and c.visible and 0.0 < c.visibility_held <= 1.0 for c in see)
     assert all(1 <= c.rula <= 7 and 0 <= c.fatigue <= 1 for c in cases)
 
 
