@@ -37,6 +37,21 @@ def test_one_design_is_evaluated_for_both_women_and_three_tasks():
     assert all(1 <= c.rula <= 7 and 0 <= c.fatigue <= 1 for c in cases)
 
 
+def test_visibility_tells_a_high_screen_from_one_at_the_preferred_height():
+    """Graded visibility: the screen's face seen from each woman's eyes, weighted by the field.
+    A screen centre 0.45 m over the desk puts its face above the small woman's eye level; at
+    0.20 m it lies below it, in the zone ISO 9241-5 asks for."""
+    design = STUDY.space.decode(STUDY.space.centre())
+    def see(height):
+        r = evaluate_design(STUDY, dict(design, screen_height=height, screen_distance=0.35), 1)
+        return r.objectives["visibility"], {c.label: c.visibility_held for c in r.evaluation.cases
+                                            if c.task == "see_screen"}
+    high, high_cases = see(0.45)
+    low, low_cases = see(0.20)
+    assert low > high + 0.1
+    assert low_cases["F5"] > high_cases["F5"] + 0.3
+
+
 def test_quick_run(tmp_path):
     out = subprocess.run([sys.executable, "-m", "studies.office", "--quick", "--out", str(tmp_path / "r"),
                           "--n-jobs", "2", "--no-progress"], capture_output=True, text=True, timeout=600)
