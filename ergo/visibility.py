@@ -30,6 +30,7 @@ from numpy.typing import ArrayLike
 from kinematics.errors import check_finite_array, check_finite_number, fail
 from kinematics.model import ArticulatedModel, Box, Capsule
 from kinematics.scene import Scene
+from kinematics.scene.collision_kernels import mesh_chunks, mesh_triangles
 
 from .sight import SAMPLE_TOLERANCE, SightTarget
 from .visual_field import (
@@ -188,7 +189,51 @@ def _moller_trumbore(o, d, A, e1, e2):  # pragma: no cover - compiled
     return out
 
 
-def ray_hits(scene: Scene, origins: ArrayLike, directions: ArrayLike) -> np.ndarray:
+@numba.njit(cache=True, nogil=True)
+def _chunked_hits(o, d, limit, tri, chunks):  # pragma: no cover - compiled
+    """Smallest t > 0 of each world ray o + t d on a mesh's world triangles (F, 3, 3), chunk by
+    chunk (``kinematics.scene.collision_kernels.mesh_chunks``): a chunk whose box the ray
+    enters beyond its best hit so far, or beyond ``limit``, is skipped. Moller-Trumbore as in
+    :func:`_moller_trumbore`; inf on none."""
+    out = np.full(o.shape[0], np.inf)
+    for i in range(o.shape[0]):
+        dx, dy, dz = d[i, 0], d[i, 1], d[i, 2]
+        for c in range(chunks.shape[0]):
+            lo, hi = 0.0, min(out[i], limit[i])
+            for k in range(3):
+                dk = d[i, k]
+                if dk == 0.0:
+                    if o[i, k] < chunks[c, k] - 1e-9 or o[i, k] > chunks[c, 3 + k] + 1e-9:
+                        lo, hi = 1.0, 0.0
+                    continue
+                t1, t2 = (chunks[c, k] - 1e-9 - o[i, k]) / dk, (chunks[c, 3 + k] + 1e-9 - o[i, k]) / dk
+                lo, hi = max(lo, min(t1, t2)), min(hi, max(t1, t2))
+            if lo > hi:
+                continue
+            first, count = int(chunks[c, 6]), int(chunks[c, 7])
+            for f in range(first, first + count):
+                ax, ay, az = tri[f, 0, 0], tri[f, 0, 1], tri[f, 0, 2]
+                e1x, e1y, e1z = tri[f, 1, 0] - ax, tri[f, 1, 1] - ay, tri[f, 1, 2] - az
+                e2x, e2y, e2z = tri[f, 2, 0] - ax, tri[f, 2, 1] - ay, tri[f, 2, 2] - az
+                px, py, pz = dy * e2z - dz * e2y, dz * e2x - dx * e2z, dx * e2y - dy * e2x
+                det = e1x * px + e1y * py + e1z * pz
+                if not abs(det) > 1e-14:
+                    continue
+                inv = 1.0 / det
+                sx, sy, sz = o[i, 0] - ax, o[i, 1] - ay, o[i, 2] - az
+                u = (sx * px + sy * py + sz * pz) * inv
+                if u < 0.0:
+                    continue
+                qx, qy, qz = sy * e1z - sz * e1y, sz * e1x - sx * e1z, sx * e1y - sy * e1x
+                v = (qx * dx + qy * dy + qz * dz) * inv
+                t = (qx * e2x + qy * e2y + qz * e2z) * inv
+                if v >= 0.0 and u + v <= 1.0 and t > 0.0 and t < out[i]:
+                    out[i] = t
+    return out
+
+
+def ray_hits(scene: Scene, origins: ArrayLike, directions: ArrayLike, *,
+             max_distance: ArrayLike | None = None) -> np.ndarray:
     """Distance to the first obstacle along each ray.
 
     Parameters
@@ -196,6 +241,9 @@ def ray_hits(scene: Scene, origins: ArrayLike, directions: ArrayLike) -> np.ndar
     scene : Scene
     origins : (N, 3) float [m]
     directions : (N, 3) float, need not be unit
+    max_distance : (N,) float or None: only hits closer than this matter (an occluder must lie
+        before the target), so a mesh or prism whose bounding box the ray enters beyond it is
+        skipped and reported as no hit
 
     Returns
     -------
@@ -209,26 +257,33 @@ def ray_hits(scene: Scene, origins: ArrayLike, directions: ArrayLike) -> np.ndar
     if np.any(norm < 1e-12):
         raise fail("directions", "a zero vector", "every ray needs a direction")
     d = d / norm[:, None]
+    limit = np.inf if max_distance is None else check_finite_array("max_distance", max_distance, (len(o),))
     best = np.full(len(o), np.inf)
     for ob in scene.obstacles:
         R, p = ob.pose[:3, :3], ob.pose[:3, 3]
-        lo, ld = (o - p) @ R, d @ R                      # rays in the obstacle's frame
         g = ob.geometry
         if ob.kind == "box":
-            t = _box_hits(o, d, np.ascontiguousarray(R), np.ascontiguousarray(p), np.asarray(g["size"], float) / 2)
-        elif ob.kind == "sphere":
+            best = np.minimum(best, _box_hits(o, d, np.ascontiguousarray(R), np.ascontiguousarray(p),
+                                              np.asarray(g["size"], float) / 2))
+            continue
+        if ob.kind in ("sphere", "cylinder", "capsule"):
+            lo, ld = (o - p) @ R, d @ R                  # rays in the obstacle's frame
+        if ob.kind == "sphere":
             t = _sphere(lo, ld, g["radius"])
         elif ob.kind == "cylinder":
             t = _cylinder(lo, ld, g["radius"], g["height"])
         elif ob.kind == "capsule":
             t = _capsule(lo, ld, g["radius"], g["length"])
         else:
-            # The AABB first: most rays miss most meshes.
-            near = np.isfinite(_aabb_hit(o, d, ob.aabb))
+            # The AABB first: most rays miss most meshes, or meet them beyond what they look at;
+            # then chunk by chunk.
+            near = _aabb_hit(o, d, ob.aabb) < limit
             t = np.full(len(o), np.inf)
             if near.any():
-                V, F = ob.local_mesh_data()
-                t[near] = _triangles(lo[near], ld[near], V, F)
+                tri, chunks = mesh_chunks(mesh_triangles(ob))
+                lim = np.broadcast_to(limit, len(o))[near]
+                t[near] = _chunked_hits(np.ascontiguousarray(o[near]), np.ascontiguousarray(d[near]),
+                                        np.ascontiguousarray(lim, dtype=float), tri, chunks)
         best = np.minimum(best, t)
     return best
 
@@ -489,7 +544,7 @@ def object_visibility(eyes: ArrayLike, sight: ArrayLike, target: SightTarget, sc
     if len(f_idx):
         o, d, reach = E[f_idx], D[f_idx, s_idx], dist[f_idx, s_idx] - SAMPLE_TOLERANCE
         if scene is not None and scene.obstacles:
-            occ_scene[f_idx, s_idx] = ray_hits(scene, o, d) < reach
+            occ_scene[f_idx, s_idx] = ray_hits(scene, o, d, max_distance=reach) < reach
         if body is not None:
             model, T = body
             occ_body[f_idx, s_idx] = body_ray_hits(model, T, o, d, f_idx, dist[f_idx, s_idx]) < reach

@@ -269,13 +269,19 @@ def _visible_cell(c: dict) -> tuple[str, str]:
     if visible is None:
         return "", "\u2014 (nothing to see)"
     angle, fraction = c.get("gaze_angle_deg"), c.get("visible_fraction")
+    graded, held, motion = c.get("visibility"), c.get("visibility_held"), c.get("visibility_motion")
     detail = []
+    if held is not None and motion is not None:      # graded (archives before it have only seen / not seen)
+        detail.append(f"{100 * held:.0f}% seen when held, {100 * motion:.0f}% along the motion")
     if angle is not None:
         detail.append(f"{angle:.1f}\u00b0 off the line of sight")
     if fraction is not None:
-        detail.append(f"seen in {100 * fraction:.0f}% of the motion")
-    text = ("\u2714 seen" if visible else "\u2718 not seen") + (f" ({'; '.join(detail)})" if detail else "")
-    return ("good" if visible else "warn"), esc(text)
+        detail.append(f"something seen in {100 * fraction:.0f}% of the frames")
+    head = "\u2714 seen" if visible else "\u2718 not seen"
+    if graded is not None:
+        head = f"{100 * graded:.0f}% seen" if visible else "\u2718 not seen"
+    text = head + (f" ({'; '.join(detail)})" if detail else "")
+    return ("good" if visible and (graded is None or graded >= 0.5) else "warn"), esc(text)
 
 
 def _breakdown_summary(cases: list) -> str:
