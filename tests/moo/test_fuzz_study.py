@@ -17,6 +17,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from ergo.evaluate import EvaluationSettings
+from ergo.sight import ScreenFace, Surface
 from kinematics.errors import InputError
 from kinematics.model import planar_robot
 from kinematics.planning import PlannerSettings
@@ -111,8 +112,10 @@ TASK = {"name": st.sampled_from(["pick", "look"]), "effector": st.sampled_from([
         "target": st.one_of(st.just("part"), POINT), "gaze": st.one_of(st.none(), st.just("part"), POINT),
         "load_kg": st.floats(0, 20), "hold_s": st.floats(0, 100), "active": st.one_of(
             st.none(), st.just(("right_arm",)), st.lists(st.integers(0, 2), min_size=1, max_size=3).map(tuple)),
-        "posture": st.sampled_from(POSTURES), "gaze_weight": st.floats(0.01, 1)}
-TASK_TOKENS = ("task name", "effector", ".target", ".gaze", ".load_kg", ".hold_s", ".active", ".posture", "gaze_weight")
+        "posture": st.sampled_from(POSTURES), "gaze_weight": st.floats(0.01, 1),
+        "sight": st.one_of(st.none(), st.just(ScreenFace("part")), st.just(Surface("part", samples=8)))}
+TASK_TOKENS = ("task name", "effector", ".target", ".gaze", ".load_kg", ".hold_s", ".active", ".posture", "gaze_weight",
+               ".sight")
 
 
 def _is_point_or_name(ref) -> bool:
@@ -148,7 +151,8 @@ PLANNER = {"step": st.floats(0.01, 0.2), "eps": st.floats(0.001, 0.05),
            "max_interventions": st.integers(0, 60), "motion_resolution": st.one_of(st.none(), st.floats(0.01, 0.1)),
            "escape": st.one_of(st.none(), st.floats(0, 0.01)), "max_seconds": st.one_of(st.none(), st.floats(1, 60)),
            "max_nodes": st.one_of(st.none(), st.integers(1, 5000))}
-EVALUATION = {"half_angle": st.floats(0.1, 1.0), "step_time_s": st.floats(0.01, 1), "static_after_s": st.floats(0, 100),
+EVALUATION = {"half_angle": st.floats(0.1, 1.0), "optimum_angle": st.floats(0.0, 1.0),
+              "self_occlusion": st.booleans(), "step_time_s": st.floats(0.01, 1), "static_after_s": st.floats(0, 100),
               "flag_threshold_deg": st.floats(0, 30), "abducted_threshold_deg": st.floats(0, 30),
               "seated_trunk_supported": st.booleans(), "recovery_R": st.floats(0, 1),
               "aggregate": st.sampled_from(["mean", "worst"]), "rrr_link_mass_kg": st.floats(0.1, 5),
@@ -180,7 +184,7 @@ def test_evaluation_settings_under_fuzzing(data):
         return
     for f, _ in EVALUATION.items():
         value = getattr(s, f)
-        if f == "seated_trunk_supported":
+        if f in ("seated_trunk_supported", "self_occlusion"):
             assert isinstance(value, bool)
         elif f == "aggregate":
             assert value in ("mean", "worst")

@@ -1,5 +1,6 @@
 """The office workstation study (paper Fig. 14): its scene, one evaluation, the quick run."""
 
+import dataclasses
 import math
 import subprocess
 import sys
@@ -7,7 +8,9 @@ import sys
 import numpy as np
 import pytest
 
-from moo.study import evaluate_design
+from ergo.sight import ScreenFace
+from kinematics import InputError
+from moo.study import Task, evaluate_design
 from studies.office import STUDY, workstation
 
 
@@ -50,6 +53,18 @@ def test_visibility_tells_a_high_screen_from_one_at_the_preferred_height():
     low, low_cases = see(0.20)
     assert low > high + 0.1
     assert low_cases["F5"] > high_cases["F5"] + 0.3
+
+
+def test_a_sight_naming_what_the_scene_lacks_is_refused_naming_the_field():
+    with pytest.raises(InputError, match=r"task 'see'\.sight"):
+        Task("see", effector="eyes", target=None, sight="screen")
+    study = dataclasses.replace(STUDY, tasks=(Task("see", effector="eyes", target=None, sight=ScreenFace("monitor"),
+                                                   active=("spine", "neck"), posture="seated"),))
+    with pytest.raises(InputError, match=r"task 'see'\.sight\.obstacle.*monitor.*allowed: .*screen"):
+        evaluate_design(study, STUDY.space.centre(), 1)
+    study = dataclasses.replace(study, tasks=(Task("see", effector="eyes", target=None, sight=ScreenFace("desk_top",
+                                                   face="+z"), active=("spine", "neck"), posture="seated"),))
+    assert 0 <= evaluate_design(study, STUDY.space.centre(), 1).objectives["visibility"] <= 1   # the eyes aim at its centre
 
 
 def test_quick_run(tmp_path):
