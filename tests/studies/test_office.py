@@ -62,9 +62,10 @@ def test_a_sight_naming_what_the_scene_lacks_is_refused_naming_the_field():
                                                    active=("spine", "neck"), posture="seated"),))
     with pytest.raises(InputError, match=r"task 'see'\.sight\.obstacle.*monitor.*allowed: .*screen"):
         evaluate_design(study, STUDY.space.centre(), 1)
-    study = dataclasses.replace(study, tasks=(Task("see", effector="eyes", target=None, sight=ScreenFace("desk_top",
-                                                   face="+z"), active=("spine", "neck"), posture="seated"),))
-    assert 0 <= evaluate_design(study, STUDY.space.centre(), 1).objectives["visibility"] <= 1   # the eyes aim at its centre
+    desk = Task("see", effector="eyes", target=None, sight=ScreenFace("desk_top", face="+z"),
+                active=("spine", "neck"), posture="seated")          # no gaze: the eyes aim at the face's centre
+    study = dataclasses.replace(study, tasks=(desk,))
+    assert 0 <= evaluate_design(study, STUDY.space.centre(), 1).objectives["visibility"] <= 1
 
 
 def test_quick_run(tmp_path):
