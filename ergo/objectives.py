@@ -70,8 +70,9 @@ OBJECTIVES = FrozenMap({
         "accessibility", Sense.MAX, 0.0, None, "cases reached", "cases reached, of {n_cases}",
         "the number of (person, task) cases whose plan reached its target"),
     "visibility": ObjectiveSpec(
-        "visibility", Sense.MAX, 0.0, 1.0, "share seeing", "share of cases seeing the target, 0-1",
-        "the share of cases, among those with something to see, that see their target"),
+        "visibility", Sense.MAX, 0.0, 1.0, "share seen", "share of the object seen, 0-1, mean over cases",
+        "the weighted share of the object's surface the eyes see (in the visual field, not hidden by the "
+        "scene or the body), over the motion and the hold, averaged over the cases with something to see"),
     "rula": ObjectiveSpec(
         "rula", Sense.MIN, 1.0, 7.0, "score 1-7", "RULA grand score 1-7, {aggregate} over cases",
         "the RULA grand score of the held posture (McAtamney & Corlett 1993)"),
