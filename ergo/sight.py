@@ -176,7 +176,11 @@ class ScreenFace:
 
 @dataclass(frozen=True)
 class Surface:
-    """An obstacle's whole surface (a part to see), ``samples`` drawn by area with ``seed``."""
+    """An obstacle's whole surface (a part to see), ``samples`` drawn by area with ``seed``.
+
+    A solid seen from one side shows at most about half its surface: a convex part's
+    visibility is at most about 0.5, and its far side counts against every design alike.
+    """
 
     obstacle: str
     samples: int = 64

@@ -8,7 +8,7 @@ study whose digest differs, naming the parts that changed. What is hashed, part 
 * ``population``: each member's class, label, home posture (joint values), and for a
   mannequin its anthropometry (stature, mass, sex, measured lengths) and posture, for a planar
   robot its link lengths;
-* ``tasks``: every field of every Task (name, effector, target, gaze, load, hold, active
+* ``tasks``: every field of every Task (name, effector, target, gaze, sight, load, hold, active
   joints, posture, gaze weight);
 * ``planner``: every field of the PlannerSettings;
 * ``policy``: "default", None, or the qualified name and source code of the study's policy

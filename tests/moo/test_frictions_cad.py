@@ -110,7 +110,7 @@ def test_an_absolute_path_and_a_missing_relative_one(study_dir):
 
 # --------------------------------------------------------------------------- the README's names
 PUBLIC = ["kinematics", "kinematics.scene", "kinematics.model", "kinematics.planning", "moo.study", "moo.space",
-          "moo.cli", "ergo.evaluate"]
+          "moo.cli", "ergo.evaluate", "ergo.sight"]
 
 
 def _free_names(code: str) -> set[str]:
