@@ -29,7 +29,8 @@ def scored(rula, fatigue, reached, label="R", visible=None):
                      distance=0.0 if reached else 0.2, n_steps=5, interventions=(), reach_margin=0.0, rula=rula,
                      rula_worst=rula, rula_action_level=1, rula_arm="right", rula_driver="upper_arm",
                      rula_load_driven=False, fatigue=fatigue, fatigue_joint="j1", exhausted=(), visible=visible,
-                     visible_fraction=None, gaze_angle_deg=None)
+                     visible_fraction=None, gaze_angle_deg=None,
+                     visibility=None if visible is None else float(visible))
 
 
 def result_of(study, F, G=None, breakdowns=None):

@@ -48,7 +48,7 @@ def test_the_results_folder(reference_run):
         rows = a.evaluations()
         assert len(rows) == doc["n_evaluations"] and len(a.generations()) == 3
     row = rows[0]
-    assert set(row["objectives"]) == {"accessibility", "visibility", "rula", "fatigue"}
+    assert set(row["objectives"]) == {"accessibility", "accommodation", "visibility", "rula", "fatigue"}
     assert row["breakdown"][0]["label"] == "RRR(20,20,25)" and row["breakdown"][0]["task"] == "pick"
     assert row["seconds"] > 0 and row["generation"] == 1
 

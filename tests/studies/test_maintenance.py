@@ -73,7 +73,7 @@ def test_the_centre_scene_has_every_obstacle_and_target():
 def test_evaluate_the_centre_design(centre):
     _, result = centre
     objectives = result.objectives
-    assert set(objectives) == {"accessibility", "visibility", "rula", "fatigue"}
+    assert set(objectives) == {"accessibility", "accommodation", "visibility", "rula", "fatigue"}
     assert all(math.isfinite(v) for v in objectives.values()) and np.all(np.isfinite(result.F))
     cases = result.evaluation.cases
     assert sorted({c.label for c in cases}) == ["F5", "F50", "M50", "M95"]
