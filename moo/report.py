@@ -32,9 +32,7 @@ drew; given the study (``report_from_folder(out, study)``), it re-plans them.
 
 from __future__ import annotations
 
-import base64
 import datetime as _dt
-import html
 import math
 import re
 from collections import Counter
@@ -49,25 +47,16 @@ from ergo.rula import ACTION_LEVEL_TEXT
 from kinematics.errors import fail
 from kinematics.planning.contracts import BUDGETS as BUDGET_FIELDS
 
-from .embed import front_html, page_png
+from .embed import front_html
 from .faults import incidents_html
 from .indicators import HV_REFERENCE, hypervolume, minimised
-from .plots import (
-    design_label,
-    format_value,
-    ideal_distance,
-    labels_by_design,
-    make_plots,
-    objective_label,
-    objective_unit,
-    select_designs,
-    sense,
-    variable_label,
-)
+from .page import esc, img, table
+from .plots import ideal_distance, labels_by_design, make_plots, select_designs
 from .replay3d import make_replay, replay_html
 from .results import StudyResult, accommodation, accommodation_line, reach_rule, result_from_archive, versions
 from .space import VariableKind
 from .study import Study
+from .style import design_label, format_value, objective_label, objective_unit, sense, variable_label
 from .summary import StudySummary, member_text
 
 if TYPE_CHECKING:
@@ -156,29 +145,8 @@ footer { color: var(--muted); font-size: 12px; text-align: center; padding: 12px
 
 
 # --------------------------------------------------------------------------- formatting
-def esc(value: object) -> str:
-    """HTML-escaped text of any value."""
-    return html.escape(str(value), quote=True)
-
-
 def _with_unit(value, unit: str) -> str:
     return f"{format_value(value)} {unit}".rstrip() if unit else format_value(value)
-
-
-def _img(path: Path, alt: str) -> str:
-    data = base64.b64encode(page_png(path)).decode("ascii")
-    return f'<img src="data:image/png;base64,{data}" alt="{esc(alt)}">'
-
-
-def _table(header: Sequence[str], rows: Sequence[Sequence[str]], *, cls: str = "", row_classes=None) -> str:
-    """A table from already-escaped cells."""
-    out = [f'<div class="scroll"><table class="{cls}"><thead><tr>'
-           + "".join(f"<th>{h}</th>" for h in header) + "</tr></thead><tbody>"]
-    for k, row in enumerate(rows):
-        rc = row_classes[k] if row_classes else ""
-        out.append(f'<tr class="{rc}">' + "".join(c if c.startswith("<td") else f"<td>{c}</td>" for c in row) + "</tr>")
-    out.append("</tbody></table></div>")
-    return "".join(out)
 
 
 def _range_cell(values: np.ndarray) -> str:
@@ -345,9 +313,9 @@ def breakdown_html(cases: list) -> str:
         cells.append(esc(_interventions_text(c.get("interventions") or [])))
         rows.append(cells)
         classes.append("")
-    table = _table(["who", "task", "reach", "RULA (final posture)", "fatigue (index 0-1)", "target seen",
-                    "interventions"], rows, row_classes=classes)
-    return budget_warning(cases) + _breakdown_summary(cases) + table
+    cases_table = table(["who", "task", "reach", "RULA (final posture)", "fatigue (index 0-1)", "target seen",
+                          "interventions"], rows, row_classes=classes)
+    return budget_warning(cases) + _breakdown_summary(cases) + cases_table
 
 
 # --------------------------------------------------------------------------- sections
@@ -486,11 +454,11 @@ def _summary(result: StudyResult) -> str:
             span = f"{format_value(v.low)} \u2013 {format_value(v.high)}"
         variables.append([esc(v.name), esc(v.kind), esc(span), esc(v.unit or "\u2014")])
     return ('<section id="summary"><h2>Summary</h2>' + _kv(facts)
-            + "<h3>Tasks</h3>" + _table(["task", "effector", "target", "gaze", "load [kg]", "hold [s]", "posture",
+            + "<h3>Tasks</h3>" + table(["task", "effector", "target", "gaze", "load [kg]", "hold [s]", "posture",
                                          "active joints"], tasks)
-            + "<h3>Objectives</h3>" + _table(["objective", "sense", "unit", "range, all designs", "range, front"],
+            + "<h3>Objectives</h3>" + table(["objective", "sense", "unit", "range, all designs", "range, front"],
                                             objectives)
-            + "<h3>Design variables</h3>" + _table(["variable", "kind", "bounds / choices", "unit"], variables)
+            + "<h3>Design variables</h3>" + table(["variable", "kind", "bounds / choices", "unit"], variables)
             + "</section>")
 
 
@@ -505,17 +473,17 @@ def _plots_section(result, files: dict) -> str:
     }
     for name in ("objectives.png", "parallel.png"):
         if name in files:
-            parts.append(f"<figure>{_img(files[name], name)}<figcaption>{esc(captions[name])}</figcaption></figure>")
+            parts.append(f"<figure>{img(files[name], name)}<figcaption>{esc(captions[name])}</figcaption></figure>")
     fronts = sorted(n for n in files if n.startswith("front_"))
     if fronts:
         parts.append("<h3>Pairs of objectives</h3><p class=\"note\">Each pair on its own: the dashed staircase joins "
                      "the designs no other design beats on both; red points are on the front of all objectives.</p>"
                      '<div class="grid">')
         for name in fronts:
-            parts.append(f"<figure>{_img(files[name], name)}</figure>")
+            parts.append(f"<figure>{img(files[name], name)}</figure>")
         parts.append("</div>")
     if "hypervolume.png" in files:
-        parts.append(f"<h3>Convergence</h3><figure>{_img(files['hypervolume.png'], 'hypervolume')}"
+        parts.append(f"<h3>Convergence</h3><figure>{img(files['hypervolume.png'], 'hypervolume')}"
                      f"<figcaption>{esc(captions['hypervolume.png'])}</figcaption></figure>")
     parts.append("</section>")
     return "".join(parts)
@@ -544,7 +512,7 @@ def _selected_section(result, files: dict) -> str:
                      f'<a href="#design-{index}">breakdown per (mannequin, task)</a></span></p>')
         picture = files.get(f"design_{labels[0]}.png")
         if picture is not None:
-            parts.append(f"<figure>{_img(picture, f'design {index}')}</figure>")
+            parts.append(f"<figure>{img(picture, f'design {index}')}</figure>")
         elif not isinstance(result.study, Study):
             parts.append('<p class="note">No picture of this design in the results folder: drawing it re-plans '
                          "the design, which needs the study's code (cedo report --study FILE_OR_NAME).</p>")
@@ -592,7 +560,7 @@ def _front_section(result) -> str:
              f'<p class="note">{len(front)} designs that no other evaluated design beats on every objective, '
              "by design index (the same index as in the plots). Objectives in their natural sense; reached: the "
              "(person, task) cases that reached; accommodated: the people all of whose tasks reached.</p>",
-             _table(header, rows, row_classes=classes),
+             table(header, rows, row_classes=classes),
              "<h3>Breakdown per (mannequin, task)</h3>"
              '<p class="note">Reach: whether the plan reached the target and, if not, why (and whether the target was '
              "within the reach envelope at all). RULA: the grand score of the final (held) posture, its action level "
