@@ -45,6 +45,7 @@ from kinematics.planning import ReplayOperator, TerminalOperator, default_policy
 from kinematics.scene import Scene
 
 from .archive import ARCHIVE, Archive
+from .decision import span_lines
 from .faults import (
     MAX_LISTED,
     Interrupted,
@@ -205,6 +206,10 @@ def _summary(result: StudyResult, report: Path) -> None:
           f"{result.seconds:.1f} s")
     print(f"reach: {reach_rule(result)}")
     print(f"accommodation: {accommodation_line(result)}")
+    lines = span_lines(result)
+    print(f"for everyone: {lines[0]}")
+    for line in lines[1:]:
+        print(f"  {line}")
 
 
 def _incidents(out: Path, debug: bool) -> None:

@@ -10,6 +10,7 @@
 * ``front_<a>_<b>.png``: the 2-D view of each chosen pair of objectives (default: every pair),
   with the pair's own non-dominated staircase;
 * ``hypervolume.png``: hypervolume of the front by generation (``moo.indicators.hypervolume``);
+* ``driver_<variable>.png``: each design variable against every objective (``moo.drivers``);
 * ``design_<label>.png``: each selected design (``select_designs``) re-planned with
   ``moo.study.plan_design`` (deterministic given the study seed) and drawn with every robot's
   or mannequin's trajectory (``kinematics.draw.draw_plan``): planar robots in the robots' plane
@@ -50,6 +51,7 @@ from kinematics import draw
 from kinematics.errors import check_choice, fail
 from kinematics.scene import Scene
 
+from .drivers import plot_drivers
 from .indicators import HV_REFERENCE, minimised, non_dominated
 from .results import StudyResult, reach_counts
 from .space import VariableKind
@@ -604,9 +606,10 @@ def make_plots(result: StudyResult, folder: str | Path | None = None, *,
 
     Returns
     -------
-    list of Path: objectives.png, parallel.png, front_<a>_<b>.png..., hypervolume.png, then
-    design_<label>.png for each label of ``select_designs`` (labels naming one design share
-    one planning; each label still gets its file).
+    list of Path: objectives.png, parallel.png, front_<a>_<b>.png..., hypervolume.png,
+    driver_<variable>.png for each design variable (``moo.drivers``), then design_<label>.png
+    for each label of ``select_designs`` (labels naming one design share one planning; each
+    label still gets its file).
     """
     if folder is None:
         if result.out is None:
@@ -621,6 +624,7 @@ def make_plots(result: StudyResult, folder: str | Path | None = None, *,
     for a, b in chosen:
         paths.append(plot_front_pair(result, a, b, folder / f"front_{a}_{b}.png"))
     paths.append(plot_hypervolume(result, folder / "hypervolume.png"))
+    paths += plot_drivers(result, folder)
     if not isinstance(result.study, Study):
         return paths + _kept_designs(result, folder)
     if designs:

@@ -12,6 +12,9 @@ style sheet is inline. Nothing is embedded twice. The page holds
 * the interactive front: every evaluated design and the front, each pair of objectives, the
   hover giving a design's variables and objectives;
 * the plots: scatter matrix, parallel coordinates, 2-D fronts, hypervolume by generation;
+* the decision aids (:mod:`moo.decision_page`): which objectives conflict (rank correlations,
+  better with better), the span of each variable over the front designs everyone reaches, and
+  one plot per variable of how it drives each objective;
 * the selected designs (the knee and the extremes, ``moo.plots.select_designs``) with their
   pictures, re-planned with the study seed;
 * the 3-D replay of the knee design: its scene and its people playing their planned
@@ -47,6 +50,7 @@ from ergo.rula import ACTION_LEVEL_TEXT
 from kinematics.errors import fail
 from kinematics.planning.contracts import BUDGETS as BUDGET_FIELDS
 
+from .decision_page import decision_section
 from .embed import front_html
 from .faults import incidents_html
 from .indicators import HV_REFERENCE, hypervolume, minimised
@@ -606,7 +610,7 @@ def render_html(result: StudyResult, plots: Sequence[Path], replay: Path | None 
         f"<header><h1>{esc(study.name)}</h1><p>{esc(study.description or '')}</p>"
         f'<p class="facts">' + "".join(f"<span>{esc(f)}</span>" for f in facts) + "</p></header>",
         '<nav><a href="#summary">Summary</a><a href="#interactive">Interactive front</a><a href="#plots">Plots</a>'
-        '<a href="#selected">Selected designs</a><a href="#replay">3-D replay</a>'
+        '<a href="#decision">Decision aids</a><a href="#selected">Selected designs</a><a href="#replay">3-D replay</a>'
         '<a href="#front">Pareto front and breakdowns</a></nav>',
         "<main>",
         _summary(result),
@@ -614,6 +618,7 @@ def render_html(result: StudyResult, plots: Sequence[Path], replay: Path | None 
         '<p class="note">Every pair of objectives. Hover a point for its design variables and objectives; drag to '
         "zoom, double-click to reset.</p>" + interactive + "</section>",
         _plots_section(result, files),
+        decision_section(result, files),
         _selected_section(result, files),
         _replay_section(result, replay),
         _front_section(result),

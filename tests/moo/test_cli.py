@@ -11,6 +11,8 @@ from pathlib import Path
 import pytest
 
 from moo.cli import DEFAULT_STUDY, builtin_studies, main, version
+from moo.decision import span_lines
+from moo.results import result_from_archive
 from tests.moo.trust_files import study_file
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -145,6 +147,8 @@ def test_a_user_study_file_by_path_on_two_workers(tiny, tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "front: " in printed and str(out / "front.csv") in printed
     assert "\naccommodation: people accommodated (every task reached): best design " in printed
+    spans = span_lines(result_from_archive(None, out))       # what works for everyone, read back
+    assert f"\nfor everyone: {spans[0]}\n" in printed and all(f"\n  {line}\n" in printed for line in spans[1:])
     doc = json.loads((out / "study.json").read_text())
     assert doc["study"] == "tiny" and doc["seed"] == 4 and doc["config"]["pop_size"] == 4
     assert doc["config"]["study_ref"] == f"{tiny.resolve()}:STUDY"

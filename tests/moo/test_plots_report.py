@@ -87,7 +87,8 @@ def test_every_plot_is_a_valid_png_of_sensible_size(run):
     result, plots, _ = run
     folder = result.out / "plots"
     pairs = [f"front_{a}_{b}.png" for i, a in enumerate(STUDY.objectives) for b in STUDY.objectives[i + 1:]]
-    expected = ["objectives.png", "parallel.png", *pairs, "hypervolume.png"] + \
+    drivers = [f"driver_{name}.png" for name in STUDY.space.names]
+    expected = ["objectives.png", "parallel.png", *pairs, "hypervolume.png", *drivers] + \
         [f"design_{label}.png" for label in select_designs(result)]
     assert sorted(p.name for p in plots) == sorted(expected)
     for path in plots:
@@ -101,7 +102,8 @@ def test_every_plot_is_a_valid_png_of_sensible_size(run):
 def test_the_designer_chooses_the_pairs(run, tmp_path):
     result, _, _ = run
     paths = make_plots(result, tmp_path / "mine", pairs=[("rula", "fatigue")], designs=False)
-    assert [p.name for p in paths] == ["objectives.png", "parallel.png", "front_rula_fatigue.png", "hypervolume.png"]
+    assert [p.name for p in paths] == ["objectives.png", "parallel.png", "front_rula_fatigue.png", "hypervolume.png"] \
+        + [f"driver_{name}.png" for name in STUDY.space.names]
     with pytest.raises(InputError, match="objective"):
         make_plots(result, tmp_path / "bad", pairs=[("rula", "comfort")], designs=False)
     with pytest.raises(InputError, match="two different"):

@@ -1,0 +1,212 @@
+"""Decision aids over a study's results: which objectives conflict, and what the front designs
+that everyone reaches have in common.
+
+* :func:`objective_correlations`: Spearman rank correlations between every pair of objectives,
+  over the archive (every evaluated design that did not fail) and over the front. They are
+  stated as "better with better": each objective is turned so that larger is better (a
+  minimised one, RULA or fatigue, negated) before ranking, so +1 means two objectives improve
+  together and a negative value is always a conflict, whatever the objectives' senses.
+* :func:`everyone_reaches`, :func:`front_spans`, :func:`span_lines`: the range each design
+  variable spans over the front designs where every (person, task) case reached, in the
+  variable's unit, for the report and the command line.
+
+Ranks are averaged over ties (as ``scipy.stats.rankdata``'s default), and a correlation is
+the Pearson correlation of the ranks; it is NaN where an objective is constant over the rows
+or there are fewer than :data:`MIN_ROWS` of them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ergo.objectives import signs
+
+from .faults import FAILED_VIOLATION
+from .indicators import n_cases
+from .results import StudyResult, reach_counts
+from .space import Variable, VariableKind
+from .study import Study
+from .style import format_value
+from .summary import StudySummary
+
+MIN_ROWS = 3            # below this a rank correlation says nothing (two points are always +-1)
+
+
+# --------------------------------------------------------------------------- rank correlation
+def ranks(values: np.ndarray) -> np.ndarray:
+    """(N,) the ranks 1..N of some values, ties given the mean of the ranks they share."""
+    v = np.asarray(values, dtype=float).ravel()
+    order = np.argsort(v, kind="stable")
+    ordered = v[order]
+    starts = np.flatnonzero(np.r_[True, ordered[1:] != ordered[:-1]])
+    ends = np.r_[starts[1:], len(v)]
+    out = np.empty(len(v))
+    out[order] = np.repeat((starts + ends + 1) / 2.0, ends - starts)     # mean of ranks starts+1 .. ends
+    return out
+
+
+def spearman_matrix(A: np.ndarray) -> np.ndarray:
+    """(k, k) Spearman rank correlations between the columns of A (N, k); NaN where a column
+    is constant or N < MIN_ROWS."""
+    A = np.asarray(A, dtype=float).reshape(len(A), -1)
+    k = A.shape[1]
+    if len(A) < MIN_ROWS:
+        return np.full((k, k), np.nan)
+    R = np.column_stack([ranks(A[:, j]) for j in range(k)])
+    R -= R.mean(axis=0)
+    norm = np.sqrt((R ** 2).sum(axis=0))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        C = (R.T @ R) / np.outer(norm, norm)
+    C[~np.isfinite(C)] = np.nan
+    return np.clip(C, -1.0, 1.0)
+
+
+def valid_rows(result: StudyResult) -> np.ndarray:
+    """(E,) bool: the designs that were evaluated, not failed (a failed design carries the
+    worst objectives and ``FAILED_VIOLATION``, which say nothing about the design)."""
+    G = np.asarray(result.G, dtype=float).reshape(len(result.X), -1)
+    F = np.asarray(result.F, dtype=float)
+    return np.all(G < FAILED_VIOLATION, axis=1) & np.all(np.isfinite(F), axis=1)
+
+
+def better_up(study: Study | StudySummary, F: np.ndarray) -> np.ndarray:
+    """Objectives in their natural sense -> each larger-is-better (minimised ones negated)."""
+    return np.asarray(F, dtype=float) * -signs(study.objectives)
+
+
+@dataclass(frozen=True)
+class ObjectiveCorrelations:
+    """Spearman rank correlations between the objectives, "better with better".
+
+    objectives : tuple of names; archive, front : (n_obj, n_obj) over every evaluated design
+    that did not fail and over the front's designs; n_archive, n_front : their row counts
+    """
+
+    objectives: tuple
+    archive: np.ndarray
+    front: np.ndarray
+    n_archive: int
+    n_front: int
+
+    def pairs(self) -> list[tuple[str, str, float, float]]:
+        """[(a, b, rho over the archive, rho over the front)] for every pair, in study order."""
+        n = len(self.objectives)
+        return [(self.objectives[i], self.objectives[j], float(self.archive[i, j]), float(self.front[i, j]))
+                for i in range(n) for j in range(i + 1, n)]
+
+    def most_conflicting(self) -> tuple[str, str, float, float] | None:
+        """The pair with the most negative correlation over the archive (the front's where the
+        archive's is undefined); None when no pair has one."""
+        known = [p for p in self.pairs() if np.isfinite(p[2]) or np.isfinite(p[3])]
+        if not known:
+            return None
+        return min(known, key=lambda p: p[2] if np.isfinite(p[2]) else p[3])
+
+
+def objective_correlations(result: StudyResult) -> ObjectiveCorrelations:
+    """The objectives' rank correlations over the archive and over the front (module docstring)."""
+    valid = valid_rows(result)
+    good = better_up(result.study, result.F)
+    on_front = np.zeros(len(result.X), dtype=bool)
+    on_front[np.asarray(result.front, dtype=int)] = True
+    archive, front = good[valid], good[valid & on_front]
+    return ObjectiveCorrelations(objectives=tuple(result.study.objectives), archive=spearman_matrix(archive),
+                                 front=spearman_matrix(front), n_archive=len(archive), n_front=len(front))
+
+
+def rho_text(rho: float) -> str:
+    """"+0.42", "\u22120.80" or "\u2014" (undefined)."""
+    return "\u2014" if not np.isfinite(rho) else f"{rho:+.2f}".replace("-", "\u2212")
+
+
+def conflict_sentence(corr: ObjectiveCorrelations) -> str:
+    """One sentence naming the most conflicting pair of objectives (or saying none conflicts)."""
+    pair = corr.most_conflicting()
+    if pair is None:
+        return (f"No correlation between objectives is defined: {corr.n_archive} evaluated designs, "
+                f"{corr.n_front} on the front (at least {MIN_ROWS} designs with varying objectives are needed).")
+    a, b, over_all, over_front = pair
+    where = (f"{rho_text(over_all)} over the {corr.n_archive} evaluated designs, {rho_text(over_front)} over "
+             f"the {corr.n_front} front designs")
+    lead = over_all if np.isfinite(over_all) else over_front
+    if lead < 0:
+        return (f"The most conflicting objectives are {a} and {b} (\u03c1 {where}): a design better on one "
+                "tends to be worse on the other.")
+    return (f"No pair of objectives conflicts: the lowest correlation, {a} and {b}, is \u03c1 {where}, so a "
+            "design better on one tends to be no worse on the other.")
+
+
+# --------------------------------------------------------------------------- spans that fit everyone
+def everyone_reaches(result: StudyResult) -> np.ndarray | None:
+    """(E,) bool: the designs where every (person, task) case reached (the constraint
+    ``EVERYONE_REACHES``); None when reach is unknown (``moo.results.reach_counts``)."""
+    reached = reach_counts(result)
+    if reached is None:
+        return None
+    return (reached >= n_cases(result.study) - 1e-9) & valid_rows(result)
+
+
+@dataclass(frozen=True)
+class VariableSpan:
+    """What one variable takes over some designs: ``values`` (decoded, one per design) and
+    ``text``, e.g. "desk_height 0.68\u20130.72 m" or "side left or right"."""
+
+    variable: Variable
+    values: tuple
+
+    @property
+    def text(self) -> str:
+        v = self.variable
+        if v.kind is VariableKind.CHOICE:
+            used = [str(c) for c in v.choices if c in self.values]
+            words = used[0] if len(used) == 1 else ", ".join(used[:-1]) + " or " + used[-1]
+            return f"{v.name} {words}"
+        lo, hi = min(self.values), max(self.values)
+        dash = "\u2013" if lo >= 0 else " to "          # "-0.2\u20130.1" reads as a subtraction
+        span = format_value(lo) if lo == hi else f"{format_value(lo)}{dash}{format_value(hi)}"
+        return f"{v.name} {span} {v.unit}".rstrip()
+
+
+def front_spans(result: StudyResult) -> list[VariableSpan]:
+    """Per design variable, its span over the front designs that everyone reaches; [] when
+    there is none."""
+    fits = everyone_reaches(result)
+    if fits is None:
+        return []
+    rows = [int(i) for i in result.front if fits[int(i)]]
+    if not rows:
+        return []
+    return [VariableSpan(v, tuple(result.designs[i][v.name] for i in rows)) for v in result.study.space.variables]
+
+
+def people_text(study: Study | StudySummary) -> str:
+    """"F5 to M95", "F5 and M95" or "F5": who "everyone" is, by the population's labels."""
+    labels = [str(m.label) for m in study.members]
+    if len(labels) == 1:
+        return labels[0]
+    if len(labels) == 2:
+        return f"{labels[0]} and {labels[1]}"
+    return f"{labels[0]} to {labels[-1]}, {len(labels)} people"
+
+
+def span_lines(result: StudyResult) -> list[str]:
+    """The lines that say what the front designs everyone reaches span: a count, then one line
+    per variable ("desk_height 0.68\u20130.72 m works for everyone on the front (F5 to M95)"),
+    or one plain line when no front design lets everyone reach."""
+    study = result.study
+    fits = everyone_reaches(result)
+    who = people_text(study)
+    if fits is None:
+        return ["whether everyone reaches is unknown: no accessibility objective and no breakdown per case"]
+    front = [int(i) for i in result.front]
+    mine = [i for i in front if fits[i]]
+    if not mine:
+        reached = reach_counts(result)
+        best = max((reached[i] for i in front), default=0.0)
+        return [f"no front design lets everyone ({who}) reach: the best reaches {best:g} of {n_cases(study)} "
+                "(person, task) cases"]
+    lines = [f"{len(mine)} of {len(front)} front designs let everyone ({who}) reach every task; across them:"]
+    lines += [f"{s.text} works for everyone on the front ({who})" for s in front_spans(result)]
+    return lines
