@@ -89,8 +89,10 @@ class PlannerSettings:
 
     step : dq, the joint step [rad] (paper Figs. 11-12: 0.08 and 0.1), > 0
     eps : the stopping threshold on D [m], > 0
-    max_steps : the most postures a trajectory may hold beyond the start; None scales it with
-        the task (:meth:`step_budget`)
+    max_steps : the most greedy steps (one joint moved by ``step``) a plan may take; None scales
+        it with the task (:meth:`step_budget`). The postures an agent hands back (a sampled
+        escape, RRT-Connect's path) are the agent's work, bounded by its own budget
+        (``max_nodes``, ``max_interventions``): a path found is never cut short by this one
     max_interventions : the most interventions one plan may use
     max_nodes : the most tree extensions the complete agent (``ConnectEscape``) may try in one
         intervention; None scales it with the task (:meth:`node_budget`)

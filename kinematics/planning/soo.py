@@ -180,6 +180,7 @@ class _Search:
         self.restore_step = False
         rate = descent_rate(model, problem.terms, self.active, self.q)
         self.max_steps = settings.step_budget(self.dist_path[0], rate)
+        self.n_greedy = 0                # greedy steps taken: what max_steps bounds
         self.max_nodes = settings.node_budget(len(self.active))
         self.reach = ReachPostures(model, self.objective.terms, self.active, self.q, settings.eps, rng)
         self.spent: str | None = None    # the budget an agent ran out of at this minimum
@@ -410,9 +411,7 @@ class _Search:
             if len(Q):
                 T = self.tree.fk(Q)
                 D = self.objective.distances(T)
-                for q, Tq, d in zip(Q, T, D, strict=True):
-                    if len(self.path) - 1 >= self.max_steps:
-                        break
+                for q, Tq, d in zip(Q, T, D, strict=True):     # the agent's work: not greedy steps
                     self.move(q.copy(), Tq, float(d))
         return True
 
@@ -472,7 +471,7 @@ class SOOPlanner:
         while True:
             if s.dist_path[-1] <= eps:
                 return PlanStatus.REACHED
-            if len(s.path) - 1 >= s.max_steps:
+            if s.n_greedy >= s.max_steps:
                 return s.ran_out("max_steps")
             if s.deadline is not None and time.perf_counter() > s.deadline:
                 return s.ran_out("max_seconds")
@@ -482,6 +481,7 @@ class SOOPlanner:
             key = None if chosen is None else posture_key(chosen[0])
             if chosen is not None and key not in s.visited:
                 s.move(*chosen, key=key)
+                s.n_greedy += 1
                 continue
             # A local minimum (paper Fig. 3): the selected posture is already on the trajectory.
             s.close_open()

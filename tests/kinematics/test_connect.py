@@ -193,6 +193,18 @@ def test_budgets_scale_with_the_task_and_explicit_settings_are_honoured():
     assert r.status is PlanStatus.BUDGET_SPENT and r.budget == "max_steps" and r.n_steps == MIN_STEPS
 
 
+def test_max_steps_bounds_the_greedy_steps_not_an_agents_path():
+    # The passage scene: the greedy descent is caught, RRT-Connect hands back a path. max_steps
+    # counts the greedy steps only: a budget one below the trajectory's length still reaches,
+    # on the same trajectory (the handed-back postures are the agent's work, bounded by its
+    # own max_nodes); it used to cut the path found and end with budget_spent.
+    full = run(default_policy())
+    assert full.status is PlanStatus.REACHED and "rrt_connect" in [e.agent for e in full.interventions]
+    capped = run(default_policy(), settings=PlannerSettings(step=0.05, eps=EPS, max_steps=full.n_steps - 1))
+    assert capped.status is PlanStatus.REACHED and capped.n_steps == full.n_steps > full.n_steps - 1
+    np.testing.assert_array_equal(capped.path, full.path)
+
+
 def test_budget_name_is_checked():
     with pytest.raises(Exception, match="max_nodes"):
         PlannerSettings(max_nodes=0)
