@@ -175,9 +175,12 @@ class ConnectEscape:
         root = int(np.flatnonzero((trail == head[0]).all(axis=1))[0])
         path = np.vstack([trail[:root], head, goal.branch(joined[1])[1:]])
         path = self._shortcut(path, search.leads_free, state.rng)
-        out = []      # postures at the checking resolution: the planner re-checks exactly these
+        # Postures a greedy step (dq) apart, as the greedy planner's own: the trajectory's frames
+        # (and the time the ergonomic scores give its motion) do not depend on which agent
+        # moved; the planner checks the motions between them at its motion resolution.
+        out = []
         for p, q in zip(path[:-1], path[1:], strict=True):
-            out.extend(interpolate(p, q, res))
+            out.extend(interpolate(p, q, state.dq))
         Q = np.repeat(state.q[None], len(out), axis=0)
         Q[:, act] = out
         Q = Q[:state.reachable_prefix(Q)]      # a tree edge walked backward is sampled anew
