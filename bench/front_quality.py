@@ -1,7 +1,7 @@
 """Benchmark: the hypervolume of NSGA-II's front against random search's, same evaluations.
 
 Run from the repository root:
-    python -m bench.front_quality [--seeds 1 2 3 4 5] [--studies rrr_layout office] [--evaluations 120]
+    python -m bench.front_quality [--seeds 1 2 3 4 5] [--studies rrr_layout office] [--evaluations 0]
 
 For each study and seed, two searches of the study's design space get the same number of
 evaluations:
@@ -14,11 +14,11 @@ evaluations:
   space from ``numpy.random.default_rng([seed, RANDOM_STREAM])`` and evaluated by
   ``moo.problem.Evaluator`` (``moo.study.evaluate_design``, the same study seed, 2 workers).
 
-``--evaluations E`` caps both: when E is below the study's ``pop_size * n_gen``, NSGA-II runs
-with ``pop_size' = min(pop_size, E)`` and ``n_gen' = E // pop_size'`` generations. The default
-cap, 120 (office: 5 generations of 24 instead of 12; rrr_layout: 6 of 20 instead of 10), keeps
-the whole run near a quarter of an hour on a 2-core machine: one uncapped office run of NSGA-II
-alone took 189 s there. ``--evaluations 0`` lifts the cap.
+``--evaluations E`` caps both, equally: when E is below the study's ``pop_size * n_gen``,
+NSGA-II runs with ``pop_size' = min(pop_size, E)`` and ``n_gen' = E // pop_size'`` generations,
+and random search gets as many designs. By default there is no cap (0): the studies' own budgets
+(rrr_layout 20 x 10 = 200, office 24 x 12 = 288) make the default run 8.5-9.5 min on a busy 2-core
+machine (measured twice: 510 s and 555 s, about a third of it rrr_layout).
 
 The hypervolume of each search is that of its feasible designs (every constraint of the study
 met, G <= 0, as NSGA-II's constraint handling and ``cedo``'s front define them; a design that
@@ -56,7 +56,7 @@ from moo.study import Study
 
 STUDIES = ("rrr_layout", "office")
 SEEDS = (1, 2, 3, 4, 5)
-DEFAULT_EVALUATIONS = 120
+DEFAULT_EVALUATIONS = 0      # no cap: the studies' own pop_size x n_gen
 N_JOBS = 2
 RANDOM_STREAM = 7919        # the random search's own stream, apart from NSGA-II's seed
 
