@@ -10,7 +10,6 @@ import math
 
 import numpy as np
 import pytest
-import trimesh
 
 from kinematics import planar_robot
 from kinematics.model import Anthropometry, mannequin
@@ -28,27 +27,11 @@ from kinematics.planning.contracts import DEFAULT_SETTINGS
 from kinematics.planning.motion import interpolate
 from kinematics.scene import CollisionChecker, Scene
 from kinematics.scene.collision_kernels import NON_FINITE, PROVEN_HIT
+from tests.kinematics.test_planner_kernels import _at, bay
 
 MAN = mannequin(Anthropometry(1.755, 84.6, "male"))
 ACTIVE = MAN.joints(["spine", "neck", "right_arm"])
 RRR = planar_robot((0.2, 0.1, 0.2))
-
-
-def _at(x: float, y: float, z: float) -> np.ndarray:
-    P = np.eye(4)
-    P[:3, 3] = x, y, z
-    return P
-
-
-def bay() -> Scene:
-    """Boxes, a cylinder, a sphere and a torus mesh in front of a mannequin at the origin."""
-    s = Scene("bay")
-    s.add_box("table", (0.6, 1.2, 0.04), _at(0.6, -0.1, 0.80))
-    s.add_box("shelf", (0.35, 0.7, 0.03), _at(0.55, -0.2, 1.35))
-    s.add_cylinder("post", 0.04, 0.6, _at(0.7, 0.2, 1.1))
-    s.add_sphere("knob", 0.05, (0.4, 0.05, 1.2))
-    s.add_mesh("ring", trimesh.creation.torus(0.12, 0.025), _at(0.45, -0.3, 1.1))
-    return s
 
 
 def bug_trap() -> Scene:
