@@ -65,7 +65,7 @@ from .study import Study, plan_design
 from .view import Viewer
 from .view.design import DesignSession
 
-DEFAULT_STUDY = "office"
+DEFAULT_STUDY = "workstation"
 OPERATOR_LOG = "operator_log.json"
 
 

@@ -1,0 +1,90 @@
+"""The shared workstation study (cedo's main job): its scene, one evaluation, and each objective
+telling two designs of the study apart in the direction an ergonomist expects."""
+
+import numpy as np
+import pytest
+
+from moo.cli import DEFAULT_STUDY
+from moo.study import evaluate_design
+from studies.workstation import DESK_FRONT, STUDY, shared_desk
+
+PEOPLE = ("F5", "F50", "M50", "M95")
+TASKS = ("type", "take_mouse", "see_screen")
+
+
+def centre(**changes) -> dict:
+    return dict(STUDY.space.decode(STUDY.space.centre()), **changes)
+
+
+def evaluate(**changes):
+    return evaluate_design(STUDY, centre(**changes), 1)
+
+
+def test_cedo_run_runs_the_shared_workstation():
+    assert DEFAULT_STUDY == STUDY.name == "workstation"
+
+
+@pytest.mark.parametrize("corner", ["xl", "xu"])
+def test_the_scene_builds_at_the_corners_of_the_design_space(corner):
+    design = STUDY.space.decode(getattr(STUDY.space, corner))
+    scene = shared_desk(design)
+    assert {o.name for o in scene.obstacles} >= {"desk_top", "keyboard", "mouse", "screen", "screen_stand"}
+    assert set(scene.targets) == {"keys", "mouse", "screen_centre"}
+    assert scene.obstacle("desk_top").aabb[1][2] == pytest.approx(design["desk_height"])
+    keyboard = scene.obstacle("keyboard").aabb
+    keys = scene.target("keys").position
+    assert keys[2] > keyboard[1][2] and keyboard[0][0] < keys[0] < keyboard[1][0]
+    assert scene.target("mouse").position[0] == pytest.approx(DESK_FRONT + design["mouse_x"])
+    assert scene.target("screen_centre").position[2] == pytest.approx(
+        design["desk_height"] + design["screen_height"], abs=0.01)
+
+
+def test_the_centre_design_is_evaluated_for_four_people_and_three_tasks():
+    r = evaluate()
+    cases = r.evaluation.cases
+    assert [(c.label, c.task) for c in cases] == [(p, t) for p in PEOPLE for t in TASKS]
+    assert all(np.isfinite(list(r.objectives.values())))
+    assert 0 <= r.objectives["accessibility"] <= len(cases)
+    assert 0.0 < r.objectives["visibility"] < 1.0
+    assert all(1 <= c.rula <= 7 and 0 <= c.fatigue <= 1 for c in cases)
+
+
+def test_accessibility_falls_when_the_mouse_is_beyond_the_small_womans_reach():
+    """The mouse at the desk's far right corner (0.95 m ahead, 0.5 m right of the hips) is out
+    of the 5th-percentile woman's reach, not out of the 95th-percentile man's."""
+    near = evaluate(mouse_x=0.08, mouse_y=-0.25)
+    far = evaluate(mouse_x=0.40, mouse_y=-0.50)
+    assert far.objectives["accessibility"] < near.objectives["accessibility"]
+    mouse = {c.label: c.reached for c in far.evaluation.cases if c.task == "take_mouse"}
+    assert not mouse["F5"] and mouse["M95"]
+
+
+def test_visibility_prefers_a_screen_below_eye_level_to_one_above_it():
+    """The small woman's eyes are 1.05 m up, the tall man's 1.29 m: a screen centre 0.45 m over
+    a 0.72 m desk (1.17 m) lies above her eyes; at 0.18 m (0.90 m) it lies below everyone's,
+    in the zone ISO 9241-5 asks for."""
+    low = evaluate(screen_height=0.18, screen_distance=0.30)
+    high = evaluate(screen_height=0.45, screen_distance=0.30)
+    assert low.objectives["visibility"] > high.objectives["visibility"] + 0.05
+
+
+def test_rula_is_worse_at_a_desk_too_high_for_the_small_woman():
+    """At 0.85 m the keys are 0.30 m above her hand at rest (0.59 m): her shoulder lifts to
+    them; at 0.62 m her upper arm can hang."""
+    low = evaluate(desk_height=0.62, keyboard_x=0.12, mouse_x=0.08)
+    high = evaluate(desk_height=0.85, keyboard_x=0.12, mouse_x=0.08)
+    assert high.objectives["rula"] > low.objectives["rula"]
+
+
+def test_fatigue_grows_when_the_keyboard_is_pushed_back():
+    """Keys 0.25 m behind the desk's edge hold the arm out in front for ten minutes; at 0.10 m
+    the forearm stays near the body, and the shoulder's torque is smaller."""
+    def typing(keyboard_x):
+        r = evaluate(keyboard_x=keyboard_x)
+        return r.objectives["fatigue"], {c.label: c.fatigue for c in r.evaluation.cases
+                                         if c.task == "type" and c.reached}
+    near, near_cases = typing(0.10)
+    far, far_cases = typing(0.25)
+    assert set(near_cases) == set(far_cases) == set(PEOPLE)
+    assert all(far_cases[p] > near_cases[p] for p in PEOPLE)
+    assert far > near
