@@ -1,7 +1,7 @@
 """Benchmark: the hypervolume of NSGA-II's front against random search's, same evaluations.
 
 Run from the repository root:
-    python -m bench.front_quality [--seeds 1 2 3 4 5] [--studies rrr_layout office] [--evaluations 0]
+    python -m bench.front_quality [--seeds 1 2 3 4 5] [--studies rrr_layout workstation] [--evaluations 0]
 
 For each study and seed, two searches of the study's design space get the same number of
 evaluations:
@@ -17,8 +17,8 @@ evaluations:
 ``--evaluations E`` caps both, equally: when E is below the study's ``pop_size * n_gen``,
 NSGA-II runs with ``pop_size' = min(pop_size, E)`` and ``n_gen' = E // pop_size'`` generations,
 and random search gets as many designs. By default there is no cap (0): the studies' own budgets
-(rrr_layout 20 x 10 = 200, office 24 x 12 = 288) make the default run 8.5-9.5 min on a busy 2-core
-machine (measured twice: 510 s and 555 s, about a third of it rrr_layout).
+(rrr_layout 20 x 10 = 200, workstation 24 x 10 = 240) set the run time (with the office study,
+24 x 12 = 288, it took 8.5-9.5 min on a busy 2-core machine, about a third of it rrr_layout).
 
 The hypervolume of each search is that of its feasible designs (every constraint of the study
 met, G <= 0, as NSGA-II's constraint handling and ``cedo``'s front define them; a design that
@@ -54,7 +54,7 @@ from moo.problem import Evaluator
 from moo.run import run_study
 from moo.study import Study
 
-STUDIES = ("rrr_layout", "office")
+STUDIES = ("rrr_layout", "workstation")     # the paper's robots and the main job (cedo run)
 SEEDS = (1, 2, 3, 4, 5)
 DEFAULT_EVALUATIONS = 0      # no cap: the studies' own pop_size x n_gen
 N_JOBS = 2
