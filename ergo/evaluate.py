@@ -8,7 +8,9 @@ plan's status and interventions.
 :func:`evaluate` aggregates the cases into the objectives of :data:`ergo.objectives.OBJECTIVES`
 (their sense, range, unit and wording are there), in their natural sense:
 
-* accessibility: N, the number of cases whose plan reached its target;
+* accessibility: the sum over the cases of N, the number of distinct successful trajectories
+  among the case's ``EvaluationSettings.accessibility_attempts`` plans (``ergo.solutions``);
+  with one attempt (the default), the number of cases whose plan reached its target;
 * accommodation: the share of people accommodated, a person (a case label) being accommodated
   when every one of their tasks reached (the ergonomist's "does it fit 90 % of our users?");
 * visibility: the mean, over the cases with something to see, of each case's graded
@@ -37,11 +39,11 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from kinematics.errors import check_choice, check_finite_array, check_finite_number, fail
+from kinematics.errors import check_choice, check_finite_array, check_finite_number, check_int, fail
 from kinematics.frozen import FrozenMap
 from kinematics.model import ArticulatedModel, Mannequin, PlanarRobot, Side
 from kinematics.planning import PlanResult, PlanStatus
-from kinematics.scene import Scene
+from kinematics.scene import CollisionChecker, Scene
 
 from . import rula
 from .accessibility import reach_margin
@@ -50,6 +52,7 @@ from .objectives import NAMES as OBJECTIVES
 from .objectives import spec
 from .posture import Posture, mannequin_posture, planar_arm_posture
 from .sight import SightTarget, point_target
+from .solutions import path_clearance
 from .visibility import DEFAULT_HALF_ANGLE, DEFAULT_OPTIMUM_ANGLE, fixed_eye_visibility, model_object_visibility
 from .visual_field import eye_rotation_weight
 
@@ -86,6 +89,14 @@ class EvaluationSettings:
     rrr_k_per_s : the robot joints' fatigue rate [1/s]; by default ``ergo.fatigue.MA_2009_K_PER_S``,
         Ma et al.'s (2009) k = 1 min^-1 (a mannequin's joints use the per-joint fit instead)
     rrr_eye : (3,) fixed eye point watching a robot's tip [m], None if robots are not watched
+    accessibility_attempts : K >= 1, the plans per case (``moo.attempts``): attempt 0 is the
+        ordinary plan from the home posture, attempts 1..K-1 start from seeded perturbations of
+        it; the case's N is the number of distinct successful trajectories among them
+        (``ergo.solutions``). 1 (default): the single plan, N = 1 if it reached, else 0
+    distinct_tolerance : [m] >= 0, two successful effector paths within it of each other at
+        every point (resampled by arc length) are the same solution (0.05 m)
+    start_spread_rad : [rad] > 0, each active joint of a seeded start is the home posture's
+        plus a uniform draw in +-this, clipped to its limits (0.3 rad, about 17 deg)
     """
 
     half_angle: float = DEFAULT_HALF_ANGLE
@@ -102,8 +113,17 @@ class EvaluationSettings:
     rrr_strength_nm: float = 20.0
     rrr_k_per_s: float = MA_2009_K_PER_S
     rrr_eye: tuple | None = None
+    accessibility_attempts: int = 1
+    distinct_tolerance: float = 0.05
+    start_spread_rad: float = 0.3
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "accessibility_attempts",
+                           check_int("accessibility_attempts", self.accessibility_attempts, low=1))
+        object.__setattr__(self, "distinct_tolerance",
+                           check_finite_number("distinct_tolerance", self.distinct_tolerance, low=0.0))
+        object.__setattr__(self, "start_spread_rad",
+                           check_finite_number("start_spread_rad", self.start_spread_rad, low=0.0, low_open=True))
         for name, low in (("half_angle", 0.0), ("step_time_s", 0.0), ("rrr_link_mass_kg", 0.0),
                           ("rrr_strength_nm", 0.0), ("rrr_k_per_s", 0.0)):
             object.__setattr__(self, name, check_finite_number(name, getattr(self, name), low=low, low_open=True))
@@ -130,6 +150,12 @@ class Case:
     gaze_target : (3,) or None, where the eyes aim (the planner's gaze point)
     sight : SightTarget or None, the object the eyes must see; None: the gaze target as a point
     load_kg, hold_s : the load in the hand and how long the final posture is held
+    n_solutions : N, the distinct successful trajectories of the case's attempts
+        (``moo.attempts``); None: the single plan (N = 1 if it reached, else 0)
+    attempt : which attempt ``result`` is: attempt 0 when it reached, else the first
+        successful one, else 0; the case is scored on that trajectory
+    clearance_m : the scored trajectory's clearance from the scene [m]
+        (``ergo.solutions.path_clearance``); None: measured by ``score_case`` if it has a scene
     """
 
     label: str
@@ -143,6 +169,9 @@ class Case:
     load_kg: float = 0.0
     hold_s: float = 0.0
     sight: SightTarget | None = None
+    n_solutions: int | None = None
+    attempt: int = 0
+    clearance_m: float | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.result, PlanResult):
@@ -185,6 +214,9 @@ class CaseScore:
     visibility: float | None = None         # the case's graded visibility (case_visibility)
     visibility_held: float | None = None    # the weighted share seen in the held (final) posture
     visibility_motion: float | None = None  # the weighted share seen, averaged over the motion's frames
+    n_solutions: int | None = None  # N: distinct successful trajectories of the case's attempts (0..K)
+    attempt: int = 0                # the attempt scored: 0 when it reached, else the first that did
+    clearance_m: float | None = None  # [m] the scored trajectory's least FCL distance from the scene
 
     def as_dict(self) -> dict:
         """The breakdown as JSON-ready builtins."""
@@ -209,9 +241,15 @@ class Evaluation:
         """{name: value} of the objectives ``names``, in their natural sense."""
         return {n: float(getattr(self, n)) for n in names}
 
+    @property
+    def mean_solutions(self) -> float:
+        """The mean N (distinct successful trajectories) over the cases; NaN with no case."""
+        return mean_solutions(self.cases)
+
     def as_dict(self) -> dict:
         """The objectives and the breakdown per case, as JSON-ready builtins."""
-        return {"objectives": self.objectives(), "cases": [c.as_dict() for c in self.cases]}
+        return {"objectives": self.objectives(), "mean_solutions": self.mean_solutions,
+                "cases": [c.as_dict() for c in self.cases]}
 
 
 def _rula_input(p: Posture, s: EvaluationSettings, side: Side, load_kg: float, hold_s: float) -> rula.RulaInput:
@@ -299,7 +337,18 @@ def score_case(case: Case, scene: Scene | None,
         visibility=None if vis is None else case_visibility(vis[0], dt, case.hold_s),
         visibility_held=None if vis is None else float(vis[0][-1]),
         visibility_motion=None if vis is None else float(np.mean(vis[0])),
+        n_solutions=int(result.status is PlanStatus.REACHED) if case.n_solutions is None else int(case.n_solutions),
+        attempt=int(case.attempt), clearance_m=_clearance(case, scene),
     )
+
+
+def _clearance(case: Case, scene: Scene | None) -> float | None:
+    """The case's clearance as planned, else measured in the scene (a fresh checker), else None."""
+    if case.clearance_m is not None:
+        return float(case.clearance_m)
+    if scene is None:
+        return None
+    return path_clearance(case.model, CollisionChecker(scene, case.model.body), case.result.path)
 
 
 def case_visibility(per_frame: np.ndarray, step_time_s: float, hold_s: float) -> float:
@@ -341,8 +390,19 @@ def accommodated(scores: Sequence[CaseScore]) -> tuple[int, int]:
     return sum(every.values()), len(every)
 
 
+def solutions(score: CaseScore) -> int:
+    """A case's N: its ``n_solutions``, or 1 if it reached and 0 if not (a single plan)."""
+    return int(score.reached) if score.n_solutions is None else int(score.n_solutions)
+
+
+def mean_solutions(scores: Sequence[CaseScore]) -> float:
+    """The mean N over the cases (NaN with none)."""
+    return float(np.mean([solutions(c) for c in scores])) if len(scores) else float("nan")
+
+
 def aggregate(scores: Sequence[CaseScore], how: str = "mean") -> Evaluation:
-    """The objectives from case scores: accessibility counts the reached cases, accommodation is
+    """The objectives from case scores: accessibility is the sum of the cases' N, the distinct
+    successful trajectories (with one attempt per case, the number of reached cases), accommodation is
     the share of people (labels) all of whose cases reached, visibility is over the cases with
     something to see, RULA and fatigue over the reached cases only
     (:data:`UNREACHED` when none reached); every case stays in ``cases``."""
@@ -364,7 +424,7 @@ def aggregate(scores: Sequence[CaseScore], how: str = "mean") -> Evaluation:
 
     fitted, people = accommodated(scores)
     return Evaluation(
-        accessibility=float(sum(c.reached for c in scores)),
+        accessibility=float(sum(solutions(c) for c in scores)),
         accommodation=fitted / people,
         visibility=float(np.mean(seen)) if seen else float("nan"),
         rula=pick("rula"),

@@ -30,6 +30,7 @@ from ergo.evaluate import (
     score_case,
 )
 from ergo.sight import SIGHT_SPECS, SightTarget
+from ergo.solutions import path_clearance
 from kinematics.errors import (
     InputError,
     check_choice,
@@ -43,6 +44,7 @@ from kinematics.model import ArticulatedModel, Mannequin
 from kinematics.planning import Gaze, PlannerSettings, Reach, default_policy, plan
 from kinematics.scene import CollisionChecker, Scene
 
+from .attempts import plan_attempts
 from .space import DesignSpace
 
 POSTURES = ("standing", "seated")
@@ -339,9 +341,14 @@ def design_entropy(x: np.ndarray) -> list[int]:
     return np.ascontiguousarray(x, dtype=np.float64).view(np.uint32).tolist()
 
 
+def case_entropy(seed: int, x: np.ndarray, mannequin: int, task: int) -> list[int]:
+    """The SeedSequence entropy of one (design, mannequin, task)."""
+    return [int(seed), *design_entropy(x), mannequin, task]
+
+
 def case_rng(seed: int, x: np.ndarray, mannequin: int, task: int) -> np.random.Generator:
     """The Generator of one (design, mannequin, task): independent of workers and order."""
-    return np.random.default_rng(np.random.SeedSequence([int(seed), *design_entropy(x), mannequin, task]))
+    return np.random.default_rng(np.random.SeedSequence(case_entropy(seed, x, mannequin, task)))
 
 
 def _model_for(member: ArticulatedModel, task: Task) -> ArticulatedModel:
@@ -387,7 +394,12 @@ def plan_case(study: Study, scene: Scene, member: ArticulatedModel, mi: int, tas
               x: np.ndarray, seed: int, checkers: dict | None = None, policy: Any = None,
               sights: dict | None = None) -> Case:
     """Plan one (mannequin, task) in a built scene; returns the ergo Case. ``checkers`` and
-    ``sights`` keep the collision checkers and the objects to see of a design across its cases."""
+    ``sights`` keep the collision checkers and the objects to see of a design across its cases.
+
+    With ``study.evaluation.accessibility_attempts`` K > 1 the case is planned K times
+    (``moo.attempts``: attempt 0 as with K = 1, then from seeded starts, each with a fresh
+    policy of the study's) and the Case carries N and the scored attempt (attempt 0 when it
+    reached, else the first that did); its clearance is measured on the scored trajectory."""
     model = _model_for(member, task)
     sight = task_sight(scene, task, sights)
     gaze = None if task.gaze is None else _point(scene, task.gaze, f"task {task.name!r}.gaze")
@@ -409,9 +421,19 @@ def plan_case(study: Study, scene: Scene, member: ArticulatedModel, mi: int, tas
     active = _active(model, task)
     result = plan(model, checker, model.q_home, terms, active=active, settings=study.planner,
                   policy=study.make_policy() if policy is None else policy, rng=case_rng(seed, x, mi, ti))
+    n_solutions, attempt, ev = None, 0, study.evaluation
+    if ev.accessibility_attempts > 1:
+        def plan_from(q0: np.ndarray, rng: np.random.Generator) -> Any:
+            return plan(model, checker, q0, terms, active=active, settings=study.planner,
+                        policy=study.make_policy(), rng=rng)
+
+        tried = plan_attempts(result, plan_from, model, checker, active, case_entropy(seed, x, mi, ti),
+                              ev.accessibility_attempts, ev.start_spread_rad, ev.distinct_tolerance)
+        result, attempt, n_solutions = tried.result, tried.scored, tried.n_solutions
     return Case(label=model.label, task=task.name, model=model, result=result, effector=task.effector,
                 target=target, active=active, gaze_target=gaze, load_kg=task.load_kg, hold_s=task.hold_s,
-                sight=sight)
+                sight=sight, n_solutions=n_solutions, attempt=attempt,
+                clearance_m=path_clearance(model, checker, result.path))
 
 
 def build_scene(study: Study, design: dict) -> Scene:

@@ -1,0 +1,79 @@
+"""Accessibility from K attempts per case (moo.attempts): K = 1 is the single plan, N counts
+distinct successful trajectories, reproducibly."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from ergo.evaluate import Case, EvaluationSettings, score_case
+from kinematics import InputError
+from kinematics.planning import Reach, plan
+from kinematics.scene import CollisionChecker
+from moo.definition import changed_parts, fingerprint
+from moo.study import build_scene, case_rng, evaluate_design
+
+from .small_study import STUDY
+
+X = np.array([0.30, 0.25])      # the part ahead of the arm, clear of the post
+
+
+def _with(attempts: int, **kw) -> object:
+    return dataclasses.replace(STUDY, evaluation=EvaluationSettings(accessibility_attempts=attempts, **kw))
+
+
+def _plain_score(x: np.ndarray, seed: int) -> dict:
+    """The single plan made by hand (home posture, the case's Generator), scored without attempts."""
+    scene = build_scene(STUDY, STUDY.space.decode(x))
+    robot, task = STUDY.members[0], STUDY.tasks[0]
+    target = scene.target("part").position
+    checker = CollisionChecker(scene, robot.body)
+    result = plan(robot, checker, robot.q_home, [Reach("tip", target)], active=(0, 1, 2), settings=STUDY.planner,
+                  policy=STUDY.make_policy(), rng=case_rng(seed, STUDY.space.canonical(x), 0, 0))
+    case = Case(label=robot.label, task=task.name, model=robot, result=result, effector="tip", target=target,
+                active=(0, 1, 2), hold_s=task.hold_s)
+    return score_case(case, scene, STUDY.evaluation).as_dict()
+
+
+@pytest.mark.parametrize("x", [X, np.array([-0.30, 0.30])])     # ahead, and behind the post
+def test_one_attempt_is_the_single_plan_bit_for_bit(x):
+    r = evaluate_design(STUDY, x, seed=3)
+    by_hand = _plain_score(x, 3)
+    assert r.evaluation.cases[0].as_dict() == by_hand
+    assert r.evaluation.accessibility == float(by_hand["reached"])
+    assert by_hand["n_solutions"] == int(by_hand["reached"]) and by_hand["attempt"] == 0
+    assert by_hand["clearance_m"] > 0.0
+
+
+def test_attempts_count_distinct_solutions_reproducibly():
+    one = evaluate_design(STUDY, X, seed=3).evaluation.cases[0]
+    four = evaluate_design(_with(4), X, seed=3)
+    case = four.evaluation.cases[0]
+    assert case.reached and 1 <= case.n_solutions <= 4
+    assert four.evaluation.accessibility == case.n_solutions == four.evaluation.mean_solutions
+    # attempt 0 reached, so the case is scored on it: the same figures as with one attempt
+    assert case.attempt == 0
+    assert dataclasses.replace(case, n_solutions=one.n_solutions) == one
+    again = evaluate_design(_with(4), X, seed=3)
+    assert np.array_equal(again.F, four.F) and again.evaluation.cases == four.evaluation.cases
+    # a wide tolerance merges every successful attempt into one solution
+    merged = evaluate_design(_with(4, distinct_tolerance=10.0), X, seed=3).evaluation.cases[0]
+    assert merged.n_solutions == 1
+
+
+def test_perturbed_starts_find_more_than_one_way_in():
+    ns = [evaluate_design(_with(4, start_spread_rad=1.0), X, seed=s).evaluation.cases[0].n_solutions
+          for s in (1, 2)]
+    assert max(ns) >= 2
+
+
+@pytest.mark.parametrize("field, value", [("accessibility_attempts", 0), ("accessibility_attempts", 1.5),
+                                          ("distinct_tolerance", -0.01), ("start_spread_rad", 0.0)])
+def test_bad_settings_are_refused_by_name(field, value):
+    with pytest.raises(InputError, match=field):
+        EvaluationSettings(**{field: value})
+
+
+def test_the_setting_is_part_of_the_fingerprint():
+    assert changed_parts(fingerprint(STUDY), _with(3)) == ["evaluation"]
+    assert changed_parts(fingerprint(STUDY), _with(1)) == []
