@@ -29,7 +29,7 @@ import numpy as np
 from ergo import objectives as registry
 
 from .archive import ARCHIVE, read_snapshot
-from .indicators import n_cases
+from .indicators import accessibility_range
 from .study import Study
 
 FAILED_VIOLATION = 1.0e6   # a failed design's constraint values: worse than any real violation
@@ -70,7 +70,7 @@ def penalty(study: Study) -> tuple[np.ndarray, np.ndarray]:
     worst = []
     for name in study.objectives:
         spec = registry.spec(name)
-        low, high = spec.natural_range(n_cases(study))
+        low, high = spec.natural_range(accessibility_range(study))
         worst.append(low if spec.maximised else high)
     F = registry.minimised(study.objectives, worst)[0]
     return F, np.full(len(study.constraint_names), FAILED_VIOLATION)

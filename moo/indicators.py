@@ -21,6 +21,17 @@ def n_cases(study: Study) -> int:
     return len(study.members) * len(study.tasks)
 
 
+def attempts(study: Study) -> int:
+    """K, the plans per case (``EvaluationSettings.accessibility_attempts``; 1 for a summary
+    of a run made before the setting existed)."""
+    return int(getattr(study.evaluation, "accessibility_attempts", 1))
+
+
+def accessibility_range(study: Study) -> int:
+    """The largest accessibility of a study: every case with K distinct solutions."""
+    return n_cases(study) * attempts(study)
+
+
 def natural(study: Study, F: np.ndarray) -> np.ndarray:
     """Objectives as minimised -> their natural sense (maximised ones negated back); (N, n_obj)."""
     return objectives.natural(study.objectives, F)
@@ -33,8 +44,8 @@ def minimised(study: Study, F: np.ndarray) -> np.ndarray:
 
 def normalised(study: Study, F: np.ndarray) -> np.ndarray:
     """Minimised objectives scaled to [0, 1] by their natural ranges (accessibility by the
-    number of cases, RULA 1-7), for a hypervolume with a fixed reference point; (N, n_obj)."""
-    return objectives.normalised(study.objectives, F, n_cases(study))
+    number of cases times K, RULA 1-7), for a hypervolume with a fixed reference point; (N, n_obj)."""
+    return objectives.normalised(study.objectives, F, accessibility_range(study))
 
 
 def hypervolume(study: Study, F: np.ndarray) -> float:

@@ -23,7 +23,7 @@ import numpy as np
 from kinematics.errors import fail
 
 from .archive import ARCHIVE, read_snapshot
-from .indicators import hypervolume, natural, non_dominated
+from .indicators import attempts, hypervolume, natural, non_dominated
 from .study import EVERYONE_REACHES, SHARE_ACCOMMODATED, Study
 from .summary import StudySummary, summary_from_record
 
@@ -89,10 +89,11 @@ class StudyResult:
 
 
 def reach_counts(result: StudyResult) -> np.ndarray | None:
-    """(E,) how well each design reaches: its accessibility objective, or else the number of
-    its cases that reached (from the breakdowns); None when neither is known."""
+    """(E,) how well each design reaches: the number of its cases that reached, from its
+    accessibility objective when that counts them (one attempt per case), else from the
+    breakdowns; None when neither is known."""
     objectives = list(result.study.objectives)
-    if "accessibility" in objectives:
+    if "accessibility" in objectives and attempts(result.study) == 1:     # with K > 1 it sums N
         return np.asarray(result.F, dtype=float)[:, objectives.index("accessibility")]
     if len(result.breakdowns) == len(result.X) and all(result.breakdowns):
         return np.array([float(sum(bool(c.get("reached")) for c in b)) for b in result.breakdowns])

@@ -11,7 +11,7 @@ import numpy as np
 
 from ergo.objectives import spec
 
-from .indicators import n_cases
+from .indicators import accessibility_range, attempts, n_cases
 from .space import Variable
 from .study import Study
 from .summary import StudySummary
@@ -32,6 +32,8 @@ def sense(objective: str) -> str:
 
 def objective_unit(study: Study | StudySummary, objective: str) -> str:
     """What an objective's numbers are, for axis labels ("cases reached, of 6")."""
+    if objective == "accessibility" and attempts(study) > 1:
+        return f"distinct solutions, {attempts(study)} attempts per case, of {accessibility_range(study)}"
     return spec(objective).describe_unit(n_cases(study), study.evaluation.aggregate)
 
 

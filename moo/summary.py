@@ -40,6 +40,7 @@ class EvaluationRecord:
 
     aggregate: str = "mean"
     rrr_eye: tuple | None = None
+    accessibility_attempts: int = 1
 
 
 @dataclass(frozen=True)
@@ -108,7 +109,8 @@ def study_record(study: Study, reference: str | None = None) -> dict:
         "tasks": [{"name": t.name, "effector": t.effector, "target": _point(t.target), "gaze": _point(t.gaze),
                    "load_kg": t.load_kg, "hold_s": t.hold_s, "active": None if t.active is None else list(t.active),
                    "posture": t.posture, "gaze_weight": t.gaze_weight} for t in study.tasks],
-        "evaluation": {"aggregate": study.evaluation.aggregate, "rrr_eye": _point(eye)},
+        "evaluation": {"aggregate": study.evaluation.aggregate, "rrr_eye": _point(eye),
+                       "accessibility_attempts": study.evaluation.accessibility_attempts},
         "n_cases": len(study.members) * len(study.tasks),
     }
 
@@ -129,7 +131,8 @@ def summary_from_record(record: object, folder: object = None) -> StudySummary:
             objectives=tuple(record["objectives"]), constraints=tuple(record.get("constraints") or ()),
             members=tuple(MemberRecord(str(m["label"]), str(m["text"])) for m in record["members"]),
             tasks=tasks, evaluation=EvaluationRecord(str(record["evaluation"].get("aggregate", "mean")),
-                                                     None if eye is None else tuple(eye)),
+                                                     None if eye is None else tuple(eye),
+                                                     int(record["evaluation"].get("accessibility_attempts", 1))),
             reference=record.get("reference"),
             reach_constraint=check_reach_constraint(record.get("reach_constraint", "none")))
     except InputError as exc:
