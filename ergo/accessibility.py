@@ -1,6 +1,7 @@
 """Accessibility: how many (mannequin, task) plans reach their target, and by what margin.
 
-The paper's accessibility N is the number of plans that reached. The reach margin tells how
+With one plan per case, accessibility counts the plans that reached; the paper's N, the number
+of distinct trajectory solutions from several attempts, is in :mod:`ergo.solutions`. The reach margin tells how
 much reach a person had to spare: the radius of the effector's reach envelope (with the task's
 active joints) minus the distance from the envelope's centre to the target; negative means the
 target lies beyond that person's reach altogether.

@@ -90,10 +90,12 @@ def clearance_postures(n_postures: int, at_most: int = CLEARANCE_POSTURES) -> np
 def path_clearance(model: ArticulatedModel, checker: CollisionChecker, path: np.ndarray) -> float:
     """The trajectory's clearance [m]: the smallest FCL distance between the body and the scene
     over its postures (:func:`clearance_postures`: every posture up to 50, else 50 evenly spaced
-    ones), 0 when one touches; +inf with no obstacle."""
+    ones), 0 when one touches; +inf with no obstacle. FCL reports a penetration as a negative
+    distance (-1 for most shape pairs), also for a contact too shallow for the checker's
+    verdict (seen on 1 case of 2880 in the workstation run): it counts as touching, 0."""
     path = np.atleast_2d(np.asarray(path, dtype=float))
     T = model.tree.fk(path[clearance_postures(len(path))])
     report = checker.check(T, distance=True)
     if np.any(report.in_collision):
         return 0.0
-    return float(np.min(report.min_distance))
+    return max(0.0, float(np.min(report.min_distance)))

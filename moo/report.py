@@ -187,7 +187,14 @@ def _reach_cell(c: dict) -> tuple[str, str]:
     status = c.get("status", "?")
     steps = c.get("n_steps")
     if c.get("reached"):
-        return "good", esc("\u2714 reached" + (f" in {steps} steps" if steps is not None else ""))
+        text = "\u2714 reached" + (f" in {steps} steps" if steps is not None else "")
+        n, attempt = c.get("n_solutions"), c.get("attempt") or 0
+        if n is not None and (n != 1 or attempt):      # several attempts per case (K > 1)
+            text += f"; {n} distinct solution{'s' if n != 1 else ''}"
+            text += f", scored: attempt {attempt}" if attempt else ""
+        if c.get("clearance_m") is not None and math.isfinite(c["clearance_m"]):
+            text += f"; clearance {c['clearance_m']:.3f} m"
+        return "good", esc(text)
     why = STATUS_TEXT.get(status, status)
     if c.get("budget"):
         why += f" ({c['budget']})"
@@ -261,6 +268,13 @@ def _breakdown_summary(cases: list) -> str:
     items = []
     reached = [c for c in cases if c.get("reached")]
     items.append(f"{len(reached)} of {len(cases)} (mannequin, task) cases reached their target.")
+    every: dict = {}
+    for c in cases:
+        every[c.get("label")] = every.get(c.get("label"), True) and bool(c.get("reached"))
+    ns = [c["n_solutions"] if c.get("n_solutions") is not None else int(bool(c.get("reached"))) for c in cases]
+    items.append(f"People who reach every task of theirs: {sum(every.values())} of {len(every)} "
+                 f"({sum(every.values()) / len(every):.0%}); mean N (distinct solutions) over the cases: "
+                 f"{sum(ns) / len(ns):.2f}.")
     for c in cases:
         if not c.get("reached"):
             short = _short(c)

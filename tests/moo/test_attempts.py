@@ -11,6 +11,7 @@ from kinematics import InputError
 from kinematics.planning import Reach, plan
 from kinematics.scene import CollisionChecker
 from moo.definition import changed_parts, fingerprint
+from moo.report import breakdown_html
 from moo.study import build_scene, case_rng, evaluate_design
 
 from .small_study import STUDY
@@ -77,3 +78,14 @@ def test_bad_settings_are_refused_by_name(field, value):
 def test_the_setting_is_part_of_the_fingerprint():
     assert changed_parts(fingerprint(STUDY), _with(3)) == ["evaluation"]
     assert changed_parts(fingerprint(STUDY), _with(1)) == []
+
+
+def test_the_breakdown_reports_n_clearance_and_the_share_who_reach():
+    four = evaluate_design(_with(4), X, seed=3).evaluation
+    cases = [c.as_dict() for c in four.cases]
+    n = cases[0]["n_solutions"]
+    html = breakdown_html(cases + [{**cases[0], "label": "other", "reached": False, "n_solutions": 0}])
+    assert f"{n} distinct solution" in html and f"clearance {cases[0]['clearance_m']:.3f} m" in html
+    assert "People who reach every task of theirs: 1 of 2 (50%)" in html
+    assert f"mean N (distinct solutions) over the cases: {n / 2:.2f}" in html
+    assert four.as_dict()["mean_solutions"] == n
