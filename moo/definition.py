@@ -13,7 +13,9 @@ study whose digest differs, naming the parts that changed. What is hashed, part 
 * ``planner``: every field of the PlannerSettings;
 * ``policy``: "default", None, or the qualified name and source code of the study's policy
   factory;
-* ``evaluation``: every field of the EvaluationSettings;
+* ``evaluation``: every field of the EvaluationSettings; with one attempt per case
+  (``accessibility_attempts=1``) without the attempts' settings (``ATTEMPT_FIELDS``), which
+  then change nothing, so an archive made before they existed still resumes;
 * ``objectives``: their names, in order;
 * ``constraints``: each constraint function's qualified name and source code;
 * ``reach_constraint``: the study's reach constraint setting ("everyone", "none" or a share of
@@ -57,6 +59,17 @@ PARTS = {
     "reach_constraint": "the reach constraint (Study.reach_constraint)",
     "build_scene": "the scene builder's code",
 }
+
+
+# EvaluationSettings fields that matter only with several attempts per case (moo.attempts).
+ATTEMPT_FIELDS = ("accessibility_attempts", "distinct_tolerance", "start_spread_rad")
+
+
+def _evaluation(study: Study) -> dict:
+    data = _data(study.evaluation)
+    if study.evaluation.accessibility_attempts == 1:
+        data = {k: v for k, v in data.items() if k not in ATTEMPT_FIELDS}
+    return data
 
 
 def code_text(func: Callable) -> dict:
@@ -121,7 +134,7 @@ def definition(study: Study) -> dict:
         "tasks": [_data(t) for t in study.tasks],
         "planner": _data(study.planner),
         "policy": policy,
-        "evaluation": _data(study.evaluation),
+        "evaluation": _evaluation(study),
         "objectives": list(study.objectives),
         "constraints": [code_text(c) for c in study.constraints],
         "reach_constraint": study.reach_constraint,

@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 
 from ergo.evaluate import Case, EvaluationSettings, score_case
-from kinematics import InputError
+from kinematics import InputError, planar_robot
 from kinematics.planning import Reach, plan
-from kinematics.scene import CollisionChecker
+from kinematics.scene import CollisionChecker, Scene
+from moo.attempts import seeded_start
 from moo.definition import changed_parts, fingerprint
 from moo.report import breakdown_html
 from moo.study import build_scene, case_rng, evaluate_design
@@ -89,3 +90,20 @@ def test_the_breakdown_reports_n_clearance_and_the_share_who_reach():
     assert "People who reach every task of theirs: 1 of 2 (50%)" in html
     assert f"mean N (distinct solutions) over the cases: {n / 2:.2f}" in html
     assert four.as_dict()["mean_solutions"] == n
+
+
+def test_attempt_settings_change_the_fingerprint_only_when_they_matter():
+    recorded = fingerprint(STUDY)
+    assert changed_parts(recorded, _with(1, distinct_tolerance=0.2)) == []      # no effect with K = 1
+    assert changed_parts(fingerprint(_with(3)), _with(3, distinct_tolerance=0.2)) == ["evaluation"]
+    assert changed_parts(fingerprint(_with(3)), _with(3, start_spread_rad=0.5)) == ["evaluation"]
+
+
+def test_a_start_is_free_within_limits_or_none():
+    robot = planar_robot((0.2, 0.2, 0.25), qlim=(-0.2, 0.2))
+    free = CollisionChecker(Scene(), robot.body)
+    for seed in range(5):
+        q = seeded_start(robot, free, (1, 2), 1.0, np.random.default_rng(seed))
+        assert q[0] == robot.q_home[0] and np.all(np.abs(q) <= 0.2)     # only active joints move
+    walled = CollisionChecker(Scene().add_sphere("ball", 0.3, (0.0, 0.0, 0.0)), robot.body)
+    assert seeded_start(robot, walled, (0, 1, 2), 0.3, np.random.default_rng(0)) is None
