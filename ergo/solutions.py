@@ -28,7 +28,7 @@ from kinematics.model import ArticulatedModel
 from kinematics.scene import CollisionChecker
 
 RESAMPLE_POINTS = 32          # points per effector path when comparing two solutions
-CLEARANCE_POSTURES = 50       # at most this many postures per path go to FCL's distance queries
+CLEARANCE_POSTURES = 20       # at most this many postures per path go to FCL's distance queries (speed)
 
 
 def resample_by_arc_length(path: np.ndarray, n: int = RESAMPLE_POINTS) -> np.ndarray:
@@ -89,10 +89,12 @@ def clearance_postures(n_postures: int, at_most: int = CLEARANCE_POSTURES) -> np
 
 def path_clearance(model: ArticulatedModel, checker: CollisionChecker, path: np.ndarray) -> float:
     """The trajectory's clearance [m]: the smallest FCL distance between the body and the scene
-    over its postures (:func:`clearance_postures`: every posture up to 50, else 50 evenly spaced
-    ones), 0 when one touches; +inf with no obstacle. FCL reports a penetration as a negative
-    distance (-1 for most shape pairs), also for a contact too shallow for the checker's
-    verdict (seen on 1 case of 2880 in the workstation run): it counts as touching, 0."""
+    over its postures (:func:`clearance_postures`: every posture up to 20, else 20 evenly spaced
+    ones, so a minimum between two of them can be missed: 50 postures cost the office study 28 %
+    more evaluation time, 20 cost 8 %), 0 when one touches; +inf with no obstacle. FCL reports
+    a penetration as a negative distance (-1 for most shape pairs), also for a contact too
+    shallow for the checker's verdict (seen on 1 case of 2880 in the workstation run): it
+    counts as touching, 0."""
     path = np.atleast_2d(np.asarray(path, dtype=float))
     T = model.tree.fk(path[clearance_postures(len(path))])
     report = checker.check(T, distance=True)

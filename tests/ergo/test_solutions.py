@@ -69,7 +69,7 @@ def test_clearance_is_the_known_gap_and_fcl_agrees():
     assert path_clearance(ROBOT, CollisionChecker(Scene(), ROBOT.body), swing) == np.inf
 
 
-def test_long_paths_are_measured_on_at_most_fifty_postures_ends_included():
+def test_long_paths_are_measured_on_at_most_twenty_postures_ends_included():
     assert clearance_postures(7).tolist() == list(range(7))
     idx = clearance_postures(400)
-    assert len(idx) == 50 and idx[0] == 0 and idx[-1] == 399
+    assert len(idx) == 20 and idx[0] == 0 and idx[-1] == 399
