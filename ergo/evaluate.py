@@ -97,6 +97,10 @@ class EvaluationSettings:
         every point (resampled by arc length) are the same solution (0.05 m)
     start_spread_rad : [rad] > 0, each active joint of a seeded start is the home posture's
         plus a uniform draw in +-this, clipped to its limits (0.3 rad, about 17 deg)
+    clearance : measure each case's clearance, the least FCL distance from the scene over its
+        path (``ergo.solutions.path_clearance``), into its breakdown. Off by default: FCL's
+        distance queries against mesh obstacles cost as much as the planning (a maintenance
+        design: 0.25 s to 0.48 s); it changes no objective, so it is not in the fingerprint
     """
 
     half_angle: float = DEFAULT_HALF_ANGLE
@@ -116,6 +120,7 @@ class EvaluationSettings:
     accessibility_attempts: int = 1
     distinct_tolerance: float = 0.05
     start_spread_rad: float = 0.3
+    clearance: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "accessibility_attempts",
@@ -134,9 +139,10 @@ class EvaluationSettings:
         if not isinstance(self.seated_trunk_supported, (bool, np.bool_)):
             raise fail("seated_trunk_supported", self.seated_trunk_supported, "expected True or False")
         object.__setattr__(self, "seated_trunk_supported", bool(self.seated_trunk_supported))
-        if not isinstance(self.self_occlusion, (bool, np.bool_)):
-            raise fail("self_occlusion", self.self_occlusion, "expected True or False")
-        object.__setattr__(self, "self_occlusion", bool(self.self_occlusion))
+        for name in ("self_occlusion", "clearance"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise fail(name, getattr(self, name), "expected True or False")
+            object.__setattr__(self, name, bool(getattr(self, name)))
         if self.rrr_eye is not None:
             object.__setattr__(self, "rrr_eye", tuple(check_finite_array("rrr_eye", self.rrr_eye, (3,)).tolist()))
 
@@ -338,15 +344,16 @@ def score_case(case: Case, scene: Scene | None,
         visibility_held=None if vis is None else float(vis[0][-1]),
         visibility_motion=None if vis is None else float(np.mean(vis[0])),
         n_solutions=int(result.status is PlanStatus.REACHED) if case.n_solutions is None else int(case.n_solutions),
-        attempt=int(case.attempt), clearance_m=_clearance(case, scene),
+        attempt=int(case.attempt), clearance_m=_clearance(case, scene, settings),
     )
 
 
-def _clearance(case: Case, scene: Scene | None) -> float | None:
-    """The case's clearance as planned, else measured in the scene (a fresh checker), else None."""
+def _clearance(case: Case, scene: Scene | None, settings: EvaluationSettings) -> float | None:
+    """The case's clearance as planned, else measured in the scene (a fresh checker) when the
+    settings ask for it, else None."""
     if case.clearance_m is not None:
         return float(case.clearance_m)
-    if scene is None:
+    if scene is None or not settings.clearance:
         return None
     return path_clearance(case.model, CollisionChecker(scene, case.model.body), case.result.path)
 

@@ -15,7 +15,8 @@ study whose digest differs, naming the parts that changed. What is hashed, part 
   factory;
 * ``evaluation``: every field of the EvaluationSettings; with one attempt per case
   (``accessibility_attempts=1``) without the attempts' settings (``ATTEMPT_FIELDS``), which
-  then change nothing, so an archive made before they existed still resumes;
+  then change nothing, so an archive made before they existed still resumes; never
+  ``clearance``, which adds to the breakdown only (``REPORT_FIELDS``);
 * ``objectives``: their names, in order;
 * ``constraints``: each constraint function's qualified name and source code;
 * ``reach_constraint``: the study's reach constraint setting ("everyone", "none" or a share of
@@ -63,10 +64,12 @@ PARTS = {
 
 # EvaluationSettings fields that matter only with several attempts per case (moo.attempts).
 ATTEMPT_FIELDS = ("accessibility_attempts", "distinct_tolerance", "start_spread_rad")
+# EvaluationSettings fields that add to the breakdown but change no objective or constraint.
+REPORT_FIELDS = ("clearance",)
 
 
 def _evaluation(study: Study) -> dict:
-    data = _data(study.evaluation)
+    data = {k: v for k, v in _data(study.evaluation).items() if k not in REPORT_FIELDS}
     if study.evaluation.accessibility_attempts == 1:
         data = {k: v for k, v in data.items() if k not in ATTEMPT_FIELDS}
     return data

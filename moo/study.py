@@ -399,7 +399,8 @@ def plan_case(study: Study, scene: Scene, member: ArticulatedModel, mi: int, tas
     With ``study.evaluation.accessibility_attempts`` K > 1 the case is planned K times
     (``moo.attempts``: attempt 0 as with K = 1, then from seeded starts, each with a fresh
     policy of the study's) and the Case carries N and the scored attempt (attempt 0 when it
-    reached, else the first that did); its clearance is measured on the scored trajectory."""
+    reached, else the first that did); with ``EvaluationSettings.clearance`` its clearance is
+    measured on the scored trajectory."""
     model = _model_for(member, task)
     sight = task_sight(scene, task, sights)
     gaze = None if task.gaze is None else _point(scene, task.gaze, f"task {task.name!r}.gaze")
@@ -433,7 +434,7 @@ def plan_case(study: Study, scene: Scene, member: ArticulatedModel, mi: int, tas
     return Case(label=model.label, task=task.name, model=model, result=result, effector=task.effector,
                 target=target, active=active, gaze_target=gaze, load_kg=task.load_kg, hold_s=task.hold_s,
                 sight=sight, n_solutions=n_solutions, attempt=attempt,
-                clearance_m=path_clearance(model, checker, result.path))
+                clearance_m=path_clearance(model, checker, result.path) if ev.clearance else None)
 
 
 def build_scene(study: Study, design: dict) -> Scene:

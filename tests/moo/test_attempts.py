@@ -24,6 +24,9 @@ def _with(attempts: int, **kw) -> object:
     return dataclasses.replace(STUDY, evaluation=EvaluationSettings(accessibility_attempts=attempts, **kw))
 
 
+MEASURED = _with(1, clearance=True)     # the single plan, its clearance measured
+
+
 def _plain_score(x: np.ndarray, seed: int) -> dict:
     """The single plan made by hand (home posture, the case's Generator), scored without attempts."""
     scene = build_scene(STUDY, STUDY.space.decode(x))
@@ -34,17 +37,19 @@ def _plain_score(x: np.ndarray, seed: int) -> dict:
                   policy=STUDY.make_policy(), rng=case_rng(seed, STUDY.space.canonical(x), 0, 0))
     case = Case(label=robot.label, task=task.name, model=robot, result=result, effector="tip", target=target,
                 active=(0, 1, 2), hold_s=task.hold_s)
-    return score_case(case, scene, STUDY.evaluation).as_dict()
+    return score_case(case, scene, MEASURED.evaluation).as_dict()
 
 
 @pytest.mark.parametrize("x", [X, np.array([-0.30, 0.30])])     # ahead, and behind the post
 def test_one_attempt_is_the_single_plan_bit_for_bit(x):
-    r = evaluate_design(STUDY, x, seed=3)
+    r = evaluate_design(MEASURED, x, seed=3)
     by_hand = _plain_score(x, 3)
     assert r.evaluation.cases[0].as_dict() == by_hand
     assert r.evaluation.accessibility == float(by_hand["reached"])
     assert by_hand["n_solutions"] == int(by_hand["reached"]) and by_hand["attempt"] == 0
     assert by_hand["clearance_m"] > 0.0
+    # by default the clearance is not measured (FCL distances cost as much as the plan)
+    assert evaluate_design(STUDY, x, seed=3).evaluation.cases[0].clearance_m is None
 
 
 def test_attempts_count_distinct_solutions_reproducibly():
@@ -79,10 +84,11 @@ def test_bad_settings_are_refused_by_name(field, value):
 def test_the_setting_is_part_of_the_fingerprint():
     assert changed_parts(fingerprint(STUDY), _with(3)) == ["evaluation"]
     assert changed_parts(fingerprint(STUDY), _with(1)) == []
+    assert changed_parts(fingerprint(STUDY), MEASURED) == []        # clearance changes no objective
 
 
 def test_the_breakdown_reports_n_clearance_and_the_share_who_reach():
-    four = evaluate_design(_with(4), X, seed=3).evaluation
+    four = evaluate_design(_with(4, clearance=True), X, seed=3).evaluation
     cases = [c.as_dict() for c in four.cases]
     n = cases[0]["n_solutions"]
     html = breakdown_html(cases + [{**cases[0], "label": "other", "reached": False, "n_solutions": 0}])
