@@ -420,14 +420,14 @@ def plan_case(study: Study, scene: Scene, member: ArticulatedModel, mi: int, tas
         if checkers is not None:
             checkers[key] = checker
     active = _active(model, task)
-    result = plan(model, checker, model.q_home, terms, active=active, settings=study.planner,
-                  policy=study.make_policy() if policy is None else policy, rng=case_rng(seed, x, mi, ti))
+
+    def plan_from(q0: np.ndarray, rng: np.random.Generator, policy: Any = None) -> Any:
+        return plan(model, checker, q0, terms, active=active, settings=study.planner,
+                    policy=study.make_policy() if policy is None else policy, rng=rng)
+
+    result = plan_from(model.q_home, case_rng(seed, x, mi, ti), policy)
     n_solutions, attempt, ev = None, 0, study.evaluation
     if ev.accessibility_attempts > 1:
-        def plan_from(q0: np.ndarray, rng: np.random.Generator) -> Any:
-            return plan(model, checker, q0, terms, active=active, settings=study.planner,
-                        policy=study.make_policy(), rng=rng)
-
         tried = plan_attempts(result, plan_from, model, checker, active, case_entropy(seed, x, mi, ti),
                               ev.accessibility_attempts, ev.start_spread_rad, ev.distinct_tolerance)
         result, attempt, n_solutions = tried.result, tried.scored, tried.n_solutions
