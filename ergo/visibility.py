@@ -30,7 +30,7 @@ from numpy.typing import ArrayLike
 from kinematics.errors import check_finite_array, check_finite_number, fail
 from kinematics.model import ArticulatedModel, Box, Capsule
 from kinematics.scene import Scene
-from kinematics.scene.collision_kernels import mesh_chunks, mesh_triangles
+from kinematics.scene.derived import mesh_world_chunks
 
 from .sight import SAMPLE_TOLERANCE, SightTarget
 from .visual_field import (
@@ -192,7 +192,7 @@ def _moller_trumbore(o, d, A, e1, e2):  # pragma: no cover - compiled
 @numba.njit(cache=True, nogil=True)
 def _chunked_hits(o, d, limit, tri, chunks):  # pragma: no cover - compiled
     """Smallest t > 0 of each world ray o + t d on a mesh's world triangles (F, 3, 3), chunk by
-    chunk (``kinematics.scene.collision_kernels.mesh_chunks``): a chunk whose box the ray
+    chunk (``kinematics.scene.derived.mesh_world_chunks``): a chunk whose box the ray
     enters beyond its best hit so far, or beyond ``limit``, is skipped. Moller-Trumbore as in
     :func:`_moller_trumbore`; inf on none."""
     out = np.full(o.shape[0], np.inf)
@@ -280,7 +280,7 @@ def ray_hits(scene: Scene, origins: ArrayLike, directions: ArrayLike, *,
             near = _aabb_hit(o, d, ob.aabb) < limit
             t = np.full(len(o), np.inf)
             if near.any():
-                tri, chunks = mesh_chunks(mesh_triangles(ob))
+                tri, chunks = mesh_world_chunks(ob)
                 lim = np.broadcast_to(limit, len(o))[near]
                 t[near] = _chunked_hits(np.ascontiguousarray(o[near]), np.ascontiguousarray(d[near]),
                                         np.ascontiguousarray(lim, dtype=float), tri, chunks)

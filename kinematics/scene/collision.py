@@ -53,6 +53,7 @@ per thread. It pickles (dropping the FCL state, rebuilt on first use in the new 
 from __future__ import annotations
 
 import math
+import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -68,14 +69,13 @@ from kinematics.scene.collision_kernels import (
     PART_PARAMETERS,
     PART_PRISM,
     PROVEN_HIT,
-    mesh_chunks,
-    mesh_triangles,
     pack_shapes,
     part_parameters,
     prism_pieces,
     screen,
     screen_many,
 )
+from kinematics.scene.derived import mesh_world_chunks, obstacle_fcl_parts
 from kinematics.scene.scene import Obstacle, ObstacleKind, Scene
 
 # Pairs the kernel proves apart by more than margin + PREFILTER_BAND [m], or penetrating by
@@ -214,6 +214,21 @@ def reference_in_collision(scene: Scene, body: Body, T: ArrayLike, self_collisio
     return out
 
 
+_BODY_ARRAYS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _body_arrays(body: Body) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(shape_f, shape_i) of ``pack_shapes`` and the (S, 4, 4) shape local poses of a body, once
+    per body (a Body is immutable; a mannequin's serves every design's checkers). Shared: never
+    written to (writable, as numba compiles its kernels for writable arrays)."""
+    got = _BODY_ARRAYS.get(body)
+    if got is None:
+        shape_f, shape_i = pack_shapes(body.shapes)
+        local = np.array([shape_local_pose(sh) for sh in body.shapes]).reshape(len(body.shapes), 4, 4)
+        got = _BODY_ARRAYS[body] = (shape_f, shape_i, local)
+    return got
+
+
 class _FclState:
     """Per-process FCL objects of a checker (never pickled)."""
 
@@ -221,7 +236,7 @@ class _FclState:
 
     def __init__(self, body: Body, obstacles: Sequence[Obstacle]) -> None:
         self.shapes = [fcl.CollisionObject(shape_geometry(s), fcl.Transform()) for s in body.shapes]
-        self.parts = [obj for o in obstacles for obj in o.fcl_objects()]
+        self.parts = [obj for o in obstacles for obj in obstacle_fcl_parts(o)]
         self.request = fcl.CollisionRequest()
         self.result = fcl.CollisionResult()
         self.drequest = fcl.DistanceRequest()
@@ -274,9 +289,8 @@ class CollisionChecker:
 
         shapes = self.body.shapes
         S = len(shapes)
-        self._shape_f, self._shape_i = pack_shapes(shapes)
+        self._shape_f, self._shape_i, self._local = _body_arrays(self.body)
         self._frames = self._shape_i[:, 0].copy()
-        self._local = np.array([shape_local_pose(sh) for sh in shapes]).reshape(S, 4, 4)
         self._parts = (np.concatenate([o.part_aabbs() for o in self.obstacles]) if self.obstacles
                        else np.zeros((0, 2, 3)))
         kinds, params, verts, tris, chunks = [], [], [], [], []
@@ -291,7 +305,9 @@ class CollisionChecker:
                 continue
             if o.kind == ObstacleKind.MESH:
                 g = np.zeros(PART_PARAMETERS)
-                tri, ch = mesh_chunks(mesh_triangles(o), sum(len(t) for t in tris))
+                tri, ch = mesh_world_chunks(o)
+                ch = ch.copy()
+                ch[:, 6] += sum(len(t) for t in tris)      # its first triangle, after the meshes before
                 g[:2] = sum(len(c) for c in chunks), len(ch)
                 kinds.append(PART_MESH)
                 params.append(g)

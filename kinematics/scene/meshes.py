@@ -8,6 +8,7 @@ from __future__ import annotations
 import io
 import os
 import struct
+from collections import OrderedDict
 from pathlib import Path
 from typing import Any
 
@@ -90,6 +91,12 @@ _Y_UP_TO_Z_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
 UP_AXES = ("z", "y")
 
 
+# The mesh files last read, by file version (_read_cached): a study reads a few files into every
+# design; a bound so that a long session reading many files does not grow without end.
+_READ_KEEP = 32
+_READ: OrderedDict = OrderedDict()
+
+
 def read_mesh_file(field_name: str, path: Any, up: str = "z") -> tuple[np.ndarray, np.ndarray]:
     """Read a triangle mesh from a CAD file: STL, OBJ, PLY, OFF, GLB/glTF (trimesh), 3DS, DAE,
     FBX (assimp).
@@ -135,13 +142,28 @@ def read_mesh_file(field_name: str, path: Any, up: str = "z") -> tuple[np.ndarra
     formats = sorted(set(trimesh.available_formats()) | set(ASSIMP_FORMATS))
     if ext not in formats:
         raise fail(field_name, path, "unknown mesh format; readable: " + ", ".join(formats))
-    if ext in ASSIMP_FORMATS:
-        V, F = _read_with_assimp(field_name, path)
-    else:
-        V, F = _read_with_trimesh(field_name, path)
+    V, F = _read_cached(field_name, path, ext)
     if up == "y":
         V = V @ _Y_UP_TO_Z_UP.T
     return V, F
+
+
+def _read_cached(field_name: str, path: str, ext: str) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices, faces) of a file, read once per version of it and process: a study builds the
+    same mesh files into every design's scene, and parsing them is most of a scene's build.
+    A version is the file's (device, inode, size, modification time in ns), so an edited file
+    is read again. Returns fresh copies (the caller may write to them)."""
+    st = os.stat(path)
+    key = (os.path.realpath(path), st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns)
+    got = _READ.get(key)
+    if got is None:
+        got = _read_with_assimp(field_name, path) if ext in ASSIMP_FORMATS else _read_with_trimesh(field_name, path)
+        _READ[key] = got
+        while len(_READ) > _READ_KEEP:
+            _READ.popitem(last=False)
+    else:
+        _READ.move_to_end(key)
+    return got[0].copy(), got[1].copy()
 
 
 def _read_with_trimesh(field_name: str, path: str) -> tuple[np.ndarray, np.ndarray]:

@@ -1,0 +1,47 @@
+"""What is derived from an obstacle once and kept while the obstacle lives.
+
+An :class:`~kinematics.scene.scene.Obstacle` is immutable, so its world triangles in chunks (the
+compiled kernels' and the ray caster's layout) and its FCL objects are the same every time they
+are asked for. A design's scene serves a collision checker per mannequin and a visibility test
+per case: building them once per obstacle instead of once per user saves a design's set-up the
+BVH builds and the chunk sorts (measured on the maintenance bay: about 10 ms of ~0.3 s).
+
+The caches are keyed by the obstacle object itself (weakly: an entry goes with its obstacle,
+so nothing outlives the design) and live in this process only (FCL objects do not pickle).
+"""
+
+from __future__ import annotations
+
+import weakref
+
+import numpy as np
+
+from kinematics.scene.collision_kernels import mesh_chunks, mesh_triangles
+from kinematics.scene.scene import Obstacle
+
+_CHUNKS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_FCL: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def mesh_world_chunks(obstacle: Obstacle) -> tuple[np.ndarray, np.ndarray]:
+    """``mesh_chunks(mesh_triangles(obstacle))`` of a mesh obstacle, computed once per obstacle.
+
+    Returns (F, 3, 3) world triangles in chunk order and (C, 12) chunks whose first triangle
+    counts from 0 (``kinematics.scene.collision_kernels.mesh_chunks``). Shared: never write to
+    them (they stay writable because numba compiles a kernel again for read-only arrays).
+    """
+    got = _CHUNKS.get(obstacle)
+    if got is None:
+        tri, chunks = mesh_chunks(mesh_triangles(obstacle))
+        got = _CHUNKS[obstacle] = (tri, chunks)
+    return got
+
+
+def obstacle_fcl_parts(obstacle: Obstacle) -> tuple:
+    """The obstacle's ``fcl.CollisionObject`` s (``Obstacle.fcl_objects``), built once per
+    obstacle and process. They stay in the obstacle's world pose: a checker only reads them,
+    so the checkers of one scene share them."""
+    got = _FCL.get(obstacle)
+    if got is None:
+        got = _FCL[obstacle] = tuple(obstacle.fcl_objects())
+    return got
