@@ -13,9 +13,8 @@ occluded), kept for points and for the fixed-eye observer of a robot.
 
 Rays are infinite: the first hit distance is compared with the target distance, so an obstacle
 behind the target does not hide it, and a target lying on an obstacle's surface (a screen's
-face) is seen. Rays meet primitives exactly (box slabs, sphere and cylinder quadrics, capsules)
-and meshes and prisms triangle by triangle (Moller & Trumbore 1997), vectorised over rays; the
-body's capsules in one compiled loop.
+face) is seen. The scene's obstacles are met in one compiled pass over the rays
+(:func:`ergo.raycast.ray_hits`), the body's capsules in another.
 """
 
 from __future__ import annotations
@@ -30,8 +29,8 @@ from numpy.typing import ArrayLike
 from kinematics.errors import check_finite_array, check_finite_number, fail
 from kinematics.model import ArticulatedModel, Box, Capsule
 from kinematics.scene import Scene
-from kinematics.scene.derived import mesh_world_chunks
 
+from .raycast import _slab, ray_hits
 from .sight import SAMPLE_TOLERANCE, SightTarget
 from .visual_field import (
     OPTIMUM_EYE_ROTATION_DEG,
@@ -73,224 +72,6 @@ class VisibilityResult:
     def final_visible(self) -> bool:
         """Whether the target is seen in the last frame."""
         return bool(self.visible[-1])
-
-
-# --------------------------------------------------------------------------- ray casting
-def _slab(o: np.ndarray, d: np.ndarray, half: np.ndarray) -> np.ndarray:
-    """Entry distance of rays into an axis-aligned box centred at 0 (inf if missed)."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inv = 1.0 / d
-        t1, t2 = (-half - o) * inv, (half - o) * inv
-    lo = np.nanmax(np.minimum(t1, t2), axis=1)
-    hi = np.nanmin(np.maximum(t1, t2), axis=1)
-    t = np.where(lo > 0, lo, hi)           # a ray starting inside exits at hi
-    return np.where((hi >= lo) & (hi > 0), t, np.inf)
-
-
-@numba.njit(cache=True, nogil=True)
-def _box_hits(o, d, R, p, half):  # pragma: no cover - compiled
-    """The slab test of :func:`_slab` for world rays o + t d against one box posed (R, p), in one
-    loop: the entry distance, the exit for a ray starting inside, inf on a miss."""
-    out = np.full(o.shape[0], np.inf)
-    for i in range(o.shape[0]):
-        lo, hi = -np.inf, np.inf
-        for k in range(3):                 # the ray in the box's frame, axis k
-            ok = (o[i, 0] - p[0]) * R[0, k] + (o[i, 1] - p[1]) * R[1, k] + (o[i, 2] - p[2]) * R[2, k]
-            dk = d[i, 0] * R[0, k] + d[i, 1] * R[1, k] + d[i, 2] * R[2, k]
-            if dk == 0.0:
-                if ok < -half[k] or ok > half[k]:
-                    lo, hi = np.inf, -np.inf
-                continue
-            t1, t2 = (-half[k] - ok) / dk, (half[k] - ok) / dk
-            lo, hi = max(lo, min(t1, t2)), min(hi, max(t1, t2))
-        if hi >= lo and hi > 0.0:
-            out[i] = lo if lo > 0.0 else hi
-    return out
-
-
-def _sphere(o: np.ndarray, d: np.ndarray, r: float) -> np.ndarray:
-    b = (o * d).sum(1)
-    c = (o * o).sum(1) - r * r
-    disc = b * b - c
-    sq = np.sqrt(np.maximum(disc, 0.0))
-    t = np.where(-b - sq > 0, -b - sq, -b + sq)
-    return np.where((disc >= 0) & (t > 0), t, np.inf)
-
-
-def _cylinder_side(o, d, r, half):
-    """Hits of rays on the side of a z-axis cylinder |z| <= half (both roots)."""
-    a = d[:, 0] ** 2 + d[:, 1] ** 2
-    b = o[:, 0] * d[:, 0] + o[:, 1] * d[:, 1]
-    c = o[:, 0] ** 2 + o[:, 1] ** 2 - r * r
-    disc = b * b - a * c
-    ok = (disc >= 0) & (a > 1e-15)
-    sq = np.sqrt(np.maximum(disc, 0.0))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        roots = np.stack([(-b - sq) / a, (-b + sq) / a], axis=1)
-    z = o[:, 2:3] + roots * d[:, 2:3]
-    good = ok[:, None] & (roots > 0) & (np.abs(z) <= half)
-    return np.where(good, roots, np.inf).min(axis=1)
-
-
-def _cylinder(o, d, r, height):
-    half = height / 2
-    t = _cylinder_side(o, d, r, half)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        for zc in (-half, half):
-            tc = (zc - o[:, 2]) / d[:, 2]
-            p = o[:, :2] + tc[:, None] * d[:, :2]
-            cap = (tc > 0) & ((p ** 2).sum(1) <= r * r)
-            t = np.where(cap, np.minimum(t, tc), t)
-    return t
-
-
-def _capsule(o, d, r, length):
-    half = length / 2
-    t = _cylinder_side(o, d, r, half)
-    for zc in (-half, half):
-        t = np.minimum(t, _sphere(o - [0.0, 0.0, zc], d, r))
-    return t
-
-
-def _triangles(o, d, V, F) -> np.ndarray:
-    """First hit of each ray on a triangle mesh (Moller-Trumbore)."""
-    A, B, C = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
-    return _moller_trumbore(np.ascontiguousarray(o, dtype=float), np.ascontiguousarray(d, dtype=float),
-                            np.ascontiguousarray(A), np.ascontiguousarray(B - A), np.ascontiguousarray(C - A))
-
-
-@numba.njit(cache=True, nogil=True)
-def _moller_trumbore(o, d, A, e1, e2):  # pragma: no cover - compiled
-    """Smallest t > 0 of each ray o + t d on the triangles (A, A + e1, A + e2); inf on none."""
-    out = np.full(o.shape[0], np.inf)
-    for i in range(o.shape[0]):
-        dx, dy, dz = d[i, 0], d[i, 1], d[i, 2]
-        for f in range(A.shape[0]):
-            # p = d x e2, det = e1 . p
-            px = dy * e2[f, 2] - dz * e2[f, 1]
-            py = dz * e2[f, 0] - dx * e2[f, 2]
-            pz = dx * e2[f, 1] - dy * e2[f, 0]
-            det = e1[f, 0] * px + e1[f, 1] * py + e1[f, 2] * pz
-            if not abs(det) > 1e-14:
-                continue
-            inv = 1.0 / det
-            sx, sy, sz = o[i, 0] - A[f, 0], o[i, 1] - A[f, 1], o[i, 2] - A[f, 2]
-            u = (sx * px + sy * py + sz * pz) * inv
-            if u < 0.0:
-                continue
-            # q = s x e1
-            qx = sy * e1[f, 2] - sz * e1[f, 1]
-            qy = sz * e1[f, 0] - sx * e1[f, 2]
-            qz = sx * e1[f, 1] - sy * e1[f, 0]
-            v = (qx * dx + qy * dy + qz * dz) * inv
-            t = (qx * e2[f, 0] + qy * e2[f, 1] + qz * e2[f, 2]) * inv
-            if v >= 0.0 and u + v <= 1.0 and t > 0.0 and t < out[i]:
-                out[i] = t
-    return out
-
-
-@numba.njit(cache=True, nogil=True)
-def _chunked_hits(o, d, limit, tri, chunks):  # pragma: no cover - compiled
-    """Smallest t > 0 of each world ray o + t d on a mesh's world triangles (F, 3, 3), chunk by
-    chunk (``kinematics.scene.derived.mesh_world_chunks``): a chunk whose box the ray
-    enters beyond its best hit so far, or beyond ``limit``, is skipped. Moller-Trumbore as in
-    :func:`_moller_trumbore`; inf on none."""
-    out = np.full(o.shape[0], np.inf)
-    for i in range(o.shape[0]):
-        dx, dy, dz = d[i, 0], d[i, 1], d[i, 2]
-        for c in range(chunks.shape[0]):
-            lo, hi = 0.0, min(out[i], limit[i])
-            for k in range(3):
-                dk = d[i, k]
-                if dk == 0.0:
-                    if o[i, k] < chunks[c, k] - 1e-9 or o[i, k] > chunks[c, 3 + k] + 1e-9:
-                        lo, hi = 1.0, 0.0
-                    continue
-                t1, t2 = (chunks[c, k] - 1e-9 - o[i, k]) / dk, (chunks[c, 3 + k] + 1e-9 - o[i, k]) / dk
-                lo, hi = max(lo, min(t1, t2)), min(hi, max(t1, t2))
-            if lo > hi:
-                continue
-            first, count = int(chunks[c, 6]), int(chunks[c, 7])
-            for f in range(first, first + count):
-                ax, ay, az = tri[f, 0, 0], tri[f, 0, 1], tri[f, 0, 2]
-                e1x, e1y, e1z = tri[f, 1, 0] - ax, tri[f, 1, 1] - ay, tri[f, 1, 2] - az
-                e2x, e2y, e2z = tri[f, 2, 0] - ax, tri[f, 2, 1] - ay, tri[f, 2, 2] - az
-                px, py, pz = dy * e2z - dz * e2y, dz * e2x - dx * e2z, dx * e2y - dy * e2x
-                det = e1x * px + e1y * py + e1z * pz
-                if not abs(det) > 1e-14:
-                    continue
-                inv = 1.0 / det
-                sx, sy, sz = o[i, 0] - ax, o[i, 1] - ay, o[i, 2] - az
-                u = (sx * px + sy * py + sz * pz) * inv
-                if u < 0.0:
-                    continue
-                qx, qy, qz = sy * e1z - sz * e1y, sz * e1x - sx * e1z, sx * e1y - sy * e1x
-                v = (qx * dx + qy * dy + qz * dz) * inv
-                t = (qx * e2x + qy * e2y + qz * e2z) * inv
-                if v >= 0.0 and u + v <= 1.0 and t > 0.0 and t < out[i]:
-                    out[i] = t
-    return out
-
-
-def ray_hits(scene: Scene, origins: ArrayLike, directions: ArrayLike, *,
-             max_distance: ArrayLike | None = None) -> np.ndarray:
-    """Distance to the first obstacle along each ray.
-
-    Parameters
-    ----------
-    scene : Scene
-    origins : (N, 3) float [m]
-    directions : (N, 3) float, need not be unit
-    max_distance : (N,) float or None: only hits closer than this matter (an occluder must lie
-        before the target), so a mesh or prism whose bounding box the ray enters beyond it is
-        skipped and reported as no hit
-
-    Returns
-    -------
-    t : (N,) float, distance along the unit direction [m]; inf where nothing is hit
-    """
-    o = check_finite_array("origins", origins, (None, 3))
-    d = check_finite_array("directions", directions, (None, 3))
-    if len(o) != len(d):
-        raise fail("directions", f"{len(d)} rays", f"expected one per origin ({len(o)})")
-    norm = np.linalg.norm(d, axis=1)
-    if np.any(norm < 1e-12):
-        raise fail("directions", "a zero vector", "every ray needs a direction")
-    d = d / norm[:, None]
-    limit = np.inf if max_distance is None else check_finite_array("max_distance", max_distance, (len(o),))
-    best = np.full(len(o), np.inf)
-    for ob in scene.obstacles:
-        R, p = ob.pose[:3, :3], ob.pose[:3, 3]
-        g = ob.geometry
-        if ob.kind == "box":
-            best = np.minimum(best, _box_hits(o, d, np.ascontiguousarray(R), np.ascontiguousarray(p),
-                                              np.asarray(g["size"], float) / 2))
-            continue
-        if ob.kind in ("sphere", "cylinder", "capsule"):
-            lo, ld = (o - p) @ R, d @ R                  # rays in the obstacle's frame
-        if ob.kind == "sphere":
-            t = _sphere(lo, ld, g["radius"])
-        elif ob.kind == "cylinder":
-            t = _cylinder(lo, ld, g["radius"], g["height"])
-        elif ob.kind == "capsule":
-            t = _capsule(lo, ld, g["radius"], g["length"])
-        else:
-            # The AABB first: most rays miss most meshes, or meet them beyond what they look at;
-            # then chunk by chunk.
-            near = _aabb_hit(o, d, ob.aabb) < limit
-            t = np.full(len(o), np.inf)
-            if near.any():
-                tri, chunks = mesh_world_chunks(ob)
-                lim = np.broadcast_to(limit, len(o))[near]
-                t[near] = _chunked_hits(np.ascontiguousarray(o[near]), np.ascontiguousarray(d[near]),
-                                        np.ascontiguousarray(lim, dtype=float), tri, chunks)
-        best = np.minimum(best, t)
-    return best
-
-
-def _aabb_hit(o, d, aabb) -> np.ndarray:
-    centre, half = (aabb[0] + aabb[1]) / 2, (aabb[1] - aabb[0]) / 2 + 1e-9
-    return _slab(o - centre, d, half)
 
 
 # --------------------------------------------------------------------------- visibility

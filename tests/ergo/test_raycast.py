@@ -1,0 +1,80 @@
+"""The compiled scene pass of ``ergo.raycast.ray_hits`` against its plain numpy form, obstacle
+by obstacle (``reference_ray_hits``): the same hits and misses and the same distances on rays
+of every kind (random, axis-aligned, from inside a box) against every kind of obstacle; bit for
+bit on boxes and meshes, within 1e-12 m on turned spheres, cylinders and capsules (numpy's
+matrix product turning the rays into their frame may fuse its multiply-adds)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import trimesh
+
+from ergo.raycast import ray_hits, reference_ray_hits
+from kinematics.errors import InputError
+from kinematics.scene import Scene
+
+
+def _turned(rng: np.random.Generator, centre) -> np.ndarray:
+    q = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+    M = np.eye(4)
+    M[:3, :3] = q * np.sign(np.linalg.det(q))
+    M[:3, 3] = centre
+    return M
+
+
+def _scene(rng: np.random.Generator) -> Scene:
+    s = Scene("every kind")
+    s.add_box("box", (0.4, 0.2, 0.3), _turned(rng, (1.0, 0.2, 0.1)))
+    s.add_box("straight box", (0.3, 0.3, 0.3))                       # around the origin: rays start inside
+    s.add_sphere("sphere", 0.15, (0.8, -0.5, 0.3))
+    s.add_cylinder("cylinder", 0.1, 0.5, _turned(rng, (0.6, 0.6, -0.2)))
+    s.add_capsule("capsule", 0.08, 0.4, _turned(rng, (-0.7, 0.3, 0.4)))
+    s.add_prism("prism", [(0, 0), (0.3, 0), (0.3, 0.2), (0.1, 0.1), (0, 0.3)], (-0.1, 0.1),
+                _turned(rng, (-0.5, -0.6, 0.0)))
+    s.add_mesh("mesh", trimesh.creation.icosphere(subdivisions=2, radius=0.2), _turned(rng, (0.0, 0.9, 0.6)))
+    s.add_mesh("torus", trimesh.creation.torus(0.25, 0.05), _turned(rng, (-0.2, -0.2, 1.0)))
+    return s
+
+
+def _same(ours: np.ndarray, ref: np.ndarray, exact: bool) -> None:
+    np.testing.assert_array_equal(np.isinf(ours), np.isinf(ref))
+    if exact:
+        np.testing.assert_array_equal(ours, ref)
+    else:
+        np.testing.assert_allclose(ours, ref, rtol=0.0, atol=1e-12)
+
+
+def _rays(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
+    o = rng.uniform(-1.2, 1.2, (n, 3))
+    d = rng.normal(size=(n, 3))
+    k = n // 4                                   # rays along the axes: the slabs' 0 x inf
+    d[:k] = np.eye(3)[rng.integers(0, 3, k)] * rng.choice([-1.0, 1.0], (k, 1))
+    o[k:2 * k] = rng.uniform(-0.1, 0.1, (k, 3))  # inside the straight box
+    return o, d
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_compiled_pass_is_the_numpy_one(seed):
+    rng = np.random.default_rng(seed)
+    scene = _scene(rng)
+    o, d = _rays(rng, 4000)
+    ours, ref = ray_hits(scene, o, d), reference_ray_hits(scene, o, d)
+    assert np.isfinite(ours).mean() > 0.2 and np.isinf(ours).mean() > 0.05      # hits and misses
+    _same(ours, ref, exact=False)
+    for ob in scene.obstacles:                   # every kind alone, so none hides behind another
+        alone = Scene(ob.name)
+        alone._obstacles[ob.name] = ob
+        t = ray_hits(alone, o, d)
+        assert np.isfinite(t).sum() > 20, ob.name
+        _same(t, reference_ray_hits(alone, o, d), exact=ob.kind in ("box", "mesh", "prism"))
+    limit = rng.uniform(0.0, 2.0, len(o))        # a mesh beyond what a ray looks at is skipped
+    _same(ray_hits(scene, o, d, max_distance=limit), reference_ray_hits(scene, o, d, max_distance=limit),
+          exact=False)
+
+
+def test_an_empty_scene_hides_nothing_and_bad_rays_are_refused():
+    o, d = np.zeros((2, 3)), np.array([[1.0, 0, 0], [0, 0, 1.0]])
+    assert np.all(np.isinf(ray_hits(Scene(), o, d)))
+    with pytest.raises(InputError, match="directions"):
+        ray_hits(_scene(np.random.default_rng(0)), o, np.zeros((2, 3)))
