@@ -15,6 +15,7 @@ triangle by triangle (Moller & Trumbore 1997), a mesh's triangles in spatial chu
 from __future__ import annotations
 
 import math
+import weakref
 
 import numba
 import numpy as np
@@ -26,7 +27,8 @@ from kinematics.scene.derived import mesh_world_chunks
 
 # The obstacle kinds of the compiled pass (_scene_hits).
 _BOX, _SPHERE, _CYLINDER, _CAPSULE, _MESH = 0, 1, 2, 3, 4
-_PRIMITIVES = {"box": _BOX, "sphere": _SPHERE, "cylinder": _CYLINDER, "capsule": _CAPSULE}
+# The packed obstacles of each scene rays were cast in (_pack), by scene, weakly.
+_PACKS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def _slab(o: np.ndarray, d: np.ndarray, half: np.ndarray) -> np.ndarray:
@@ -336,8 +338,21 @@ def _scene_hits(o, d, limit, kind, R, p, g, tri, chunks):  # pragma: no cover - 
 
 
 def _pack(scene: Scene) -> tuple:
-    """The scene's obstacles as :func:`_scene_hits` reads them (meshes and prisms as triangles)."""
+    """The scene's obstacles as :func:`_scene_hits` reads them (meshes and prisms as triangles),
+    packed once per scene: kept while the scene holds the same obstacles (a design's cases all
+    look into one scene; an obstacle added later makes a new pack)."""
     obstacles = scene.obstacles
+    got = _PACKS.get(scene)
+    same = got is not None and len(got[0]) == len(obstacles) \
+        and all(a is b for a, b in zip(got[0], obstacles, strict=True))
+    if same:
+        return got[1]
+    packed = _packed(obstacles)
+    _PACKS[scene] = (obstacles, packed)
+    return packed
+
+
+def _packed(obstacles: tuple) -> tuple:
     K = len(obstacles)
     kind = np.zeros(K, dtype=np.int64)
     R, p, g = np.zeros((K, 3, 3)), np.zeros((K, 3)), np.zeros((K, 6))

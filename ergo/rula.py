@@ -351,9 +351,11 @@ def worst_frame(result: RulaResult, side: Side | str | None = None) -> RulaWorst
     grand = int(result.grand_by_side[s, f])
 
     def regrade(p: dict[str, int], la: int, lb: int) -> int:
-        a = table_a(p["upper_arm"], p["lower_arm"], p["wrist"], p["wrist_twist"])
-        b = table_b(p["neck"], p["trunk"], p["legs"])
-        return int(table_c(a + la, b + lb))
+        # Tables A, B, C read directly: the part scores come from a RulaResult (in range) or are
+        # the neutral 1, so table_a/b/c's checks (most of this function's time) are not needed.
+        a = int(TABLE_A[p["upper_arm"] - 1, p["lower_arm"] - 1, p["wrist"] - 1, p["wrist_twist"] - 1])
+        b = int(TABLE_B[p["neck"] - 1, p["trunk"] - 1, p["legs"] - 1])
+        return int(TABLE_C[min(a + la, 8) - 1, min(b + lb, 7) - 1])
 
     def rank(name: str) -> tuple[int, float, int]:
         reduction = grand - regrade({**parts, name: 1}, load_a, load_b)

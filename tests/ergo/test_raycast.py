@@ -78,3 +78,13 @@ def test_an_empty_scene_hides_nothing_and_bad_rays_are_refused():
     assert np.all(np.isinf(ray_hits(Scene(), o, d)))
     with pytest.raises(InputError, match="directions"):
         ray_hits(_scene(np.random.default_rng(0)), o, np.zeros((2, 3)))
+
+
+def test_an_obstacle_added_after_a_cast_is_met():
+    """The pack of a scene's obstacles is kept between casts, not past a change of the scene."""
+    s = Scene("growing").add_box("far", (0.1, 1.0, 1.0), np.array([[1, 0, 0, 2.0], [0, 1, 0, 0], [0, 0, 1, 0],
+                                                                    [0, 0, 0, 1.0]]))
+    o, d = np.zeros((1, 3)), np.array([[1.0, 0.0, 0.0]])
+    assert ray_hits(s, o, d)[0] == pytest.approx(1.95)
+    s.add_sphere("near", 0.1, (1.0, 0.0, 0.0))
+    assert ray_hits(s, o, d)[0] == pytest.approx(0.9)
