@@ -4,7 +4,8 @@ An :class:`~kinematics.scene.scene.Obstacle` is immutable, so its world triangle
 compiled kernels' and the ray caster's layout) and its FCL objects are the same every time they
 are asked for. A design's scene serves a collision checker per mannequin and a visibility test
 per case: building them once per obstacle instead of once per user saves a design's set-up the
-BVH builds and the chunk sorts (measured on the maintenance bay: about 10 ms of ~0.3 s).
+BVH builds and the chunk sorts (with the mesh-file and body caches, the maintenance bay's scene
+and four checkers went from about 37 ms to 9 ms a design on the 2-core development machine).
 
 The caches are keyed by the obstacle object itself (weakly: an entry goes with its obstacle,
 so nothing outlives the design) and live in this process only (FCL objects do not pickle).
