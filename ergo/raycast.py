@@ -221,8 +221,14 @@ def reference_ray_hits(scene: Scene, origins: ArrayLike, directions: ArrayLike, 
 
 
 def _aabb_hit(o, d, aabb) -> np.ndarray:
+    """Where the rays enter a mesh's bounding box: 0 for a ray that starts inside it (its
+    triangles may lie anywhere ahead), inf on a miss."""
     centre, half = (aabb[0] + aabb[1]) / 2, (aabb[1] - aabb[0]) / 2 + 1e-9
-    return _slab(o - centre, d, half)
+    return np.where(_inside(o - centre, half), 0.0, _slab(o - centre, d, half))
+
+
+def _inside(o: np.ndarray, half: np.ndarray) -> np.ndarray:
+    return np.all(np.abs(o) <= half, axis=1)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -292,8 +298,9 @@ def _aabb_entry(ox, oy, oz, dx, dy, dz, centre, half):  # pragma: no cover - com
         a, b = min(t1, t2), max(t1, t2)
         lo = a if np.isnan(lo) else max(lo, a)
         hi = b if np.isnan(hi) else min(hi, b)
-    t = lo if lo > 0 else hi
-    return t if hi >= lo and hi > 0 else np.inf
+    if abs(o[0]) <= half[0] and abs(o[1]) <= half[1] and abs(o[2]) <= half[2]:
+        return 0.0                       # starts inside: the mesh's triangles may lie anywhere ahead
+    return lo if hi >= lo and hi > 0 else np.inf
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")

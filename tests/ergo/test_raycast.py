@@ -88,3 +88,18 @@ def test_an_obstacle_added_after_a_cast_is_met():
     assert ray_hits(s, o, d)[0] == pytest.approx(1.95)
     s.add_sphere("near", 0.1, (1.0, 0.0, 0.0))
     assert ray_hits(s, o, d)[0] == pytest.approx(0.9)
+
+
+def test_a_ray_from_inside_a_meshs_box_meets_the_triangle_before_its_target():
+    # one mesh of two plates, at x = 0 and x = 1.5, and a speck at x = 3 (its box spans x 0..3);
+    # a ray from x = 1, inside the box, toward +x meets a plate at 0.5 m, before its target at
+    # 1 m, though it leaves the box only at 2 m: the cull must not skip the mesh
+    plate = trimesh.creation.box((0.01, 2.0, 2.0))
+    two = trimesh.util.concatenate([plate.copy().apply_translation((0.0, 0, 0)),
+                                    plate.copy().apply_translation((1.5, 0, 0)),
+                                    trimesh.creation.box((0.01, 0.01, 0.01)).apply_translation((3.0, 0, 0))])
+    scene = Scene("plates").add_mesh("plates", two)
+    o, d = np.array([[1.0, 0.0, 0.0]]), np.array([[1.0, 0.0, 0.0]])
+    for cast in (ray_hits, reference_ray_hits):
+        assert cast(scene, o, d, max_distance=[1.0])[0] == pytest.approx(0.495)
+        assert cast(scene, o, -d, max_distance=[1.0])[0] == pytest.approx(0.995)
