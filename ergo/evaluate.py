@@ -90,11 +90,11 @@ class EvaluationSettings:
         Ma et al.'s (2009) k = 1 min^-1 (a mannequin's joints use the per-joint fit instead)
     rrr_eye : (3,) fixed eye point watching a robot's tip [m], None if robots are not watched
     accessibility_attempts : K >= 1, the plans per case (``moo.attempts``): attempt 0 is the
-        ordinary plan from the home posture, attempts 1..K-1 start from seeded perturbations of
-        it; the case's N is the number of distinct successful trajectories among them
-        (``ergo.solutions``). 1 (default): the single plan, N = 1 if it reached, else 0
-    distinct_tolerance : [m] >= 0, two successful effector paths within it of each other at
-        every point (resampled by arc length) are the same solution (0.05 m)
+        ordinary plan from the home posture, the one scored; when it reached, attempts 1..K-1
+        start from seeded perturbations of it, and the case's N is the number of distinct
+        successful trajectories among them: distinct ways in, which no collision-free
+        deformation joins (``ergo.solutions``). 1 (default): the single plan, N = 1 if it
+        reached, else 0
     start_spread_rad : [rad] > 0, each active joint of a seeded start is the home posture's
         plus a uniform draw in +-this, clipped to its limits (0.3 rad, about 17 deg)
     clearance : measure each case's clearance, the least FCL distance from the scene over its
@@ -118,15 +118,12 @@ class EvaluationSettings:
     rrr_k_per_s: float = MA_2009_K_PER_S
     rrr_eye: tuple | None = None
     accessibility_attempts: int = 1
-    distinct_tolerance: float = 0.05
     start_spread_rad: float = 0.3
     clearance: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "accessibility_attempts",
                            check_int("accessibility_attempts", self.accessibility_attempts, low=1))
-        object.__setattr__(self, "distinct_tolerance",
-                           check_finite_number("distinct_tolerance", self.distinct_tolerance, low=0.0))
         object.__setattr__(self, "start_spread_rad",
                            check_finite_number("start_spread_rad", self.start_spread_rad, low=0.0, low_open=True))
         for name, low in (("half_angle", 0.0), ("step_time_s", 0.0), ("rrr_link_mass_kg", 0.0),
@@ -158,9 +155,7 @@ class Case:
     load_kg, hold_s : the load in the hand and how long the final posture is held
     n_solutions : N, the distinct successful trajectories of the case's attempts
         (``moo.attempts``); None: the single plan (N = 1 if it reached, else 0)
-    attempt : which attempt ``result`` is: attempt 0 when it reached, else the first
-        successful one, else 0; the case is scored on that trajectory
-    clearance_m : the scored trajectory's clearance from the scene [m]
+    clearance_m : the trajectory's clearance from the scene [m]
         (``ergo.solutions.path_clearance``); None: measured by ``score_case`` if it has a scene
     """
 
@@ -176,7 +171,6 @@ class Case:
     hold_s: float = 0.0
     sight: SightTarget | None = None
     n_solutions: int | None = None
-    attempt: int = 0
     clearance_m: float | None = None
 
     def __post_init__(self) -> None:
@@ -221,8 +215,7 @@ class CaseScore:
     visibility_held: float | None = None    # the weighted share seen in the held (final) posture
     visibility_motion: float | None = None  # the weighted share seen, averaged over the motion's frames
     n_solutions: int | None = None  # N: distinct successful trajectories of the case's attempts (0..K)
-    attempt: int = 0                # the attempt scored: 0 when it reached, else the first that did
-    clearance_m: float | None = None  # [m] the scored trajectory's least FCL distance from the scene
+    clearance_m: float | None = None  # [m] the trajectory's least FCL distance from the scene
 
     def as_dict(self) -> dict:
         """The breakdown as JSON-ready builtins."""
@@ -344,7 +337,7 @@ def score_case(case: Case, scene: Scene | None,
         visibility_held=None if vis is None else float(vis[0][-1]),
         visibility_motion=None if vis is None else float(np.mean(vis[0])),
         n_solutions=int(result.status is PlanStatus.REACHED) if case.n_solutions is None else int(case.n_solutions),
-        attempt=int(case.attempt), clearance_m=_clearance(case, scene, settings),
+        clearance_m=_clearance(case, scene, settings),
     )
 
 

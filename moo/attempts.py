@@ -2,18 +2,21 @@
 of distinct solutions (``ergo.solutions``).
 
 Attempt 0 is the case's ordinary plan: from the home posture with the case's own Generator, so
-``EvaluationSettings.accessibility_attempts = 1`` is exactly the single plan. Attempt a >= 1
-starts from the home posture with the task's active joints perturbed, each by a uniform draw in
-+-``start_spread_rad``, clipped to its limits; a start in collision is drawn again, at most
-:data:`START_DRAWS` times, and an attempt with no free start counts as not successful. Its
-Generator is ``SeedSequence((case entropy..., a))``: the starts and the plans depend only on
-(seed, design, person, task, attempt), never on the workers.
+``EvaluationSettings.accessibility_attempts = 1`` is exactly the single plan, and it is always
+the plan scored (RULA, fatigue, visibility, the status). Only when it reached are attempts
+1..K-1 made: each starts from the home posture with the task's active joints perturbed, each
+by a uniform draw in +-``start_spread_rad``, clipped to its limits; a start in collision is
+drawn again, at most :data:`START_DRAWS` times, and an attempt with no free start counts as
+not successful. A case its ordinary plan does not reach has N = 0: who reaches is decided by
+one plan per case whatever K, and the extra plans go where there is a way in to count (they
+also cost least there: a plan that fails spends its whole budget). Attempt a's Generator is
+``SeedSequence((case entropy..., a))``: the starts and the plans depend only on (seed, design,
+person, task, attempt), never on the workers.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -23,17 +26,6 @@ from kinematics.planning import PlanResult, PlanStatus
 from kinematics.scene import CollisionChecker
 
 START_DRAWS = 10     # start postures drawn per attempt before it counts as not successful
-
-
-@dataclass(frozen=True)
-class Attempts:
-    """The outcome of K attempts: the plan scored (attempt 0's when it reached, else the first
-    successful one's, else attempt 0's), its index, N and the number of successful attempts."""
-
-    result: PlanResult
-    scored: int
-    n_solutions: int
-    n_reached: int
 
 
 def attempt_rng(entropy: Sequence[int], attempt: int) -> np.random.Generator:
@@ -55,20 +47,19 @@ def seeded_start(model: ArticulatedModel, checker: CollisionChecker, active: Seq
     return None if k < 0 else Q[k]
 
 
-def plan_attempts(first: PlanResult, plan_from: Callable[[np.ndarray, np.random.Generator], PlanResult],
-                  model: ArticulatedModel, checker: CollisionChecker, active: Sequence[int], entropy: Sequence[int],
-                  attempts: int, spread: float, tolerance: float) -> Attempts:
-    """Attempts 1..K-1 after ``first`` (attempt 0, already planned), and N over all K.
-
-    ``plan_from(q_start, rng)`` plans the case from a start posture with a Generator.
-    """
-    results: list[PlanResult | None] = [first]
+def count_solutions(first: PlanResult, plan_from: Callable[[np.ndarray, np.random.Generator], PlanResult],
+                    model: ArticulatedModel, checker: CollisionChecker, probe: CollisionChecker,
+                    active: Sequence[int], entropy: Sequence[int], attempts: int, spread: float) -> int:
+    """N over K attempts: ``first`` is attempt 0 (already planned); attempts 1..K-1 are made
+    only when it reached (module docstring). ``plan_from(q_start, rng)`` plans the case from a
+    start posture with a Generator; ``probe`` is the scene's ``ergo.solutions.probe_checker``."""
+    if first.status is not PlanStatus.REACHED:
+        return 0
+    paths = [first.effector_path]
     for a in range(1, attempts):
         rng = attempt_rng(entropy, a)
         q0 = seeded_start(model, checker, active, spread, rng)
-        results.append(None if q0 is None else plan_from(q0, rng))
-    ok = [i for i, r in enumerate(results) if r is not None and r.status is PlanStatus.REACHED]
-    groups = distinct_solutions([results[i].effector_path for i in ok], tolerance)
-    scored = ok[0] if ok else 0
-    return Attempts(result=results[scored], scored=scored, n_solutions=max(groups, default=-1) + 1,
-                    n_reached=len(ok))
+        result = None if q0 is None else plan_from(q0, rng)
+        if result is not None and result.status is PlanStatus.REACHED:
+            paths.append(result.effector_path)
+    return max(distinct_solutions(paths, probe)) + 1

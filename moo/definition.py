@@ -63,7 +63,7 @@ PARTS = {
 
 
 # EvaluationSettings fields that matter only with several attempts per case (moo.attempts).
-ATTEMPT_FIELDS = ("accessibility_attempts", "distinct_tolerance", "start_spread_rad")
+ATTEMPT_FIELDS = ("accessibility_attempts", "start_spread_rad")
 # EvaluationSettings fields that add to the breakdown but change no objective or constraint.
 REPORT_FIELDS = ("clearance",)
 

@@ -188,10 +188,9 @@ def _reach_cell(c: dict) -> tuple[str, str]:
     steps = c.get("n_steps")
     if c.get("reached"):
         text = "\u2714 reached" + (f" in {steps} steps" if steps is not None else "")
-        n, attempt = c.get("n_solutions"), c.get("attempt") or 0
-        if n is not None and (n != 1 or attempt):      # several attempts per case (K > 1)
-            text += f"; {n} distinct solution{'s' if n != 1 else ''}"
-            text += f", scored: attempt {attempt}" if attempt else ""
+        n = c.get("n_solutions")
+        if n is not None and n != 1:      # several attempts per case (K > 1) found more ways in
+            text += f"; {n} distinct solutions"
         if c.get("clearance_m") is not None and math.isfinite(c["clearance_m"]):
             text += f"; clearance {c['clearance_m']:.3f} m"
         return "good", esc(text)

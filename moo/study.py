@@ -30,7 +30,7 @@ from ergo.evaluate import (
     score_case,
 )
 from ergo.sight import SIGHT_SPECS, SightTarget
-from ergo.solutions import path_clearance
+from ergo.solutions import path_clearance, probe_checker
 from kinematics.errors import (
     InputError,
     check_choice,
@@ -44,7 +44,7 @@ from kinematics.model import ArticulatedModel, Mannequin
 from kinematics.planning import Gaze, PlannerSettings, Reach, default_policy, plan
 from kinematics.scene import CollisionChecker, Scene
 
-from .attempts import plan_attempts
+from .attempts import count_solutions
 from .space import DesignSpace
 
 POSTURES = ("standing", "seated")
@@ -390,6 +390,15 @@ def task_sight(scene: Scene, task: Task, sights: dict | None = None) -> SightTar
     return target
 
 
+def _kept(checkers: dict | None, key: Any, build: Callable[[], CollisionChecker]) -> CollisionChecker:
+    """The design's checker under ``key``, built on first use (always built without a dict)."""
+    if checkers is None:
+        return build()
+    if key not in checkers:
+        checkers[key] = build()
+    return checkers[key]
+
+
 def plan_case(study: Study, scene: Scene, member: ArticulatedModel, mi: int, task: Task, ti: int,
               x: np.ndarray, seed: int, checkers: dict | None = None, policy: Any = None,
               sights: dict | None = None) -> Case:
@@ -397,10 +406,9 @@ def plan_case(study: Study, scene: Scene, member: ArticulatedModel, mi: int, tas
     ``sights`` keep the collision checkers and the objects to see of a design across its cases.
 
     With ``study.evaluation.accessibility_attempts`` K > 1 the case is planned K times
-    (``moo.attempts``: attempt 0 as with K = 1, then from seeded starts, each with a fresh
-    policy of the study's) and the Case carries N and the scored attempt (attempt 0 when it
-    reached, else the first that did); with ``EvaluationSettings.clearance`` its clearance is
-    measured on the scored trajectory."""
+    (``moo.attempts``: attempt 0 as with K = 1, scored; when it reached, the others from
+    seeded starts, each with a fresh policy of the study's) and the Case carries N; with
+    ``EvaluationSettings.clearance`` its clearance is measured on attempt 0's trajectory."""
     model = _model_for(member, task)
     sight = task_sight(scene, task, sights)
     gaze = None if task.gaze is None else _point(scene, task.gaze, f"task {task.name!r}.gaze")
@@ -414,11 +422,7 @@ def plan_case(study: Study, scene: Scene, member: ArticulatedModel, mi: int, tas
         if gaze is not None:
             terms.append(Gaze(gaze, weight=task.gaze_weight))
     key = (mi, model.posture if isinstance(model, Mannequin) else "")
-    checker = None if checkers is None else checkers.get(key)
-    if checker is None:
-        checker = CollisionChecker(scene, model.body)
-        if checkers is not None:
-            checkers[key] = checker
+    checker = _kept(checkers, key, lambda: CollisionChecker(scene, model.body))
     active = _active(model, task)
 
     def plan_from(q0: np.ndarray, rng: np.random.Generator, policy: Any = None) -> Any:
@@ -426,14 +430,14 @@ def plan_case(study: Study, scene: Scene, member: ArticulatedModel, mi: int, tas
                     policy=study.make_policy() if policy is None else policy, rng=rng)
 
     result = plan_from(model.q_home, case_rng(seed, x, mi, ti), policy)
-    n_solutions, attempt, ev = None, 0, study.evaluation
+    n_solutions, ev = None, study.evaluation
     if ev.accessibility_attempts > 1:
-        tried = plan_attempts(result, plan_from, model, checker, active, case_entropy(seed, x, mi, ti),
-                              ev.accessibility_attempts, ev.start_spread_rad, ev.distinct_tolerance)
-        result, attempt, n_solutions = tried.result, tried.scored, tried.n_solutions
+        probe = _kept(checkers, "probe", lambda: probe_checker(scene))
+        n_solutions = count_solutions(result, plan_from, model, checker, probe, active,
+                                      case_entropy(seed, x, mi, ti), ev.accessibility_attempts, ev.start_spread_rad)
     return Case(label=model.label, task=task.name, model=model, result=result, effector=task.effector,
                 target=target, active=active, gaze_target=gaze, load_kg=task.load_kg, hold_s=task.hold_s,
-                sight=sight, n_solutions=n_solutions, attempt=attempt,
+                sight=sight, n_solutions=n_solutions,
                 clearance_m=path_clearance(model, checker, result.path) if ev.clearance else None)
 
 

@@ -8,7 +8,7 @@ import pytest
 
 from ergo.evaluate import Case, EvaluationSettings, score_case
 from kinematics import InputError, planar_robot
-from kinematics.planning import Reach, plan
+from kinematics.planning import PlannerSettings, Reach, plan
 from kinematics.scene import CollisionChecker, Scene
 from moo.attempts import seeded_start
 from moo.definition import changed_parts, fingerprint
@@ -18,6 +18,7 @@ from moo.study import build_scene, case_rng, evaluate_design
 from .small_study import STUDY
 
 X = np.array([0.30, 0.25])      # the part ahead of the arm, clear of the post
+BESIDE = np.array([-0.15, 0.05])    # near the base, past the post's end
 
 
 def _with(attempts: int, **kw) -> object:
@@ -46,7 +47,7 @@ def test_one_attempt_is_the_single_plan_bit_for_bit(x):
     by_hand = _plain_score(x, 3)
     assert r.evaluation.cases[0].as_dict() == by_hand
     assert r.evaluation.accessibility == float(by_hand["reached"])
-    assert by_hand["n_solutions"] == int(by_hand["reached"]) and by_hand["attempt"] == 0
+    assert by_hand["n_solutions"] == int(by_hand["reached"])
     assert by_hand["clearance_m"] > 0.0
     # by default the clearance is not measured (FCL distances cost as much as the plan)
     assert evaluate_design(STUDY, x, seed=3).evaluation.cases[0].clearance_m is None
@@ -58,24 +59,35 @@ def test_attempts_count_distinct_solutions_reproducibly():
     case = four.evaluation.cases[0]
     assert case.reached and 1 <= case.n_solutions <= 4
     assert four.evaluation.accessibility == case.n_solutions == four.evaluation.mean_solutions
-    # attempt 0 reached, so the case is scored on it: the same figures as with one attempt
-    assert case.attempt == 0
+    # the case is scored on attempt 0: the same figures as with one attempt
     assert dataclasses.replace(case, n_solutions=one.n_solutions) == one
     again = evaluate_design(_with(4), X, seed=3)
     assert np.array_equal(again.F, four.F) and again.evaluation.cases == four.evaluation.cases
-    # a wide tolerance merges every successful attempt into one solution
-    merged = evaluate_design(_with(4, distinct_tolerance=10.0), X, seed=3).evaluation.cases[0]
-    assert merged.n_solutions == 1
 
 
-def test_perturbed_starts_find_more_than_one_way_in():
-    ns = [evaluate_design(_with(4, start_spread_rad=1.0), X, seed=s).evaluation.cases[0].n_solutions
-          for s in (1, 2)]
-    assert max(ns) >= 2
+@pytest.mark.parametrize("x, planner", [([0.45, 0.55], STUDY.planner),         # 0.71 m away: out of reach
+                                        (X, PlannerSettings(step=0.08, max_steps=3, max_interventions=0))])
+def test_a_case_attempt_0_does_not_reach_has_no_solution(x, planner):
+    study = dataclasses.replace(_with(4), planner=planner)
+    one = evaluate_design(dataclasses.replace(STUDY, planner=planner), x, seed=3).evaluation.cases[0]
+    four = evaluate_design(study, x, seed=3).evaluation.cases[0]
+    assert not one.reached and four.n_solutions == 0
+    assert dataclasses.replace(four, n_solutions=None) == dataclasses.replace(one, n_solutions=None)
+
+
+def _n(x: np.ndarray, seed: int) -> int:
+    return evaluate_design(_with(4, start_spread_rad=1.0), x, seed=seed).evaluation.cases[0].n_solutions
+
+
+def test_perturbed_starts_find_more_than_one_way_in_only_where_the_scene_offers_one():
+    # near the base, past the post's end, the arm can fold either way around the post
+    assert max(_n(BESIDE, s) for s in (1, 2, 3)) >= 2
+    # ahead of the post there is one way in, however far apart the starts are
+    assert [_n(X, s) for s in (1, 2, 3)] == [1, 1, 1]
 
 
 @pytest.mark.parametrize("field, value", [("accessibility_attempts", 0), ("accessibility_attempts", 1.5),
-                                          ("distinct_tolerance", -0.01), ("start_spread_rad", 0.0)])
+                                          ("start_spread_rad", 0.0)])
 def test_bad_settings_are_refused_by_name(field, value):
     with pytest.raises(InputError, match=field):
         EvaluationSettings(**{field: value})
@@ -88,9 +100,10 @@ def test_the_setting_is_part_of_the_fingerprint():
 
 
 def test_the_breakdown_reports_n_clearance_and_the_share_who_reach():
-    four = evaluate_design(_with(4, clearance=True), X, seed=3).evaluation
+    four = evaluate_design(_with(4, clearance=True, start_spread_rad=1.0), BESIDE, seed=1).evaluation
     cases = [c.as_dict() for c in four.cases]
     n = cases[0]["n_solutions"]
+    assert n >= 2
     html = breakdown_html(cases + [{**cases[0], "label": "other", "reached": False, "n_solutions": 0}])
     assert f"{n} distinct solution" in html and f"clearance {cases[0]['clearance_m']:.3f} m" in html
     assert "People who reach every task of theirs: 1 of 2 (50%)" in html
@@ -100,8 +113,7 @@ def test_the_breakdown_reports_n_clearance_and_the_share_who_reach():
 
 def test_attempt_settings_change_the_fingerprint_only_when_they_matter():
     recorded = fingerprint(STUDY)
-    assert changed_parts(recorded, _with(1, distinct_tolerance=0.2)) == []      # no effect with K = 1
-    assert changed_parts(fingerprint(_with(3)), _with(3, distinct_tolerance=0.2)) == ["evaluation"]
+    assert changed_parts(recorded, _with(1, start_spread_rad=0.5)) == []      # no effect with K = 1
     assert changed_parts(fingerprint(_with(3)), _with(3, start_spread_rad=0.5)) == ["evaluation"]
 
 
