@@ -10,12 +10,14 @@ from ergo.evaluate import Case, EvaluationSettings, score_case
 from kinematics import InputError, planar_robot
 from kinematics.planning import PlannerSettings, Reach, plan
 from kinematics.scene import CollisionChecker, Scene
+from moo.archive import ARCHIVE, Archive
 from moo.attempts import seeded_start
 from moo.definition import changed_parts, fingerprint
 from moo.report import breakdown_html
+from moo.run import run_study
 from moo.study import build_scene, case_rng, evaluate_design
 
-from .small_study import STUDY
+from .small_study import BEHIND_POST, STUDY
 
 X = np.array([0.30, 0.25])      # the part ahead of the arm, clear of the post
 BESIDE = np.array([-0.15, 0.05])    # near the base, past the post's end
@@ -125,3 +127,16 @@ def test_a_start_is_free_within_limits_or_none():
         assert q[0] == robot.q_home[0] and np.all(np.abs(q) <= 0.2)     # only active joints move
     walled = CollisionChecker(Scene().add_sphere("ball", 0.3, (0.0, 0.0, 0.0)), robot.body)
     assert seeded_start(robot, walled, (0, 1, 2), 0.3, np.random.default_rng(0)) is None
+
+
+def test_the_same_front_and_every_n_with_one_worker_or_two(tmp_path):
+    study = dataclasses.replace(_with(3, start_spread_rad=1.0), space=BEHIND_POST.space)   # where ways in differ
+    runs = []
+    for n_jobs in (1, 2):
+        out = tmp_path / f"jobs{n_jobs}"
+        run_study(study, seed=4, pop_size=4, n_gen=2, n_jobs=n_jobs, out=out)
+        with Archive(out / ARCHIVE) as a:
+            by_design = {tuple(r["x"]): [c["n_solutions"] for c in r["breakdown"]] for r in a.evaluations()}
+        runs.append(((out / "front.csv").read_text(), by_design))
+    assert runs[0] == runs[1]
+    assert max(n for ns in runs[0][1].values() for n in ns) >= 2        # the run did count several ways in
