@@ -28,6 +28,7 @@ import math
 
 import numpy as np
 
+from ergo.evaluate import EvaluationSettings
 from kinematics.model import Population
 from kinematics.planning import PlannerSettings
 from kinematics.scene import Scene
@@ -96,6 +97,9 @@ STUDY = Study(
     # what cost in posture and sight, is the trade-off the front shows.
     reach_constraint=0.75,
     planner=PlannerSettings(step=0.04, eps=0.02, max_steps=400, max_interventions=20),
+    # The paper's accessibility: N ways in per case, from the ordinary plan and one seeded start
+    # (a second start doubles the run's planning for few more ways found: README, "Accessibility")
+    evaluation=EvaluationSettings(accessibility_attempts=2),
     pop_size=24, n_gen=10, quick=(4, 2),
 )
 
