@@ -44,7 +44,7 @@ def test_the_centre_design_is_evaluated_for_four_people_and_three_tasks():
     cases = r.evaluation.cases
     assert [(c.label, c.task) for c in cases] == [(p, t) for p in PEOPLE for t in TASKS]
     assert all(np.isfinite(list(r.objectives.values())))
-    assert 0 <= r.objectives["accessibility"] <= len(cases)
+    assert 0 <= r.objectives["accessibility"] <= len(cases) * STUDY.evaluation.accessibility_attempts
     assert 0.0 < r.objectives["visibility"] < 1.0
     assert all(1 <= c.rula <= 7 and 0 <= c.fatigue <= 1 for c in cases)
 
