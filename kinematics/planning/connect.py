@@ -24,6 +24,7 @@ from the plan's Generator.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
@@ -46,6 +47,7 @@ from kinematics.planning.connect_kernels import (
     VERDICT,
     WORK,
     K,
+    check_order,
     connect_run,
     counted_checks,
     n_postures,
@@ -220,11 +222,15 @@ class _Plain:
         self.state, self.res = state, res
         self.act = np.asarray(state.active)
 
-    def free_run(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, int]:
-        """The segment's postures from a (excluded) to b, and how many lead free from a."""
+    def free_run(self, a: np.ndarray, b: np.ndarray, whole: bool = True) -> tuple[np.ndarray, int]:
+        """The segment's postures from a (excluded) to b, and how many lead free from a; not
+        ``whole`` (only whether all are free matters), they are checked coarse to fine
+        (:func:`check_order`) and the count is of the free ones first in that order."""
         seg = interpolate(a, b, self.res)
         Q = np.repeat(self.state.q[None], len(seg), axis=0)
         Q[:, self.act] = seg
+        if not whole:
+            Q = Q[check_order(len(seg))]
         done, size = 0, FIRST_CHUNK
         while done < len(seg):        # in doubling chunks: most runs are blocked early
             ok = self.state.free(Q[done:done + size])
@@ -234,7 +240,7 @@ class _Plain:
         return seg, len(seg)
 
     def leads_free(self, a: np.ndarray, b: np.ndarray) -> bool:
-        seg, k = self.free_run(a, b)
+        seg, k = self.free_run(a, b, whole=False)
         return k == len(seg)
 
     def grow(self, tree: _Tree, x: np.ndarray, whole: bool, step: float) -> tuple[int, bool, int]:
@@ -245,7 +251,7 @@ class _Plain:
         if span < 1e-12:
             return near, True, 0
         target = x if whole or span <= step else tree.q[near] + (x - tree.q[near]) * (step / span)
-        seg, k = self.free_run(tree.q[near], target)
+        seg, k = self.free_run(tree.q[near], target, whole)
         if not whole and k < len(seg):
             return -1, False, 0                      # trapped (Kuffner & LaValle)
         every = max(1, int(step / self.res))         # one node per edge length along the run
@@ -305,13 +311,14 @@ class _Compiled:
     def leads_free(self, a: np.ndarray, b: np.ndarray) -> bool:
         a, b = np.ascontiguousarray(a), np.ascontiguousarray(b)
         k, pos, pending = n_postures(a, b, self.res), 0, -1
+        order = check_order(k)                    # only whether all are free matters
         while True:
-            pos, v = scan_segment(a, b, k, pos, pending, self.q, self.act, self.lo, self.hi, self.T, *self.fk,
+            pos, v = scan_segment(a, b, k, order, pos, pending, self.q, self.act, self.lo, self.hi, self.T, *self.fk,
                                   *self.inputs)
             if v == 0 or v == PROVEN_HIT:
                 break
             pending = self._fcl(v)
-        self.state.count_checks(counted_checks(a, b, k, pos, self.q, self.act, self.lo, self.hi))
+        self.state.count_checks(counted_checks(a, b, k, order, pos, self.q, self.act, self.lo, self.hi))
         return pos == k
 
     def connect(self, start: _Tree, goal: _Tree, lo: np.ndarray, hi: np.ndarray, step: float,
@@ -320,6 +327,7 @@ class _Compiled:
         state, rng, m = self.state, self.state.rng, len(self.act)
         st = new_state(start.n, goal.n)
         x, seg_a, seg_b = np.empty(m), np.empty(m), np.empty(m)
+        order = np.empty(math.ceil(step / self.res) + 1, dtype=np.int64)     # an extension's check order
         every = max(1, int(step / self.res))
         code, timed_out = RUN_SAMPLES, False
         while True:
@@ -339,8 +347,8 @@ class _Compiled:
                 goal.reserve(int(st[K]) + 1)
             else:
                 break
-            code = connect_run(samples, st, x, seg_a, seg_b, start.q, start.parent, goal.q, goal.parent, step,
-                               self.res, every, budget, self.q, self.act, self.lo, self.hi, self.T, *self.fk,
+            code = connect_run(samples, st, x, seg_a, seg_b, start.q, start.parent, goal.q, goal.parent, order,
+                               step, self.res, every, budget, self.q, self.act, self.lo, self.hi, self.T, *self.fk,
                                *self.inputs)
             start.n, goal.n = int(st[N_START]), int(st[N_GOAL])
         rng.bit_generator.state = saved            # give back the draws not used: one per extension

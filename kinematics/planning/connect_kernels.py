@@ -195,7 +195,32 @@ def _inside(q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:  # pragma: n
 
 
 @njit(cache=True, nogil=True)
-def scan_segment(a: np.ndarray, b: np.ndarray, k: int, pos: int, pending: int, q: np.ndarray, act: np.ndarray,
+def fill_check_order(k: int, order: np.ndarray) -> None:  # pragma: no cover - compiled
+    """``order[:k]``: the postures 0..k-1 of a segment coarse to fine, the end first, then the
+    middle, the quarters, ... (posture i ranked by the trailing zeros of i + 1). A segment that
+    is blocked anywhere on a stretch of postures is found so in few checks; a free one is
+    checked whole in any order."""
+    order[0] = k - 1
+    n, stride = 1, 1
+    while 2 * stride < k:
+        stride *= 2
+    while stride >= 1:
+        for m in range(stride, k, 2 * stride):
+            order[n] = m - 1
+            n += 1
+        stride //= 2
+
+
+def check_order(k: int) -> np.ndarray:
+    """The k postures of a segment in the order :func:`fill_check_order` checks them."""
+    order = np.empty(k, dtype=np.int64)
+    fill_check_order(k, order)
+    return order
+
+
+@njit(cache=True, nogil=True)
+def scan_segment(a: np.ndarray, b: np.ndarray, k: int, order: np.ndarray, pos: int, pending: int, q: np.ndarray,
+                 act: np.ndarray,
                  lo: np.ndarray, hi: np.ndarray, Tbuf: np.ndarray, C: np.ndarray, theta: np.ndarray, d: np.ndarray,
                  revolute: np.ndarray, parents: np.ndarray, moved: np.ndarray, shape_f: np.ndarray,
                  shape_i: np.ndarray, local: np.ndarray, parts: np.ndarray, part_kind: np.ndarray,
@@ -203,22 +228,25 @@ def scan_segment(a: np.ndarray, b: np.ndarray, k: int, pos: int, pending: int, q
                  spairs: np.ndarray, free_above: float, hit_below: float, reach: float, exact: bool,
                  out: np.ndarray, R_out: np.ndarray, t_out: np.ndarray) -> tuple[int, int]:  # pragma: no cover
     """Check the postures ``pos, pos + 1, ...`` of the k on segment a-b (active joints ``act``
-    of q, the other joints as q has them) until one is not free.
+    of q, the other joints as q has them) until one is not free; with an ``order`` (k,), the
+    postures ``order[pos], order[pos + 1], ...`` (else ``order`` is empty).
 
     ``Tbuf`` (1, n+1, 4, 4) holds q's frames; only the frames the active joints move
     (``moved[j]``) are rebuilt, with the FK's own routine, so they are bitwise ``fk``'s.
     ``pending``: FCL's answer for posture ``pos`` when the last call stopped there (1 collides,
-    0 free, -1 none). Returns (index, verdict): (k, 0) when all are free; (i, PROVEN_HIT) when
-    posture i is outside the limits or collides; (i, rows for FCL) or (i, NON_FINITE) when the
-    screening cannot decide posture i (its rows and poses are in the screening's buffers).
+    0 free, -1 none). Returns (position, verdict): (k, 0) when all are free; (i, PROVEN_HIT) when
+    the posture at position i is outside the limits or collides; (i, rows for FCL) or
+    (i, NON_FINITE) when the screening cannot decide it (its rows and poses are in the
+    screening's buffers).
     """
     if pending == 1:
         return pos, PROVEN_HIT
     if pending == 0:
         pos += 1
     n = q.shape[0]
+    ordered = order.shape[0] > 0
     while pos < k:
-        _posture(a, b, pos, k, q, act)
+        _posture(a, b, order[pos] if ordered else pos, k, q, act)
         if not _inside(q, lo, hi):
             return pos, PROVEN_HIT
         for j in range(n):
@@ -233,11 +261,12 @@ def scan_segment(a: np.ndarray, b: np.ndarray, k: int, pos: int, pending: int, q
 
 
 @njit(cache=True, nogil=True)
-def counted_checks(a: np.ndarray, b: np.ndarray, k: int, free: int, q: np.ndarray, act: np.ndarray,
-                   lo: np.ndarray, hi: np.ndarray) -> int:  # pragma: no cover - compiled
+def counted_checks(a: np.ndarray, b: np.ndarray, k: int, order: np.ndarray, free: int, q: np.ndarray,
+                   act: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> int:  # pragma: no cover - compiled
     """The collision checks the plain loop counts for segment a-b when its first ``free``
-    postures lead free: it checks them in chunks (FIRST_CHUNK, then doubling) up to the chunk
-    that holds the first blocked one, and counts the postures of those chunks within the limits."""
+    postures (in ``order``, when not empty) are free: it checks them in chunks (FIRST_CHUNK,
+    then doubling) up to the chunk that holds the first blocked one, and counts the postures of
+    those chunks within the limits."""
     end = k
     if free < k:
         done, size = 0, FIRST_CHUNK
@@ -245,8 +274,9 @@ def counted_checks(a: np.ndarray, b: np.ndarray, k: int, free: int, q: np.ndarra
             done, size = done + size, 2 * size
         end = min(k, done + size)
     count = 0
+    ordered = order.shape[0] > 0
     for i in range(end):
-        _posture(a, b, i, k, q, act)
+        _posture(a, b, order[i] if ordered else i, k, q, act)
         if _inside(q, lo, hi):
             count += 1
     return count
@@ -254,10 +284,12 @@ def counted_checks(a: np.ndarray, b: np.ndarray, k: int, free: int, q: np.ndarra
 
 @njit(cache=True, nogil=True)
 def _begin(tq: np.ndarray, tn: int, x: np.ndarray, whole: bool, step: float, res: float, seg_a: np.ndarray,
-           seg_b: np.ndarray, st: np.ndarray) -> int:  # pragma: no cover - compiled
+           seg_b: np.ndarray, st: np.ndarray, order: np.ndarray) -> int:  # pragma: no cover - compiled
     """Start growing the tree (nodes tq[:tn]) toward x: the segment from its nearest node to x
-    (``whole``) or to at most ``step`` from that node. Returns the nearest node when x already
-    is one (no segment), else -1 (the segment set up in seg_a, seg_b and st)."""
+    (``whole``) or to at most ``step`` from that node, whose check order then goes in ``order``
+    (empty: checked in turn).
+    Returns the nearest node when x already is one (no segment), else -1 (the segment set up
+    in seg_a, seg_b and st)."""
     near = nearest(tq, tn, x)
     span = 0.0
     for j in range(x.shape[0]):
@@ -269,6 +301,8 @@ def _begin(tq: np.ndarray, tn: int, x: np.ndarray, whole: bool, step: float, res
         seg_b[j] = x[j] if whole or span <= step else tq[near, j] + (x[j] - tq[near, j]) * (step / span)
     st[NEAR] = near
     st[K] = n_postures(seg_a, seg_b, res)
+    if not whole and order.shape[0] > 0:
+        fill_check_order(st[K], order)
     st[POS], st[PENDING], st[STAGE] = 0, -1, SCAN
     return -1
 
@@ -276,8 +310,8 @@ def _begin(tq: np.ndarray, tn: int, x: np.ndarray, whole: bool, step: float, res
 @njit(cache=True, nogil=True)
 def connect_run(samples: np.ndarray, st: np.ndarray, x: np.ndarray, seg_a: np.ndarray, seg_b: np.ndarray,
                 start_q: np.ndarray, start_parent: np.ndarray, goal_q: np.ndarray, goal_parent: np.ndarray,
-                step: float, res: float, every: int, budget: int, q: np.ndarray, act: np.ndarray, lo: np.ndarray,
-                hi: np.ndarray, Tbuf: np.ndarray, C: np.ndarray, theta: np.ndarray, d: np.ndarray,
+                order: np.ndarray, step: float, res: float, every: int, budget: int, q: np.ndarray, act: np.ndarray,
+                lo: np.ndarray, hi: np.ndarray, Tbuf: np.ndarray, C: np.ndarray, theta: np.ndarray, d: np.ndarray,
                 revolute: np.ndarray, parents: np.ndarray, moved: np.ndarray, shape_f: np.ndarray,
                 shape_i: np.ndarray, local: np.ndarray, parts: np.ndarray, part_kind: np.ndarray,
                 part_f: np.ndarray, prism_v: np.ndarray, mesh_t: np.ndarray, mesh_c: np.ndarray,
@@ -308,19 +342,20 @@ def connect_run(samples: np.ndarray, st: np.ndarray, x: np.ndarray, seg_a: np.nd
                 return RUN_SAMPLES
             x[:] = samples[st[IT]]
             st[IT] += 1
-            near = (_begin(goal_q, st[N_GOAL], x, False, step, res, seg_a, seg_b, st) if a_goal
-                    else _begin(start_q, st[N_START], x, False, step, res, seg_a, seg_b, st))
+            near = (_begin(goal_q, st[N_GOAL], x, False, step, res, seg_a, seg_b, st, order) if a_goal
+                    else _begin(start_q, st[N_START], x, False, step, res, seg_a, seg_b, st, order))
             if near < 0:
                 st[PHASE] = EXTEND
                 continue
             new, added = near, 0
         else:
             k = st[K]
+            seg_order = order[:k] if phase == EXTEND else order[:0]      # a connection: in order
             if st[STAGE] == SCAN:
-                pos, v = scan_segment(seg_a, seg_b, k, st[POS], st[PENDING], q, act, lo, hi, Tbuf, C, theta, d,
-                                      revolute, parents, moved, shape_f, shape_i, local, parts, part_kind, part_f,
-                                      prism_v, mesh_t, mesh_c, spairs, free_above, hit_below, reach, exact, out,
-                                      R_out, t_out)
+                pos, v = scan_segment(seg_a, seg_b, k, seg_order, st[POS], st[PENDING], q, act, lo, hi, Tbuf, C,
+                                      theta, d, revolute, parents, moved, shape_f, shape_i, local, parts, part_kind,
+                                      part_f, prism_v, mesh_t, mesh_c, spairs, free_above, hit_below, reach, exact,
+                                      out, R_out, t_out)
                 st[PENDING], st[POS] = -1, pos
                 if v == NON_FINITE:
                     return RUN_NON_FINITE
@@ -328,7 +363,7 @@ def connect_run(samples: np.ndarray, st: np.ndarray, x: np.ndarray, seg_a: np.nd
                     st[VERDICT] = v
                     return RUN_FCL
                 st[FREE] = pos
-                st[CHECKS] += counted_checks(seg_a, seg_b, k, pos, q, act, lo, hi)
+                st[CHECKS] += counted_checks(seg_a, seg_b, k, seg_order, pos, q, act, lo, hi)
                 st[STAGE] = ADD
             free = st[FREE]
             grow_goal = a_goal if phase == EXTEND else not a_goal
@@ -376,8 +411,8 @@ def connect_run(samples: np.ndarray, st: np.ndarray, x: np.ndarray, seg_a: np.nd
             continue
         st[NEW] = new
         x[:] = goal_q[new] if a_goal else start_q[new]
-        near = (_begin(start_q, st[N_START], x, True, step, res, seg_a, seg_b, st) if a_goal
-                else _begin(goal_q, st[N_GOAL], x, True, step, res, seg_a, seg_b, st))
+        near = (_begin(start_q, st[N_START], x, True, step, res, seg_a, seg_b, st, order) if a_goal
+                else _begin(goal_q, st[N_GOAL], x, True, step, res, seg_a, seg_b, st, order))
         if near < 0:
             st[PHASE] = CONNECT
             continue

@@ -22,7 +22,14 @@ from kinematics.planning import (
     default_policy,
     plan,
 )
-from kinematics.planning.connect_kernels import FIRST_CHUNK, counted_checks, n_postures, nearest, scan_segment
+from kinematics.planning.connect_kernels import (
+    FIRST_CHUNK,
+    check_order,
+    counted_checks,
+    n_postures,
+    nearest,
+    scan_segment,
+)
 from kinematics.planning.contracts import DEFAULT_SETTINGS
 from kinematics.planning.motion import interpolate
 from kinematics.scene import CollisionChecker, Scene
@@ -95,29 +102,40 @@ def test_scan_segment_finds_the_first_posture_the_checker_calls_not_free_and_cou
         inside = tree.within_limits(Q)
         free = inside.copy()
         free[inside] = ~checker.check(tree.fk(Q[inside])).in_collision
-        first = int(np.argmin(free)) if not free.all() else len(seg)
         k = n_postures(a, b, res)
         assert k == len(seg)
-        q, pos, pending, fcl = q0.copy(), 0, -1, 0
-        while True:
-            pos, v = scan_segment(a, b, k, pos, pending, q, act, lo, hi, T, *fk, *inputs)
-            assert v != NON_FINITE
-            if v == 0 or v == PROVEN_HIT:
-                break
-            pending, fcl = int(checker.fcl_rows_collide(v)), fcl + 1
-        assert pos == first, trial
-        outcomes.add((pos == k, fcl > 0))
-        # the plain loop checks chunks of 8, 16, 32, ... up to the one holding the first blocked
-        # posture and counts those within the limits
-        done, size, count = 0, FIRST_CHUNK, 0
-        while done < len(seg):
-            count += int(inside[done:done + size].sum())
-            if not free[done:done + size].all():
-                break
-            done, size = done + size, 2 * size
-        assert counted_checks(a, b, k, pos, q, act, lo, hi) == count
+        # in turn (an empty order) and coarse to fine: the first posture in that order not free
+        for order in (np.zeros(0, dtype=np.int64), check_order(k)):
+            ranks = order if len(order) else np.arange(k)
+            first = int(np.argmin(free[ranks])) if not free.all() else len(seg)
+            q, pos, pending, fcl = q0.copy(), 0, -1, 0
+            while True:
+                pos, v = scan_segment(a, b, k, order, pos, pending, q, act, lo, hi, T, *fk, *inputs)
+                assert v != NON_FINITE
+                if v == 0 or v == PROVEN_HIT:
+                    break
+                pending, fcl = int(checker.fcl_rows_collide(v)), fcl + 1
+            assert pos == first, trial
+            outcomes.add((pos == k, fcl > 0))
+            # the plain loop checks chunks of 8, 16, 32, ... (in the order) up to the one holding
+            # the first blocked posture and counts those within the limits
+            done, size, count = 0, FIRST_CHUNK, 0
+            while done < len(seg):
+                count += int(inside[ranks[done:done + size]].sum())
+                if not free[ranks[done:done + size]].all():
+                    break
+                done, size = done + size, 2 * size
+            assert counted_checks(a, b, k, order, pos, q, act, lo, hi) == count
     assert {True, False} <= {o[0] for o in outcomes}              # free and blocked segments
     assert any(o[1] for o in outcomes)                             # and some that needed FCL
+
+
+@pytest.mark.parametrize("k", [1, 2, 3, 5, 8, 29, 30, 64, 100])
+def test_check_order_is_a_permutation_from_the_end_coarse_to_fine(k):
+    order = check_order(k)
+    assert sorted(order.tolist()) == list(range(k)) and order[0] == k - 1
+    if k >= 4:
+        assert order[1] == (1 << ((k - 1).bit_length() - 1)) - 1       # then the largest power-of-two mark
 
 
 # --------------------------------------------------------------------------- whole plans
