@@ -18,7 +18,13 @@ def _joint_frame(T, i, p, o, C, theta, d, q, revolute):
     """T[i, o] = T[i, p] @ C @ Rz(theta + q) @ Tz(d) (revolute) or ... Rz(theta) @ Tz(d + q)."""
     th = theta + q if revolute else theta
     dd = d if revolute else d + q
-    c, s = math.cos(th), math.sin(th)
+    _frame_of(T, i, p, o, C, math.cos(th), math.sin(th), dd)
+
+
+@njit(cache=True, nogil=True)
+def _frame_of(T, i, p, o, C, c, s, dd):
+    """T[i, o] = T[i, p] @ C @ Rz(th) @ Tz(dd) given c = cos(th), s = sin(th): the arithmetic of
+    :func:`_joint_frame`, for callers that keep a fixed joint's cos and sin."""
     # L = C @ Rz(th) Tz(dd): only two columns of C mix (rows 0..2; row 3 is 0 0 0 1).
     l00 = C[0, 0] * c + C[0, 1] * s
     l10 = C[1, 0] * c + C[1, 1] * s

@@ -50,6 +50,7 @@ from kinematics.planning.connect_kernels import (
     check_order,
     connect_run,
     counted_checks,
+    moved_frames,
     n_postures,
     new_state,
     scan_segment,
@@ -298,8 +299,10 @@ class _Compiled:
         self.q = state.q.copy()
         self.lo, self.hi = np.ascontiguousarray(tree.qlim[:, 0]), np.ascontiguousarray(tree.qlim[:, 1])
         self.T = tree.fk(self.q)                  # the frames the active joints do not move stay these
-        moved = np.ascontiguousarray(tree._moves[self.act].any(axis=0))
-        self.fk = (tree._const, tree._theta, tree._d, tree._revolute, tree.parents, moved)
+        # the frames the active joints move, and of those the joints that are not active keep
+        # their cos and sin: a frame costs no trigonometry unless its own joint moves
+        moved = moved_frames(tree._moves, self.act, self.q, tree._theta, tree._d, tree._revolute)
+        self.fk = (tree._const, tree._theta, tree._d, tree._revolute, tree.parents, *moved)
         self.inputs = self.checker.screen_inputs()
 
     def _fcl(self, verdict: int) -> int:

@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit
 
-from kinematics.model.fk_kernels import _joint_frame
+from kinematics.model.fk_kernels import _frame_of, _joint_frame
 from kinematics.scene.collision_kernels import NON_FINITE, PROVEN_HIT, screen
 
 FIRST_CHUNK = 8      # postures of a segment checked in the first batched call; each next call doubles
@@ -35,6 +35,10 @@ N_FIELDS = 17
 IDLE, EXTEND, CONNECT = 0, 1, 2
 # Stages of a segment: checking its postures, then adding its nodes.
 SCAN, ADD = 0, 1
+# How a search rebuilds joint j's frame (``moved[j]``): not at all (the active joints do not move
+# it), from the joint's value (an active joint), or from its kept cos, sin and offset (a joint
+# that is not active below an active one: its own transform stays, its frame moves).
+STILL, ACTIVE, CARRIED = 0, 1, 2
 # What connect_run returns.
 RUN_JOINED, RUN_BUDGET, RUN_SAMPLES, RUN_FCL, RUN_NON_FINITE, RUN_FULL = 0, 1, 2, 3, 4, 5
 
@@ -194,6 +198,28 @@ def _inside(q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:  # pragma: n
     return True
 
 
+def moved_frames(moves: np.ndarray, act: np.ndarray, q: np.ndarray, theta: np.ndarray, d: np.ndarray,
+                 revolute: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """How a search moving the joints ``act`` from q rebuilds each frame: (n,) int64 STILL,
+    ACTIVE or CARRIED, and (n, 3) the cos, sin and offset of the CARRIED joints (computed as
+    the FK computes them). ``moves`` (n, n) bool: ``KinematicTree._moves``."""
+    moved = np.where(moves[act].any(axis=0), CARRIED, STILL).astype(np.int64)
+    moved[act] = ACTIVE
+    kept = np.zeros((len(q), 3))
+    _carried_terms(moved, q, theta, d, revolute, kept)
+    return moved, kept
+
+
+@njit(cache=True, nogil=True)
+def _carried_terms(moved: np.ndarray, q: np.ndarray, theta: np.ndarray, d: np.ndarray, revolute: np.ndarray,
+                   kept: np.ndarray) -> None:  # pragma: no cover - compiled
+    for j in range(q.shape[0]):
+        if moved[j] == CARRIED:
+            th = theta[j] + q[j] if revolute[j] else theta[j]
+            kept[j, 0], kept[j, 1] = math.cos(th), math.sin(th)
+            kept[j, 2] = d[j] if revolute[j] else d[j] + q[j]
+
+
 @njit(cache=True, nogil=True)
 def fill_check_order(k: int, order: np.ndarray) -> None:  # pragma: no cover - compiled
     """``order[:k]``: the postures 0..k-1 of a segment coarse to fine, the end first, then the
@@ -222,7 +248,7 @@ def check_order(k: int) -> np.ndarray:
 def scan_segment(a: np.ndarray, b: np.ndarray, k: int, order: np.ndarray, pos: int, pending: int, q: np.ndarray,
                  act: np.ndarray,
                  lo: np.ndarray, hi: np.ndarray, Tbuf: np.ndarray, C: np.ndarray, theta: np.ndarray, d: np.ndarray,
-                 revolute: np.ndarray, parents: np.ndarray, moved: np.ndarray, shape_f: np.ndarray,
+                 revolute: np.ndarray, parents: np.ndarray, moved: np.ndarray, kept: np.ndarray, shape_f: np.ndarray,
                  shape_i: np.ndarray, local: np.ndarray, parts: np.ndarray, part_kind: np.ndarray,
                  part_f: np.ndarray, prism_v: np.ndarray, mesh_t: np.ndarray, mesh_c: np.ndarray,
                  spairs: np.ndarray, free_above: float, hit_below: float, reach: float, exact: bool,
@@ -232,7 +258,8 @@ def scan_segment(a: np.ndarray, b: np.ndarray, k: int, order: np.ndarray, pos: i
     postures ``order[pos], order[pos + 1], ...`` (else ``order`` is empty).
 
     ``Tbuf`` (1, n+1, 4, 4) holds q's frames; only the frames the active joints move
-    (``moved[j]``) are rebuilt, with the FK's own routine, so they are bitwise ``fk``'s.
+    are rebuilt (``moved``, ``kept``: see :func:`moved_frames`), with the FK's own routine, so
+    they are bitwise ``fk``'s.
     ``pending``: FCL's answer for posture ``pos`` when the last call stopped there (1 collides,
     0 free, -1 none). Returns (position, verdict): (k, 0) when all are free; (i, PROVEN_HIT) when
     the posture at position i is outside the limits or collides; (i, rows for FCL) or
@@ -250,8 +277,10 @@ def scan_segment(a: np.ndarray, b: np.ndarray, k: int, order: np.ndarray, pos: i
         if not _inside(q, lo, hi):
             return pos, PROVEN_HIT
         for j in range(n):
-            if moved[j]:
+            if moved[j] == ACTIVE:
                 _joint_frame(Tbuf, 0, parents[j] + 1, j + 1, C[j], theta[j], d[j], q[j], revolute[j])
+            elif moved[j] == CARRIED:
+                _frame_of(Tbuf, 0, parents[j] + 1, j + 1, C[j], kept[j, 0], kept[j, 1], kept[j, 2])
         v = screen(Tbuf, 0, shape_f, shape_i, local, parts, part_kind, part_f, prism_v, mesh_t, mesh_c, spairs,
                    free_above, hit_below, reach, exact, out, R_out, t_out)
         if v != 0:
@@ -312,7 +341,7 @@ def connect_run(samples: np.ndarray, st: np.ndarray, x: np.ndarray, seg_a: np.nd
                 start_q: np.ndarray, start_parent: np.ndarray, goal_q: np.ndarray, goal_parent: np.ndarray,
                 order: np.ndarray, step: float, res: float, every: int, budget: int, q: np.ndarray, act: np.ndarray,
                 lo: np.ndarray, hi: np.ndarray, Tbuf: np.ndarray, C: np.ndarray, theta: np.ndarray, d: np.ndarray,
-                revolute: np.ndarray, parents: np.ndarray, moved: np.ndarray, shape_f: np.ndarray,
+                revolute: np.ndarray, parents: np.ndarray, moved: np.ndarray, kept: np.ndarray, shape_f: np.ndarray,
                 shape_i: np.ndarray, local: np.ndarray, parts: np.ndarray, part_kind: np.ndarray,
                 part_f: np.ndarray, prism_v: np.ndarray, mesh_t: np.ndarray, mesh_c: np.ndarray,
                 spairs: np.ndarray, free_above: float, hit_below: float, reach: float, exact: bool,
@@ -353,9 +382,9 @@ def connect_run(samples: np.ndarray, st: np.ndarray, x: np.ndarray, seg_a: np.nd
             seg_order = order[:k] if phase == EXTEND else order[:0]      # a connection: in order
             if st[STAGE] == SCAN:
                 pos, v = scan_segment(seg_a, seg_b, k, seg_order, st[POS], st[PENDING], q, act, lo, hi, Tbuf, C,
-                                      theta, d, revolute, parents, moved, shape_f, shape_i, local, parts, part_kind,
-                                      part_f, prism_v, mesh_t, mesh_c, spairs, free_above, hit_below, reach, exact,
-                                      out, R_out, t_out)
+                                      theta, d, revolute, parents, moved, kept, shape_f, shape_i, local, parts,
+                                      part_kind, part_f, prism_v, mesh_t, mesh_c, spairs, free_above, hit_below, reach,
+                                      exact, out, R_out, t_out)
                 st[PENDING], st[POS] = -1, pos
                 if v == NON_FINITE:
                     return RUN_NON_FINITE

@@ -26,6 +26,7 @@ from kinematics.planning.connect_kernels import (
     FIRST_CHUNK,
     check_order,
     counted_checks,
+    moved_frames,
     n_postures,
     nearest,
     scan_segment,
@@ -77,9 +78,9 @@ def test_nearest_is_numpys_argmin_of_the_squared_distances(m):
             assert nearest(Q, n, x) == int(np.argmin(((Q[:n] - x) ** 2).sum(axis=1)))
 
 
-def _fk_inputs(tree, act: np.ndarray) -> tuple:
+def _fk_inputs(tree, act: np.ndarray, q: np.ndarray) -> tuple:
     return (tree._const, tree._theta, tree._d, tree._revolute, tree.parents,
-            np.ascontiguousarray(tree._moves[act].any(axis=0)))
+            *moved_frames(tree._moves, act, q, tree._theta, tree._d, tree._revolute))
 
 
 def test_scan_segment_finds_the_first_posture_the_checker_calls_not_free_and_counts_as_the_chunks():
@@ -87,9 +88,9 @@ def test_scan_segment_finds_the_first_posture_the_checker_calls_not_free_and_cou
     tree, act = MAN.tree, np.asarray(ACTIVE, dtype=np.int64)
     lo, hi = tree.qlim[:, 0].copy(), tree.qlim[:, 1].copy()
     rng = np.random.default_rng(3)
-    q0 = np.zeros(tree.n)
+    q0 = 0.1 * rng.uniform(lo, hi)            # the joints that are not active are carried at these
     T = tree.fk(q0)
-    fk, inputs = _fk_inputs(tree, act), checker.screen_inputs()
+    fk, inputs = _fk_inputs(tree, act, q0), checker.screen_inputs()
     res, outcomes = 0.02, set()
     for trial in range(60):
         a, b = rng.uniform(lo[act], hi[act]), rng.uniform(lo[act], hi[act])
@@ -116,6 +117,8 @@ def test_scan_segment_finds_the_first_posture_the_checker_calls_not_free_and_cou
                     break
                 pending, fcl = int(checker.fcl_rows_collide(v)), fcl + 1
             assert pos == first, trial
+            if tree.within_limits(q[None])[0]:           # (outside, the scan stops before its FK)
+                assert np.array_equal(T, tree.fk(q)), trial   # the frames rebuilt are bitwise fk's
             outcomes.add((pos == k, fcl > 0))
             # the plain loop checks chunks of 8, 16, 32, ... (in the order) up to the one holding
             # the first blocked posture and counts those within the limits
