@@ -59,7 +59,7 @@ from kinematics.planning.contracts import PlannerState, Proposal
 from kinematics.planning.motion import interpolate
 from kinematics.scene.collision_kernels import NON_FINITE, PROVEN_HIT
 
-SAMPLE_BATCH = 64    # samples drawn per compiled run (the unused ones are given back to the Generator)
+SAMPLE_BATCH = 256   # samples drawn per compiled run (the unused ones are given back to the Generator)
 
 
 class _Tree:
