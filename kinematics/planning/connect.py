@@ -17,7 +17,10 @@ samples, or when the trees join; the samples are drawn from the plan's Generator
 and the draws a run did not use are given back, so the Generator moves on exactly as one draw
 per extension would. The result is bitwise that of the plain loop below (used with checkers
 without the screening), which checks each segment's postures in a few calls of doubling size
-(a run toward a far node is usually blocked early, so most of its postures need no check).
+(a run toward a far node is usually blocked early, so most of its postures need no check). An
+extension's edge, and a shortcut, where only whether the whole edge is free matters, are
+checked coarse to fine (its end, its middle, its quarters, ...: ``check_order``), so a blocked
+one is found in few postures; a connection, which keeps the free part of its run, in turn.
 The budget is counted in work (tree extensions), never in time, and every random draw comes
 from the plan's Generator.
 """
