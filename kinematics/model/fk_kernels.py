@@ -21,7 +21,7 @@ def _joint_frame(T, i, p, o, C, theta, d, q, revolute):
     _frame_of(T, i, p, o, C, math.cos(th), math.sin(th), dd)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")     # inlined: a call per frame would cost more than it
 def _frame_of(T, i, p, o, C, c, s, dd):
     """T[i, o] = T[i, p] @ C @ Rz(th) @ Tz(dd) given c = cos(th), s = sin(th): the arithmetic of
     :func:`_joint_frame`, for callers that keep a fixed joint's cos and sin."""
