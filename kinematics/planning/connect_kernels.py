@@ -133,7 +133,8 @@ def _pairwise(Q: np.ndarray, i: int, x: np.ndarray) -> float:  # pragma: no cove
 def nearest(Q: np.ndarray, n: int, x: np.ndarray) -> int:  # pragma: no cover - compiled
     """``argmin(((Q[:n] - x) ** 2).sum(axis=1))``, bitwise as numpy computes it (the first of
     equal nodes). The common sizes are written out in the loop over the nodes: a call per node
-    would cost more than the sum."""
+    would cost more than the sum; a node whose first 8 terms already add up to the best so far
+    is skipped (exact: see the comment there)."""
     m = x.shape[0]
     best, at = math.inf, 0
     if m < 8:
@@ -148,6 +149,10 @@ def nearest(Q: np.ndarray, n: int, x: np.ndarray) -> int:  # pragma: no cover - 
         for i in range(n):
             r0, r1, r2, r3 = _sq(Q, i, x, 0), _sq(Q, i, x, 1), _sq(Q, i, x, 2), _sq(Q, i, x, 3)
             r4, r5, r6, r7 = _sq(Q, i, x, 4), _sq(Q, i, x, 5), _sq(Q, i, x, 6), _sq(Q, i, x, 7)
+            # Rounded sums of non-negative terms never fall as terms are added, so the sum of
+            # the first 8 is a lower bound of the node's: past the best, it cannot win.
+            if m > 8 and ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7)) >= best:
+                continue
             j = 8
             while j < top:
                 r0 += _sq(Q, i, x, j)

@@ -72,6 +72,7 @@ def test_nearest_is_numpys_argmin_of_the_squared_distances(m):
     rng = np.random.default_rng(m)
     Q = rng.normal(size=(60, m)) * 10.0 ** rng.uniform(-3, 3, size=(60, m))
     Q[40:50] = Q[10:20]                               # ties: the first of equal nodes wins
+    Q[50:55, :8] = Q[0:5, :8]                         # equal first 8 terms (the pruning's bound), other tails
     for _ in range(20):
         x = rng.normal(size=m) if rng.random() < 0.5 else Q[rng.integers(60)] + 1e-9 * rng.normal(size=m)
         for n in (1, 37, 60):
