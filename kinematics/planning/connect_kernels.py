@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit
 
-from kinematics.model.fk_kernels import _joint_frame
+from kinematics.model.fk_kernels import _frame_of, _joint_frame
 from kinematics.scene.collision_kernels import NON_FINITE, PROVEN_HIT, screen
 
 FIRST_CHUNK = 8      # postures of a segment checked in the first batched call; each next call doubles
@@ -35,6 +35,10 @@ N_FIELDS = 17
 IDLE, EXTEND, CONNECT = 0, 1, 2
 # Stages of a segment: checking its postures, then adding its nodes.
 SCAN, ADD = 0, 1
+# How a search rebuilds joint j's frame (``moved[j]``): not at all (the active joints do not move
+# it), from the joint's value (an active joint), or from its kept cos, sin and offset (a joint
+# that is not active below an active one: its own transform stays, its frame moves).
+STILL, ACTIVE, CARRIED = 0, 1, 2
 # What connect_run returns.
 RUN_JOINED, RUN_BUDGET, RUN_SAMPLES, RUN_FCL, RUN_NON_FINITE, RUN_FULL = 0, 1, 2, 3, 4, 5
 
@@ -129,7 +133,8 @@ def _pairwise(Q: np.ndarray, i: int, x: np.ndarray) -> float:  # pragma: no cove
 def nearest(Q: np.ndarray, n: int, x: np.ndarray) -> int:  # pragma: no cover - compiled
     """``argmin(((Q[:n] - x) ** 2).sum(axis=1))``, bitwise as numpy computes it (the first of
     equal nodes). The common sizes are written out in the loop over the nodes: a call per node
-    would cost more than the sum."""
+    would cost more than the sum; a node whose first 8 terms already add up to the best so far
+    is skipped (exact: see the comment there)."""
     m = x.shape[0]
     best, at = math.inf, 0
     if m < 8:
@@ -144,6 +149,10 @@ def nearest(Q: np.ndarray, n: int, x: np.ndarray) -> int:  # pragma: no cover - 
         for i in range(n):
             r0, r1, r2, r3 = _sq(Q, i, x, 0), _sq(Q, i, x, 1), _sq(Q, i, x, 2), _sq(Q, i, x, 3)
             r4, r5, r6, r7 = _sq(Q, i, x, 4), _sq(Q, i, x, 5), _sq(Q, i, x, 6), _sq(Q, i, x, 7)
+            # Rounded sums of non-negative terms never fall as terms are added, so the sum of
+            # the first 8 is a lower bound of the node's: past the best, it cannot win.
+            if m > 8 and ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7)) >= best:
+                continue
             j = 8
             while j < top:
                 r0 += _sq(Q, i, x, j)
@@ -194,36 +203,89 @@ def _inside(q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:  # pragma: n
     return True
 
 
+def moved_frames(moves: np.ndarray, act: np.ndarray, q: np.ndarray, theta: np.ndarray, d: np.ndarray,
+                 revolute: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """How a search moving the joints ``act`` from q rebuilds each frame: (n,) int64 STILL,
+    ACTIVE or CARRIED, and (n, 3) the cos, sin and offset of the CARRIED joints (computed as
+    the FK computes them). ``moves`` (n, n) bool: ``KinematicTree._moves``."""
+    moved = np.where(moves[act].any(axis=0), CARRIED, STILL).astype(np.int64)
+    moved[act] = ACTIVE
+    kept = np.zeros((len(q), 3))
+    _carried_terms(moved, q, theta, d, revolute, kept)
+    return moved, kept
+
+
 @njit(cache=True, nogil=True)
-def scan_segment(a: np.ndarray, b: np.ndarray, k: int, pos: int, pending: int, q: np.ndarray, act: np.ndarray,
+def _carried_terms(moved: np.ndarray, q: np.ndarray, theta: np.ndarray, d: np.ndarray, revolute: np.ndarray,
+                   kept: np.ndarray) -> None:  # pragma: no cover - compiled
+    for j in range(q.shape[0]):
+        if moved[j] == CARRIED:
+            th = theta[j] + q[j] if revolute[j] else theta[j]
+            kept[j, 0], kept[j, 1] = math.cos(th), math.sin(th)
+            kept[j, 2] = d[j] if revolute[j] else d[j] + q[j]
+
+
+@njit(cache=True, nogil=True)
+def fill_check_order(k: int, order: np.ndarray) -> None:  # pragma: no cover - compiled
+    """``order[:k]``: the postures 0..k-1 of a segment coarse to fine, the end first, then the
+    middle, the quarters, ... (posture i ranked by the trailing zeros of i + 1). A segment that
+    is blocked anywhere on a stretch of postures is found so in few checks; a free one is
+    checked whole in any order."""
+    order[0] = k - 1
+    n, stride = 1, 1
+    while 2 * stride < k:
+        stride *= 2
+    while stride >= 1:
+        for m in range(stride, k, 2 * stride):
+            order[n] = m - 1
+            n += 1
+        stride //= 2
+
+
+def check_order(k: int) -> np.ndarray:
+    """The k postures of a segment in the order :func:`fill_check_order` checks them."""
+    order = np.empty(k, dtype=np.int64)
+    fill_check_order(k, order)
+    return order
+
+
+@njit(cache=True, nogil=True)
+def scan_segment(a: np.ndarray, b: np.ndarray, k: int, order: np.ndarray, pos: int, pending: int, q: np.ndarray,
+                 act: np.ndarray,
                  lo: np.ndarray, hi: np.ndarray, Tbuf: np.ndarray, C: np.ndarray, theta: np.ndarray, d: np.ndarray,
-                 revolute: np.ndarray, parents: np.ndarray, moved: np.ndarray, shape_f: np.ndarray,
+                 revolute: np.ndarray, parents: np.ndarray, moved: np.ndarray, kept: np.ndarray, shape_f: np.ndarray,
                  shape_i: np.ndarray, local: np.ndarray, parts: np.ndarray, part_kind: np.ndarray,
                  part_f: np.ndarray, prism_v: np.ndarray, mesh_t: np.ndarray, mesh_c: np.ndarray,
                  spairs: np.ndarray, free_above: float, hit_below: float, reach: float, exact: bool,
                  out: np.ndarray, R_out: np.ndarray, t_out: np.ndarray) -> tuple[int, int]:  # pragma: no cover
     """Check the postures ``pos, pos + 1, ...`` of the k on segment a-b (active joints ``act``
-    of q, the other joints as q has them) until one is not free.
+    of q, the other joints as q has them) until one is not free; with an ``order`` (k,), the
+    postures ``order[pos], order[pos + 1], ...`` (else ``order`` is empty).
 
     ``Tbuf`` (1, n+1, 4, 4) holds q's frames; only the frames the active joints move
-    (``moved[j]``) are rebuilt, with the FK's own routine, so they are bitwise ``fk``'s.
+    are rebuilt (``moved``, ``kept``: see :func:`moved_frames`), with the FK's own routine, so
+    they are bitwise ``fk``'s.
     ``pending``: FCL's answer for posture ``pos`` when the last call stopped there (1 collides,
-    0 free, -1 none). Returns (index, verdict): (k, 0) when all are free; (i, PROVEN_HIT) when
-    posture i is outside the limits or collides; (i, rows for FCL) or (i, NON_FINITE) when the
-    screening cannot decide posture i (its rows and poses are in the screening's buffers).
+    0 free, -1 none). Returns (position, verdict): (k, 0) when all are free; (i, PROVEN_HIT) when
+    the posture at position i is outside the limits or collides; (i, rows for FCL) or
+    (i, NON_FINITE) when the screening cannot decide it (its rows and poses are in the
+    screening's buffers).
     """
     if pending == 1:
         return pos, PROVEN_HIT
     if pending == 0:
         pos += 1
     n = q.shape[0]
+    ordered = order.shape[0] > 0
     while pos < k:
-        _posture(a, b, pos, k, q, act)
+        _posture(a, b, order[pos] if ordered else pos, k, q, act)
         if not _inside(q, lo, hi):
             return pos, PROVEN_HIT
         for j in range(n):
-            if moved[j]:
+            if moved[j] == ACTIVE:
                 _joint_frame(Tbuf, 0, parents[j] + 1, j + 1, C[j], theta[j], d[j], q[j], revolute[j])
+            elif moved[j] == CARRIED:
+                _frame_of(Tbuf, 0, parents[j] + 1, j + 1, C[j], kept[j, 0], kept[j, 1], kept[j, 2])
         v = screen(Tbuf, 0, shape_f, shape_i, local, parts, part_kind, part_f, prism_v, mesh_t, mesh_c, spairs,
                    free_above, hit_below, reach, exact, out, R_out, t_out)
         if v != 0:
@@ -233,11 +295,12 @@ def scan_segment(a: np.ndarray, b: np.ndarray, k: int, pos: int, pending: int, q
 
 
 @njit(cache=True, nogil=True)
-def counted_checks(a: np.ndarray, b: np.ndarray, k: int, free: int, q: np.ndarray, act: np.ndarray,
-                   lo: np.ndarray, hi: np.ndarray) -> int:  # pragma: no cover - compiled
+def counted_checks(a: np.ndarray, b: np.ndarray, k: int, order: np.ndarray, free: int, q: np.ndarray,
+                   act: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> int:  # pragma: no cover - compiled
     """The collision checks the plain loop counts for segment a-b when its first ``free``
-    postures lead free: it checks them in chunks (FIRST_CHUNK, then doubling) up to the chunk
-    that holds the first blocked one, and counts the postures of those chunks within the limits."""
+    postures (in ``order``, when not empty) are free: it checks them in chunks (FIRST_CHUNK,
+    then doubling) up to the chunk that holds the first blocked one, and counts the postures of
+    those chunks within the limits."""
     end = k
     if free < k:
         done, size = 0, FIRST_CHUNK
@@ -245,8 +308,9 @@ def counted_checks(a: np.ndarray, b: np.ndarray, k: int, free: int, q: np.ndarra
             done, size = done + size, 2 * size
         end = min(k, done + size)
     count = 0
+    ordered = order.shape[0] > 0
     for i in range(end):
-        _posture(a, b, i, k, q, act)
+        _posture(a, b, order[i] if ordered else i, k, q, act)
         if _inside(q, lo, hi):
             count += 1
     return count
@@ -254,10 +318,12 @@ def counted_checks(a: np.ndarray, b: np.ndarray, k: int, free: int, q: np.ndarra
 
 @njit(cache=True, nogil=True)
 def _begin(tq: np.ndarray, tn: int, x: np.ndarray, whole: bool, step: float, res: float, seg_a: np.ndarray,
-           seg_b: np.ndarray, st: np.ndarray) -> int:  # pragma: no cover - compiled
+           seg_b: np.ndarray, st: np.ndarray, order: np.ndarray) -> int:  # pragma: no cover - compiled
     """Start growing the tree (nodes tq[:tn]) toward x: the segment from its nearest node to x
-    (``whole``) or to at most ``step`` from that node. Returns the nearest node when x already
-    is one (no segment), else -1 (the segment set up in seg_a, seg_b and st)."""
+    (``whole``) or to at most ``step`` from that node, whose check order then goes in ``order``
+    (empty: checked in turn).
+    Returns the nearest node when x already is one (no segment), else -1 (the segment set up
+    in seg_a, seg_b and st)."""
     near = nearest(tq, tn, x)
     span = 0.0
     for j in range(x.shape[0]):
@@ -269,6 +335,8 @@ def _begin(tq: np.ndarray, tn: int, x: np.ndarray, whole: bool, step: float, res
         seg_b[j] = x[j] if whole or span <= step else tq[near, j] + (x[j] - tq[near, j]) * (step / span)
     st[NEAR] = near
     st[K] = n_postures(seg_a, seg_b, res)
+    if not whole and order.shape[0] > 0:
+        fill_check_order(st[K], order)
     st[POS], st[PENDING], st[STAGE] = 0, -1, SCAN
     return -1
 
@@ -276,9 +344,9 @@ def _begin(tq: np.ndarray, tn: int, x: np.ndarray, whole: bool, step: float, res
 @njit(cache=True, nogil=True)
 def connect_run(samples: np.ndarray, st: np.ndarray, x: np.ndarray, seg_a: np.ndarray, seg_b: np.ndarray,
                 start_q: np.ndarray, start_parent: np.ndarray, goal_q: np.ndarray, goal_parent: np.ndarray,
-                step: float, res: float, every: int, budget: int, q: np.ndarray, act: np.ndarray, lo: np.ndarray,
-                hi: np.ndarray, Tbuf: np.ndarray, C: np.ndarray, theta: np.ndarray, d: np.ndarray,
-                revolute: np.ndarray, parents: np.ndarray, moved: np.ndarray, shape_f: np.ndarray,
+                order: np.ndarray, step: float, res: float, every: int, budget: int, q: np.ndarray, act: np.ndarray,
+                lo: np.ndarray, hi: np.ndarray, Tbuf: np.ndarray, C: np.ndarray, theta: np.ndarray, d: np.ndarray,
+                revolute: np.ndarray, parents: np.ndarray, moved: np.ndarray, kept: np.ndarray, shape_f: np.ndarray,
                 shape_i: np.ndarray, local: np.ndarray, parts: np.ndarray, part_kind: np.ndarray,
                 part_f: np.ndarray, prism_v: np.ndarray, mesh_t: np.ndarray, mesh_c: np.ndarray,
                 spairs: np.ndarray, free_above: float, hit_below: float, reach: float, exact: bool,
@@ -308,19 +376,20 @@ def connect_run(samples: np.ndarray, st: np.ndarray, x: np.ndarray, seg_a: np.nd
                 return RUN_SAMPLES
             x[:] = samples[st[IT]]
             st[IT] += 1
-            near = (_begin(goal_q, st[N_GOAL], x, False, step, res, seg_a, seg_b, st) if a_goal
-                    else _begin(start_q, st[N_START], x, False, step, res, seg_a, seg_b, st))
+            near = (_begin(goal_q, st[N_GOAL], x, False, step, res, seg_a, seg_b, st, order) if a_goal
+                    else _begin(start_q, st[N_START], x, False, step, res, seg_a, seg_b, st, order))
             if near < 0:
                 st[PHASE] = EXTEND
                 continue
             new, added = near, 0
         else:
             k = st[K]
+            seg_order = order[:k] if phase == EXTEND else order[:0]      # a connection: in order
             if st[STAGE] == SCAN:
-                pos, v = scan_segment(seg_a, seg_b, k, st[POS], st[PENDING], q, act, lo, hi, Tbuf, C, theta, d,
-                                      revolute, parents, moved, shape_f, shape_i, local, parts, part_kind, part_f,
-                                      prism_v, mesh_t, mesh_c, spairs, free_above, hit_below, reach, exact, out,
-                                      R_out, t_out)
+                pos, v = scan_segment(seg_a, seg_b, k, seg_order, st[POS], st[PENDING], q, act, lo, hi, Tbuf, C,
+                                      theta, d, revolute, parents, moved, kept, shape_f, shape_i, local, parts,
+                                      part_kind, part_f, prism_v, mesh_t, mesh_c, spairs, free_above, hit_below, reach,
+                                      exact, out, R_out, t_out)
                 st[PENDING], st[POS] = -1, pos
                 if v == NON_FINITE:
                     return RUN_NON_FINITE
@@ -328,7 +397,7 @@ def connect_run(samples: np.ndarray, st: np.ndarray, x: np.ndarray, seg_a: np.nd
                     st[VERDICT] = v
                     return RUN_FCL
                 st[FREE] = pos
-                st[CHECKS] += counted_checks(seg_a, seg_b, k, pos, q, act, lo, hi)
+                st[CHECKS] += counted_checks(seg_a, seg_b, k, seg_order, pos, q, act, lo, hi)
                 st[STAGE] = ADD
             free = st[FREE]
             grow_goal = a_goal if phase == EXTEND else not a_goal
@@ -376,8 +445,8 @@ def connect_run(samples: np.ndarray, st: np.ndarray, x: np.ndarray, seg_a: np.nd
             continue
         st[NEW] = new
         x[:] = goal_q[new] if a_goal else start_q[new]
-        near = (_begin(start_q, st[N_START], x, True, step, res, seg_a, seg_b, st) if a_goal
-                else _begin(goal_q, st[N_GOAL], x, True, step, res, seg_a, seg_b, st))
+        near = (_begin(start_q, st[N_START], x, True, step, res, seg_a, seg_b, st, order) if a_goal
+                else _begin(goal_q, st[N_GOAL], x, True, step, res, seg_a, seg_b, st, order))
         if near < 0:
             st[PHASE] = CONNECT
             continue

@@ -22,7 +22,15 @@ from kinematics.planning import (
     default_policy,
     plan,
 )
-from kinematics.planning.connect_kernels import FIRST_CHUNK, counted_checks, n_postures, nearest, scan_segment
+from kinematics.planning.connect_kernels import (
+    FIRST_CHUNK,
+    check_order,
+    counted_checks,
+    moved_frames,
+    n_postures,
+    nearest,
+    scan_segment,
+)
 from kinematics.planning.contracts import DEFAULT_SETTINGS
 from kinematics.planning.motion import interpolate
 from kinematics.scene import CollisionChecker, Scene
@@ -64,15 +72,16 @@ def test_nearest_is_numpys_argmin_of_the_squared_distances(m):
     rng = np.random.default_rng(m)
     Q = rng.normal(size=(60, m)) * 10.0 ** rng.uniform(-3, 3, size=(60, m))
     Q[40:50] = Q[10:20]                               # ties: the first of equal nodes wins
+    Q[50:55, :8] = Q[0:5, :8]                         # equal first 8 terms (the pruning's bound), other tails
     for _ in range(20):
         x = rng.normal(size=m) if rng.random() < 0.5 else Q[rng.integers(60)] + 1e-9 * rng.normal(size=m)
         for n in (1, 37, 60):
             assert nearest(Q, n, x) == int(np.argmin(((Q[:n] - x) ** 2).sum(axis=1)))
 
 
-def _fk_inputs(tree, act: np.ndarray) -> tuple:
+def _fk_inputs(tree, act: np.ndarray, q: np.ndarray) -> tuple:
     return (tree._const, tree._theta, tree._d, tree._revolute, tree.parents,
-            np.ascontiguousarray(tree._moves[act].any(axis=0)))
+            *moved_frames(tree._moves, act, q, tree._theta, tree._d, tree._revolute))
 
 
 def test_scan_segment_finds_the_first_posture_the_checker_calls_not_free_and_counts_as_the_chunks():
@@ -80,9 +89,9 @@ def test_scan_segment_finds_the_first_posture_the_checker_calls_not_free_and_cou
     tree, act = MAN.tree, np.asarray(ACTIVE, dtype=np.int64)
     lo, hi = tree.qlim[:, 0].copy(), tree.qlim[:, 1].copy()
     rng = np.random.default_rng(3)
-    q0 = np.zeros(tree.n)
+    q0 = 0.1 * rng.uniform(lo, hi)            # the joints that are not active are carried at these
     T = tree.fk(q0)
-    fk, inputs = _fk_inputs(tree, act), checker.screen_inputs()
+    fk, inputs = _fk_inputs(tree, act, q0), checker.screen_inputs()
     res, outcomes = 0.02, set()
     for trial in range(60):
         a, b = rng.uniform(lo[act], hi[act]), rng.uniform(lo[act], hi[act])
@@ -95,29 +104,42 @@ def test_scan_segment_finds_the_first_posture_the_checker_calls_not_free_and_cou
         inside = tree.within_limits(Q)
         free = inside.copy()
         free[inside] = ~checker.check(tree.fk(Q[inside])).in_collision
-        first = int(np.argmin(free)) if not free.all() else len(seg)
         k = n_postures(a, b, res)
         assert k == len(seg)
-        q, pos, pending, fcl = q0.copy(), 0, -1, 0
-        while True:
-            pos, v = scan_segment(a, b, k, pos, pending, q, act, lo, hi, T, *fk, *inputs)
-            assert v != NON_FINITE
-            if v == 0 or v == PROVEN_HIT:
-                break
-            pending, fcl = int(checker.fcl_rows_collide(v)), fcl + 1
-        assert pos == first, trial
-        outcomes.add((pos == k, fcl > 0))
-        # the plain loop checks chunks of 8, 16, 32, ... up to the one holding the first blocked
-        # posture and counts those within the limits
-        done, size, count = 0, FIRST_CHUNK, 0
-        while done < len(seg):
-            count += int(inside[done:done + size].sum())
-            if not free[done:done + size].all():
-                break
-            done, size = done + size, 2 * size
-        assert counted_checks(a, b, k, pos, q, act, lo, hi) == count
+        # in turn (an empty order) and coarse to fine: the first posture in that order not free
+        for order in (np.zeros(0, dtype=np.int64), check_order(k)):
+            ranks = order if len(order) else np.arange(k)
+            first = int(np.argmin(free[ranks])) if not free.all() else len(seg)
+            q, pos, pending, fcl = q0.copy(), 0, -1, 0
+            while True:
+                pos, v = scan_segment(a, b, k, order, pos, pending, q, act, lo, hi, T, *fk, *inputs)
+                assert v != NON_FINITE
+                if v == 0 or v == PROVEN_HIT:
+                    break
+                pending, fcl = int(checker.fcl_rows_collide(v)), fcl + 1
+            assert pos == first, trial
+            if tree.within_limits(q[None])[0]:           # (outside, the scan stops before its FK)
+                assert np.array_equal(T, tree.fk(q)), trial   # the frames rebuilt are bitwise fk's
+            outcomes.add((pos == k, fcl > 0))
+            # the plain loop checks chunks of 8, 16, 32, ... (in the order) up to the one holding
+            # the first blocked posture and counts those within the limits
+            done, size, count = 0, FIRST_CHUNK, 0
+            while done < len(seg):
+                count += int(inside[ranks[done:done + size]].sum())
+                if not free[ranks[done:done + size]].all():
+                    break
+                done, size = done + size, 2 * size
+            assert counted_checks(a, b, k, order, pos, q, act, lo, hi) == count
     assert {True, False} <= {o[0] for o in outcomes}              # free and blocked segments
     assert any(o[1] for o in outcomes)                             # and some that needed FCL
+
+
+@pytest.mark.parametrize("k", [1, 2, 3, 5, 8, 29, 30, 64, 100])
+def test_check_order_is_a_permutation_from_the_end_coarse_to_fine(k):
+    order = check_order(k)
+    assert sorted(order.tolist()) == list(range(k)) and order[0] == k - 1
+    if k >= 4:
+        assert order[1] == (1 << ((k - 1).bit_length() - 1)) - 1       # then the largest power-of-two mark
 
 
 # --------------------------------------------------------------------------- whole plans
