@@ -294,16 +294,19 @@ def score_case(case: Case, scene: Scene | None,
     model, path, result = case.model, case.result.path, case.result
     side = _side(case.effector)
     dt = settings.step_time_s
+    # The trajectory's forward kinematics, once: posture, statics, sight and the end point read it.
+    T = model.fk(path)
     if isinstance(model, Mannequin):
-        posture = mannequin_posture(model, path)
-        fat = fatigue_over_trajectory(model, path, dt, case.hold_s, case.load_kg, hand=side, R=settings.recovery_R)
+        posture = mannequin_posture(model, path, frames=T)
+        fat = fatigue_over_trajectory(model, path, dt, case.hold_s, case.load_kg, hand=side, R=settings.recovery_R,
+                                      frames=T)
         sight = case.sight if case.sight is not None or case.gaze_target is None \
             else point_target(case.gaze_target, "gaze")
         vis = None
         if sight is not None:
             ov = model_object_visibility(model, path, sight, scene, half_angle=settings.half_angle,
                                          optimum_angle=settings.optimum_angle,
-                                         self_occlusion=settings.self_occlusion)
+                                         self_occlusion=settings.self_occlusion, frames=T)
             vis = (ov.per_frame, ov.angle[-1])
     elif isinstance(model, PlanarRobot):
         posture = planar_arm_posture(path, arm=side)
@@ -326,7 +329,7 @@ def score_case(case: Case, scene: Scene | None,
     looking = effector.direction is not None and case.gaze_target is not None \
         and np.array_equal(case.target, case.gaze_target)        # a task of looking: nothing to reach
     short = None if looking else float(np.linalg.norm(
-        effector.position(model.tree.fk(path[-1]))[0] - case.target))   # from the END posture
+        effector.position(T[-1:])[0] - case.target))   # from the END posture
     return CaseScore(
         label=case.label, task=case.task, status=result.status.value, reached=result.status is PlanStatus.REACHED,
         distance=float(result.distance), n_steps=int(result.n_steps),

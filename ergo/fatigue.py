@@ -497,7 +497,7 @@ def fatigue_over_trajectory(mannequin: Mannequin, path: ArrayLike, dt_per_step: 
                             strengths: Mapping[str, JointStrength] | None = None,
                             age_years: float = DEFAULT_AGE_YEARS, recovery: Recovery | str = "rest",
                             rest_below: float = REST_BELOW, method: Method | str = "closed",
-                            g: float = G) -> FatigueResult:
+                            g: float = G, frames: np.ndarray | None = None) -> FatigueResult:
     """Fatigue of the mannequin's shoulders, elbows, trunk and neck along a path and a hold.
 
     Parameters
@@ -516,13 +516,14 @@ def fatigue_over_trajectory(mannequin: Mannequin, path: ArrayLike, dt_per_step: 
     age_years : float, for the default strengths
     recovery, rest_below, method : as in :func:`fatigue_from_torques`
     g : float [m/s^2]
+    frames : (M, 29, 4, 4) float or None, ``mannequin.fk(path)`` when the caller has it already
 
     Returns
     -------
     FatigueResult with joints = tuple(STATIC_JOINTS).
     """
     path = mannequin.tree.check_q(path, "path")
-    tq = joint_torques(mannequin, path, load_kg=load_kg, hand=hand, g=g)
+    tq = joint_torques(mannequin, path, load_kg=load_kg, hand=hand, g=g, frames=frames)
     names = tq.names
     if strengths is None:
         strengths = {j: joint_strength(j, mannequin.anthropometry, age_years=age_years) for j in names}

@@ -101,13 +101,14 @@ def _origin(T: np.ndarray, joint: str) -> np.ndarray:
     return T[:, _J[joint] + 1, :3, 3]
 
 
-def mannequin_posture(mannequin: Mannequin, Q: ArrayLike) -> Posture:
+def mannequin_posture(mannequin: Mannequin, Q: ArrayLike, *, frames: np.ndarray | None = None) -> Posture:
     """The anatomical angles of a mannequin along postures Q.
 
     Parameters
     ----------
     mannequin : kinematics.model.Mannequin
     Q : (F, 28) or (28,) float, joint angles [rad]
+    frames : (F, 29, 4, 4) float or None, ``mannequin.fk(Q)`` when the caller has it already
 
     Returns
     -------
@@ -116,7 +117,7 @@ def mannequin_posture(mannequin: Mannequin, Q: ArrayLike) -> Posture:
     if not isinstance(mannequin, Mannequin):
         raise fail("mannequin", mannequin, "expected a kinematics.model.human.Mannequin")
     Q = mannequin.tree.check_q(Q, "Q")
-    T = mannequin.fk(Q)
+    T = mannequin.tree.frames(Q, frames)
     F = Q.shape[0]
     pelvis = T[:, 0, :3, :3]
     trunk = T[:, _J["spine_rotation"] + 1, :3, :3]          # x forward, y left, z along the trunk

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -153,32 +154,42 @@ def _gravity(g: float, direction: ArrayLike) -> np.ndarray:
     return g * d / n
 
 
-def _cross(v: np.ndarray, f: np.ndarray) -> np.ndarray:
-    """np.cross(v (N, 3), f (3,)), written out: the same products and differences as numpy's,
-    without its per-call axis handling (the scoring calls it per joint and segment)."""
-    out = np.empty_like(v)
-    out[:, 0] = v[:, 1] * f[2] - v[:, 2] * f[1]
-    out[:, 1] = v[:, 2] * f[0] - v[:, 0] * f[2]
-    out[:, 2] = v[:, 0] * f[1] - v[:, 1] * f[0]
-    return out
-
-
-def _torques(T, joint_frames, ancestors, items, names) -> JointTorques:
-    """Moments about the origins of ``joint_frames`` of the forces in ``items``.
-
-    items : (frame, point (N, 3), force (3,)) triples; an item counts at a joint when that joint
-    moves its frame (``ancestors[frame, joint]``).
-    """
-    N = T.shape[0]
-    J = len(joint_frames)
+@numba.njit(cache=True, nogil=True)
+def _moments(T, joint_frames, carries, points, forces):  # pragma: no cover - compiled
+    """M (N, J, 3): about each joint centre, the moments (point - centre) x force of the items
+    the joint carries (``carries[c, k]``), added in item order: the products, differences and
+    sums of the former numpy loop over joints and items, in the same order, so the same bits."""
+    N, K, J = points.shape[0], points.shape[1], joint_frames.shape[0]
     M = np.zeros((N, J, 3))
-    axial = np.zeros((N, J))
+    for c in range(J):
+        jf = joint_frames[c]
+        for k in range(K):
+            if not carries[c, k]:
+                continue
+            fx, fy, fz = forces[k, 0], forces[k, 1], forces[k, 2]
+            for n in range(N):
+                vx = points[n, k, 0] - T[n, jf, 0, 3]
+                vy = points[n, k, 1] - T[n, jf, 1, 3]
+                vz = points[n, k, 2] - T[n, jf, 2, 3]
+                M[n, c, 0] += vy * fz - vz * fy
+                M[n, c, 1] += vz * fx - vx * fz
+                M[n, c, 2] += vx * fy - vy * fx
+    return M
+
+
+def _torques(T, joint_frames, ancestors, item_frames, points, forces, names) -> JointTorques:
+    """Moments about the origins of ``joint_frames`` of the forces of K items.
+
+    item_frames : (K,) the frame each item is fixed in; points : (N, K, 3) where its force acts
+    [m]; forces : (K, 3) [N]. An item counts at a joint when that joint moves its frame
+    (``ancestors[frame, joint]``).
+    """
+    joint_frames = np.asarray(joint_frames, dtype=np.int64)
+    carries = ancestors[np.asarray(item_frames, dtype=np.int64)][:, joint_frames - 1].T
+    M = _moments(T, joint_frames, np.ascontiguousarray(carries), np.ascontiguousarray(points),
+                 np.ascontiguousarray(forces, dtype=float))
+    axial = np.empty(M.shape[:2])
     for c, jf in enumerate(joint_frames):
-        p = T[:, jf, :3, 3]
-        joint = jf - 1
-        for frame, point, force in items:
-            if ancestors[frame, joint]:
-                M[:, c] += _cross(point - p, force)
         axial[:, c] = np.einsum("ni,ni->n", M[:, c], T[:, jf, :3, 2])
     M.setflags(write=False)
     mag = np.linalg.norm(M, axis=-1)
@@ -187,8 +198,16 @@ def _torques(T, joint_frames, ancestors, items, names) -> JointTorques:
     return JointTorques(names=tuple(names), moment=M, magnitude=mag, axial=axial)
 
 
+def _world_points(T: np.ndarray, frames: np.ndarray, local: np.ndarray) -> np.ndarray:
+    """(N, K, 3): K points fixed in ``frames`` (K,), given in them (K, 3), in the world; the
+    stacked matrix product rounds as each item's ``R @ p + t`` (``kinematics.model.body``)."""
+    F = T[:, frames]
+    return (F[:, :, :3, :3] @ local[:, :, None])[..., 0] + F[:, :, :3, 3]
+
+
 def joint_torques(mannequin: Mannequin, Q: ArrayLike, load_kg: float = 0.0, hand: Side | str = "right",
-                  g: float = G, *, gravity_direction: ArrayLike = (0.0, 0.0, -1.0)) -> JointTorques:
+                  g: float = G, *, gravity_direction: ArrayLike = (0.0, 0.0, -1.0),
+                  frames: np.ndarray | None = None) -> JointTorques:
     """Static moments at the shoulders, elbows, trunk (lumbar pivot) and neck, vectorised over Q.
 
     The moment at a joint is that of the weights of every segment the joint carries (de Leva
@@ -204,6 +223,7 @@ def joint_torques(mannequin: Mannequin, Q: ArrayLike, load_kg: float = 0.0, hand
     hand : Side or {"right", "left"}, the hand that holds it
     g : float >= 0, gravitational acceleration [m/s^2]
     gravity_direction : (3,) float, world direction of gravity (default -z)
+    frames : (N, 29, 4, 4) float or None, ``mannequin.fk(Q)`` when the caller has it already
 
     Returns
     -------
@@ -218,13 +238,20 @@ def joint_torques(mannequin: Mannequin, Q: ArrayLike, load_kg: float = 0.0, hand
     side = Side.parse("hand", hand)
     load_kg = check_finite_number("load_kg", load_kg, low=0.0)
     gv = _gravity(g, gravity_direction)
-    T = mannequin.fk(Q)
-    items = [(s.frame, s.world_com(T), s.mass_kg * gv) for s in mannequin.segments]
+    T = mannequin.tree.frames(mannequin.tree.check_q(Q, "Q"), frames)
+    held = list(mannequin.segments)
+    local = [s.com for s in held]
+    forces = [s.mass_kg * gv for s in held]
+    item_frames = [s.frame for s in held]
     if load_kg > 0:
         eff = mannequin.effector(f"{side.value}_hand")
-        items.append((eff.frame, eff.position(T), load_kg * gv))
-    frames = [mannequin.tree.index(j) + 1 for j in STATIC_JOINTS.values()]
-    return _torques(T, frames, mannequin.tree.ancestors, items, STATIC_JOINTS)
+        local.append(eff.offset)
+        forces.append(load_kg * gv)
+        item_frames.append(eff.frame)
+    item_frames = np.array(item_frames, dtype=np.int64)
+    points = _world_points(T, item_frames, np.array(local))
+    joints = [mannequin.tree.index(j) + 1 for j in STATIC_JOINTS.values()]
+    return _torques(T, joints, mannequin.tree.ancestors, item_frames, points, np.array(forces), STATIC_JOINTS)
 
 
 def planar_joint_torques(robot: PlanarRobot, Q: ArrayLike, link_mass_kg: ArrayLike, *,
@@ -265,5 +292,6 @@ def planar_joint_torques(robot: PlanarRobot, Q: ArrayLike, link_mass_kg: ArrayLi
     if payload_kg > 0:
         tip = robot.effector("tip")
         items.append((tip.frame, tip.position(T), payload_kg * gv))
-    frames = list(range(1, n + 1))
-    return _torques(T, frames, robot.tree.ancestors, items, robot.tree.names)
+    points = np.stack([p for _, p, _ in items], axis=1)
+    return _torques(T, range(1, n + 1), robot.tree.ancestors, [f for f, _, _ in items], points,
+                    np.array([f for _, _, f in items]), robot.tree.names)

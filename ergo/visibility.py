@@ -343,12 +343,14 @@ def object_visibility(eyes: ArrayLike, sight: ArrayLike, target: SightTarget, sc
 def model_object_visibility(model: ArticulatedModel, Q: ArrayLike, target: SightTarget, scene: Scene | None, *,
                             effector: str = "eyes", half_angle: float = DEFAULT_HALF_ANGLE,
                             optimum_angle: float = DEFAULT_OPTIMUM_ANGLE,
-                            self_occlusion: bool = True) -> ObjectVisibility:
+                            self_occlusion: bool = True, frames: np.ndarray | None = None) -> ObjectVisibility:
     """Graded visibility of ``target`` from a model's eyes along postures Q (F, n), the model's
-    own body occluding (``self_occlusion``)."""
+    own body occluding (``self_occlusion``); ``frames`` (F, n+1, 4, 4): ``model.fk(Q)`` when
+    the caller has it already."""
     e = model.effector(effector)
     if e.direction is None:
         raise fail("effector", effector, "needs an effector with a line of sight (e.g. 'eyes')")
-    T = model.fk(np.atleast_2d(Q))
+    Q = model.tree.check_q(Q, "Q")
+    T = model.tree.frames(Q, frames)
     return object_visibility(e.position(T), e.world_direction(T), target, scene, half_angle=half_angle,
                              optimum_angle=optimum_angle, body=(model, T) if self_occlusion else None)

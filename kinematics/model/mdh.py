@@ -329,6 +329,29 @@ class KinematicTree:
         Q = self.check_q(Q)
         return fk_batch(self.base, self._const, self._theta, self._d, self._revolute, self.parents, Q)
 
+    def frames(self, Q: np.ndarray, T: np.ndarray | None = None) -> np.ndarray:
+        """The frames of postures Q: ``T`` when the caller already has them, else :meth:`fk`.
+
+        Lets the scoring compute a trajectory's forward kinematics once and hand the frames to
+        every measure that reads them.
+
+        Parameters
+        ----------
+        Q : (N, n) or (n,) float, joint values [rad or m] (already checked)
+        T : (N, n + 1, 4, 4) float or None, frames computed by :meth:`fk` for Q
+
+        Returns
+        -------
+        T : (N, n + 1, 4, 4) float
+        """
+        if T is None:
+            return self.fk(Q)
+        N = 1 if np.ndim(Q) == 1 else len(Q)
+        if not isinstance(T, np.ndarray) or T.shape != (N, self.n + 1, 4, 4):
+            raise fail("frames", f"array of shape {np.shape(T)}",
+                       f"expected the ({N}, {self.n + 1}, 4, 4) frames of fk(Q), or None")
+        return T
+
     def fk_candidates(self, T0: np.ndarray, q: np.ndarray, joints: np.ndarray, deltas: np.ndarray) -> np.ndarray:
         """Frames of ``q`` with one joint moved per candidate, recomputing only what moves.
 

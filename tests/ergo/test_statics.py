@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from ergo.statics import STATIC_JOINTS, _cross, joint_strength, joint_torques, planar_joint_torques
+from ergo.statics import G, STATIC_JOINTS, joint_strength, joint_torques, planar_joint_torques
 from kinematics import InputError
 from kinematics.model import JOINT_NAMES, Anthropometry, Side, mannequin, planar_robot
 
@@ -152,9 +152,41 @@ def test_bad_input_statics(man):
         planar_joint_torques(planar_robot((0.2, 0.2)), np.zeros(2), -1.0)
 
 
-def test_written_out_cross_product_is_numpys_bitwise():
-    rng = np.random.default_rng(0)
-    for _ in range(200):
-        v = rng.normal(size=(int(rng.integers(1, 50)), 3)) * 10 ** rng.uniform(-3, 3)
-        f = rng.normal(size=3) * 10 ** rng.uniform(-3, 3)
-        assert np.array_equal(_cross(v, f), np.cross(v, f))
+def _numpy_torques(model, Q, load_kg, hand):
+    """The moments as the former numpy loop computed them: each joint, each item in order,
+    np.cross of (point - centre) with the force; the compiled kernel must give the same bits."""
+    T = model.fk(Q)
+    gv = np.array([0.0, 0.0, -G])
+    items = [(s.frame, s.world_com(T), s.mass_kg * gv) for s in model.segments]
+    if load_kg > 0:
+        e = model.effector(f"{hand}_hand")
+        items.append((e.frame, e.position(T), load_kg * gv))
+    M = np.zeros((len(Q), len(STATIC_JOINTS), 3))
+    axial = np.zeros((len(Q), len(STATIC_JOINTS)))
+    for c, name in enumerate(STATIC_JOINTS.values()):
+        jf = model.tree.index(name) + 1
+        for frame, point, force in items:
+            if model.tree.ancestors[frame, jf - 1]:
+                M[:, c] += np.cross(point - T[:, jf, :3, 3], force)
+        axial[:, c] = np.einsum("ni,ni->n", M[:, c], T[:, jf, :3, 2])
+    return M, axial
+
+
+@pytest.mark.parametrize("load_kg, hand", [(0.0, "right"), (2.5, "right"), (1.0, "left")])
+def test_compiled_moments_are_the_numpy_loops_bitwise(man, woman, load_kg, hand):
+    rng = np.random.default_rng(7)
+    for model in (man, woman):
+        lo, hi = model.tree.qlim.T
+        Q = lo + rng.random((150, model.tree.n)) * (hi - lo)
+        M, axial = _numpy_torques(model, Q, load_kg, hand)
+        tq = joint_torques(model, Q, load_kg=load_kg, hand=hand)
+        assert np.array_equal(tq.moment, M) and np.array_equal(tq.axial, axial)
+        assert np.array_equal(tq.magnitude, np.linalg.norm(M, axis=-1))
+        # the frames handed in by a caller that has them give the same moments
+        same = joint_torques(model, Q, load_kg=load_kg, hand=hand, frames=model.fk(Q))
+        assert np.array_equal(same.moment, M)
+
+
+def test_frames_of_another_shape_are_refused(man):
+    with pytest.raises(InputError, match="frames"):
+        joint_torques(man, np.zeros((3, 28)), frames=man.fk(np.zeros((2, 28))))
