@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from ergo.statics import G, STATIC_JOINTS, joint_strength, joint_torques, planar_joint_torques
+from ergo.statics import STATIC_JOINTS, G, joint_strength, joint_torques, planar_joint_torques
 from kinematics import InputError
 from kinematics.model import JOINT_NAMES, Anthropometry, Side, mannequin, planar_robot
 
