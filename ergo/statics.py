@@ -20,6 +20,7 @@ from numpy.typing import ArrayLike
 from kinematics.errors import check_choice, check_finite_array, check_finite_number, fail
 from kinematics.frozen import FrozenMap
 from kinematics.model import Anthropometry, Mannequin, PlanarRobot, Side
+from kinematics.model.body import world_points
 
 __all__ = [
     "DEFAULT_AGE_YEARS", "G", "HARBO_AGE_RANGE", "HARBO_ISOMETRIC", "NECK_NM", "STATIC_JOINTS",
@@ -198,13 +199,6 @@ def _torques(T, joint_frames, ancestors, item_frames, points, forces, names) -> 
     return JointTorques(names=tuple(names), moment=M, magnitude=mag, axial=axial)
 
 
-def _world_points(T: np.ndarray, frames: np.ndarray, local: np.ndarray) -> np.ndarray:
-    """(N, K, 3): K points fixed in ``frames`` (K,), given in them (K, 3), in the world; the
-    stacked matrix product rounds as each item's ``R @ p + t`` (``kinematics.model.body``)."""
-    F = T[:, frames]
-    return (F[:, :, :3, :3] @ local[:, :, None])[..., 0] + F[:, :, :3, 3]
-
-
 def joint_torques(mannequin: Mannequin, Q: ArrayLike, load_kg: float = 0.0, hand: Side | str = "right",
                   g: float = G, *, gravity_direction: ArrayLike = (0.0, 0.0, -1.0),
                   frames: np.ndarray | None = None) -> JointTorques:
@@ -249,7 +243,7 @@ def joint_torques(mannequin: Mannequin, Q: ArrayLike, load_kg: float = 0.0, hand
         forces.append(load_kg * gv)
         item_frames.append(eff.frame)
     item_frames = np.array(item_frames, dtype=np.int64)
-    points = _world_points(T, item_frames, np.array(local))
+    points = world_points(T, item_frames, np.array(local))
     joints = [mannequin.tree.index(j) + 1 for j in STATIC_JOINTS.values()]
     return _torques(T, joints, mannequin.tree.ancestors, item_frames, points, np.array(forces), STATIC_JOINTS)
 

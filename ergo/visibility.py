@@ -28,17 +28,12 @@ from numpy.typing import ArrayLike
 
 from kinematics.errors import check_finite_array, check_finite_number, fail
 from kinematics.model import ArticulatedModel, Box, Capsule
+from kinematics.model.body import world_points
 from kinematics.scene import Scene
 
 from .raycast import _slab, ray_hits
 from .sight import SAMPLE_TOLERANCE, SightTarget
-from .visual_field import (
-    OPTIMUM_EYE_ROTATION_DEG,
-    distance_weight,
-    eye_rotation_weight,
-    facing_weight,
-    zone_weight,
-)
+from .visual_field import OPTIMUM_EYE_ROTATION_DEG, field_weights, rays_to
 
 # Default half-angle of the view cone: 35 deg, the largest eye rotation from the normal line of
 # sight without turning the head (MIL-STD-1472, visual fields: optimum 15 deg, maximum 35 deg).
@@ -166,15 +161,24 @@ def _capsule_hits(o, d, far, frame, A, B, radius, part, skip_part):  # pragma: n
     inf where no capsule is entered.
     """
     out = np.full(o.shape[0], np.inf)
+    # The parts holding a ray's origin, kept while the rays share a frame and an origin (the
+    # rays from one eye to every sample): one origin test per frame instead of one per ray.
+    holds_origin = np.zeros(skip_part.shape[1], dtype=np.bool_)
+    last_f, lx, ly, lz = -1, 0.0, 0.0, 0.0
     for i in range(o.shape[0]):
         f = frame[i]
         ox, oy, oz, dx, dy, dz = o[i, 0], o[i, 1], o[i, 2], d[i, 0], d[i, 1], d[i, 2]
+        if f != last_f or ox != lx or oy != ly or oz != lz:
+            holds_origin[:] = False
+            for k in range(A.shape[1]):
+                if _segment_dist2(ox, oy, oz, A[f, k, 0], A[f, k, 1], A[f, k, 2],
+                                  B[f, k, 0], B[f, k, 1], B[f, k, 2]) <= radius[k] * radius[k]:
+                    holds_origin[part[k]] = True
+            last_f, lx, ly, lz = f, ox, oy, oz
         qx, qy, qz = ox + far[i] * dx, oy + far[i] * dy, oz + far[i] * dz
         for k in range(A.shape[1]):
-            r2 = radius[k] * radius[k]
-            a0, a1, a2, b0, b1, b2 = A[f, k, 0], A[f, k, 1], A[f, k, 2], B[f, k, 0], B[f, k, 1], B[f, k, 2]
-            if _segment_dist2(ox, oy, oz, a0, a1, a2, b0, b1, b2) <= r2 or \
-                    _segment_dist2(qx, qy, qz, a0, a1, a2, b0, b1, b2) <= r2:
+            if holds_origin[part[k]] or _segment_dist2(qx, qy, qz, A[f, k, 0], A[f, k, 1], A[f, k, 2],
+                                                       B[f, k, 0], B[f, k, 1], B[f, k, 2]) <= radius[k] * radius[k]:
                 skip_part[i, part[k]] = True
         for k in range(A.shape[1]):
             if skip_part[i, part[k]]:
@@ -241,9 +245,9 @@ def body_ray_hits(model: ArticulatedModel, T: np.ndarray, origins: np.ndarray, d
     caps = [k for k, s in enumerate(shapes) if isinstance(s, Capsule)]
     best = np.full(len(o), np.inf)
     if caps:
-        ends = [shapes[k].world_segment(T) for k in caps]
-        A = np.ascontiguousarray(np.stack([e[0] for e in ends], axis=1))        # (F, K, 3)
-        B = np.ascontiguousarray(np.stack([e[1] for e in ends], axis=1))
+        frames = np.array([shapes[k].frame for k in caps], dtype=np.int64)
+        A = world_points(T, frames, np.array([shapes[k].p0 for k in caps]))       # (F, K, 3)
+        B = world_points(T, frames, np.array([shapes[k].p1 for k in caps]))
         radius = np.array([shapes[k].radius for k in caps])
         best = _capsule_hits(o, d, far, frame, A, B, radius, part[caps], skip)
     for k, lo, ld in boxes:
@@ -307,17 +311,12 @@ def object_visibility(eyes: ArrayLike, sight: ArrayLike, target: SightTarget, sc
     if np.any(un < 1e-12):
         raise fail("sight", "a zero vector", "every frame needs a line of sight")
     U = U / un[:, None]
-    V = target.points[None, :, :] - E[:, None, :]                  # (F, S, 3) eyes to samples
-    dist = np.linalg.norm(V, axis=2)
-    D = V / np.maximum(dist, 1e-12)[..., None]
-    cos = np.clip(np.einsum("fsk,fk->fs", D, U), -1.0, 1.0)
-    field = eye_rotation_weight(np.arccos(cos), optimum=optimum_angle, maximum=half_angle)
-    if target.normals is not None:
-        field = field * facing_weight(-np.einsum("fsk,sk->fs", D, target.normals))
-    if target.display:
-        field = field * zone_weight(np.arcsin(np.clip(-D[..., 2], -1.0, 1.0)))
-        field = field * distance_weight(dist, target.character_height)
-    field = np.where(dist > 1e-12, field, 0.0)
+    D, dist = rays_to(E, target.points)                            # (F, S, 3), (F, S) eyes to samples
+    # The weights of ergo.visual_field in one compiled pass; the two cosines stay numpy's einsum,
+    # whose summation order is its own (the compiled pass gives the numpy weights' bits).
+    facing = np.empty((0, 0)) if target.normals is None else -np.einsum("fsk,sk->fs", D, target.normals)
+    field = field_weights(np.einsum("fsk,fk->fs", D, U), facing, -D[..., 2], dist, target.display,
+                          target.character_height or 0.0, optimum_angle, half_angle)
     cast = field > 0
     f_idx, s_idx = np.nonzero(cast)
     occ_scene = np.zeros(field.shape, dtype=bool)

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -106,3 +107,70 @@ def best_distances(character_height: float) -> tuple[float, float]:
     def at(arcmin: float) -> float:
         return character_height / (2.0 * math.tan(math.radians(arcmin / 60.0) / 2.0))
     return at(CHARACTER_MAX_ARCMIN), at(CHARACTER_MIN_ARCMIN)
+
+
+# --------------------------------------------------------------------------- compiled, per sample
+@numba.njit(cache=True, nogil=True)
+def _ramp1(x, zero, one):  # pragma: no cover - compiled
+    return min(max((x - zero) / (one - zero), 0.0), 1.0)
+
+
+@numba.njit(cache=True, nogil=True)
+def _acos_deg(c):  # pragma: no cover - compiled
+    return math.degrees(math.acos(min(max(c, -1.0), 1.0)))
+
+
+@numba.njit(cache=True, nogil=True)
+def rays_to(E, P):  # pragma: no cover - compiled
+    """The unit rays D (F, S, 3) and distances dist (F, S) [m] from each eye E (F, 3) to each
+    sample P (S, 3): the numpy ``norm`` and division in the same order, so the same bits. A
+    sample at the eye gets its offset over 1e-12 as its ray (0 in practice)."""
+    F, S = E.shape[0], P.shape[0]
+    D = np.empty((F, S, 3))
+    dist = np.empty((F, S))
+    for f in range(F):
+        for s in range(S):
+            vx, vy, vz = P[s, 0] - E[f, 0], P[s, 1] - E[f, 1], P[s, 2] - E[f, 2]
+            r = math.sqrt(vx * vx + vy * vy + vz * vz)
+            m = max(r, 1e-12)
+            D[f, s, 0], D[f, s, 1], D[f, s, 2] = vx / m, vy / m, vz / m
+            dist[f, s] = r
+    return D, dist
+
+
+@numba.njit(cache=True, nogil=True)
+def field_weights(cos_eye, cos_face, down, dist, display, character_height, optimum,  # pragma: no cover - compiled
+                  maximum):
+    """Each sample's field weight from each eye, in one pass: the product of the numpy weights
+    above in the same order (eye rotation, facing, zone, distance), each computed with the same
+    operations, so the same bits (``tests/ergo/test_sight.py`` compares them).
+
+    cos_eye (F, S): the cosine of each ray to the line of sight; cos_face (F, S): the cosine
+    of the ray back to the eye and the sample's normal, or a (0, 0) array for no normals;
+    down (F, S): the ray's downward component; dist (F, S) [m]; display, character_height [m]:
+    the zone and viewing distance count; optimum, maximum: the eye rotations [rad] of
+    ``eye_rotation_weight``. Returns field (F, S), 0 for a sample at the eye.
+    (The cosines come from the caller's numpy einsum: its summation order is its own.)
+    """
+    F, S = dist.shape
+    field = np.empty((F, S))
+    facing = cos_face.shape[0] > 0
+    for f in range(F):
+        for s in range(S):
+            a = math.acos(min(max(cos_eye[f, s], -1.0), 1.0))
+            if maximum <= optimum:
+                w = 1.0 if a <= maximum else 0.0
+            else:
+                w = _ramp1(a, maximum, optimum)
+            if facing:
+                w = w * _ramp1(_acos_deg(cos_face[f, s]), FACING_ZERO_DEG, FACING_FULL_DEG)
+            if display:
+                d = math.degrees(math.asin(min(max(down[f, s], -1.0), 1.0)))
+                w = w * min(_ramp1(d, ZONE_TOP_DEG - ZONE_FALLOFF_DEG, ZONE_TOP_DEG),
+                            _ramp1(d, ZONE_BOTTOM_DEG + ZONE_FALLOFF_DEG, ZONE_BOTTOM_DEG))
+                m = max(dist[f, s], 1e-12)
+                arcmin = math.degrees(2.0 * math.atan(character_height / (2.0 * m))) * 60.0
+                w = w * min(_ramp1(arcmin, CHARACTER_ZERO_LOW_ARCMIN, CHARACTER_MIN_ARCMIN),
+                            _ramp1(arcmin, CHARACTER_ZERO_HIGH_ARCMIN, CHARACTER_MAX_ARCMIN))
+            field[f, s] = w if dist[f, s] > 1e-12 else 0.0
+    return field

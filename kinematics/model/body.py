@@ -25,6 +25,17 @@ def _to_world(T: np.ndarray, frame: int, p: np.ndarray) -> np.ndarray:
     return F[:, :3, :3] @ p + F[:, :3, 3]
 
 
+def world_points(T: np.ndarray, frames: np.ndarray, local: np.ndarray) -> np.ndarray:
+    """K points at once in the world, each fixed in its own frame.
+
+    T : (N, n+1, 4, 4) frames; frames : (K,) int, the frame of each point; local : (K, 3) the
+    points in their frames [m]. Returns (N, K, 3) [m]: the stacked matrix product rounds as
+    each point's own ``R @ p + t`` (``_to_world``), so the same bits, in one call.
+    """
+    F = T[:, frames]
+    return (F[:, :, :3, :3] @ local[:, :, None])[..., 0] + F[:, :, :3, 3]
+
+
 @dataclass(frozen=True, eq=False)
 class Capsule:
     """A shape: the points within ``radius`` of the segment p0-p1, fixed in ``frame``.

@@ -235,3 +235,64 @@ def test_bad_input_names_the_field():
         object_visibility(EYE, AHEAD, (1.0, 0.0, 0.0), None)
     with pytest.raises(InputError, match="sight"):
         object_visibility(EYE, np.zeros((1, 3)), point_target((1, 0, 0)), None)
+
+
+# --------------------------------------------------------------------------- compiled = numpy
+def _numpy_field(E, U, target, optimum, maximum):
+    """The field weights as the numpy functions of ergo.visual_field compose them."""
+    V = target.points[None, :, :] - E[:, None, :]
+    dist = np.linalg.norm(V, axis=2)
+    D = V / np.maximum(dist, 1e-12)[..., None]
+    field = vf.eye_rotation_weight(np.arccos(np.clip(np.einsum("fsk,fk->fs", D, U), -1.0, 1.0)),
+                                   optimum=optimum, maximum=maximum)
+    if target.normals is not None:
+        field = field * vf.facing_weight(-np.einsum("fsk,sk->fs", D, target.normals))
+    if target.display:
+        field = field * vf.zone_weight(np.arcsin(np.clip(-D[..., 2], -1.0, 1.0)))
+        field = field * vf.distance_weight(dist, target.character_height)
+    return D, dist, np.where(dist > 1e-12, field, 0.0)
+
+
+@pytest.mark.parametrize("cone", [(math.radians(15), math.radians(35)), (0.6, 0.3)], ids=["ramp", "hard"])
+def test_compiled_field_weights_are_the_numpy_weights_bitwise(cone):
+    rng = np.random.default_rng(11)
+    targets = [screen(), screen(distance=0.25, turn_deg=50), point_target([0.5, 0.1, -0.2]),
+               mesh_target(trimesh.creation.box((0.2, 0.3, 0.1)), samples=40, seed=2)]
+    for target in targets:
+        E = rng.normal(0.0, 0.15, (60, 3))
+        E[0] = target.points[0]                                  # a sample at the eye: weight 0
+        U = LOS + rng.normal(0.0, 0.4, (60, 3))
+        U /= np.linalg.norm(U, axis=1, keepdims=True)
+        D0, dist0, field0 = _numpy_field(E, U, target, *cone)
+        D, dist = vf.rays_to(E, target.points)
+        facing = np.empty((0, 0)) if target.normals is None else -np.einsum("fsk,sk->fs", D, target.normals)
+        field = vf.field_weights(np.einsum("fsk,fk->fs", D, U), facing, -D[..., 2], dist, target.display,
+                                 target.character_height or 0.0, *cone)
+        assert np.array_equal(D, D0) and np.array_equal(dist, dist0) and np.array_equal(field, field0)
+        assert 0 < np.count_nonzero(field) < field.size              # both sides of the ramps were met
+
+
+def test_body_rays_cast_together_or_one_by_one_give_the_same_hits():
+    """The body pass keeps the parts holding a ray's origin while rays share a frame and an
+    origin; rays from the eyes (inside the head) mixed with rays from elsewhere, across frames,
+    in any order, meet what each ray meets cast alone."""
+    rng = np.random.default_rng(4)
+    q = M50.q_home.copy()
+    q2 = q.copy()
+    q2[JOINT_NAMES.index("right_shoulder_flexion")] = math.radians(80)
+    T = M50.fk(np.stack([q, q2]))
+    eyes = M50.effector("eyes").position(T)
+    frame = rng.integers(0, 2, 400)
+    o = np.where(rng.random((400, 1)) < 0.5, eyes[frame], eyes[frame] + rng.normal(0.0, 0.4, (400, 3)))
+    order = np.argsort(frame, kind="stable")                       # runs of one frame, origins mixed
+    o, frame = o[order], frame[order]
+    d = rng.normal(0.0, 1.0, (400, 3)) + [0.3, 0.0, -1.0]
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    far = rng.uniform(0.2, 2.0, 400)
+    together = body_ray_hits(M50, T, o, d, frame, far)
+    alone = [body_ray_hits(M50, T, o[i:i + 1], d[i:i + 1], frame[i:i + 1], far[i:i + 1])[0] for i in range(400)]
+    assert np.array_equal(together, alone)
+    assert 20 < np.isfinite(together).sum() < 380                 # some rays hit the body, some do not
+    shuffled = rng.permutation(400)
+    assert np.array_equal(body_ray_hits(M50, T, o[shuffled], d[shuffled], frame[shuffled], far[shuffled]),
+                          together[shuffled])

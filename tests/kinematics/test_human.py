@@ -8,7 +8,7 @@ import pytest
 
 from kinematics import InputError
 from kinematics.model.anthropometry import DE_LEVA_MASS_PERCENT, DRILLIS_CONTINI, Anthropometry
-from kinematics.model.body import Capsule
+from kinematics.model.body import Capsule, world_points
 from kinematics.model.human import GROUPS, JOINT_NAMES, RANGE_OF_MOTION_DEG, mannequin
 
 M50 = Anthropometry(1.755, 84.6, "male")      # ANSUR II median man (Gordon et al. 2014)
@@ -200,3 +200,17 @@ def test_bad_input(man):
         man.placed(yaw=float("nan"))
     with pytest.raises(InputError, match="Q"):
         man.fk(np.zeros(27))
+
+
+def test_world_points_are_each_points_own_product_bitwise(man):
+    """The scoring places every segment's centre of mass and every capsule's ends in one call;
+    each must round as the point placed alone (the breakdowns stay the same bits)."""
+    rng = np.random.default_rng(3)
+    lo, hi = man.tree.qlim.T
+    T = man.fk(lo + rng.random((97, man.tree.n)) * (hi - lo))
+    segs = man.segments
+    com = world_points(T, np.array([s.frame for s in segs]), np.array([s.com for s in segs]))
+    assert np.array_equal(com, np.stack([s.world_com(T) for s in segs], axis=1))
+    caps = [s for s in man.body.shapes if isinstance(s, Capsule)]
+    ends = world_points(T, np.array([c.frame for c in caps]), np.array([c.p1 for c in caps]))
+    assert np.array_equal(ends, np.stack([c.world_segment(T)[1] for c in caps], axis=1))
