@@ -39,6 +39,15 @@ from .rula_worksheet import (
     _check_bool,
     _check_load,
     _check_modes,
+    _force,
+    _lower_arm,
+    _neck,
+    _table_a,
+    _table_b,
+    _table_c,
+    _trunk,
+    _upper_arm,
+    _wrist,
     action_level,
     force_score,
     legs_score,
@@ -258,29 +267,28 @@ def score(inp: RulaInput) -> RulaResult:
     """
     if not isinstance(inp, RulaInput):
         raise fail("inp", inp, "expected an ergo.rula.RulaInput")
-    ua = upper_arm_score(inp.upper_arm_flexion_deg, inp.shoulder_raised, inp.upper_arm_abducted,
-                         inp.arm_supported)
-    la = lower_arm_score(inp.lower_arm_flexion_deg, inp.arm_across_midline, inp.arm_out_to_side)
-    wr = wrist_score(inp.wrist_flexion_deg, inp.wrist_deviated)
-    wt = wrist_twist_score(inp.wrist_twist_near_end)
-    ta = table_a(ua, la, wr, wt)
+    # The worksheet's unchecked cores: RulaInput has checked and broadcast every field.
+    ua = _upper_arm(inp.upper_arm_flexion_deg, inp.shoulder_raised, inp.upper_arm_abducted, inp.arm_supported)
+    la = _lower_arm(inp.lower_arm_flexion_deg, inp.arm_across_midline, inp.arm_out_to_side)
+    wr = _wrist(np.abs(inp.wrist_flexion_deg), inp.wrist_deviated)
+    wt = (1 + inp.wrist_twist_near_end).astype(np.int64)
+    ta = _table_a(ua, la, wr, wt)
     arm_muscle = inp.arm_muscle_use.astype(np.int64)
-    arm_force = force_score(inp.arm_load_kg, inp.arm_load_mode)
+    arm_force = _force(inp.arm_load_kg, inp.arm_load_mode)
     sc = ta + arm_muscle + arm_force
 
-    nk = neck_score(inp.neck_flexion_deg, inp.neck_twisted, inp.neck_side_bent)
-    tr = trunk_score(inp.trunk_flexion_deg, inp.trunk_twisted, inp.trunk_side_bent,
-                     inp.trunk_supported_seated)
-    lg = legs_score(inp.legs_supported)
-    tb = table_b(nk, tr, lg)
+    nk = _neck(inp.neck_flexion_deg, inp.neck_twisted, inp.neck_side_bent)
+    tr = _trunk(np.abs(inp.trunk_flexion_deg), inp.trunk_twisted, inp.trunk_side_bent, inp.trunk_supported_seated)
+    lg = (2 - inp.legs_supported).astype(np.int64)
+    tb = _table_b(nk, tr, lg)
     body_muscle = inp.body_muscle_use.astype(np.int64)
-    body_force = force_score(inp.body_load_kg, inp.body_load_mode)
+    body_force = _force(inp.body_load_kg, inp.body_load_mode)
     sd = tb + body_muscle + body_force
 
-    by_side = table_c(sc, sd[None, :])
+    by_side = _table_c(sc, sd[None, :])
     arm = np.argmax(by_side, axis=0)                    # the first maximum: right on a tie
     grand = by_side.max(axis=0)
-    fields = dict(grand=grand, action_level=action_level(grand), arm=arm.astype(np.int64),
+    fields = dict(grand=grand, action_level=(grand + 1) // 2, arm=arm.astype(np.int64),
                   grand_by_side=by_side, upper_arm=ua, lower_arm=la, wrist=wr, wrist_twist=wt,
                   table_a=ta, arm_muscle=arm_muscle, arm_force=arm_force, score_c=sc, neck=nk,
                   trunk=tr, legs=lg, table_b=tb, body_muscle=body_muscle, body_force=body_force,

@@ -196,8 +196,7 @@ def table_a(upper_arm: ArrayLike, lower_arm: ArrayLike, wrist: ArrayLike, wrist_
     la = _check_scores("lower_arm", lower_arm, 1, 3)
     wr = _check_scores("wrist", wrist, 1, 4)
     wt = _check_scores("wrist_twist", wrist_twist, 1, 2)
-    ua, la, wr, wt = _broadcast("table_a", ua, la, wr, wt)
-    return TABLE_A[ua - 1, la - 1, wr - 1, wt - 1]
+    return _table_a(*_broadcast("table_a", ua, la, wr, wt))
 
 
 def table_b(neck: ArrayLike, trunk: ArrayLike, legs: ArrayLike) -> np.ndarray:
@@ -216,8 +215,7 @@ def table_b(neck: ArrayLike, trunk: ArrayLike, legs: ArrayLike) -> np.ndarray:
     nk = _check_scores("neck", neck, 1, 6)
     tr = _check_scores("trunk", trunk, 1, 6)
     lg = _check_scores("legs", legs, 1, 2)
-    nk, tr, lg = _broadcast("table_b", nk, tr, lg)
-    return TABLE_B[nk - 1, tr - 1, lg - 1]
+    return _table_b(*_broadcast("table_b", nk, tr, lg))
 
 
 def table_c(score_c: ArrayLike, score_d: ArrayLike) -> np.ndarray:
@@ -236,8 +234,7 @@ def table_c(score_c: ArrayLike, score_d: ArrayLike) -> np.ndarray:
     """
     c = _check_scores("score_c", score_c, 1, None)
     d = _check_scores("score_d", score_d, 1, None)
-    c, d = _broadcast("table_c", c, d)
-    return TABLE_C[np.minimum(c, 8) - 1, np.minimum(d, 7) - 1]
+    return _table_c(*_broadcast("table_c", c, d))
 
 
 def action_level(grand: ArrayLike) -> np.ndarray:
@@ -275,9 +272,7 @@ def upper_arm_score(flexion_deg: ArrayLike, shoulder_raised: ArrayLike = False, 
     raised = _check_bool("shoulder_raised", shoulder_raised)
     abd = _check_bool("upper_arm_abducted", abducted)
     sup = _check_bool("arm_supported", supported)
-    f, raised, abd, sup = _broadcast("upper_arm_score", f, raised, abd, sup)
-    base = np.select([f < -20.0, f <= 20.0, f <= 45.0, f <= 90.0], [2, 1, 2, 3], default=4)
-    return np.maximum(base + raised + abd - sup.astype(np.int64), 1).astype(np.int64)
+    return _upper_arm(*_broadcast("upper_arm_score", f, raised, abd, sup))
 
 
 def lower_arm_score(flexion_deg: ArrayLike, across_midline: ArrayLike = False,
@@ -292,9 +287,7 @@ def lower_arm_score(flexion_deg: ArrayLike, across_midline: ArrayLike = False,
     f = _check_angle("lower_arm_flexion_deg", flexion_deg)
     across = _check_bool("arm_across_midline", across_midline)
     out = _check_bool("arm_out_to_side", out_to_side)
-    f, across, out = _broadcast("lower_arm_score", f, across, out)
-    base = np.where((f >= 60.0) & (f <= 100.0), 1, 2)
-    return (base + (across | out)).astype(np.int64)
+    return _lower_arm(*_broadcast("lower_arm_score", f, across, out))
 
 
 def wrist_score(flexion_deg: ArrayLike, deviated: ArrayLike = False) -> np.ndarray:
@@ -306,9 +299,7 @@ def wrist_score(flexion_deg: ArrayLike, deviated: ArrayLike = False) -> np.ndarr
     """
     f = np.abs(_check_angle("wrist_flexion_deg", flexion_deg))
     dev = _check_bool("wrist_deviated", deviated)
-    f, dev = _broadcast("wrist_score", f, dev)
-    base = np.select([f <= NEUTRAL_TOL_DEG, f <= 15.0], [1, 2], default=3)
-    return (base + dev).astype(np.int64)
+    return _wrist(*_broadcast("wrist_score", f, dev))
 
 
 def wrist_twist_score(near_end: ArrayLike) -> np.ndarray:
@@ -327,9 +318,7 @@ def neck_score(flexion_deg: ArrayLike, twisted: ArrayLike = False, side_bent: Ar
     f = _check_angle("neck_flexion_deg", flexion_deg)
     tw = _check_bool("neck_twisted", twisted)
     sb = _check_bool("neck_side_bent", side_bent)
-    f, tw, sb = _broadcast("neck_score", f, tw, sb)
-    base = np.select([f < -NEUTRAL_TOL_DEG, f <= 10.0, f <= 20.0], [4, 1, 2], default=3)
-    return (base + tw + sb).astype(np.int64)
+    return _neck(*_broadcast("neck_score", f, tw, sb))
 
 
 def trunk_score(flexion_deg: ArrayLike, twisted: ArrayLike = False, side_bent: ArrayLike = False,
@@ -347,9 +336,7 @@ def trunk_score(flexion_deg: ArrayLike, twisted: ArrayLike = False, side_bent: A
     tw = _check_bool("trunk_twisted", twisted)
     sb = _check_bool("trunk_side_bent", side_bent)
     seat = _check_bool("trunk_supported_seated", supported_seated)
-    f, tw, sb, seat = _broadcast("trunk_score", f, tw, sb, seat)
-    base = np.select([seat | (f <= NEUTRAL_TOL_DEG), f <= 20.0, f <= 60.0], [1, 2, 3], default=4)
-    return (base + tw + sb).astype(np.int64)
+    return _trunk(*_broadcast("trunk_score", f, tw, sb, seat))
 
 
 def legs_score(supported: ArrayLike) -> np.ndarray:
@@ -400,10 +387,52 @@ def force_score(load_kg: ArrayLike, mode: ArrayLike) -> np.ndarray:
     """
     load = _check_load("load_kg", load_kg)
     modes = _check_modes("load_mode", mode)
-    load, modes = _broadcast("force_score", load, modes)
+    return _force(*_broadcast("force_score", load, modes))
+
+# ---------------------------------------------------------------------------------------------
+# The unchecked cores of the worksheet's functions: their arguments already checked (the
+# public functions' checks, or ``ergo.rula.RulaInput``'s) and broadcast together. ``rula.score``
+# calls them directly: the checks were most of its time, and the arithmetic is the same.
+def _table_a(ua, la, wr, wt):
+    return TABLE_A[ua - 1, la - 1, wr - 1, wt - 1]
+
+
+def _table_b(nk, tr, lg):
+    return TABLE_B[nk - 1, tr - 1, lg - 1]
+
+
+def _table_c(c, d):
+    return TABLE_C[np.minimum(c, 8) - 1, np.minimum(d, 7) - 1]
+
+
+def _upper_arm(f, raised, abd, sup):
+    base = np.select([f < -20.0, f <= 20.0, f <= 45.0, f <= 90.0], [2, 1, 2, 3], default=4)
+    return np.maximum(base + raised + abd - sup.astype(np.int64), 1).astype(np.int64)
+
+
+def _lower_arm(f, across, out):
+    base = np.where((f >= 60.0) & (f <= 100.0), 1, 2)
+    return (base + (across | out)).astype(np.int64)
+
+
+def _wrist(f_abs, dev):
+    base = np.select([f_abs <= NEUTRAL_TOL_DEG, f_abs <= 15.0], [1, 2], default=3)
+    return (base + dev).astype(np.int64)
+
+
+def _neck(f, tw, sb):
+    base = np.select([f < -NEUTRAL_TOL_DEG, f <= 10.0, f <= 20.0], [4, 1, 2], default=3)
+    return (base + tw + sb).astype(np.int64)
+
+
+def _trunk(f_abs, tw, sb, seat):
+    base = np.select([seat | (f_abs <= NEUTRAL_TOL_DEG), f_abs <= 20.0, f_abs <= 60.0], [1, 2, 3], default=4)
+    return (base + tw + sb).astype(np.int64)
+
+
+def _force(load, modes):
     sustained = (modes == "static") | (modes == "repeated")
     medium = (load >= 2.0) & (load <= 10.0)
     heavy = load > 10.0
     s = np.where(medium, 1, 0) + np.where(heavy, 2, 0) + (sustained & (medium | heavy))
     return np.where((modes == "shock") & (load > 0.0), 3, s).astype(np.int64)
-

@@ -586,3 +586,42 @@ def test_error_messages_name_field_value_and_allowed():
         force_score(1.0, "heavy")
     with pytest.raises(InputError, match=r"arm_load_kg=-2\.0.*>= 0"):
         frames(1, arm_load_kg=[[1.0], [-2.0]])
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(1, 40))
+def test_score_equals_the_public_worksheet_functions(seed, F):
+    """``score`` reads the worksheet's unchecked cores (RulaInput has checked every field); the
+    public, checked functions composed on the same input give the same scores, band edges
+    included (angles drawn on the bands' limits and a hair either side)."""
+    rng = np.random.default_rng(seed)
+    inp = _random_input(rng, F)
+    edges = np.array([-20, 0, 10, 15, 20, 45, 60, 90, 100], float)
+    def edge(shape):
+        return rng.choice(edges, shape) + rng.choice([-1e-6, -1e-7, 0.0, 1e-7, 1e-6], shape)
+    kw = {n: getattr(inp, n) for n in RulaInput.__dataclass_fields__}
+    for n in ("upper_arm_flexion_deg", "lower_arm_flexion_deg", "wrist_flexion_deg"):
+        kw[n] = np.where(rng.random((2, F)) < 0.5, edge((2, F)), kw[n])
+    for n in ("neck_flexion_deg", "trunk_flexion_deg"):
+        kw[n] = np.where(rng.random(F) < 0.5, edge(F), kw[n])
+    kw["arm_load_kg"] = np.where(rng.random((2, F)) < 0.5, rng.choice([0.0, 2.0, 10.0, 10.01], (2, F)),
+                                 kw["arm_load_kg"])
+    kw.update(body_muscle_use=None, body_load_kg=None, body_load_mode=None)
+    inp = RulaInput(**kw)
+    got = score(inp)
+    ws = rula_worksheet
+    ua = ws.upper_arm_score(inp.upper_arm_flexion_deg, inp.shoulder_raised, inp.upper_arm_abducted,
+                            inp.arm_supported)
+    la = ws.lower_arm_score(inp.lower_arm_flexion_deg, inp.arm_across_midline, inp.arm_out_to_side)
+    wr = ws.wrist_score(inp.wrist_flexion_deg, inp.wrist_deviated)
+    wt = ws.wrist_twist_score(inp.wrist_twist_near_end)
+    sc = ws.table_a(ua, la, wr, wt) + inp.arm_muscle_use + ws.force_score(inp.arm_load_kg, inp.arm_load_mode)
+    nk = ws.neck_score(inp.neck_flexion_deg, inp.neck_twisted, inp.neck_side_bent)
+    tr = ws.trunk_score(inp.trunk_flexion_deg, inp.trunk_twisted, inp.trunk_side_bent, inp.trunk_supported_seated)
+    sd = ws.table_b(nk, tr, ws.legs_score(inp.legs_supported)) + inp.body_muscle_use \
+        + ws.force_score(inp.body_load_kg, inp.body_load_mode)
+    by_side = ws.table_c(sc, sd[None, :])
+    for name, want in (("upper_arm", ua), ("lower_arm", la), ("wrist", wr), ("wrist_twist", wt), ("score_c", sc),
+                       ("neck", nk), ("trunk", tr), ("score_d", sd), ("grand_by_side", by_side),
+                       ("grand", by_side.max(axis=0)), ("action_level", ws.action_level(by_side.max(axis=0)))):
+        np.testing.assert_array_equal(getattr(got, name), want, err_msg=name)
