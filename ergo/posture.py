@@ -14,6 +14,7 @@ arms are (2, F): row 0 the right arm, row 1 the left.
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,6 +22,7 @@ from numpy.typing import ArrayLike
 
 from kinematics.errors import check_finite_array, fail
 from kinematics.model import JOINT_NAMES, Mannequin, Side, joint_limits
+from kinematics.model.body import world_points
 
 from .rula_worksheet import NEUTRAL_TOL_DEG
 
@@ -45,6 +47,7 @@ SHOULDER_RAISED_ELEVATION = math.radians(90.0)
 END_ON_FROM_LATERAL = math.radians(10.0)
 
 _J = {name: i for i, name in enumerate(JOINT_NAMES)}
+_SHANKS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 @dataclass(frozen=True, eq=False)
@@ -99,6 +102,19 @@ def _angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def _origin(T: np.ndarray, joint: str) -> np.ndarray:
     return T[:, _J[joint] + 1, :3, 3]
+
+
+def _shank_ends(mannequin: Mannequin) -> tuple:
+    """The shanks' frames (2,), their lower ends in them (2, 3) and those ends' heights in the
+    rest posture (2,) [m], in Side order; kept per mannequin (weakly), as its rest never changes."""
+    got = _SHANKS.get(mannequin)
+    if got is None:
+        shanks = [mannequin.body.shape(f"{side.value}_shank") for side in Side]
+        frames = np.array([s.frame for s in shanks], dtype=np.int64)
+        ends = np.array([s.p1 for s in shanks])
+        got = frames, ends, world_points(mannequin.fk(mannequin.q_home), frames, ends)[0, :, 2]
+        _SHANKS[mannequin] = got
+    return got
 
 
 def mannequin_posture(mannequin: Mannequin, Q: ArrayLike, *, frames: np.ndarray | None = None) -> Posture:
@@ -177,13 +193,11 @@ def mannequin_posture(mannequin: Mannequin, Q: ArrayLike, *, frames: np.ndarray 
         legs = np.ones(F, dtype=bool)
     else:
         # Both feet on the floor: each shank's lower end within 2 cm of its rest height.
-        rest = mannequin.fk(mannequin.q_home)
+        frames, ends, z0 = _shank_ends(mannequin)
+        z = world_points(T, frames, ends)[:, :, 2]
         legs = np.ones(F, dtype=bool)
-        for side in Side:
-            shank = mannequin.body.shape(f"{side.value}_shank")
-            z = shank.world_segment(T)[1][:, 2]
-            z0 = shank.world_segment(rest)[1][0, 2]
-            legs &= np.abs(z - z0) < 0.02
+        for k in range(len(Side)):
+            legs &= np.abs(z[:, k] - z0[k]) < 0.02
 
     return Posture(
         upper_arm_flexion=arms["flex"], upper_arm_abduction=arms["abd"], upper_arm_elevation=arms["elev"],
