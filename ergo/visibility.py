@@ -151,6 +151,47 @@ def _segment_dist2(px, py, pz, ax, ay, az, bx, by, bz):  # pragma: no cover - co
     return ex * ex + ey * ey + ez * ez
 
 
+# The margin [rad] by which a capsule's bounding sphere must clear a run's cone of rays to be
+# left out: far above the rounding of the ray-capsule test, so no ray that could meet it is lost.
+CONE_MARGIN = 1e-6
+
+
+@numba.njit(cache=True, nogil=True)
+def _cone_cull(o, d, start, frame, A, B, radius, culled):  # pragma: no cover - compiled
+    """The run of rays from ``start`` sharing its frame and origin (the rays from one eye to an
+    object's samples): marks in ``culled`` (K,) the capsules whose bounding sphere lies outside
+    the cone of the run's directions by more than CONE_MARGIN, which none of them can meet,
+    and returns the run's end."""
+    f, ox, oy, oz = frame[start], o[start, 0], o[start, 1], o[start, 2]
+    end = start
+    sx = sy = sz = 0.0
+    while end < o.shape[0] and frame[end] == f and o[end, 0] == ox and o[end, 1] == oy and o[end, 2] == oz:
+        n = math.sqrt(d[end, 0] ** 2 + d[end, 1] ** 2 + d[end, 2] ** 2)
+        sx, sy, sz = sx + d[end, 0] / n, sy + d[end, 1] / n, sz + d[end, 2] / n
+        end += 1
+    culled[:] = False
+    s = math.sqrt(sx * sx + sy * sy + sz * sz)
+    if s < 1e-9:                                        # directions that cancel: no axis, no cull
+        return end
+    sx, sy, sz = sx / s, sy / s, sz / s
+    cos_min = 1.0
+    for i in range(start, end):
+        n = math.sqrt(d[i, 0] ** 2 + d[i, 1] ** 2 + d[i, 2] ** 2)
+        cos_min = min(cos_min, (d[i, 0] * sx + d[i, 1] * sy + d[i, 2] * sz) / n)
+    half = math.acos(max(min(cos_min, 1.0), -1.0))      # the cone's half-angle about the axis
+    for k in range(A.shape[1]):
+        mx, my, mz = (A[f, k, 0] + B[f, k, 0]) / 2 - ox, (A[f, k, 1] + B[f, k, 1]) / 2 - oy, \
+            (A[f, k, 2] + B[f, k, 2]) / 2 - oz
+        bound = math.sqrt((B[f, k, 0] - A[f, k, 0]) ** 2 + (B[f, k, 1] - A[f, k, 1]) ** 2
+                          + (B[f, k, 2] - A[f, k, 2]) ** 2) / 2 + radius[k]
+        L = math.sqrt(mx * mx + my * my + mz * mz)
+        if L <= bound:                                  # the origin inside the sphere: keep
+            continue
+        off = math.acos(max(min((mx * sx + my * sy + mz * sz) / L, 1.0), -1.0))
+        culled[k] = off > half + math.asin(bound / L) + CONE_MARGIN
+    return end
+
+
 @numba.njit(cache=True, nogil=True)
 def _capsule_hits(o, d, far, frame, A, B, radius, part, skip_part):  # pragma: no cover - compiled
     """Smallest entry t > 0 of each ray o + t d (d unit) into the capsules of its frame.
@@ -163,25 +204,30 @@ def _capsule_hits(o, d, far, frame, A, B, radius, part, skip_part):  # pragma: n
     out = np.full(o.shape[0], np.inf)
     # The parts holding a ray's origin, kept while the rays share a frame and an origin (the
     # rays from one eye to every sample): one origin test per frame instead of one per ray.
+    # The capsules outside the run's cone of rays are left out of it (_cone_cull): most of the
+    # body lies outside the cone from the eyes to an object.
     holds_origin = np.zeros(skip_part.shape[1], dtype=np.bool_)
-    last_f, lx, ly, lz = -1, 0.0, 0.0, 0.0
+    culled = np.zeros(A.shape[1], dtype=np.bool_)
+    run_end = 0
     for i in range(o.shape[0]):
         f = frame[i]
         ox, oy, oz, dx, dy, dz = o[i, 0], o[i, 1], o[i, 2], d[i, 0], d[i, 1], d[i, 2]
-        if f != last_f or ox != lx or oy != ly or oz != lz:
+        if i == run_end:
+            run_end = _cone_cull(o, d, i, frame, A, B, radius, culled)
             holds_origin[:] = False
             for k in range(A.shape[1]):
                 if _segment_dist2(ox, oy, oz, A[f, k, 0], A[f, k, 1], A[f, k, 2],
                                   B[f, k, 0], B[f, k, 1], B[f, k, 2]) <= radius[k] * radius[k]:
                     holds_origin[part[k]] = True
-            last_f, lx, ly, lz = f, ox, oy, oz
         qx, qy, qz = ox + far[i] * dx, oy + far[i] * dy, oz + far[i] * dz
         for k in range(A.shape[1]):
+            if culled[k]:
+                continue
             if holds_origin[part[k]] or _segment_dist2(qx, qy, qz, A[f, k, 0], A[f, k, 1], A[f, k, 2],
                                                        B[f, k, 0], B[f, k, 1], B[f, k, 2]) <= radius[k] * radius[k]:
                 skip_part[i, part[k]] = True
         for k in range(A.shape[1]):
-            if skip_part[i, part[k]]:
+            if culled[k] or skip_part[i, part[k]]:
                 continue
             r2 = radius[k] * radius[k]
             bx, by, bz = B[f, k, 0] - A[f, k, 0], B[f, k, 1] - A[f, k, 1], B[f, k, 2] - A[f, k, 2]

@@ -10,7 +10,7 @@ from trimesh.ray.ray_triangle import RayMeshIntersector
 
 from ergo import visual_field as vf
 from ergo.sight import ScreenFace, SightTarget, Surface, mesh_target, point_target, rectangle_target
-from ergo.visibility import body_ray_hits, model_object_visibility, object_visibility, ray_hits
+from ergo.visibility import _cone_cull, body_ray_hits, model_object_visibility, object_visibility, ray_hits
 from kinematics import InputError
 from kinematics.model import Anthropometry, mannequin
 from kinematics.model.human import JOINT_NAMES
@@ -296,3 +296,33 @@ def test_body_rays_cast_together_or_one_by_one_give_the_same_hits():
     shuffled = rng.permutation(400)
     assert np.array_equal(body_ray_hits(M50, T, o[shuffled], d[shuffled], frame[shuffled], far[shuffled]),
                           together[shuffled])
+
+
+def test_body_rays_from_one_eye_meet_what_each_ray_meets_alone():
+    """A run of rays from the eyes of one frame is cast with the capsules outside its cone of
+    directions left out; a ray cast alone has a cone of its own direction only. The two meet the
+    same capsules at the same distances, for narrow runs (towards the hand) and wide ones."""
+    rng = np.random.default_rng(8)
+    q = M50.q_home.copy()
+    q[JOINT_NAMES.index("right_shoulder_flexion")] = math.radians(70)
+    T = M50.fk(q[None])
+    eye = M50.effector("eyes").position(T)[0]
+    hand = M50.effector("right_hand").position(T)[0]
+    for spread in (0.05, 0.3, 3.0):
+        d = (hand - eye) + rng.normal(0.0, spread, (300, 3))
+        d /= np.linalg.norm(d, axis=1, keepdims=True)
+        o = np.broadcast_to(eye, d.shape).copy()
+        frame, far = np.zeros(300, dtype=np.int64), rng.uniform(0.3, 2.0, 300)
+        run = body_ray_hits(M50, T, o, d, frame, far)
+        alone = [body_ray_hits(M50, T, o[i:i + 1], d[i:i + 1], frame[:1], far[i:i + 1])[0] for i in range(300)]
+        assert np.array_equal(run, alone)
+        assert np.isfinite(run).sum() > 10                           # the arm (or more) was met
+
+
+def test_the_cone_cull_leaves_out_only_capsules_off_the_rays():
+    A = np.array([[[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 0.0]]])   # ahead, behind, at the eye
+    B = A + [0.0, 0.0, 0.1]
+    d = np.array([[1.0, 0.0, 0.0], [1.0, 0.05, 0.0]])
+    culled = np.zeros(3, dtype=bool)
+    end = _cone_cull(np.zeros((2, 3)), d, 0, np.zeros(2, dtype=np.int64), A, B, np.full(3, 0.05), culled)
+    assert end == 2 and culled.tolist() == [False, True, False]
