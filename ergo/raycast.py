@@ -303,8 +303,49 @@ def _aabb_entry(ox, oy, oz, dx, dy, dz, centre, half):  # pragma: no cover - com
     return lo if hi >= lo and hi > 0 else np.inf
 
 
+# The margin [rad] by which a bounding sphere must clear a run's cone of rays to be left out of
+# it: far above the rounding of any hit test, so no ray that could meet the shape is lost.
+CONE_MARGIN = 1e-6
+
+
+@numba.njit(cache=True, nogil=True)
+def run_cone(o, d, key, start):  # pragma: no cover - compiled
+    """The run of rays from ``start`` that share its origin and its ``key`` (R,) (a frame): its
+    end, the unit axis of its directions and the cone's half-angle about it [rad] (pi when the
+    directions cancel: no cone)."""
+    ox, oy, oz, k = o[start, 0], o[start, 1], o[start, 2], key[start]
+    end = start
+    sx = sy = sz = 0.0
+    while end < o.shape[0] and key[end] == k and o[end, 0] == ox and o[end, 1] == oy and o[end, 2] == oz:
+        n = math.sqrt(d[end, 0] ** 2 + d[end, 1] ** 2 + d[end, 2] ** 2)
+        sx, sy, sz = sx + d[end, 0] / n, sy + d[end, 1] / n, sz + d[end, 2] / n
+        end += 1
+    s = math.sqrt(sx * sx + sy * sy + sz * sz)
+    if s < 1e-9:
+        return end, 0.0, 0.0, 1.0, math.pi
+    sx, sy, sz = sx / s, sy / s, sz / s
+    cos_min = 1.0
+    for i in range(start, end):
+        n = math.sqrt(d[i, 0] ** 2 + d[i, 1] ** 2 + d[i, 2] ** 2)
+        cos_min = min(cos_min, (d[i, 0] * sx + d[i, 1] * sy + d[i, 2] * sz) / n)
+    return end, sx, sy, sz, math.acos(max(min(cos_min, 1.0), -1.0))
+
+
+@numba.njit(cache=True, nogil=True)
+def outside_cone(ox, oy, oz, ax, ay, az, half, cx, cy, cz, radius):  # pragma: no cover - compiled
+    """Whether the sphere (centre c, radius) lies outside the cone from o about the unit axis a
+    with half-angle ``half`` by more than CONE_MARGIN: no ray of the cone can meet it. A sphere
+    holding the apex is never outside."""
+    mx, my, mz = cx - ox, cy - oy, cz - oz
+    L = math.sqrt(mx * mx + my * my + mz * mz)
+    if L <= radius or half >= math.pi:
+        return False
+    off = math.acos(max(min((mx * ax + my * ay + mz * az) / L, 1.0), -1.0))
+    return off > half + math.asin(radius / L) + CONE_MARGIN
+
+
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def _scene_hits(o, d, limit, kind, R, p, g, tri, chunks):  # pragma: no cover - compiled
+def _scene_hits(o, d, limit, kind, R, p, g, tri, chunks, bound):  # pragma: no cover - compiled
     """The first hit of each ray (R, 3), d unit, on K obstacles, (R,) [m], inf on none.
 
     kind (K,) int: _BOX, _SPHERE, _CYLINDER, _CAPSULE or _MESH; R (K, 3, 3), p (K, 3) each
@@ -312,13 +353,24 @@ def _scene_hits(o, d, limit, kind, R, p, g, tri, chunks):  # pragma: no cover - 
     and height, a capsule's radius and length, a mesh's AABB centre (3) and half sides padded by
     1e-9 (3); ``tri`` (F, 3, 3) and ``chunks`` (C, 12) every mesh's triangles and chunks, a
     mesh's chunks from p[k, 0] to p[k, 1]; limit (R,): a mesh whose box the ray enters beyond
-    it is skipped.
+    it is skipped; bound (K, 4): each obstacle's bounding sphere (centre, radius): a run of rays
+    from one origin (one eye to an object's samples) leaves out the obstacles outside its cone.
     """
     out = np.full(o.shape[0], np.inf)
+    culled = np.zeros(kind.shape[0], dtype=np.bool_)
+    same = np.zeros(o.shape[0], dtype=np.int64)
+    run_end = 0
     for i in range(o.shape[0]):
         ox, oy, oz, dx, dy, dz = o[i, 0], o[i, 1], o[i, 2], d[i, 0], d[i, 1], d[i, 2]
+        if i == run_end:
+            run_end, ax, ay, az, half = run_cone(o, d, same, i)
+            for k in range(kind.shape[0]):
+                culled[k] = outside_cone(ox, oy, oz, ax, ay, az, half, bound[k, 0], bound[k, 1], bound[k, 2],
+                                         bound[k, 3])
         best = np.inf
         for k in range(kind.shape[0]):
+            if culled[k]:
+                continue
             if kind[k] == _BOX:
                 t = _box_hit(ox, oy, oz, dx, dy, dz, R[k], p[k], g[k, 0], g[k, 1], g[k, 2])
             elif kind[k] == _MESH:
@@ -387,7 +439,12 @@ def _packed(obstacles: tuple) -> tuple:
             n_tri, n_chunk = n_tri + len(tri), n_chunk + len(ch)
     tri = np.ascontiguousarray(np.concatenate(tris)) if tris else np.zeros((0, 3, 3))
     ch = np.ascontiguousarray(np.concatenate(chunks)) if chunks else np.zeros((0, 12))
-    return kind, R, p, g, tri, ch
+    # Each obstacle's bounding sphere: its box's centre and half-diagonal, padded like the boxes.
+    box = np.array([ob.aabb for ob in obstacles]).reshape(K, 2, 3)
+    bound = np.zeros((K, 4))
+    bound[:, :3] = box.mean(axis=1)
+    bound[:, 3] = np.linalg.norm(box[:, 1] - box[:, 0], axis=1) / 2 + 1e-9
+    return kind, R, p, g, tri, ch, bound
 
 
 def ray_hits(scene: Scene, origins: ArrayLike, directions: ArrayLike, *,

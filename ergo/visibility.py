@@ -31,7 +31,7 @@ from kinematics.model import ArticulatedModel, Box, Capsule
 from kinematics.model.body import world_points
 from kinematics.scene import Scene
 
-from .raycast import _slab, ray_hits
+from .raycast import _slab, outside_cone, ray_hits, run_cone
 from .sight import SAMPLE_TOLERANCE, SightTarget
 from .visual_field import OPTIMUM_EYE_ROTATION_DEG, field_weights, rays_to
 
@@ -151,44 +151,20 @@ def _segment_dist2(px, py, pz, ax, ay, az, bx, by, bz):  # pragma: no cover - co
     return ex * ex + ey * ey + ez * ez
 
 
-# The margin [rad] by which a capsule's bounding sphere must clear a run's cone of rays to be
-# left out: far above the rounding of the ray-capsule test, so no ray that could meet it is lost.
-CONE_MARGIN = 1e-6
-
-
 @numba.njit(cache=True, nogil=True)
 def _cone_cull(o, d, start, frame, A, B, radius, culled):  # pragma: no cover - compiled
     """The run of rays from ``start`` sharing its frame and origin (the rays from one eye to an
     object's samples): marks in ``culled`` (K,) the capsules whose bounding sphere lies outside
-    the cone of the run's directions by more than CONE_MARGIN, which none of them can meet,
-    and returns the run's end."""
-    f, ox, oy, oz = frame[start], o[start, 0], o[start, 1], o[start, 2]
-    end = start
-    sx = sy = sz = 0.0
-    while end < o.shape[0] and frame[end] == f and o[end, 0] == ox and o[end, 1] == oy and o[end, 2] == oz:
-        n = math.sqrt(d[end, 0] ** 2 + d[end, 1] ** 2 + d[end, 2] ** 2)
-        sx, sy, sz = sx + d[end, 0] / n, sy + d[end, 1] / n, sz + d[end, 2] / n
-        end += 1
-    culled[:] = False
-    s = math.sqrt(sx * sx + sy * sy + sz * sz)
-    if s < 1e-9:                                        # directions that cancel: no axis, no cull
-        return end
-    sx, sy, sz = sx / s, sy / s, sz / s
-    cos_min = 1.0
-    for i in range(start, end):
-        n = math.sqrt(d[i, 0] ** 2 + d[i, 1] ** 2 + d[i, 2] ** 2)
-        cos_min = min(cos_min, (d[i, 0] * sx + d[i, 1] * sy + d[i, 2] * sz) / n)
-    half = math.acos(max(min(cos_min, 1.0), -1.0))      # the cone's half-angle about the axis
+    the cone of the run's directions (``ergo.raycast.outside_cone``), which none of them can
+    meet, and returns the run's end."""
+    end, ax, ay, az, half = run_cone(o, d, frame, start)
+    f = frame[start]
     for k in range(A.shape[1]):
-        mx, my, mz = (A[f, k, 0] + B[f, k, 0]) / 2 - ox, (A[f, k, 1] + B[f, k, 1]) / 2 - oy, \
-            (A[f, k, 2] + B[f, k, 2]) / 2 - oz
         bound = math.sqrt((B[f, k, 0] - A[f, k, 0]) ** 2 + (B[f, k, 1] - A[f, k, 1]) ** 2
                           + (B[f, k, 2] - A[f, k, 2]) ** 2) / 2 + radius[k]
-        L = math.sqrt(mx * mx + my * my + mz * mz)
-        if L <= bound:                                  # the origin inside the sphere: keep
-            continue
-        off = math.acos(max(min((mx * sx + my * sy + mz * sz) / L, 1.0), -1.0))
-        culled[k] = off > half + math.asin(bound / L) + CONE_MARGIN
+        culled[k] = outside_cone(o[start, 0], o[start, 1], o[start, 2], ax, ay, az, half,
+                                 (A[f, k, 0] + B[f, k, 0]) / 2, (A[f, k, 1] + B[f, k, 1]) / 2,
+                                 (A[f, k, 2] + B[f, k, 2]) / 2, bound)
     return end
 
 

@@ -103,3 +103,20 @@ def test_a_ray_from_inside_a_meshs_box_meets_the_triangle_before_its_target():
     for cast in (ray_hits, reference_ray_hits):
         assert cast(scene, o, d, max_distance=[1.0])[0] == pytest.approx(0.495)
         assert cast(scene, o, -d, max_distance=[1.0])[0] == pytest.approx(0.995)
+
+
+@pytest.mark.parametrize("spread", [0.05, 0.4, 3.0])
+def test_runs_of_rays_from_one_eye_meet_what_the_numpy_pass_meets(spread):
+    """Rays from one origin in a row (an eye to an object's samples) leave out the obstacles
+    outside their cone: narrow and wide runs, from eyes outside and inside obstacles, meet the
+    same obstacles at the same distances as the numpy pass, and as each ray cast alone."""
+    rng = np.random.default_rng(9)
+    scene = _scene(rng)
+    eyes = [np.array([1.5, -1.2, 0.8]), np.array([-1.4, 1.3, -0.6]), np.zeros(3)]  # the last in a box
+    for eye, aim in zip(eyes, [(0.8, -0.5, 0.3), (-0.7, 0.3, 0.4), (1.0, 0.2, 0.1)], strict=True):
+        d = (np.asarray(aim) - eye) + rng.normal(0.0, spread, (400, 3))
+        o = np.broadcast_to(eye, d.shape).copy()
+        ours = ray_hits(scene, o, d)
+        _same(ours, reference_ray_hits(scene, o, d), exact=False)
+        _same(ours, np.array([ray_hits(scene, o[i:i + 1], d[i:i + 1])[0] for i in range(len(o))]), exact=True)
+        assert np.isfinite(ours).sum() > 10
