@@ -8,6 +8,8 @@ import pytest
 from ergo import rula
 from ergo.evaluate import EvaluationSettings, _rula_input
 from ergo.posture import END_ON_FROM_LATERAL, mannequin_posture, planar_arm_posture
+from ergo.sight import point_target
+from ergo.visibility import model_object_visibility
 from kinematics import InputError
 from kinematics.model import JOINT_NAMES, Anthropometry, Side, mannequin
 
@@ -185,3 +187,25 @@ def test_planar_arm_may_be_a_side():
         by_member, by_name = planar_arm_posture(Q, arm=arm), planar_arm_posture(Q, arm=arm.value)
         for name in by_member.__dataclass_fields__:
             np.testing.assert_array_equal(getattr(by_member, name), getattr(by_name, name))
+
+
+@pytest.mark.parametrize("person", [M, SEATED], ids=["standing", "seated"])
+def test_frames_handed_in_give_the_posture_and_sight_computed_alone(person):
+    """The scoring computes a case's FK once and hands it on: the same angles, flags and
+    visibility, bit for bit, as each function computing its own; frames of another shape are
+    refused, naming the field."""
+    rng = np.random.default_rng(2)
+    lo, hi = person.tree.qlim.T
+    Q = lo + rng.random((40, 28)) * (hi - lo)
+    T = person.fk(Q)
+    own, given = mannequin_posture(person, Q), mannequin_posture(person, Q, frames=T)
+    for name in own.__dataclass_fields__:
+        assert np.array_equal(getattr(own, name), getattr(given, name)), name
+    target = point_target([0.6, 0.0, 1.0])
+    a = model_object_visibility(person, Q, target, None)
+    b = model_object_visibility(person, Q, target, None, frames=T)
+    assert np.array_equal(a.per_frame, b.per_frame) and np.array_equal(a.occluded_body, b.occluded_body)
+    with pytest.raises(InputError, match="frames"):
+        mannequin_posture(person, Q, frames=T[:-1])
+    with pytest.raises(InputError, match="frames"):
+        model_object_visibility(person, Q, target, None, frames=T[..., :3, :])
