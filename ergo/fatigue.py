@@ -476,8 +476,13 @@ def fatigue_from_torques(joints: Sequence[str], torque_nm: ArrayLike, strength_n
     if times.size == 1:
         cap = np.ones((1, J))
     else:
-        cap = residual_capacity(frac, times=times, k=k, R=R, recovery=recovery,
-                                rest_below=rest_below, method=method)
+        # residual_capacity's model on what is checked here (frac finite and >= 0, k and R (J,),
+        # fresh muscles): its own checks of these arrays were most of a case's fatigue time.
+        method = Method(check_choice("method", method, METHODS))
+        recovery = Recovery(check_choice("recovery", recovery, RECOVERY_MODES))
+        rest_below = check_finite_number("rest_below", rest_below, low=0.0)
+        integrate = _closed if method is Method.CLOSED else _ode
+        cap = integrate(frac, _steps(len(times), None, times), k, R, recovery, rest_below, np.ones(J))
     final = cap[-1]
     worst = int(np.argmin(final))
     exhausted = np.any(cap < frac - 1e-12, axis=0)

@@ -371,3 +371,19 @@ def test_the_robots_k_has_one_source():
                         and (node.left.value, node.right.value) in ((1, 60), (1.0, 60.0), (1, 60.0), (1.0, 60)):
                     bad.append(f"{path_.relative_to(root)}:{node.lineno}")
     assert not bad, "a second literal of k = 1/60 s^-1: " + ", ".join(bad)
+
+
+@pytest.mark.parametrize("R, recovery, method", [(0.0, "rest", "closed"), (0.01, "rest", "closed"),
+                                                 (0.02, "always", "closed"), (0.01, "rest", "ode")])
+def test_a_tasks_capacity_is_residual_capacity_of_its_load_bitwise(R, recovery, method):
+    """fatigue_from_torques integrates its checked load history without residual_capacity's
+    repeated checks; the capacities are residual_capacity's, bit for bit."""
+    rng = np.random.default_rng(6)
+    tau = rng.uniform(0.0, 30.0, (25, 3)) * (rng.random((25, 3)) < 0.7)
+    strength = np.array([40.0, 60.0, 90.0])
+    k = np.array([0.02, 0.01, 0.015])
+    res = fm.fatigue_from_torques(("a", "b", "c"), tau, strength, 0.1, 12.0, k, R, recovery=recovery,
+                                  method=method)
+    ref = fm.residual_capacity(res.load_fraction, times=res.times, k=k, R=R, recovery=recovery,
+                               rest_below=fm.REST_BELOW, method=method)
+    assert np.array_equal(res.capacity, ref) and res.capacity[-1].min() < 0.99
