@@ -309,7 +309,7 @@ CONE_MARGIN = 1e-6
 
 
 @numba.njit(cache=True, nogil=True)
-def run_cone(o, d, key, start):  # pragma: no cover - compiled
+def _run_cone(o, d, key, start):  # pragma: no cover - compiled
     """The run of rays from ``start`` that share its origin and its ``key`` (R,) (a frame): its
     end, the unit axis of its directions and the cone's half-angle about it [rad] (pi when the
     directions cancel: no cone)."""
@@ -332,7 +332,7 @@ def run_cone(o, d, key, start):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True)
-def outside_cone(ox, oy, oz, ax, ay, az, half, cx, cy, cz, radius):  # pragma: no cover - compiled
+def _outside_cone(ox, oy, oz, ax, ay, az, half, cx, cy, cz, radius):  # pragma: no cover - compiled
     """Whether the sphere (centre c, radius) lies outside the cone from o about the unit axis a
     with half-angle ``half`` by more than CONE_MARGIN: no ray of the cone can meet it. A sphere
     holding the apex is never outside."""
@@ -363,9 +363,9 @@ def _scene_hits(o, d, limit, kind, R, p, g, tri, chunks, bound):  # pragma: no c
     for i in range(o.shape[0]):
         ox, oy, oz, dx, dy, dz = o[i, 0], o[i, 1], o[i, 2], d[i, 0], d[i, 1], d[i, 2]
         if i == run_end:
-            run_end, ax, ay, az, half = run_cone(o, d, same, i)
+            run_end, ax, ay, az, half = _run_cone(o, d, same, i)
             for k in range(kind.shape[0]):
-                culled[k] = outside_cone(ox, oy, oz, ax, ay, az, half, bound[k, 0], bound[k, 1], bound[k, 2],
+                culled[k] = _outside_cone(ox, oy, oz, ax, ay, az, half, bound[k, 0], bound[k, 1], bound[k, 2],
                                          bound[k, 3])
         best = np.inf
         for k in range(kind.shape[0]):

@@ -31,9 +31,9 @@ from kinematics.model import ArticulatedModel, Box, Capsule
 from kinematics.model.body import world_points
 from kinematics.scene import Scene
 
-from .raycast import _slab, outside_cone, ray_hits, run_cone
+from .raycast import _outside_cone, _run_cone, _slab, ray_hits
 from .sight import SAMPLE_TOLERANCE, SightTarget
-from .visual_field import OPTIMUM_EYE_ROTATION_DEG, field_weights, rays_to
+from .visual_field import OPTIMUM_EYE_ROTATION_DEG, _field_weights, _rays_to
 
 # Default half-angle of the view cone: 35 deg, the largest eye rotation from the normal line of
 # sight without turning the head (MIL-STD-1472, visual fields: optimum 15 deg, maximum 35 deg).
@@ -155,14 +155,14 @@ def _segment_dist2(px, py, pz, ax, ay, az, bx, by, bz):  # pragma: no cover - co
 def _cone_cull(o, d, start, frame, A, B, radius, culled):  # pragma: no cover - compiled
     """The run of rays from ``start`` sharing its frame and origin (the rays from one eye to an
     object's samples): marks in ``culled`` (K,) the capsules whose bounding sphere lies outside
-    the cone of the run's directions (``ergo.raycast.outside_cone``), which none of them can
+    the cone of the run's directions (``ergo.raycast._outside_cone``), which none of them can
     meet, and returns the run's end."""
-    end, ax, ay, az, half = run_cone(o, d, frame, start)
+    end, ax, ay, az, half = _run_cone(o, d, frame, start)
     f = frame[start]
     for k in range(A.shape[1]):
         bound = math.sqrt((B[f, k, 0] - A[f, k, 0]) ** 2 + (B[f, k, 1] - A[f, k, 1]) ** 2
                           + (B[f, k, 2] - A[f, k, 2]) ** 2) / 2 + radius[k]
-        culled[k] = outside_cone(o[start, 0], o[start, 1], o[start, 2], ax, ay, az, half,
+        culled[k] = _outside_cone(o[start, 0], o[start, 1], o[start, 2], ax, ay, az, half,
                                  (A[f, k, 0] + B[f, k, 0]) / 2, (A[f, k, 1] + B[f, k, 1]) / 2,
                                  (A[f, k, 2] + B[f, k, 2]) / 2, bound)
     return end
@@ -333,11 +333,11 @@ def object_visibility(eyes: ArrayLike, sight: ArrayLike, target: SightTarget, sc
     if np.any(un < 1e-12):
         raise fail("sight", "a zero vector", "every frame needs a line of sight")
     U = U / un[:, None]
-    D, dist = rays_to(E, target.points)                            # (F, S, 3), (F, S) eyes to samples
+    D, dist = _rays_to(E, target.points)                            # (F, S, 3), (F, S) eyes to samples
     # The weights of ergo.visual_field in one compiled pass; the two cosines stay numpy's einsum,
     # whose summation order is its own (the compiled pass gives the numpy weights' bits).
     facing = np.empty((0, 0)) if target.normals is None else -np.einsum("fsk,sk->fs", D, target.normals)
-    field = field_weights(np.einsum("fsk,fk->fs", D, U), facing, -D[..., 2], dist, target.display,
+    field = _field_weights(np.einsum("fsk,fk->fs", D, U), facing, -D[..., 2], dist, target.display,
                           target.character_height or 0.0, optimum_angle, half_angle)
     cast = field > 0
     f_idx, s_idx = np.nonzero(cast)

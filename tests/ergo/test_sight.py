@@ -264,9 +264,9 @@ def test_compiled_field_weights_are_the_numpy_weights_bitwise(cone):
         U = LOS + rng.normal(0.0, 0.4, (60, 3))
         U /= np.linalg.norm(U, axis=1, keepdims=True)
         D0, dist0, field0 = _numpy_field(E, U, target, *cone)
-        D, dist = vf.rays_to(E, target.points)
+        D, dist = vf._rays_to(E, target.points)
         facing = np.empty((0, 0)) if target.normals is None else -np.einsum("fsk,sk->fs", D, target.normals)
-        field = vf.field_weights(np.einsum("fsk,fk->fs", D, U), facing, -D[..., 2], dist, target.display,
+        field = vf._field_weights(np.einsum("fsk,fk->fs", D, U), facing, -D[..., 2], dist, target.display,
                                  target.character_height or 0.0, *cone)
         assert np.array_equal(D, D0) and np.array_equal(dist, dist0) and np.array_equal(field, field0)
         assert 0 < np.count_nonzero(field) < field.size              # both sides of the ramps were met
