@@ -476,8 +476,13 @@ def fatigue_from_torques(joints: Sequence[str], torque_nm: ArrayLike, strength_n
     if times.size == 1:
         cap = np.ones((1, J))
     else:
-        cap = residual_capacity(frac, times=times, k=k, R=R, recovery=recovery,
-                                rest_below=rest_below, method=method)
+        # residual_capacity's model on what is checked here (frac finite and >= 0, k and R (J,),
+        # fresh muscles): its own checks of these arrays were most of a case's fatigue time.
+        method = Method(check_choice("method", method, METHODS))
+        recovery = Recovery(check_choice("recovery", recovery, RECOVERY_MODES))
+        rest_below = check_finite_number("rest_below", rest_below, low=0.0)
+        integrate = _closed if method is Method.CLOSED else _ode
+        cap = integrate(frac, _steps(len(times), None, times), k, R, recovery, rest_below, np.ones(J))
     final = cap[-1]
     worst = int(np.argmin(final))
     exhausted = np.any(cap < frac - 1e-12, axis=0)
@@ -497,7 +502,7 @@ def fatigue_over_trajectory(mannequin: Mannequin, path: ArrayLike, dt_per_step: 
                             strengths: Mapping[str, JointStrength] | None = None,
                             age_years: float = DEFAULT_AGE_YEARS, recovery: Recovery | str = "rest",
                             rest_below: float = REST_BELOW, method: Method | str = "closed",
-                            g: float = G) -> FatigueResult:
+                            g: float = G, frames: np.ndarray | None = None) -> FatigueResult:
     """Fatigue of the mannequin's shoulders, elbows, trunk and neck along a path and a hold.
 
     Parameters
@@ -516,13 +521,14 @@ def fatigue_over_trajectory(mannequin: Mannequin, path: ArrayLike, dt_per_step: 
     age_years : float, for the default strengths
     recovery, rest_below, method : as in :func:`fatigue_from_torques`
     g : float [m/s^2]
+    frames : (M, 29, 4, 4) float or None, ``mannequin.fk(path)`` when the caller has it already
 
     Returns
     -------
     FatigueResult with joints = tuple(STATIC_JOINTS).
     """
     path = mannequin.tree.check_q(path, "path")
-    tq = joint_torques(mannequin, path, load_kg=load_kg, hand=hand, g=g)
+    tq = joint_torques(mannequin, path, load_kg=load_kg, hand=hand, g=g, frames=frames)
     names = tq.names
     if strengths is None:
         strengths = {j: joint_strength(j, mannequin.anthropometry, age_years=age_years) for j in names}
