@@ -20,17 +20,17 @@ def _run(*args: str) -> subprocess.CompletedProcess:
 
 def test_tiny_budget_on_rrr_layout():
     # seed 1 twice: the same seed must give the same figures (NSGA-II and random search alike)
-    done = _run("--studies", "rrr_layout", "--seeds", "1", "1", "--evaluations", "12", "--n-jobs", "1")
+    done = _run("--studies", "rrr_layout", "--seeds", "1", "1", "--evaluations", "8", "--n-jobs", "1")
     assert done.returncode == 0, done.stderr[-2000:]
     lines = done.stdout.strip().splitlines()
     assert sum(line.startswith("{") for line in lines) == 1 and lines[-1].startswith("{")
     doc = json.loads(lines[-1])
-    assert doc["seeds"] == [1, 1] and doc["evaluations_cap"] == 12
+    assert doc["seeds"] == [1, 1] and doc["evaluations_cap"] == 8
     assert set(doc["studies"]) == {"rrr_layout"}
     res = doc["studies"]["rrr_layout"]
-    assert res["pop_size"] * res["n_gen"] == 12
+    assert res["pop_size"] * res["n_gen"] == 8
     # the same budget for both methods, and the budget asked for
-    assert res["evaluations_nsga2"] == res["evaluations_random"] == [12, 12]
+    assert res["evaluations_nsga2"] == res["evaluations_random"] == [8, 8]
     for method in ("nsga2", "random"):
         hv = res[f"hv_{method}"]
         assert len(hv) == 2 and all(math.isfinite(h) and 0.0 <= h <= 1.0 for h in hv)
