@@ -1,6 +1,8 @@
 """Headless Chromium for the viewer's tests: the page's DOM and a screenshot of it."""
 
+import os
 import re
+import signal
 import subprocess
 import threading
 import time
@@ -10,12 +12,31 @@ import numpy as np
 import pytest
 
 CHROMIUM = Path("/usr/bin/chromium")
-# [s] per Chromium run: 15 s of virtual time took over 120 s of real time on a loaded 2-core machine
-TIMEOUT = 300
+# [s] per Chromium call: a render takes 5-40 s on a loaded 2-core machine, but now and then a
+# headless call never returns (its virtual-time budget never runs out: seen twice in 300 s
+# timeouts); such a call is killed with its children and made again, up to TRIES times
+TIMEOUT = 120
+TRIES = 3
 
 
 needs_chromium = pytest.mark.skipif(not CHROMIUM.exists(),
                                     reason="headless Chromium (/usr/bin/chromium) is not installed")
+
+
+def run_chromium(args: list, *, cwd: Path | None = None, text: bool = True) -> subprocess.CompletedProcess:
+    """Run headless Chromium with ``args`` (the binary first), its output captured: in its own
+    process group, so a call past TIMEOUT is killed with its renderer and GPU processes (which
+    would otherwise hold the pipes open), and made again, up to TRIES times."""
+    for _ in range(TRIES):
+        proc = subprocess.Popen([str(a) for a in args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                stdin=subprocess.DEVNULL, cwd=cwd, text=text, start_new_session=True)
+        try:
+            out, err = proc.communicate(timeout=TIMEOUT)
+            return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()
+    raise AssertionError(f"headless Chromium did not return within {TIMEOUT} s, {TRIES} times: {args[1:]}")
 
 
 def render(url: str, tmp_path: Path, attempts: int = 1, budget_ms: int = 15000) -> tuple[str, np.ndarray]:
@@ -28,11 +49,10 @@ def render(url: str, tmp_path: Path, attempts: int = 1, budget_ms: int = 15000) 
 
     flags = ["--headless=new", "--no-sandbox", "--use-gl=swiftshader", "--enable-unsafe-swiftshader",
              f"--virtual-time-budget={budget_ms}", "--window-size=1000,700", f"--user-data-dir={tmp_path / 'profile'}"]
-    dom = subprocess.run([str(CHROMIUM), *flags, "--dump-dom", url], capture_output=True, text=True, timeout=TIMEOUT)
+    dom = run_chromium([CHROMIUM, *flags, "--dump-dom", url])
     shot = tmp_path / "page.png"
     for _ in range(attempts):
-        subprocess.run([str(CHROMIUM), *flags, f"--screenshot={shot}", url], capture_output=True, timeout=TIMEOUT,
-                       cwd=tmp_path)
+        run_chromium([CHROMIUM, *flags, f"--screenshot={shot}", url], cwd=tmp_path, text=False)
         pixels = np.asarray(Image.open(shot).convert("RGB"))
         if len(np.unique(pixels.reshape(-1, 3)[::97], axis=0)) > 1:
             break

@@ -21,6 +21,7 @@ from moo.results import StudyResult
 from moo.run import run_study
 from moo.space import DesignSpace, Variable
 from moo.study import Study, Task, plan_design
+from tests.moo.browser import run_chromium
 from tests.moo.small_study import LAYOUT as STUDY
 
 CHROMIUM = "/usr/bin/chromium"
@@ -234,7 +235,7 @@ def _chromium(profile, *args) -> subprocess.CompletedProcess:
            "--disable-dev-shm-usage", "--hide-scrollbars", f"--user-data-dir={profile}",
            "--host-resolver-rules=MAP * ~NOTFOUND",       # no network: the page must not need it
            "--enable-logging=stderr", "--v=0", "--virtual-time-budget=10000", *args]
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=180, stdin=subprocess.DEVNULL)
+    return run_chromium(cmd)
 
 
 def test_the_report_renders_in_headless_chromium_without_script_errors(run, tmp_path):
