@@ -172,23 +172,9 @@ def _chunked_hits(o, d, limit, tri, chunks):  # pragma: no cover - compiled
 
 
 def reference_ray_hits(scene: Scene, origins: ArrayLike, directions: ArrayLike, *,
-             max_distance: ArrayLike | None = None) -> np.ndarray:
-    """Distance to the first obstacle along each ray, obstacle by obstacle in numpy: the plain
-    form of :func:`ray_hits` (the tests hold the compiled pass to it).
-
-    Parameters
-    ----------
-    scene : Scene
-    origins : (N, 3) float [m]
-    directions : (N, 3) float, need not be unit
-    max_distance : (N,) float or None: only hits closer than this matter (an occluder must lie
-        before the target), so a mesh or prism whose bounding box the ray enters beyond it is
-        skipped and reported as no hit
-
-    Returns
-    -------
-    t : (N,) float, distance along the unit direction [m]; inf where nothing is hit
-    """
+                       max_distance: ArrayLike | None = None) -> np.ndarray:
+    """:func:`ray_hits` obstacle by obstacle in numpy, its plain form (the tests hold the
+    compiled pass to it): the same parameters and the same distances."""
     o, d, limit = _rays(origins, directions, max_distance)
     best = np.full(len(o), np.inf)
     for ob in scene.obstacles:
