@@ -112,7 +112,8 @@ def same_way(P: np.ndarray, Q: np.ndarray, probe: CollisionChecker) -> bool:
     A, B = _resampled(P), _resampled(Q)
     _, pairs = frechet_coupling(A, B)
     a, b = A[pairs[:, 0]], B[pairs[:, 1]]
-    ends_free = probe_free(probe, a) & probe_free(probe, b)
+    # each resampled point probed once (a point is coupled to several of the other path's)
+    ends_free = probe_free(probe, A)[pairs[:, 0]] & probe_free(probe, B)[pairs[:, 1]]
     gap = np.linalg.norm(b - a, axis=1)
     samples = [a[k] + np.linspace(0.0, 1.0, math.ceil(gap[k] / PROBE_SPACING) + 1)[1:-1, None] * (b[k] - a[k])
                for k in np.flatnonzero(ends_free & (gap > PROBE_SPACING))]
