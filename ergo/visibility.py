@@ -344,12 +344,13 @@ def object_visibility(eyes: ArrayLike, sight: ArrayLike, target: SightTarget, sc
     occ_scene = np.zeros(field.shape, dtype=bool)
     occ_body = np.zeros(field.shape, dtype=bool)
     if len(f_idx):
-        o, d, reach = E[f_idx], D[f_idx, s_idx], dist[f_idx, s_idx] - SAMPLE_TOLERANCE
         if scene is not None and scene.obstacles:
-            occ_scene[f_idx, s_idx] = ray_hits(scene, o, d, max_distance=reach) < reach
+            occ_scene = _scene_occlusion(scene, E, D, dist, cast)
         if body is not None:
             model, T = body
-            occ_body[f_idx, s_idx] = body_ray_hits(model, T, o, d, f_idx, dist[f_idx, s_idx]) < reach
+            reach = dist[f_idx, s_idx] - SAMPLE_TOLERANCE
+            occ_body[f_idx, s_idx] = body_ray_hits(model, T, E[f_idx], D[f_idx, s_idx], f_idx,
+                                                   dist[f_idx, s_idx]) < reach
     seen = np.where(occ_scene | occ_body, 0.0, field)
     centre = target.centre
     to_c = centre - E
@@ -359,6 +360,30 @@ def object_visibility(eyes: ArrayLike, sight: ArrayLike, target: SightTarget, sc
     angle = np.where(dc > 1e-12, np.arccos(np.clip(ca, -1.0, 1.0)), 0.0)
     return ObjectVisibility(per_frame=np.clip(seen @ target.weights, 0.0, 1.0), field=field,
                             occluded_scene=occ_scene, occluded_body=occ_body, angle=angle, distance=dc)
+
+
+def _scene_occlusion(scene: Scene, E: np.ndarray, D: np.ndarray, dist: np.ndarray, cast: np.ndarray) -> np.ndarray:
+    """(F, S) bool: the cast rays (``cast`` (F, S)) from eyes E (F, 3) along D (F, S, 3) that meet
+    the scene before their sample (``dist`` (F, S) away).
+
+    Why not one ray per cast (frame, sample): the eyes hold still over many frames (the arm
+    moves, the head does not; about half the frames of a maintenance case), and a ray's hit
+    in the scene is a function of its origin and its sample alone. Frames whose eyes are the
+    same bits give the same rays, bit for bit, so each such ray is cast once (for the union of
+    the frames' cast samples) and its verdict read in every frame that casts it.
+    """
+    # The eyes' bits as the key: equal values with other bits (a -0.0) are not merged.
+    bits = np.ascontiguousarray(E).view(np.int64)
+    _, first, inverse = np.unique(bits, axis=0, return_index=True, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    union = np.zeros((len(first), cast.shape[1]), dtype=bool)
+    np.logical_or.at(union, inverse, cast)
+    u_idx, s_idx = np.nonzero(union)
+    f_idx = first[u_idx]                                       # each eye's first frame casts its rays
+    reach = dist[f_idx, s_idx] - SAMPLE_TOLERANCE
+    hit = np.zeros(union.shape, dtype=bool)
+    hit[u_idx, s_idx] = ray_hits(scene, E[f_idx], D[f_idx, s_idx], max_distance=reach) < reach
+    return hit[inverse] & cast
 
 
 def model_object_visibility(model: ArticulatedModel, Q: ArrayLike, target: SightTarget, scene: Scene | None, *,

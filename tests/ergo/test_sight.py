@@ -326,3 +326,25 @@ def test_the_cone_cull_leaves_out_only_capsules_off_the_rays():
     culled = np.zeros(3, dtype=bool)
     end = _cone_cull(np.zeros((2, 3)), d, 0, np.zeros(2, dtype=np.int64), A, B, np.full(3, 0.05), culled)
     assert end == 2 and culled.tolist() == [False, True, False]
+
+
+def test_frames_sharing_their_eyes_see_the_scene_as_each_frame_alone():
+    """The scene's rays are cast once per distinct eye position (frames where only the arm
+    moves share them) and their verdicts read in every frame: each frame's occlusion, field and
+    share seen are those of the frame scored alone, also where the line of sight turns (another
+    set of cast samples from the same eyes)."""
+    t = screen(grid=(12, 8))
+    s = Scene().add_box("plate", (0.01, 0.2, 0.2), box_pose(*(0.3 * LOS + [0.0, 0.1, 0.0])))
+    s = s.add_box("bar", (0.01, 0.01, 0.3), box_pose(*(0.45 * LOS + [0.0, -0.02, 0.0])))
+    turned = LOS + 0.65 * SIDE                     # 33 deg: part of the screen beyond the cone
+    E = np.array([[0.0, 0.0, 0.0], [0.0, 0.02, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [-0.0, 0.0, 0.0],
+                  [0.0, 0.02, 0.0]])
+    U = np.array([LOS, LOS, turned, LOS, turned, 0.5 * turned + 0.5 * LOS])
+    together = object_visibility(E, U, t, s)
+    assert together.occluded_scene.any() and not together.occluded_scene.all()
+    assert not np.array_equal(together.field[0] > 0, together.field[2] > 0)    # the turn casts other samples
+    for f in range(len(E)):
+        alone = object_visibility(E[f:f + 1], U[f:f + 1], t, s)
+        assert np.array_equal(together.occluded_scene[f], alone.occluded_scene[0])
+        assert np.array_equal(together.field[f], alone.field[0])
+        assert together.per_frame[f] == alone.per_frame[0]
