@@ -259,7 +259,8 @@ def _rula_input(p: Posture, s: EvaluationSettings, side: Side, load_kg: float, h
     load[rula.side_index(side)] = load_kg
     muscle = np.zeros((2, F), dtype=bool)
     muscle[rula.side_index(side)] = static
-    return rula.RulaInput(
+    # Built from a Posture (checked arrays of the right shapes): RulaInput's own checks skipped.
+    return rula.RulaInput._built(
         upper_arm_flexion_deg=np.degrees(p.upper_arm_flexion),
         lower_arm_flexion_deg=np.degrees(p.lower_arm_flexion),
         wrist_flexion_deg=np.degrees(p.wrist_flexion),

@@ -197,6 +197,26 @@ class RulaInput:
     def n_frames(self) -> int:
         return int(self.upper_arm_flexion_deg.shape[1])
 
+    @classmethod
+    def _built(cls, arm_load_mode: str, **fields: np.ndarray) -> RulaInput:
+        """A RulaInput from items its caller built to their shapes and types, without
+        ``__post_init__``'s checks and read-only copies (``ergo.evaluate`` builds one per case
+        from a Posture: those were most of its RULA time). Every field but ``arm_supported``
+        (False) and the body's muscle use, load and mode (the arms', as ``__post_init__``
+        defaults them) is given: arm items (2, F), body items (F,), finite float angles and
+        loads >= 0, bool flags; ``arm_load_mode`` one of ``LOAD_MODES`` for every frame.
+        Internal: the public constructor is the checked one."""
+        inp = object.__new__(cls)
+        for name, value in fields.items():
+            object.__setattr__(inp, name, value)
+        F = inp.upper_arm_flexion_deg.shape[1]
+        object.__setattr__(inp, "arm_supported", np.zeros((2, F), dtype=bool))
+        object.__setattr__(inp, "arm_load_mode", np.broadcast_to(np.asarray(arm_load_mode), (2, F)))
+        object.__setattr__(inp, "body_muscle_use", inp.arm_muscle_use.any(axis=0))
+        object.__setattr__(inp, "body_load_kg", inp.arm_load_kg.sum(axis=0))
+        object.__setattr__(inp, "body_load_mode", np.broadcast_to(np.asarray(arm_load_mode), (F,)))
+        return inp
+
 
 @dataclass(frozen=True, eq=False)
 class RulaResult:

@@ -368,18 +368,20 @@ def _scene_occlusion(scene: Scene, E: np.ndarray, D: np.ndarray, dist: np.ndarra
 
     Why not one ray per cast (frame, sample): the eyes hold still over many frames (the arm
     moves, the head does not; about half the frames of a maintenance case), and a ray's hit
-    in the scene is a function of its origin and its sample alone. Frames whose eyes are the
-    same bits give the same rays, bit for bit, so each such ray is cast once (for the union of
-    the frames' cast samples) and its verdict read in every frame that casts it.
+    in the scene is a function of its origin and its sample alone. Consecutive frames whose
+    eyes are the same bits give the same rays, bit for bit, so each such ray is cast once per
+    run of frames (for the union of the run's cast samples) and its verdict read in every frame
+    of the run that casts it. (Runs, not every repeat: the eyes come back to a position they
+    left in under 1 % of the frames, and runs need no sort.)
     """
-    # The eyes' bits as the key: equal values with other bits (a -0.0) are not merged.
-    bits = np.ascontiguousarray(E).view(np.int64)
-    _, first, inverse = np.unique(bits, axis=0, return_index=True, return_inverse=True)
-    inverse = inverse.reshape(-1)
-    union = np.zeros((len(first), cast.shape[1]), dtype=bool)
-    np.logical_or.at(union, inverse, cast)
+    bits = np.ascontiguousarray(E).view(np.int64)           # the bits: a -0.0 is not merged with 0.0
+    new = np.ones(len(E), dtype=bool)
+    new[1:] = np.any(bits[1:] != bits[:-1], axis=1)
+    first = np.flatnonzero(new)                                 # each run's first frame casts its rays
+    inverse = np.cumsum(new) - 1
+    union = np.logical_or.reduceat(cast, first, axis=0)
     u_idx, s_idx = np.nonzero(union)
-    f_idx = first[u_idx]                                       # each eye's first frame casts its rays
+    f_idx = first[u_idx]
     reach = dist[f_idx, s_idx] - SAMPLE_TOLERANCE
     hit = np.zeros(union.shape, dtype=bool)
     hit[u_idx, s_idx] = ray_hits(scene, E[f_idx], D[f_idx, s_idx], max_distance=reach) < reach

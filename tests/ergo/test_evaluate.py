@@ -198,3 +198,27 @@ def test_final_rula_sliced_from_the_trajectory_equals_scoring_the_final_posture(
         for k in plain.__dataclass_fields__:
             assert np.array_equal(getattr(sliced, k), getattr(plain, k)), k
         assert rula.worst_frame(sliced) == rula.worst_frame(plain)
+
+
+@pytest.mark.parametrize(("load_kg", "hold_s", "side"), [(0.0, 0.0, Side.RIGHT), (3.0, 90.0, Side.LEFT),
+                                                         (12.0, 5.0, Side.RIGHT)])
+def test_the_cases_unchecked_rula_input_is_the_checked_one(load_kg, hold_s, side):
+    """score_case builds its RulaInput without the constructor's checks and copies; the checked
+    constructor given the same items (its defaults for the rest) holds the same arrays and
+    scores every frame the same."""
+    man = mannequin(Anthropometry(1.62, 60.0, "female"))
+    rng = np.random.default_rng(11)
+    lo, hi = man.tree.qlim[:, 0], man.tree.qlim[:, 1]
+    path = np.clip(man.q_home + rng.normal(0.0, 0.6, (40, man.tree.n)), lo, hi)
+    built = _rula_input(mannequin_posture(man, path), EvaluationSettings(), side, load_kg, hold_s)
+    given = {k: getattr(built, k) for k in rula.RulaInput.__dataclass_fields__
+             if k not in ("arm_supported", "body_muscle_use", "body_load_kg", "body_load_mode")}
+    given["arm_load_mode"] = str(built.arm_load_mode[0, 0])
+    checked = rula.RulaInput(**given)
+    for k in rula.RulaInput.__dataclass_fields__:
+        a, b = getattr(built, k), getattr(checked, k)
+        assert a.shape == b.shape and a.dtype.kind == b.dtype.kind and np.array_equal(a, b), k
+    got, want = rula.score(built), rula.score(checked)
+    for k in want.__dataclass_fields__:
+        assert np.array_equal(getattr(got, k), getattr(want, k)), k
+    assert len(set(want.score_c.ravel().tolist())) > 1              # frames that score differently
