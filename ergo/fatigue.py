@@ -36,6 +36,7 @@ histories (:func:`residual_capacity`, :func:`max_endurance_time`) work in the ti
 from __future__ import annotations
 
 import enum
+import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -382,6 +383,9 @@ JOINT_REGION = FrozenMap({
     "trunk": "trunk", "neck": "general",
 })
 
+# The default strengths of each mannequin (_default_strengths), weakly by mannequin.
+_STRENGTHS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
 # A joint rests when its load is at most this fraction of its strength: a hanging limb's moment is
 # zero only to rounding (~1e-15 N.m), and 1e-6 of MVC is far below any muscular effort.
 REST_BELOW = 1e-6
@@ -531,16 +535,15 @@ def fatigue_over_trajectory(mannequin: Mannequin, path: ArrayLike, dt_per_step: 
     tq = joint_torques(mannequin, path, load_kg=load_kg, hand=hand, g=g, frames=frames)
     names = tq.names
     if strengths is None:
-        strengths = {j: joint_strength(j, mannequin.anthropometry, age_years=age_years) for j in names}
-    for j in names:
-        if j not in strengths or not isinstance(strengths[j], JointStrength):
-            raise fail("strengths", j, "expected a JointStrength for every joint: " + ", ".join(names))
-    flex = np.array([strengths[j].resist_flexing_nm for j in names])
-    ext = np.array([strengths[j].resist_extending_nm for j in names])
+        flex, ext = _default_strengths(mannequin, names, age_years)
+    else:
+        for j in names:
+            if j not in strengths or not isinstance(strengths[j], JointStrength):
+                raise fail("strengths", j, "expected a JointStrength for every joint: " + ", ".join(names))
+        flex = np.array([strengths[j].resist_flexing_nm for j in names])
+        ext = np.array([strengths[j].resist_extending_nm for j in names])
     s = np.where(tq.axial >= 0.0, flex, ext)
-    if k is None:
-        k = {j: K_FIT_PER_MIN[JOINT_REGION[j]] / 60.0 for j in names}
-    kv = _per_joint("k", k, names)
+    kv = _default_k(names) if k is None else _per_joint("k", k, names)
     Rv = _per_joint("R", R, names)
     return fatigue_from_torques(names, tq.magnitude, s, dt_per_step, hold_s, kv, Rv,
                                 recovery=recovery, rest_below=rest_below, method=method)
@@ -568,6 +571,24 @@ def planar_fatigue_over_trajectory(robot: PlanarRobot, path: ArrayLike, dt_per_s
                               gravity_direction=gravity_direction)
     return fatigue_from_torques(tq.names, tq.magnitude, strength_nm, dt_per_step, hold_s, k, R,
                                 recovery=recovery, rest_below=rest_below, method=method)
+
+
+def _default_strengths(mannequin: Mannequin, names: tuple, age_years: float) -> tuple:
+    """(flex, ext) (J,) [N.m]: ``ergo.statics.joint_strength`` of each joint for the mannequin,
+    kept per mannequin (weakly) and age, as its anthropometry never changes (computed for every
+    case of every design otherwise)."""
+    age = check_finite_number("age_years", age_years)
+    kept = _STRENGTHS.setdefault(mannequin, {})
+    if (names, age) not in kept:
+        strengths = [joint_strength(j, mannequin.anthropometry, age_years=age) for j in names]
+        kept[names, age] = tuple(frozen_array([getattr(st, side) for st in strengths], float)
+                                 for side in ("resist_flexing_nm", "resist_extending_nm"))
+    return kept[names, age]
+
+
+def _default_k(names: tuple) -> np.ndarray:
+    """(J,) [1/s]: the default per-joint fatigue rates (:data:`K_FIT_PER_MIN` by region, /60)."""
+    return np.array([K_FIT_PER_MIN[JOINT_REGION[j]] / 60.0 for j in names])
 
 
 def _per_joint(name, value, names) -> np.ndarray:

@@ -20,6 +20,7 @@ face) is seen. The scene's obstacles are met in one compiled pass over the rays
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass
 
 import numba
@@ -41,6 +42,8 @@ DEFAULT_HALF_ANGLE = math.radians(35.0)
 # Up to this eye rotation a sample counts whole; it fades to 0 at the half-angle (MIL-STD-1472,
 # optimum 15 deg; ergo.visual_field).
 DEFAULT_OPTIMUM_ANGLE = math.radians(OPTIMUM_EYE_ROTATION_DEG)
+# What body_ray_hits reads of each body (_body_arrays), weakly by body.
+_BODIES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 # A target closer than this to the first hit still counts as seen (it lies on that surface).
 SURFACE_TOLERANCE = 1e-6
 
@@ -237,6 +240,24 @@ def _capsule_hits(o, d, far, frame, A, B, radius, part, skip_part):  # pragma: n
     return out
 
 
+def _body_arrays(body) -> tuple:
+    """What :func:`body_ray_hits` reads of a body, kept per body (weakly; a body never changes):
+    the number of parts, each shape's part (S,), the capsules' shape indices (K,), their ends'
+    frames and points as ``world_points`` takes them ((2K,), (2K, 3): every p0, then every p1)
+    and their radii (K,)."""
+    got = _BODIES.get(body)
+    if got is None:
+        parts = list(body.parts)
+        part = np.array([parts.index(s.part) for s in body.shapes], dtype=np.int64)
+        caps = np.array([k for k, s in enumerate(body.shapes) if isinstance(s, Capsule)], dtype=np.int64)
+        frames = np.array([body.shapes[k].frame for k in caps], dtype=np.int64)
+        points = np.array([body.shapes[k].p0 for k in caps] + [body.shapes[k].p1 for k in caps]).reshape(-1, 3)
+        radius = np.array([body.shapes[k].radius for k in caps])
+        got = len(parts), part, caps, (np.concatenate([frames, frames]), points), radius
+        _BODIES[body] = got
+    return got
+
+
 def body_ray_hits(model: ArticulatedModel, T: np.ndarray, origins: np.ndarray, directions: np.ndarray,
                   frame: np.ndarray, far: np.ndarray) -> np.ndarray:
     """Distance along each ray to the first shape of the model's own body in the ray's frame.
@@ -252,9 +273,8 @@ def body_ray_hits(model: ArticulatedModel, T: np.ndarray, origins: np.ndarray, d
     d = np.ascontiguousarray(directions, dtype=float)
     far = np.ascontiguousarray(far, dtype=float)
     frame = np.ascontiguousarray(frame, dtype=np.int64)
-    parts = list(model.body.parts)
-    part = np.array([parts.index(s.part) for s in shapes], dtype=np.int64)
-    skip = np.zeros((len(o), len(parts)), dtype=bool)
+    n_parts, part, caps, ends, radius = _body_arrays(model.body)
+    skip = np.zeros((len(o), n_parts), dtype=bool)
     boxes = []
     for k, s in enumerate(shapes):
         if isinstance(s, Box):                             # rays in the box's frame
@@ -264,13 +284,11 @@ def body_ray_hits(model: ArticulatedModel, T: np.ndarray, origins: np.ndarray, d
             lq = lo + ld * far[:, None]
             skip[:, part[k]] |= np.all(np.abs(lo) <= s.half_extents, 1) | np.all(np.abs(lq) <= s.half_extents, 1)
             boxes.append((k, lo, ld))
-    caps = [k for k, s in enumerate(shapes) if isinstance(s, Capsule)]
     best = np.full(len(o), np.inf)
-    if caps:
-        frames = np.array([shapes[k].frame for k in caps], dtype=np.int64)
-        A = world_points(T, frames, np.array([shapes[k].p0 for k in caps]))       # (F, K, 3)
-        B = world_points(T, frames, np.array([shapes[k].p1 for k in caps]))
-        radius = np.array([shapes[k].radius for k in caps])
+    if len(caps):
+        # Both ends of every capsule in one product: each point's own R @ p + t, the same bits.
+        AB = world_points(T, *ends)                                            # (F, 2K, 3)
+        A, B = np.ascontiguousarray(AB[:, :len(caps)]), np.ascontiguousarray(AB[:, len(caps):])
         best = _capsule_hits(o, d, far, frame, A, B, radius, part[caps], skip)
     for k, lo, ld in boxes:
         t = _slab(lo, ld, np.asarray(shapes[k].half_extents))
