@@ -9,6 +9,7 @@ target lies beyond that person's reach altogether.
 
 from __future__ import annotations
 
+import weakref
 from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -16,9 +17,13 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from kinematics.errors import check_finite_array, fail
+from kinematics.errors import check_finite_array, fail, frozen_array
 from kinematics.model import ArticulatedModel
 from kinematics.planning import PlanResult, PlanStatus, reach_radius
+
+# Each model's reach envelopes (_envelope), weakly by model, at most this many per model.
+_ENVELOPES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_KEPT_PER_MODEL = 64
 
 
 @dataclass(frozen=True)
@@ -59,8 +64,22 @@ def reach_margin(model: ArticulatedModel, effector: str, active: Sequence[int], 
     """
     target = check_finite_array("target", target, (3,))
     q = model.tree.check_q(q, "q")[0]
-    envelope = reach_radius(model, effector, tuple(active), q)
+    envelope = _envelope(model, effector, tuple(int(j) for j in active), q)
     if envelope is None:
         return float("inf")
     centre, radius = envelope
     return float(radius - np.linalg.norm(target - centre))
+
+
+def _envelope(model: ArticulatedModel, effector: str, active: tuple, q: np.ndarray) -> tuple | None:
+    """``reach_radius``, kept per model (weakly) by effector, active joints and the posture's
+    bits: a study's cases start from a few home postures, so the same envelope was measured for
+    every case of every design."""
+    kept = _ENVELOPES.setdefault(model, {})
+    key = (effector, active, q.tobytes())
+    if key not in kept:
+        if len(kept) >= _KEPT_PER_MODEL:        # many postures (a caller's sweep): start afresh
+            kept.clear()
+        got = reach_radius(model, effector, active, q)
+        kept[key] = None if got is None else (frozen_array(got[0], float), got[1])
+    return kept[key]
