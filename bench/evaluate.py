@@ -81,7 +81,9 @@ class Phases:
         import moo.study
         from kinematics.planning import soo
 
-        self.wrap(soo._Search, "greedy", "greedy steps")
+        for name in ("greedy", "descend", "handover"):       # the later ones: compiled runs of steps
+            if hasattr(soo._Search, name):
+                self.wrap(soo._Search, name, "greedy steps")
         self.wrap(moo.study, "score_case", "scoring")
         seen = set()
         modules = [planning] + [importlib.import_module(f"kinematics.planning.{m.name}")

@@ -13,10 +13,12 @@ line of sight to a gaze target, D = sum_k w_k e_k with e_k in metres (reach) or 
 The planner never builds a scene or touches FCL: it asks a collision checker (OMPL's validity
 checker), whose ``first_free(T, order)`` stops at the first free candidate in order of D; the
 choice is the same as checking every candidate. Nothing is rebuilt per step. With
-:class:`kinematics.scene.CollisionChecker` (its ``screen_inputs``) a step is one compiled call
-(:mod:`kinematics.planning.kernels`): D of every candidate from only the frames the terms read,
-then each candidate's frames built and screened in order of D until one is not proven in
-collision; the checker's FCL judges only the pairs the screening leaves.
+:class:`kinematics.scene.CollisionChecker` (its ``screen_inputs``) the greedy steps between two
+local minima run in compiled runs (:mod:`kinematics.planning.greedy_kernels`): D of every
+candidate from only the frames the terms read, then each candidate's frames built and screened
+in order of D (only the pairs with a shape the step moves) until one is not proven in collision,
+and the motion to it; a step the screening cannot decide is handed back to Python, where the
+checker's FCL judges only the pairs the screening leaves.
 """
 
 from __future__ import annotations
@@ -43,6 +45,21 @@ from kinematics.planning.contracts import (
     Proposal,
     Reach,
     posture_key,
+)
+from kinematics.planning.greedy_kernels import (
+    RUN_AT,
+    RUN_CHECKS,
+    RUN_COUNT,
+    RUN_INFO,
+    RUN_MINIMUM,
+    RUN_POS,
+    RUN_PYTHON,
+    RUN_STEPS,
+    RUN_STOPPED,
+    RUN_VERDICT,
+    greedy_run,
+    joint_terms,
+    shapes_moved,
 )
 from kinematics.planning.kernels import (
     TERM_GAZE,
@@ -133,6 +150,14 @@ def descent_rate(model: ArticulatedModel, terms: Sequence, active: Sequence[int]
     return rate
 
 
+RUN_BATCH = 64     # greedy steps per compiled run at most (the deadline is looked at between runs)
+
+
+def _int_key(q: np.ndarray) -> np.ndarray:
+    """``posture_key`` as (n,) int64, the rows of the planner's visited and tabu arrays."""
+    return (q * 1e9).round().astype(np.int64)
+
+
 class _Search:
     """The mutable state of one planning run."""
 
@@ -156,6 +181,9 @@ class _Search:
         self.path = [self.q.copy()]
         self.dist_path = [float(self.objective.distances(self.T[None])[0])]
         self.visited = {posture_key(self.q)}
+        self._vkeys = np.empty((256, n), dtype=np.int64)      # the visited keys as integers, in order
+        self._vkeys[0] = _int_key(self.q)
+        self._n_v = 1
         self.tabu: set[bytes] = set()
         self._tabu_keys = np.zeros((0, n), dtype=np.int64)      # the tabu keys as integers
         self._cand_dq: float | None = None
@@ -169,8 +197,14 @@ class _Search:
         self._arange = np.arange(64, dtype=np.int64)
         self._Tout = np.empty((1, n + 1, 4, 4))
         self._Tm = np.empty((1, n + 1, 4, 4))
+        self._runQ = np.empty((RUN_BATCH, n))
+        self._runD = np.empty(RUN_BATCH)
+        self._info = np.zeros(RUN_INFO, dtype=np.int64)
+        self._cs = np.empty((n, 3))
         inputs = getattr(checker, "screen_inputs", None)
         self._screen_inputs = None if inputs is None else inputs()
+        if self._screen_inputs is not None:
+            self._smoved = shapes_moved(self.tree._moves, self._screen_inputs[1])
         self.best = self.dist_path[0]
         self.n_checks = 0
         self.n_interventions = 0
@@ -278,12 +312,12 @@ class _Search:
         return None
 
     def _fused_pick(self, joints: np.ndarray, deltas: np.ndarray, order: np.ndarray, D: np.ndarray,
-                    pos: int = -1, verdict: int = 0):
+                    pos: int = -1, verdict: int = 0, at: int = 0):
         """The greedy pick with each candidate built and screened in one compiled loop (a checker
         with ``screen_inputs``), FCL only for the rows the screening leaves, then the motion to a
         free one checked; the same choice and count of checks as :meth:`greedy`'s batches.
-        ``pos, verdict``: the first screening's answer when :func:`greedy_pick` gave it."""
-        tree, at = self.tree, 0
+        ``pos, verdict``: the answer of the screening from ``at`` when a compiled call gave it."""
+        tree = self.tree
         while at < len(order):
             if pos < 0:
                 pos, verdict = screen_in_order(self.T, self.q, joints, deltas, order, at, tree._const, tree._theta,
@@ -366,9 +400,62 @@ class _Search:
         self.path.append(q)
         self.dist_path.append(D)
         self.visited.add(posture_key(q) if key is None else key)
+        self._reserve_keys(1)
+        self._vkeys[self._n_v] = _int_key(q)
+        self._n_v += 1
         if D < self.best:
             self.best = D
             self._escaped(D)
+
+    def _reserve_keys(self, more: int) -> None:
+        while self._n_v + more > len(self._vkeys):
+            self._vkeys = np.vstack([self._vkeys, np.empty_like(self._vkeys)])
+
+    def descend(self, eps: float) -> int:
+        """Greedy steps in one compiled run (:func:`greedy_run`, up to RUN_BATCH) with the
+        checker's compiled screening; returns its code: RUN_STOPPED (steps made, look before the
+        next), RUN_MINIMUM (the next step is a local minimum), RUN_HANDOVER (finish the next step
+        with :meth:`handover`) or RUN_PYTHON (take it with :meth:`greedy`). The trajectory, D,
+        the visited set, the best distance and the counts are those of as many :meth:`greedy`
+        steps and :meth:`move` calls."""
+        if self._screen_inputs is None:
+            return RUN_PYTHON
+        tree, ob = self.tree, self.objective
+        joints, deltas = self._candidates()
+        self._reserve_keys(RUN_BATCH)
+        q, T = self.q.copy(), self.T.copy()
+        joint_terms(q, tree._theta, tree._d, tree._revolute, self._cs)
+        res = self.settings.motion_resolution
+        code = greedy_run(
+            T, q, self._cs, _int_key(q), self._smoved, joints, deltas, self.lo, self.hi, tree._const, tree._theta,
+            tree._d, tree._revolute, tree.parents, tree._moves, self._need, ob._kind, ob._frame, ob._offset,
+            ob._direction, ob._target, ob._weights, self._scratch, self._keep, self._D, self._order, self._Ds,
+            self._Tout, self._Tm, self._tabu_keys, self._vkeys, self._n_v, -1.0 if res is None else res, eps,
+            self.best, bool(self.open), self.max_steps - self.n_greedy, self._runQ, self._runD, self._info,
+            *self._screen_inputs)
+        self.n_checks += int(self._info[RUN_CHECKS])
+        m = int(self._info[RUN_STEPS])
+        if m:
+            D = self._runD[:m].tolist()
+            self.path.extend(self._runQ[:m].copy())
+            self.dist_path.extend(D)
+            self.visited.update(k.tobytes() for k in self._vkeys[self._n_v:self._n_v + m])
+            self._n_v += m
+            self.q, self.T = q, T
+            self.n_greedy += m
+            low = min(D)
+            if low < self.best:      # with open events, the run stopped at the first step below it
+                self.best = low
+                self._escaped(low)
+        return code
+
+    def handover(self):
+        """The step a compiled run handed over (RUN_HANDOVER), finished with the checker's FCL:
+        as :meth:`greedy` returns it."""
+        joints, deltas = self._candidates()
+        count = int(self._info[RUN_COUNT])
+        return self._fused_pick(joints, deltas, self._order[:count], self._Ds[:count], int(self._info[RUN_POS]),
+                                int(self._info[RUN_VERDICT]), int(self._info[RUN_AT]))
 
     def _escaped(self, D: float) -> None:
         still = []
@@ -401,7 +488,7 @@ class _Search:
             for q in np.atleast_2d(np.asarray(proposal.tabu, dtype=float)):
                 if posture_key(q) not in self.tabu:
                     self.tabu.add(posture_key(q))
-                    self._tabu_keys = np.vstack([self._tabu_keys, np.round(q * 1e9).astype(np.int64)])
+                    self._tabu_keys = np.vstack([self._tabu_keys, _int_key(q)])
         if proposal.step is not None:
             self.dq = check_finite_number("proposal.step", proposal.step, low=0.0, low_open=True)
             self.restore_step = self.restore_step or proposal.restore_step
@@ -477,12 +564,18 @@ class SOOPlanner:
                 return s.ran_out("max_seconds")
             if episode and s.best < episode_best - self.settings.escape_distance:
                 episode = []              # well past the minimum: the next one starts afresh
-            chosen = s.greedy()
-            key = None if chosen is None else posture_key(chosen[0])
-            if chosen is not None and key not in s.visited:
-                s.move(*chosen, key=key)
-                s.n_greedy += 1
+            run = s.descend(eps)          # compiled steps; the deadline is looked at between runs
+            if episode and s.best < episode_best - self.settings.escape_distance:
+                episode = []
+            if run == RUN_STOPPED:
                 continue
+            if run != RUN_MINIMUM:        # the next step, in Python
+                chosen = s.greedy() if run == RUN_PYTHON else s.handover()
+                key = None if chosen is None else posture_key(chosen[0])
+                if chosen is not None and key not in s.visited:
+                    s.move(*chosen, key=key)
+                    s.n_greedy += 1
+                    continue
             # A local minimum (paper Fig. 3): the selected posture is already on the trajectory.
             s.close_open()
             if self.policy is None:

@@ -47,6 +47,7 @@ NON_FINITE, PROVEN_HIT = -1, -2
 # far below the checker's prefilter band (cedo's choice of iteration count).
 GOLDEN_SECTION = 0.6180339887498949
 GOLDEN_ITERATIONS = 60
+_NO_MASK = np.zeros(0, dtype=np.bool_)   # screen's: every pair
 # Length of part_parameters' vector (a box's centre, row-major rotation and half extents).
 PART_PARAMETERS = 15
 # Triangles per chunk of a mesh: the screening skips a chunk whose box is far (cedo's choice).
@@ -329,6 +330,108 @@ def _prism_gap(V, start, m, P0, P1, box, c, F, h):  # pragma: no cover - compile
     return best
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _screen(T, k, moved, masked, shape_f, shape_i, local, parts, part_kind, part_f, prism_v, mesh_t, mesh_c, spairs,
+            free_above, hit_below, reach, exact, out, R_out, t_out):  # pragma: no cover - compiled
+    """:func:`screen`; ``masked``: only the pairs with a shape that ``moved`` (see
+    :func:`screen_moved`)."""
+    S = shape_f.shape[0]
+    M = parts.shape[0]
+    lo = np.empty((S, 3))
+    hi = np.empty((S, 3))
+    P0 = np.empty((S, 3))
+    P1 = np.empty((S, 3))
+    cen = np.empty(3)
+    for s in range(S):
+        F = T[k, shape_i[s, 0]]
+        if shape_i[s, 1] == SHAPE_CAPSULE:
+            r = shape_f[s, 6]
+            for i in range(3):
+                a = F[i, 0] * shape_f[s, 0] + F[i, 1] * shape_f[s, 1] + F[i, 2] * shape_f[s, 2] + F[i, 3]
+                b = F[i, 0] * shape_f[s, 3] + F[i, 1] * shape_f[s, 4] + F[i, 2] * shape_f[s, 5] + F[i, 3]
+                P0[s, i] = a
+                P1[s, i] = b
+                lo[s, i] = min(a, b) - r
+                hi[s, i] = max(a, b) + r
+        else:
+            for i in range(3):
+                c = F[i, 0] * shape_f[s, 0] + F[i, 1] * shape_f[s, 1] + F[i, 2] * shape_f[s, 2] + F[i, 3]
+                e = abs(F[i, 0]) * shape_f[s, 3] + abs(F[i, 1]) * shape_f[s, 4] + abs(F[i, 2]) * shape_f[s, 5]
+                lo[s, i] = c - e
+                hi[s, i] = c + e
+        for i in range(3):
+            if not (math.isfinite(lo[s, i]) and math.isfinite(hi[s, i])):
+                return NON_FINITE
+    n = 0
+    for s in range(S):
+        if masked and not moved[s]:
+            continue                      # as in the posture it moved from: free there
+        for o in range(M):
+            if (lo[s, 0] - reach <= parts[o, 1, 0] and parts[o, 0, 0] <= hi[s, 0] + reach
+                    and lo[s, 1] - reach <= parts[o, 1, 1] and parts[o, 0, 1] <= hi[s, 1] + reach
+                    and lo[s, 2] - reach <= parts[o, 1, 2] and parts[o, 0, 2] <= hi[s, 2] + reach):
+                if exact and part_kind[o] == PART_PRISM:
+                    capsule = shape_i[s, 1] == SHAPE_CAPSULE
+                    F = T[k, shape_i[s, 0]]
+                    for i in range(3):
+                        cen[i] = (F[i, 0] * shape_f[s, 0] + F[i, 1] * shape_f[s, 1] + F[i, 2] * shape_f[s, 2]
+                                  + F[i, 3])
+                    g = _prism_gap(prism_v, int(part_f[o, 0]), int(part_f[o, 1]), P0[s], P1[s], not capsule,
+                                   cen, F, shape_f[s, 3:6])
+                    d = g - shape_f[s, 6] if capsule else g
+                    if d > free_above:
+                        continue
+                    if g <= 0.0 and d < hit_below:
+                        return PROVEN_HIT
+                elif exact and shape_i[s, 1] == SHAPE_CAPSULE and part_kind[o] == PART_MESH:
+                    # A surface: the capsule collides when its core comes within r of a triangle.
+                    d = _segment_mesh(P0[s], P1[s], lo[s], hi[s], mesh_t, mesh_c, int(part_f[o, 0]),
+                                      int(part_f[o, 1]), shape_f[s, 6], free_above, hit_below) - shape_f[s, 6]
+                    if d > free_above:
+                        continue
+                    if d < hit_below:
+                        return PROVEN_HIT
+                elif exact and shape_i[s, 1] == SHAPE_CAPSULE and part_kind[o] != PART_FCL:
+                    d = _capsule_part(P0[s], P1[s], shape_f[s, 6], part_kind[o], part_f[o])
+                    if d > free_above:
+                        continue
+                    if d < hit_below:
+                        return PROVEN_HIT
+                out[n, 0] = s
+                out[n, 1] = o
+                n += 1
+    for p in range(spairs.shape[0]):
+        i = spairs[p, 0]
+        j = spairs[p, 1]
+        if masked and not (moved[i] or moved[j]):
+            continue
+        if (lo[i, 0] - reach <= hi[j, 0] and lo[j, 0] <= hi[i, 0] + reach
+                and lo[i, 1] - reach <= hi[j, 1] and lo[j, 1] <= hi[i, 1] + reach
+                and lo[i, 2] - reach <= hi[j, 2] and lo[j, 2] <= hi[i, 2] + reach):
+            if exact and shape_i[i, 1] == SHAPE_CAPSULE and shape_i[j, 1] == SHAPE_CAPSULE:
+                d = _segment_segment(P0[i], P1[i], P0[j], P1[j]) - shape_f[i, 6] - shape_f[j, 6]
+                if d > free_above:
+                    continue
+                if d < hit_below:
+                    return PROVEN_HIT
+            out[n, 0] = i
+            out[n, 1] = M + j
+            n += 1
+    if n > 0:
+        # World poses of the FCL geometries: frame @ local, written out.
+        for s in range(S):
+            F = T[k, shape_i[s, 0]]
+            for i in range(3):
+                for j in range(3):
+                    R_out[s, i, j] = F[i, 0] * local[s, 0, j] + F[i, 1] * local[s, 1, j] + F[i, 2] * local[s, 2, j]
+                t_out[s, i] = (F[i, 0] * local[s, 0, 3] + F[i, 1] * local[s, 1, 3] + F[i, 2] * local[s, 2, 3]
+                               + F[i, 3])
+    return n
+
+
+
+
+
 @numba.njit(cache=True, nogil=True)
 def screen(T: np.ndarray, k: int, shape_f: np.ndarray, shape_i: np.ndarray, local: np.ndarray, parts: np.ndarray,
            part_kind: np.ndarray, part_f: np.ndarray, prism_v: np.ndarray, mesh_t: np.ndarray, mesh_c: np.ndarray,
@@ -368,95 +471,23 @@ def screen(T: np.ndarray, k: int, shape_f: np.ndarray, shape_i: np.ndarray, loca
     int : the number of rows (0: free), PROVEN_HIT, or NON_FINITE if a frame a shape uses is
     not finite.
     """
-    S = shape_f.shape[0]
-    M = parts.shape[0]
-    lo = np.empty((S, 3))
-    hi = np.empty((S, 3))
-    P0 = np.empty((S, 3))
-    P1 = np.empty((S, 3))
-    cen = np.empty(3)
-    for s in range(S):
-        F = T[k, shape_i[s, 0]]
-        if shape_i[s, 1] == SHAPE_CAPSULE:
-            r = shape_f[s, 6]
-            for i in range(3):
-                a = F[i, 0] * shape_f[s, 0] + F[i, 1] * shape_f[s, 1] + F[i, 2] * shape_f[s, 2] + F[i, 3]
-                b = F[i, 0] * shape_f[s, 3] + F[i, 1] * shape_f[s, 4] + F[i, 2] * shape_f[s, 5] + F[i, 3]
-                P0[s, i] = a
-                P1[s, i] = b
-                lo[s, i] = min(a, b) - r
-                hi[s, i] = max(a, b) + r
-        else:
-            for i in range(3):
-                c = F[i, 0] * shape_f[s, 0] + F[i, 1] * shape_f[s, 1] + F[i, 2] * shape_f[s, 2] + F[i, 3]
-                e = abs(F[i, 0]) * shape_f[s, 3] + abs(F[i, 1]) * shape_f[s, 4] + abs(F[i, 2]) * shape_f[s, 5]
-                lo[s, i] = c - e
-                hi[s, i] = c + e
-        for i in range(3):
-            if not (math.isfinite(lo[s, i]) and math.isfinite(hi[s, i])):
-                return NON_FINITE
-    n = 0
-    for s in range(S):
-        for o in range(M):
-            if (lo[s, 0] - reach <= parts[o, 1, 0] and parts[o, 0, 0] <= hi[s, 0] + reach
-                    and lo[s, 1] - reach <= parts[o, 1, 1] and parts[o, 0, 1] <= hi[s, 1] + reach
-                    and lo[s, 2] - reach <= parts[o, 1, 2] and parts[o, 0, 2] <= hi[s, 2] + reach):
-                if exact and part_kind[o] == PART_PRISM:
-                    capsule = shape_i[s, 1] == SHAPE_CAPSULE
-                    F = T[k, shape_i[s, 0]]
-                    for i in range(3):
-                        cen[i] = (F[i, 0] * shape_f[s, 0] + F[i, 1] * shape_f[s, 1] + F[i, 2] * shape_f[s, 2]
-                                  + F[i, 3])
-                    g = _prism_gap(prism_v, int(part_f[o, 0]), int(part_f[o, 1]), P0[s], P1[s], not capsule,
-                                   cen, F, shape_f[s, 3:6])
-                    d = g - shape_f[s, 6] if capsule else g
-                    if d > free_above:
-                        continue
-                    if g <= 0.0 and d < hit_below:
-                        return PROVEN_HIT
-                elif exact and shape_i[s, 1] == SHAPE_CAPSULE and part_kind[o] == PART_MESH:
-                    # A surface: the capsule collides when its core comes within r of a triangle.
-                    d = _segment_mesh(P0[s], P1[s], lo[s], hi[s], mesh_t, mesh_c, int(part_f[o, 0]),
-                                      int(part_f[o, 1]), shape_f[s, 6], free_above, hit_below) - shape_f[s, 6]
-                    if d > free_above:
-                        continue
-                    if d < hit_below:
-                        return PROVEN_HIT
-                elif exact and shape_i[s, 1] == SHAPE_CAPSULE and part_kind[o] != PART_FCL:
-                    d = _capsule_part(P0[s], P1[s], shape_f[s, 6], part_kind[o], part_f[o])
-                    if d > free_above:
-                        continue
-                    if d < hit_below:
-                        return PROVEN_HIT
-                out[n, 0] = s
-                out[n, 1] = o
-                n += 1
-    for p in range(spairs.shape[0]):
-        i = spairs[p, 0]
-        j = spairs[p, 1]
-        if (lo[i, 0] - reach <= hi[j, 0] and lo[j, 0] <= hi[i, 0] + reach
-                and lo[i, 1] - reach <= hi[j, 1] and lo[j, 1] <= hi[i, 1] + reach
-                and lo[i, 2] - reach <= hi[j, 2] and lo[j, 2] <= hi[i, 2] + reach):
-            if exact and shape_i[i, 1] == SHAPE_CAPSULE and shape_i[j, 1] == SHAPE_CAPSULE:
-                d = _segment_segment(P0[i], P1[i], P0[j], P1[j]) - shape_f[i, 6] - shape_f[j, 6]
-                if d > free_above:
-                    continue
-                if d < hit_below:
-                    return PROVEN_HIT
-            out[n, 0] = i
-            out[n, 1] = M + j
-            n += 1
-    if n > 0:
-        # World poses of the FCL geometries: frame @ local, written out.
-        for s in range(S):
-            F = T[k, shape_i[s, 0]]
-            for i in range(3):
-                for j in range(3):
-                    R_out[s, i, j] = F[i, 0] * local[s, 0, j] + F[i, 1] * local[s, 1, j] + F[i, 2] * local[s, 2, j]
-                t_out[s, i] = (F[i, 0] * local[s, 0, 3] + F[i, 1] * local[s, 1, 3] + F[i, 2] * local[s, 2, 3]
-                               + F[i, 3])
-    return n
+    return _screen(T, k, _NO_MASK, False, shape_f, shape_i, local, parts, part_kind, part_f, prism_v, mesh_t,
+                   mesh_c, spairs, free_above, hit_below, reach, exact, out, R_out, t_out)
 
+
+@numba.njit(cache=True, nogil=True)
+def screen_moved(T: np.ndarray, k: int, moved: np.ndarray, shape_f: np.ndarray, shape_i: np.ndarray,
+                 local: np.ndarray, parts: np.ndarray, part_kind: np.ndarray, part_f: np.ndarray,
+                 prism_v: np.ndarray, mesh_t: np.ndarray, mesh_c: np.ndarray, spairs: np.ndarray,
+                 free_above: float, hit_below: float, reach: float, exact: bool, out: np.ndarray,
+                 R_out: np.ndarray, t_out: np.ndarray) -> int:  # pragma: no cover - compiled
+    """:func:`screen` of a posture that moved only the shapes ``moved`` (S,) bool from a
+    collision-free posture (a step of one joint): the pairs of two shapes that did not move, and
+    of a shape that did not move with an obstacle, are bitwise as they were, so free, and are
+    skipped. The verdict is the same collision or not (a proven hit, or FCL on fewer rows, all
+    the skipped ones free); only the number of rows left to FCL can be smaller."""
+    return _screen(T, k, moved, True, shape_f, shape_i, local, parts, part_kind, part_f, prism_v, mesh_t, mesh_c,
+                   spairs, free_above, hit_below, reach, exact, out, R_out, t_out)
 
 
 @numba.njit(cache=True, nogil=True)

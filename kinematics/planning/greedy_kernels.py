@@ -1,0 +1,280 @@
+"""The greedy descent compiled: runs of greedy steps (paper Fig. 1) in one call.
+
+:func:`greedy_run` takes greedy steps one after the other, each as
+:meth:`kinematics.planning.soo._Search.greedy` takes it with a checker's compiled screening
+(the candidates' D, their order, the tabu set, each candidate built and screened in order, the
+motion to the first free one screened at the motion resolution, the trajectory's visited
+postures), and stops at a local minimum, at a step the screening cannot decide (the planner's
+FCL then finishes that step in Python: a hand-over), or when the planner must look (the target
+reached, the step budget, a new best distance while interventions wait to learn whether they
+helped, a full batch). Its choices, D, frames and counts of checks are bitwise those of the
+Python step: the same kernels' arithmetic, and the cos and sin of the joints that a candidate
+does not turn kept from the posture instead of recomputed (as ``math.cos`` gives them).
+
+numba reads module globals as compile-time constants, so the codes below are free in the kernel.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from kinematics.model.fk_kernels import _frame_of
+from kinematics.planning.kernels import _term_errors_into, _weighted
+from kinematics.scene.collision_kernels import PROVEN_HIT, screen_moved
+
+RUN_MINIMUM = 0     # the next step is a local minimum: no free candidate, or it is visited
+RUN_STOPPED = 1     # steps made; the planner looks before the next one
+RUN_HANDOVER = 2    # the next step needs FCL: RUN_COUNT, RUN_AT, RUN_POS and RUN_VERDICT say where
+RUN_PYTHON = 3      # the next step has a NaN D: the planner takes it in Python (numpy's order)
+
+# fields of the run's ``info`` array
+RUN_STEPS, RUN_CHECKS, RUN_COUNT, RUN_AT, RUN_POS, RUN_VERDICT, RUN_VISITED = range(7)
+RUN_INFO = 7
+
+
+def shapes_moved(moves: np.ndarray, shape_i: np.ndarray) -> np.ndarray:
+    """(n, S) bool: whether joint a moves body shape s (its frame, ``shape_i[s, 0]``, is one
+    the joint carries; frame 0, the base, never moves). ``moves``: ``KinematicTree._moves``."""
+    frame = shape_i[:, 0]
+    out = np.zeros((moves.shape[0], len(frame)), dtype=bool)
+    on = frame > 0
+    out[:, on] = moves[:, frame[on] - 1]
+    return out
+
+
+@njit(cache=True, nogil=True)
+def joint_terms(q: np.ndarray, theta: np.ndarray, d: np.ndarray, revolute: np.ndarray,
+                cs: np.ndarray) -> None:  # pragma: no cover - compiled
+    """cs[j] = (cos, sin, offset) of joint j at q, as :func:`_joint_frame` computes them."""
+    for j in range(q.shape[0]):
+        _joint_term(q[j], theta[j], d[j], revolute[j], cs[j])
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _joint_term(qj, theta, d, revolute, out):  # pragma: no cover - compiled
+    th = theta + qj if revolute else theta
+    out[0], out[1] = math.cos(th), math.sin(th)
+    out[2] = d if revolute else d + qj
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _moved_frame(T, i, j, a, parents, C, cs, ca):  # pragma: no cover - compiled
+    """Frame j of T[i] from its parent's: joint a's moved terms ``ca``, the others' kept in cs
+    (scalars read one by one: a row view per frame would cost more than the frame)."""
+    if j == a:
+        _frame_of(T, i, parents[j] + 1, j + 1, C[j], ca[0], ca[1], ca[2])
+    else:
+        _frame_of(T, i, parents[j] + 1, j + 1, C[j], cs[j, 0], cs[j, 1], cs[j, 2])
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _copy_frame(dst, i, src, j):  # pragma: no cover - compiled
+    """dst[i, j] = src[j], element by element (cheaper than numba's sub-array assignment)."""
+    for r in range(4):
+        for c in range(4):
+            dst[i, j, r, c] = src[j, r, c]
+
+
+@njit(cache=True, nogil=True)
+def _sorted_candidates(T0, q, cs, joints, deltas, lo, hi, C, theta, d, revolute, parents, moves, need, kind,
+                       frame, offset, direction, target, weights, scratch, keep, D, order, D_sorted, ca,
+                       e):  # pragma: no cover - compiled
+    """:func:`kinematics.planning.kernels.sorted_candidates` with the kept joint terms and no
+    allocation (``e``: (n_terms,) scratch); the same order: a stable insertion sort, as numpy's
+    stable argsort orders."""
+    n = q.shape[0]
+    scratch[0] = T0
+    _term_errors_into(scratch, 0, kind, frame, offset, direction, target, e)
+    d0 = _weighted(e, weights)
+    count = 0
+    for k in range(joints.shape[0]):
+        a = joints[k]
+        v = q[a] + deltas[k]
+        if not (v >= lo[a] and v <= hi[a]):
+            continue
+        if need[a]:
+            _joint_term(v, theta[a], d[a], revolute[a], ca)
+            for j in range(a, n):
+                if moves[a, j] and need[j]:
+                    _moved_frame(scratch, 0, j, a, parents, C, cs, ca)
+            _term_errors_into(scratch, 0, kind, frame, offset, direction, target, e)
+            D[count] = _weighted(e, weights)
+            for j in range(a, n):
+                if moves[a, j] and need[j]:
+                    _copy_frame(scratch, 0, T0, j + 1)
+        else:
+            D[count] = d0
+        keep[count] = k
+        count += 1
+    for i in range(count):
+        if math.isnan(D[i]):
+            return -1
+    for i in range(count):
+        x, k = D[i], keep[i]
+        m = i
+        while m > 0 and D_sorted[m - 1] > x:     # strictly greater: equal D keep their order
+            D_sorted[m], order[m] = D_sorted[m - 1], order[m - 1]
+            m -= 1
+        D_sorted[m], order[m] = x, k
+    return count
+
+
+@njit(cache=True, nogil=True)
+def _build(T0, q, cs, a, delta, theta, d, revolute, parents, moves, C, Tout, ca):  # pragma: no cover
+    """The frames of q with joint a moved by delta into Tout[0] (those a carries rebuilt)."""
+    Tout[0] = T0
+    _joint_term(q[a] + delta, theta[a], d[a], revolute[a], ca)
+    for j in range(a, q.shape[0]):
+        if moves[a, j]:
+            _moved_frame(Tout, 0, j, a, parents, C, cs, ca)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _key(x: float) -> int:  # pragma: no cover - compiled
+    """A joint value's part of ``posture_key``: round(x * 1e9) half to even, as numpy rounds."""
+    return np.int64(np.rint(x * 1e9))
+
+
+@njit(cache=True, nogil=True)
+def _visited(vkeys, n_v, qkey, a, key_a) -> bool:  # pragma: no cover - compiled
+    """Whether q's key with joint a's replaced by key_a is among vkeys[:n_v]."""
+    n = qkey.shape[0]
+    for r in range(n_v):
+        if vkeys[r, a] != key_a:
+            continue
+        same = True
+        for j in range(n):
+            if j != a and vkeys[r, j] != qkey[j]:
+                same = False
+                break
+        if same:
+            return True
+    return False
+
+
+@njit(cache=True, nogil=True)
+def _not_tabu(tabu, qkey, a, key_a) -> bool:  # pragma: no cover - compiled
+    return not _visited(tabu, tabu.shape[0], qkey, a, key_a)
+
+
+@njit(cache=True, nogil=True)
+def greedy_run(T, q, cs, qkey, smoved, joints, deltas, lo, hi, C, theta, d, revolute, parents, moves, need, kind, frame,
+               offset, direction, target, weights, scratch, keep, D, order, D_sorted, Tout, Tm, tabu, vkeys, n_v,
+               res, eps, best, stop_on_best, steps_left, Qout, Dout, info, shape_f, shape_i, local, parts, part_kind,
+               part_f, prism_v, mesh_t, mesh_c, spairs, free_above, hit_below, reach, exact, out, R_out,
+               t_out) -> int:  # pragma: no cover - compiled
+    """Greedy steps from q (frames T, joint terms cs, key qkey, all updated in place) until the
+    planner must look; returns a RUN_ code.
+
+    Each step made is written to Qout / Dout (row = step) and its key to vkeys[n_v + step]
+    (Qout's length bounds the run); ``info`` gets the steps made, the checks they counted (as
+    the Python step counts them), and with RUN_HANDOVER the next step's candidate count, the
+    position its screening segment started at, the candidate the screening stopped at and its
+    verdict (the checks of that segment not counted: the Python step counts them). ``tabu``
+    (k, n) holds the tabu keys; ``res`` the motion resolution (<= 0: postures only); ``best``
+    the plan's best D; ``stop_on_best``: stop after a step below ``best``; ``steps_left`` the
+    greedy steps the budget allows; ``smoved`` (n, S) bool: the body shapes each joint moves
+    (:func:`shapes_moved`). A candidate is screened only for the pairs with a shape it moved
+    (``screen_moved``): q is collision-free, so the others are, bitwise as they are in q.
+    """
+    ca, e = np.empty(3), np.empty(kind.shape[0])
+    checks, steps = 0, 0
+    code = RUN_STOPPED
+    info[RUN_VISITED] = 0
+    while steps < Qout.shape[0] and steps < steps_left:
+        count = _sorted_candidates(T, q, cs, joints, deltas, lo, hi, C, theta, d, revolute, parents, moves, need,
+                                   kind, frame, offset, direction, target, weights, scratch, keep, D, order,
+                                   D_sorted, ca, e)
+        if count < 0:
+            code = RUN_PYTHON
+            break
+        if tabu.shape[0]:
+            kept = 0
+            for i in range(count):
+                a = joints[order[i]]
+                if _not_tabu(tabu, qkey, a, _key(q[a] + deltas[order[i]])):
+                    order[kept], D_sorted[kept] = order[i], D_sorted[i]
+                    kept += 1
+            count = kept
+        if count == 0:
+            code = RUN_MINIMUM
+            break
+        chosen, at, handover = -1, 0, False
+        while at < count:
+            pos = at
+            v = PROVEN_HIT
+            while pos < count:                     # screen_in_order, with the kept joint terms
+                k = order[pos]
+                _build(T, q, cs, joints[k], deltas[k], theta, d, revolute, parents, moves, C, Tout, ca)
+                v = screen_moved(Tout, 0, smoved[joints[k]], shape_f, shape_i, local, parts, part_kind, part_f,
+                                 prism_v, mesh_t, mesh_c, spairs, free_above, hit_below, reach, exact, out, R_out,
+                                 t_out)
+                if v != PROVEN_HIT:
+                    break
+                pos += 1
+            if pos == count:
+                checks += count - at
+                break
+            if v != 0:                             # FCL rows, or a non-finite posture
+                handover = True
+                break
+            k = order[pos]
+            a, delta = joints[k], deltas[k]
+            if res > 0.0 and abs(delta) > res:    # the motion, at the motion resolution
+                kk = math.ceil(abs(delta) / res - 1e-9)
+                blocked = False
+                for i in range(1, kk):
+                    _build(T, q, cs, a, delta * i / kk, theta, d, revolute, parents, moves, C, Tm, ca)
+                    mv = screen_moved(Tm, 0, smoved[a], shape_f, shape_i, local, parts, part_kind, part_f, prism_v,
+                                      mesh_t, mesh_c, spairs, free_above, hit_below, reach, exact, out, R_out, t_out)
+                    if mv == PROVEN_HIT:
+                        blocked = True
+                        break
+                    if mv != 0:
+                        handover = True
+                        break
+                if handover:
+                    break
+                checks += pos + 1 - at + kk - 1
+                if blocked:
+                    at = pos + 1
+                    continue
+            else:
+                checks += pos + 1 - at
+            chosen = pos
+            break
+        if handover:
+            info[RUN_COUNT], info[RUN_AT], info[RUN_POS], info[RUN_VERDICT] = count, at, pos, v
+            code = RUN_HANDOVER
+            break
+        if chosen < 0:
+            code = RUN_MINIMUM
+            break
+        k = order[chosen]
+        a = joints[k]
+        qa = q[a] + deltas[k]
+        key_a = _key(qa)
+        if _visited(vkeys, n_v + steps, qkey, a, key_a):
+            info[RUN_VISITED] = 1
+            code = RUN_MINIMUM
+            break
+        q[a] = qa
+        qkey[a] = key_a
+        _joint_term(qa, theta[a], d[a], revolute[a], cs[a])
+        T[:] = Tout[0]
+        Dk = D_sorted[chosen]
+        Qout[steps] = q
+        Dout[steps] = Dk
+        vkeys[n_v + steps] = qkey
+        steps += 1
+        if Dk < best:
+            best = Dk
+            if stop_on_best:
+                break
+        if Dk <= eps:
+            break
+    info[RUN_STEPS], info[RUN_CHECKS] = steps, checks
+    return code

@@ -1,0 +1,105 @@
+"""The compiled runs of greedy steps (kinematics.planning.greedy_kernels) against the Python step.
+
+A plan whose greedy steps are taken in compiled runs must be bitwise the plan whose every step
+is taken by ``_Search.greedy``: the same trajectory, D, interventions and counts of checks. The
+cases are the maintenance study's, whose bay (meshes, a pipe, a bracket, a panel) makes the
+runs end in every way: local minima, steps handed over to FCL, tabu sets after backtracking.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+
+import numpy as np
+
+from kinematics.planning import soo
+from kinematics.planning.greedy_kernels import RUN_HANDOVER, RUN_MINIMUM, RUN_PYTHON, RUN_STOPPED, shapes_moved
+from kinematics.scene import CollisionChecker
+from kinematics.scene.collision_kernels import NON_FINITE, PROVEN_HIT, screen, screen_moved
+from moo.study import plan_design
+from studies.maintenance import STUDY
+
+DESIGNS = 3
+
+
+def _designs() -> np.ndarray:
+    space = STUDY.space
+    return space.xl + np.random.default_rng(7).random((DESIGNS, len(space))) * (space.xu - space.xl)
+
+
+def _plans(monkeypatch=None) -> list:
+    if monkeypatch is not None:      # every step in Python: the run declines at once
+        monkeypatch.setattr(soo._Search, "descend", lambda self, eps: RUN_PYTHON)
+    out = []
+    for x in _designs():
+        _, cases = plan_design(STUDY, x, 3, members=["F5", "M95"])
+        out += [c.result for c in cases]
+    return out
+
+
+def test_compiled_runs_plan_bitwise_as_the_python_step(monkeypatch):
+    codes: Counter = Counter()
+    tabu = Counter()
+    descend = soo._Search.descend
+
+    def counted(self, eps):
+        code = descend(self, eps)
+        codes[code] += 1
+        tabu[len(self._tabu_keys) > 0] += 1
+        return code
+
+    monkeypatch.setattr(soo._Search, "descend", counted)
+    compiled = _plans()
+    monkeypatch.undo()
+    python = _plans(monkeypatch)
+    assert len(compiled) == len(python) == DESIGNS * 4
+    for a, b in zip(compiled, python, strict=True):
+        assert a.status is b.status and a.budget == b.budget
+        assert np.array_equal(a.path, b.path) and np.array_equal(a.distances, b.distances)
+        assert a.n_collision_checks == b.n_collision_checks
+        assert [(e.agent, e.step, e.helped, e.detail) for e in a.interventions] == \
+               [(e.agent, e.step, e.helped, e.detail) for e in b.interventions]
+    # the runs ended in every way, with and without a tabu set
+    assert {RUN_STOPPED, RUN_MINIMUM, RUN_HANDOVER} <= set(codes)
+    assert tabu[True] and tabu[False]
+    assert {r.status.name for r in compiled} >= {"REACHED", "NO_PATH"}
+
+
+def _fcl_collides(checker: CollisionChecker, rows: int) -> bool:
+    if rows == PROVEN_HIT:
+        return True
+    return rows > 0 and checker.fcl_rows_collide(rows)
+
+
+def test_screen_moved_decides_as_screen_one_joint_from_a_free_posture():
+    seen: Counter = Counter()
+    for x in _designs():
+        _screen_moves(x, seen)
+    assert seen["hit"] and seen["free"] and seen["fewer rows"]
+
+
+def _screen_moves(x: np.ndarray, seen: Counter) -> None:
+    scene, cases = plan_design(STUDY, x, 3, members=["M95"], tasks=["reach_filter"])
+    case = cases[0]
+    man, tree = case.model, case.model.tree
+    checker = CollisionChecker(scene, man.body)
+    inputs = checker.screen_inputs()
+    moved = shapes_moved(tree._moves, inputs[1])
+    all_moved = np.ones(len(inputs[1]), dtype=bool)
+    rng = np.random.default_rng(len(seen))
+    # free postures along the plan, each moved by one joint at a time
+    for q in case.result.path[::3]:
+        for a in case.active:
+            for delta in (0.05, -0.05, 0.2, -0.2):
+                qc = q.copy()
+                qc[a] += delta * rng.uniform(0.5, 1.0)
+                T = tree.fk(qc)
+                full = screen(T, 0, *inputs)
+                assert full != NON_FINITE
+                full_hit = _fcl_collides(checker, full)
+                part = screen_moved(T, 0, moved[a], *inputs)
+                assert _fcl_collides(checker, part) == full_hit
+                assert part in (0, PROVEN_HIT) or full == PROVEN_HIT or 0 < part <= full
+                assert screen_moved(T, 0, all_moved, *inputs) == full      # every pair: screen's verdict
+                seen["hit" if full_hit else "free"] += 1
+                seen["fewer rows"] += full > 0 and part in range(full)
