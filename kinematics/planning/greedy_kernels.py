@@ -23,7 +23,7 @@ from numba import njit
 
 from kinematics.model.fk_kernels import _frame_of
 from kinematics.planning.kernels import _term_errors_into, _weighted
-from kinematics.scene.collision_kernels import PROVEN_HIT, screen_moved
+from kinematics.scene.collision_kernels import PROVEN_HIT, SHAPE_CAPSULE, screen_moved
 
 RUN_MINIMUM = 0     # the next step is a local minimum: no free candidate, or it is visited
 RUN_STOPPED = 1     # steps made; the planner looks before the next one
@@ -160,6 +160,75 @@ def _not_tabu(tabu, qkey, a, key_a) -> bool:  # pragma: no cover - compiled
     return not _visited(tabu, tabu.shape[0], qkey, a, key_a)
 
 
+
+@njit(cache=True, nogil=True, inline="always")
+def _apart(lo, hi, s, blo, bhi, reach) -> bool:  # pragma: no cover - compiled
+    """Whether box s of (lo, hi) and the box (blo, bhi) are apart by more than reach on an axis."""
+    for i in range(3):
+        if lo[s, i] - reach > bhi[i] or blo[i] > hi[s, i] + reach:
+            return True
+    return False
+
+
+@njit(cache=True, nogil=True)
+def _motion_far(T, Tc, moved, a, delta, revolute, shape_f, shape_i, parts, spairs, reach, lo,
+                hi) -> bool:  # pragma: no cover - compiled
+    """Whether every posture on the way of joint a's move by delta, from frames T (n+1, 4, 4) to
+    Tc (1, n+1, 4, 4), has each moved body shape's box farther than ``reach`` from every
+    obstacle part's and every other shape's box, so that ``screen_moved`` finds it free.
+
+    The shapes a joint carries turn rigidly about its axis (through the origin of frame a + 1),
+    so each capsule end point moves on an arc of radius rho (at most its distance to that
+    origin) through |delta|, which stays within rho (1 - cos(|delta| / 2)), the sagitta, of the
+    chord between its two ends (a prismatic joint: along the chord). The box of the two
+    postures' ends padded by the radius and the sagitta (and 1e-9 m for rounding) therefore
+    holds the shape on the whole way. Only capsules are bounded; a moved box shape says no.
+    """
+    S, M = shape_f.shape[0], parts.shape[0]
+    sag = 1.0 - math.cos(0.5 * abs(delta)) if revolute else 0.0
+    ox, oy, oz = T[a + 1, 0, 3], T[a + 1, 1, 3], T[a + 1, 2, 3]
+    for s in range(S):
+        F, G = T[shape_i[s, 0]], Tc[0, shape_i[s, 0]]
+        if not moved[s]:
+            if spairs.shape[0]:                  # its box, for the self-collision pairs
+                r = shape_f[s, 6]
+                for i in range(3):
+                    u = F[i, 0] * shape_f[s, 0] + F[i, 1] * shape_f[s, 1] + F[i, 2] * shape_f[s, 2] + F[i, 3]
+                    v = F[i, 0] * shape_f[s, 3] + F[i, 1] * shape_f[s, 4] + F[i, 2] * shape_f[s, 5] + F[i, 3]
+                    if shape_i[s, 1] == SHAPE_CAPSULE:
+                        lo[s, i], hi[s, i] = min(u, v) - r, max(u, v) + r
+                    else:                        # a box: centre +- |R| half extents
+                        e = (abs(F[i, 0]) * shape_f[s, 3] + abs(F[i, 1]) * shape_f[s, 4]
+                             + abs(F[i, 2]) * shape_f[s, 5])
+                        lo[s, i], hi[s, i] = u - e, u + e
+            continue
+        if shape_i[s, 1] != SHAPE_CAPSULE:
+            return False
+        rho2 = 0.0
+        for e in range(2):
+            x, y, z = shape_f[s, 3 * e], shape_f[s, 3 * e + 1], shape_f[s, 3 * e + 2]
+            px = F[0, 0] * x + F[0, 1] * y + F[0, 2] * z + F[0, 3] - ox
+            py = F[1, 0] * x + F[1, 1] * y + F[1, 2] * z + F[1, 3] - oy
+            pz = F[2, 0] * x + F[2, 1] * y + F[2, 2] * z + F[2, 3] - oz
+            rho2 = max(rho2, px * px + py * py + pz * pz)
+        pad = shape_f[s, 6] + math.sqrt(rho2) * sag + 1e-9
+        for i in range(3):
+            b0, b1 = F[i, 0] * shape_f[s, 0] + F[i, 1] * shape_f[s, 1] + F[i, 2] * shape_f[s, 2] + F[i, 3], 0.0
+            b1 = F[i, 0] * shape_f[s, 3] + F[i, 1] * shape_f[s, 4] + F[i, 2] * shape_f[s, 5] + F[i, 3]
+            c0 = G[i, 0] * shape_f[s, 0] + G[i, 1] * shape_f[s, 1] + G[i, 2] * shape_f[s, 2] + G[i, 3]
+            c1 = G[i, 0] * shape_f[s, 3] + G[i, 1] * shape_f[s, 4] + G[i, 2] * shape_f[s, 5] + G[i, 3]
+            lo[s, i] = min(min(b0, b1), min(c0, c1)) - pad
+            hi[s, i] = max(max(b0, b1), max(c0, c1)) + pad
+        for o in range(M):
+            if not _apart(lo, hi, s, parts[o, 0], parts[o, 1], reach):
+                return False
+    for p in range(spairs.shape[0]):
+        i, j = spairs[p, 0], spairs[p, 1]
+        if (moved[i] or moved[j]) and not _apart(lo, hi, i, lo[j], hi[j], reach):
+            return False
+    return True
+
+
 @njit(cache=True, nogil=True)
 def greedy_run(T, q, cs, qkey, smoved, joints, deltas, lo, hi, C, theta, d, revolute, parents, moves, need, kind, frame,
                offset, direction, target, weights, scratch, keep, D, order, D_sorted, Tout, Tm, tabu, vkeys, n_v,
@@ -181,6 +250,7 @@ def greedy_run(T, q, cs, qkey, smoved, joints, deltas, lo, hi, C, theta, d, revo
     (``screen_moved``): q is collision-free, so the others are, bitwise as they are in q.
     """
     ca, e = np.empty(3), np.empty(kind.shape[0])
+    lo_b, hi_b = np.empty((shape_f.shape[0], 3)), np.empty((shape_f.shape[0], 3))
     checks, steps = 0, 0
     code = RUN_STOPPED
     info[RUN_VISITED] = 0
@@ -226,7 +296,9 @@ def greedy_run(T, q, cs, qkey, smoved, joints, deltas, lo, hi, C, theta, d, revo
             if res > 0.0 and abs(delta) > res:    # the motion, at the motion resolution
                 kk = math.ceil(abs(delta) / res - 1e-9)
                 blocked = False
-                for i in range(1, kk):
+                far = _motion_far(T, Tout, smoved[a], a, delta, revolute[a], shape_f, shape_i, parts, spairs,
+                                  reach, lo_b, hi_b)
+                for i in range(1, 1 if far else kk):      # far: each screens free on its boxes
                     _build(T, q, cs, a, delta * i / kk, theta, d, revolute, parents, moves, C, Tm, ca)
                     mv = screen_moved(Tm, 0, smoved[a], shape_f, shape_i, local, parts, part_kind, part_f, prism_v,
                                       mesh_t, mesh_c, spairs, free_above, hit_below, reach, exact, out, R_out, t_out)

@@ -13,7 +13,14 @@ from collections import Counter
 import numpy as np
 
 from kinematics.planning import soo
-from kinematics.planning.greedy_kernels import RUN_HANDOVER, RUN_MINIMUM, RUN_PYTHON, RUN_STOPPED, shapes_moved
+from kinematics.planning.greedy_kernels import (
+    RUN_HANDOVER,
+    RUN_MINIMUM,
+    RUN_PYTHON,
+    RUN_STOPPED,
+    _motion_far,
+    shapes_moved,
+)
 from kinematics.scene import CollisionChecker
 from kinematics.scene.collision_kernels import NON_FINITE, PROVEN_HIT, screen, screen_moved
 from moo.study import plan_design
@@ -103,3 +110,33 @@ def _screen_moves(x: np.ndarray, seen: Counter) -> None:
                 assert screen_moved(T, 0, all_moved, *inputs) == full      # every pair: screen's verdict
                 seen["hit" if full_hit else "free"] += 1
                 seen["fewer rows"] += full > 0 and part in range(full)
+
+
+def test_a_motion_far_by_its_boxes_screens_free_at_every_posture_on_the_way():
+    """_motion_far's certificate is sound: every posture between (here 24, denser than the
+    planner's) screens free; and it holds often enough to matter, not on every move."""
+    seen: Counter = Counter()
+    for x in _designs():
+        scene, cases = plan_design(STUDY, x, 3, members=["F5"])
+        for case in cases:
+            tree = case.model.tree
+            inputs = CollisionChecker(scene, case.model.body).screen_inputs()
+            moved = shapes_moved(tree._moves, inputs[1])
+            S = len(inputs[1])
+            lo, hi = np.empty((S, 3)), np.empty((S, 3))
+            for q in case.result.path[::4]:
+                T = tree.fk(q)[0]
+                for a in case.active:
+                    for delta in (0.1, -0.1):
+                        qc = q.copy()
+                        qc[a] += delta
+                        Tc = tree.fk(qc)
+                        far = _motion_far(T, Tc, moved[a], a, delta, tree._revolute[a], inputs[0], inputs[1],
+                                          inputs[3], inputs[9], inputs[12], lo, hi)
+                        seen[far] += 1
+                        if far:
+                            between = np.repeat(q[None], 24, axis=0)
+                            between[:, a] += delta * np.arange(1, 25) / 25
+                            Tb = tree.fk(between)
+                            assert all(screen_moved(Tb, k, moved[a], *inputs) == 0 for k in range(24))
+    assert seen[True] > 100 and seen[False] > 100
