@@ -81,3 +81,20 @@ def fk_candidates(T0: np.ndarray, q: np.ndarray, joints: np.ndarray, deltas: np.
                 qj = q[j] + deltas[k] if j == a else q[j]
                 _joint_frame(T, k, parents[j] + 1, j + 1, C[j], theta[j], d[j], qj, revolute[j])
     return T
+
+
+@njit(cache=True, nogil=True)
+def fk_masked(base: np.ndarray, C: np.ndarray, theta: np.ndarray, d: np.ndarray, revolute: np.ndarray,
+              parents: np.ndarray, Q: np.ndarray, build: np.ndarray, T: np.ndarray) -> None:
+    """Writes into T (N, n+1, 4, 4) the base and the frames of the joints with ``build[j]``.
+
+    The frames a built one hangs from must be in T already (built now or before), so a first
+    call with the joints a caller reads (an effector's ancestors) and a later one with the rest
+    give frames bitwise equal to :func:`fk_batch`'s: each is the same :func:`_joint_frame`.
+    """
+    N, n = Q.shape
+    for i in range(N):
+        T[i, 0] = base
+        for j in range(n):
+            if build[j]:
+                _joint_frame(T, i, parents[j] + 1, j + 1, C[j], theta[j], d[j], Q[i, j], revolute[j])

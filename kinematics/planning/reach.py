@@ -24,7 +24,10 @@ goal trees from, and the sampling escape steers at, come from the same damped le
 (Levenberg-Marquardt with Sugihara's error-dependent damping) run from all GOAL_STARTS starts
 (the reach test's, drawn once per plan), each start in one compiled loop
 (:mod:`kinematics.model.ik_kernels`). Any of its solutions within eps / weight also settles
-the reach test.
+the reach test. The goal candidates' frames are built in two passes (:func:`_frames`): first
+only those placing the effector, for the within-eps test, then the rest for the candidates
+kept, with the frames no active joint moves copied from the start posture's; the collision
+check gets these frames, bitwise those of ``tree.fk``.
 """
 
 from __future__ import annotations
@@ -35,6 +38,7 @@ from collections.abc import Callable
 import numpy as np
 
 from kinematics.model import ArticulatedModel, IKSolver
+from kinematics.model.fk_kernels import fk_masked
 from kinematics.model.ik_kernels import dls_ik
 from kinematics.planning.contracts import Reach
 
@@ -104,6 +108,16 @@ def batched_ik(model: ArticulatedModel, effector: str, active: tuple, Q0: np.nda
     return Q, k
 
 
+def _frames(model: ArticulatedModel, Q: np.ndarray, build: np.ndarray, T: np.ndarray | None = None) -> np.ndarray:
+    """T (N, n+1, 4, 4) of postures Q with the frames of the joints ``build`` written (T made
+    when None; its other frames are left as they were): :func:`fk_masked`, bitwise ``tree.fk``'s."""
+    tree = model.tree
+    if T is None:
+        T = np.empty((len(Q), tree.n + 1, 4, 4))
+    fk_masked(tree.base, tree._const, tree._theta, tree._d, tree._revolute, tree.parents, Q, build, T)
+    return T
+
+
 class ReachPostures:
     """The inverse-kinematics postures of one plan's reach terms, solved lazily and kept.
 
@@ -126,6 +140,7 @@ class ReachPostures:
         self._solved: list[list] = [[] for _ in self.reaches]   # per term: (q, residual) that reach
         self._start_sets: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._goals: np.ndarray | None = None
+        self._moved: np.ndarray | None = None          # joints an active joint carries (built on use)
         self.n_ipopt = 0                                         # IPOPT solves of the reach test
 
     def _child(self) -> np.random.Generator:
@@ -183,9 +198,10 @@ class ReachPostures:
                 return True
         return False
 
-    def _around(self, Q: np.ndarray, term: Reach, tol: float, per: int = 64) -> np.ndarray:
+    def _around(self, Q: np.ndarray, term: Reach, tol: float, per: int = 64) -> tuple[np.ndarray, np.ndarray]:
         """Seeded random postures around the IK solutions Q that still bring the effector within
-        tol of the target (one batched FK): the solutions may all touch an obstacle beside it."""
+        tol of the target, and their frames: the solutions may all touch an obstacle beside it.
+        The reach test builds only the effector's frames; the rest only for the postures kept."""
         act = list(self.active)
         tree = self.model.tree
         rng = self._child()
@@ -193,8 +209,35 @@ class ReachPostures:
         scale = tol * np.geomspace(0.25, 4.0, per)[np.tile(np.arange(per), len(Q))]
         P[:, act] += scale[:, None] * rng.normal(size=(len(P), len(act)))
         P = P[tree.within_limits(P)]
-        tip = self.model.effector(term.effector).position(tree.fk(P))
-        return P[np.linalg.norm(tip - term.target, axis=1) <= tol]
+        return self._near_target(P, term, tol)
+
+    def _near_target(self, P: np.ndarray, term: Reach, tol: float) -> tuple[np.ndarray, np.ndarray]:
+        """The postures P whose effector lies within tol of the term's target, and their full
+        frames (built for those only; bitwise ``tree.fk``'s)."""
+        tree = self.model.tree
+        eff = self.model.effector(term.effector)
+        carry = tree.ancestors[eff.frame]
+        # Postures that differ from q_start only in the active joints share its other frames:
+        # those are copied, and only the frames an active joint carries are built.
+        if self._moved is None:
+            act = list(self.active)
+            self._moved = tree._moves[act].any(axis=0)
+            self._fixed = ~np.isin(np.arange(tree.n), act)
+            self._T_start = tree.fk(self.q_start)[0]
+        shared = bool(np.all(P[:, self._fixed] == self.q_start[self._fixed]))
+        build = self._moved if shared else np.ones(tree.n, dtype=bool)
+        T = np.empty((len(P), tree.n + 1, 4, 4))
+        on_chain = 1 + np.flatnonzero(carry)                     # the frames the effector's place reads
+        if shared:
+            copied = 1 + np.flatnonzero(carry & ~build)
+            T[:, copied] = self._T_start[copied]
+        T = _frames(self.model, P, carry & build, T)
+        keep = np.flatnonzero(np.linalg.norm(eff.position(T) - term.target, axis=1) <= tol)
+        P, full = P[keep], np.empty((len(keep), tree.n + 1, 4, 4))
+        if shared:
+            full[:] = self._T_start
+        full[:, on_chain] = T[keep[:, None], on_chain]
+        return P, _frames(self.model, P, ~carry & build, full)
 
     def _starts(self, i: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """The IK starts of reach term i (the start posture, then seeded random postures of the
@@ -213,10 +256,11 @@ class ReachPostures:
             self._start_sets[i] = Q0, term.target + u
         return self._start_sets[i]
 
-    def goals(self, free: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
+    def goals(self, free: Callable[[np.ndarray, np.ndarray], np.ndarray]) -> np.ndarray:
         """(k, n) collision-free postures that bring the first reach term's effector within
         eps / weight of its target, from GOAL_STARTS starts of :func:`batched_ik` and
-        seeded postures around them; ``free`` checks (N, n) postures. Computed once per plan."""
+        seeded postures around them; ``free(Q, T)`` checks (N, n) postures given their frames
+        (N, n+1, 4, 4). Computed once per plan."""
         if self._goals is None:
             n = len(self.q_start)
             found = np.zeros((0, n))
@@ -224,13 +268,12 @@ class ReachPostures:
                 term = self.reaches[0]
                 tol = self.eps / term.weight
                 Q0, aims = self._starts()
-                Q = batched_ik(self.model, term.effector, self.active, Q0, aims)[0]
-                tip = self.model.effector(term.effector).position(self.model.tree.fk(Q))
-                Q = Q[np.linalg.norm(tip - term.target, axis=1) <= tol]
+                Q, T = self._near_target(batched_ik(self.model, term.effector, self.active, Q0, aims)[0], term, tol)
                 if len(Q):
                     if not self._solved[0]:                  # reachable: the reach test needs no IPOPT
                         self._solved[0].append((Q[0], float(self._residual(term, Q[:1])[0])))
-                    Q = np.vstack([Q, self._around(Q, term, tol, per=16)])
-                    found = Q[free(Q)]
+                    P, TP = self._around(Q, term, tol, per=16)
+                    Q, T = np.vstack([Q, P]), np.concatenate([T, TP])
+                    found = Q[free(Q, T)]
             self._goals = found
         return self._goals

@@ -197,11 +197,17 @@ class _Search:
         self.spent = budget
 
     # ---- services for interventions
-    def free(self, Q: np.ndarray) -> np.ndarray:
+    def free(self, Q: np.ndarray, T: np.ndarray | None = None) -> np.ndarray:
+        """Whether each posture Q (N, n) lies within the limits and is collision-free; T, their
+        frames when the caller has them (else built here)."""
         inside = np.all((Q >= self.lo) & (Q <= self.hi), axis=1)
         out = np.zeros(len(Q), dtype=bool)
         if inside.any():
-            report = self.checker.check(self.tree.fk(Q[inside]))
+            if T is None:
+                T = self.tree.fk(Q[inside])
+            elif not inside.all():
+                T = T[inside]
+            report = self.checker.check(T)
             self.n_checks += int(inside.sum())
             out[inside] = ~report.in_collision
         return out

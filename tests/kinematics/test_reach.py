@@ -136,3 +136,72 @@ def test_ipopt_settles_a_target_the_least_squares_missed():
     limited = ReachPostures(LIMITED, (Reach("tip", BEHIND),), (0, 1, 2), np.zeros(3), 0.01,
                             np.random.default_rng(0))
     assert not limited.within_reach() and limited.n_ipopt == REACH_CONFIRM
+
+
+def test_masked_fk_in_two_passes_is_bitwise_the_full_fk():
+    from kinematics.model.fk_kernels import fk_masked
+    tree = MAN.tree
+    Q = random_starts(MAN, tuple(range(tree.n)), MAN.q_home, 50, seed=2)
+    carry = tree.ancestors[MAN.effector("right_hand").frame]
+    args = (tree.base, tree._const, tree._theta, tree._d, tree._revolute, tree.parents, Q)
+    T = np.full((len(Q), tree.n + 1, 4, 4), np.nan)
+    fk_masked(*args, carry, T)
+    frames = 1 + np.flatnonzero(carry)
+    assert np.array_equal(T[:, frames], tree.fk(Q)[:, frames]) and np.isnan(T[:, 1 + np.flatnonzero(~carry)]).all()
+    fk_masked(*args, ~carry, T)
+    assert np.array_equal(T, tree.fk(Q))
+
+
+def plain_goals(reach, term, free):
+    """The goal postures with every frame from tree.fk: the IK ends and the seeded postures
+    around them within tol of the target, then those free (``free(Q)``)."""
+    tree, eff, tol = MAN.tree, MAN.effector(term.effector), reach.eps / term.weight
+    Q0, aims = reach._starts()
+    Q = batched_ik(MAN, term.effector, reach.active, Q0, aims)[0]
+    Q = Q[np.linalg.norm(eff.position(tree.fk(Q)) - term.target, axis=1) <= tol]
+    act, per = list(reach.active), 16
+    P = np.repeat(Q, per, axis=0)
+    scale = tol * np.geomspace(0.25, 4.0, per)[np.tile(np.arange(per), len(Q))]
+    P[:, act] += scale[:, None] * reach._child().normal(size=(len(P), len(act)))
+    P = P[tree.within_limits(P)]
+    P = P[np.linalg.norm(eff.position(tree.fk(P)) - term.target, axis=1) <= tol]
+    Q = np.vstack([Q, P])
+    return Q[free(Q)]
+
+
+@pytest.mark.parametrize("active", [MAN.joints(["spine", "right_arm"]), MAN.joints(["right_arm"])])
+def test_goal_postures_built_from_shared_frames_are_the_plain_ones(active):
+    """The goals copy the frames the active joints do not move and build the effector's first:
+    the same postures, in the same order, as building every frame of every posture."""
+    tree = MAN.tree
+    term = Reach("right_hand", MAN.effector("right_hand").position(MAN.fk(MAN.q_home))[0] + [0.3, -0.1, 0.25])
+    shelf = Scene("shelf").add_box("shelf", (0.4, 0.4, 0.02), pose=np.array(
+        [[1, 0, 0, term.target[0]], [0, 1, 0, term.target[1]], [0, 0, 1, term.target[2] - 0.12], [0, 0, 0, 1.0]]))
+    checker = CollisionChecker(shelf, MAN.body)
+    checks = []
+
+    def free(Q, T=None):
+        checks.append(np.array_equal(T, tree.fk(Q)))      # the frames handed over are fk's, bit for bit
+        return ~checker.check(tree.fk(Q) if T is None else T).in_collision
+
+    def fresh():
+        return ReachPostures(MAN, (term,), active, MAN.q_home, 0.01, np.random.default_rng(4))
+
+    got = fresh().goals(free)
+    want = plain_goals(fresh(), term, lambda Q: ~checker.check(tree.fk(Q)).in_collision)
+    assert checks == [True] and np.array_equal(got, want)
+    assert 0 < len(got) < len(fresh().goals(lambda Q, T: np.ones(len(Q), dtype=bool)))   # some hit the shelf
+
+
+def test_goal_frames_of_postures_that_move_other_joints_are_built_whole():
+    """Postures whose joints outside the active set differ from the start's: nothing copied."""
+    active = MAN.joints(["right_arm"])
+    tree, eff = MAN.tree, MAN.effector("right_hand")
+    reach = ReachPostures(MAN, (Reach("right_hand", [0.4, -0.3, 1.1]),), active, MAN.q_home, 0.01,
+                          np.random.default_rng(1))
+    P = random_starts(MAN, tuple(range(tree.n)), MAN.q_home, 60, seed=3)
+    tip = eff.position(tree.fk(P))
+    term = Reach("right_hand", tip[0])
+    kept, T = reach._near_target(P, term, 0.3)
+    want = P[np.linalg.norm(tip - tip[0], axis=1) <= 0.3]
+    assert 1 < len(kept) < len(P) and np.array_equal(kept, want) and np.array_equal(T, tree.fk(want))
