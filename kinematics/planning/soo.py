@@ -23,12 +23,14 @@ from __future__ import annotations
 
 import math
 import time
+from collections import OrderedDict
 from collections.abc import Sequence
 
 import numpy as np
 
 from kinematics.errors import check_finite_number, fail, is_int
 from kinematics.model import ArticulatedModel
+from kinematics.model.fk_kernels import fk_batch, fk_masked
 from kinematics.planning.contracts import (
     DEFAULT_SETTINGS,
     Checker,
@@ -105,18 +107,43 @@ def reach_radius(model: ArticulatedModel, effector: str, active: Sequence[int],
     between successive active joint origins along the chain is invariant under the revolute
     joints, so the radius is their sum.
     """
+    try:
+        key = (id(model), effector, tuple(active), np.asarray(q, dtype=float).tobytes())
+    except (TypeError, ValueError):
+        return _reach_radius(model, effector, active, q)       # raises the InputError naming it
+    hit = _ENVELOPES.get(key)
+    if hit is not None and hit[0] is model:       # the model is held, so its id is not reused
+        return hit[1]
+    env = _reach_radius(model, effector, active, q)
+    if env is not None:
+        env[0].setflags(write=False)              # shared by the calls that ask again
+    _ENVELOPES[key] = (model, env)
+    while len(_ENVELOPES) > _MAX_ENVELOPES:
+        _ENVELOPES.popitem(last=False)
+    return env
+
+
+_ENVELOPES: OrderedDict = OrderedDict()
+_MAX_ENVELOPES = 16      # reach_radius answers kept: a plan asks at its start for its budget
+                         # and its out-of-reach test, with the same arguments
+
+
+def _reach_radius(model: ArticulatedModel, effector: str, active: Sequence[int],
+                  q: np.ndarray) -> tuple[np.ndarray, float] | None:
+    """:func:`reach_radius` computed (the cache's miss)."""
     tree = model.tree
     e = model.effector(effector)
-    chain = [j for j in range(tree.n) if tree.ancestors[e.frame, j] and j in set(active)]
+    moving = set(active)
+    chain = [j for j in range(tree.n) if tree.ancestors[e.frame, j] and j in moving]
     T = tree.fk(q)[0]
     tip = T[e.frame, :3, :3] @ e.offset + T[e.frame, :3, 3]
     if not chain:
-        return tip, 0.0
+        return tip.copy(), 0.0
     if any(tree.joints[j].kind == "prismatic" for j in chain):
         return None
     points = [T[j + 1, :3, 3] for j in chain] + [tip]
     radius = float(sum(np.linalg.norm(b - a) for a, b in zip(points[:-1], points[1:], strict=True)))
-    return points[0], radius
+    return points[0].copy(), radius
 
 
 def descent_rate(model: ArticulatedModel, terms: Sequence, active: Sequence[int], q: np.ndarray) -> float:
@@ -154,6 +181,7 @@ class _Search:
         self.dq = self.base_dq = settings.step
         self.T = self.tree.fk(self.q)[0]
         self.path = [self.q.copy()]
+        self._path_rows = np.zeros((0, n))        # np.array(self.path) as of the last state()
         self.dist_path = [float(self.objective.distances(self.T[None])[0])]
         self.visited = {posture_key(self.q)}
         self.tabu: set[bytes] = set()
@@ -203,8 +231,12 @@ class _Search:
         inside = np.all((Q >= self.lo) & (Q <= self.hi), axis=1)
         out = np.zeros(len(Q), dtype=bool)
         if inside.any():
-            if T is None:
-                T = self.tree.fk(Q[inside])
+            if T is None:      # rows within the limits are finite: only the layout is checked
+                rows = Q[inside]
+                T = (fk_batch(self.tree.base, self.tree._const, self.tree._theta, self.tree._d, self.tree._revolute,
+                              self.tree.parents, rows)
+                     if rows.dtype == np.float64 and rows.ndim == 2 and rows.shape[1] == self.tree.n
+                     else self.tree.fk(rows))
             elif not inside.all():
                 T = T[inside]
             report = self.checker.check(T)
@@ -212,8 +244,16 @@ class _Search:
             out[inside] = ~report.in_collision
         return out
 
+    def path_array(self) -> np.ndarray:
+        """``np.array(self.path)``, kept: the path only grows, so the rows added since the last
+        call are stacked onto the last array. Shared: callers copy before writing."""
+        done = self._path_rows
+        if len(done) < len(self.path):
+            done = self._path_rows = np.concatenate([done, np.array(self.path[len(done):])])
+        return done
+
     def state(self) -> PlannerState:
-        return PlannerState(step=len(self.path) - 1, q=self.q.copy(), path=np.array(self.path),
+        return PlannerState(step=len(self.path) - 1, q=self.q.copy(), path=self.path_array().copy(),
                             distances=np.array(self.dist_path), distance=self.dist_path[-1],
                             best_distance=self.best, dq=self.dq, base_dq=self.base_dq, active=self.active,
                             model=self.model, terms=self.objective.terms, eps=self.settings.eps,
@@ -508,10 +548,13 @@ class SOOPlanner:
                 return PlanStatus.ABORTED
 
     def _result(self, s: _Search, status: PlanStatus, start: float) -> PlanResult:
-        path = np.array(s.path)
-        T = s.tree.fk(path)
+        path = s.path_array()
         first = next((t for t in s.objective.terms if isinstance(t, Reach)), None)
         eff = s.model.effector(first.effector if first else s.objective.terms[0].effector)
+        tree = s.tree              # only the frames placing the effector: bitwise those of tree.fk
+        T = np.empty((len(path), tree.n + 1, 4, 4))
+        fk_masked(tree.base, tree._const, tree._theta, tree._d, tree._revolute, tree.parents, path,
+                  tree.ancestors[eff.frame], T)
         events = tuple(InterventionEvent(agent=e["agent"], step=e["step"], distance_before=e["distance_before"],
                                          distance_after=e["distance_after"], helped=e["helped"], detail=e["detail"])
                        for e in s.events)

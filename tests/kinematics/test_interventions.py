@@ -294,3 +294,22 @@ def test_interpolate_never_exceeds_the_step():
     seg = interpolate(q0, q1, 0.08)
     assert np.allclose(seg[-1], q1) and len(seg) == 4
     assert np.abs(np.diff(np.vstack([q0, seg]), axis=0)).max() <= 0.08
+
+
+def test_each_state_holds_the_path_so_far_and_a_write_to_it_stays_there():
+    """The planner keeps the path's array between states (only its new rows are stacked on):
+    each state must still get the whole path, its own copy, and the result the whole path."""
+    seen = []
+
+    class Scribble:
+        name, attempts = "scribble", 1
+
+        def propose(self, state):
+            seen.append((state.path.copy(), np.array(state._search.path)))
+            state.path[:] = np.nan                # an agent writing to its copy changes nothing
+            return None
+
+    r = run(Scribble(), PosturePerturbation(), Backtrack(k=2), seed=3)
+    assert len({len(p) for p, _ in seen}) >= 2          # asked at two minima, the path grown between
+    assert all(np.array_equal(p, want) for p, want in seen)
+    assert np.array_equal(r.path[:len(seen[-1][0])], seen[-1][0]) and np.isfinite(r.path).all()

@@ -124,6 +124,20 @@ def test_reach_radius_is_the_sum_of_link_lengths():
     assert radius == pytest.approx(0.2)
 
 
+def test_reach_radius_asked_again_gives_the_kept_answer_and_a_new_posture_a_new_one():
+    from kinematics.planning.soo import _reach_radius
+    first = reach_radius(ROBOT, "tip", (1, 2), Q0)
+    again = reach_radius(ROBOT, "tip", (1, 2), Q0.copy())
+    assert again is first and not first[0].flags.writeable      # kept, and shared read-only
+    computed = _reach_radius(ROBOT, "tip", (1, 2), Q0)
+    assert np.array_equal(first[0], computed[0]) and first[1] == computed[1]
+    moved = reach_radius(ROBOT, "tip", (1, 2), Q0 + [0.3, 0.0, 0.0])
+    assert not np.array_equal(moved[0], first[0]) and moved[1] == pytest.approx(first[1])
+    for bad in ([np.nan, 0.0, 0.0], "abc", [0.0, 0.0]):
+        with pytest.raises(InputError, match="^Q="):           # tree.fk's field, as before the cache
+            reach_radius(ROBOT, "tip", (1, 2), bad)
+
+
 def test_inactive_joints_stay_put_and_the_result_is_deterministic():
     checker = CollisionChecker(rrr_scene(), ROBOT.body)
     a = plan(ROBOT, checker, Q0, [Reach("tip", [0.2, 0.25, 0.0])], active=(0, 2),
