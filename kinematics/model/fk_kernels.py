@@ -98,3 +98,34 @@ def fk_masked(base: np.ndarray, C: np.ndarray, theta: np.ndarray, d: np.ndarray,
         for j in range(n):
             if build[j]:
                 _joint_frame(T, i, parents[j] + 1, j + 1, C[j], theta[j], d[j], Q[i, j], revolute[j])
+
+
+@njit(cache=True, nogil=True)
+def fk_over(T0: np.ndarray, C: np.ndarray, theta: np.ndarray, d: np.ndarray, revolute: np.ndarray,
+            parents: np.ndarray, Q: np.ndarray, build: np.ndarray, T: np.ndarray) -> None:
+    """T[i] (N, n+1, 4, 4) = the frames T0 (n+1, 4, 4) with those of the joints ``build[j]``
+    built for Q[i]: for postures that differ from T0's only in the built joints (and the
+    joints they carry), bitwise :func:`fk_batch`'s."""
+    N, n = Q.shape
+    for i in range(N):
+        T[i, 0] = T0[0]
+        for j in range(n):
+            if build[j]:
+                _joint_frame(T, i, parents[j] + 1, j + 1, C[j], theta[j], d[j], Q[i, j], revolute[j])
+            else:
+                T[i, j + 1] = T0[j + 1]
+
+
+@njit(cache=True, nogil=True)
+def frame_over(T0: np.ndarray, C: np.ndarray, theta: np.ndarray, d: np.ndarray, revolute: np.ndarray,
+               parents: np.ndarray, Q: np.ndarray, build: np.ndarray, frame: int, out: np.ndarray) -> None:
+    """out[i] (N, 4, 4) = frame ``frame`` of :func:`fk_over`'s T[i], built in one scratch set of
+    frames (``build`` must hold the joints the frame hangs from that differ from T0's)."""
+    N, n = Q.shape
+    S = np.empty((1, n + 1, 4, 4))
+    S[0] = T0
+    for i in range(N):
+        for j in range(n):
+            if build[j]:
+                _joint_frame(S, 0, parents[j] + 1, j + 1, C[j], theta[j], d[j], Q[i, j], revolute[j])
+        out[i] = S[0, frame]

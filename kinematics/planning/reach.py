@@ -24,10 +24,10 @@ goal trees from, and the sampling escape steers at, come from the same damped le
 (Levenberg-Marquardt with Sugihara's error-dependent damping) run from all GOAL_STARTS starts
 (the reach test's, drawn once per plan), each start in one compiled loop
 (:mod:`kinematics.model.ik_kernels`). Any of its solutions within eps / weight also settles
-the reach test. The goal candidates' frames are built in two passes (:func:`_frames`): first
-only those placing the effector, for the within-eps test, then the rest for the candidates
-kept, with the frames no active joint moves copied from the start posture's; the collision
-check gets these frames, bitwise those of ``tree.fk``.
+the reach test. The goal candidates' frames are built in two passes
+(:mod:`kinematics.model.fk_kernels`): first only the effector's, in one scratch set, for the
+within-eps test, then every frame of the candidates kept, with those no active joint moves
+copied from the start posture's; the collision check gets these frames, bitwise ``tree.fk``'s.
 """
 
 from __future__ import annotations
@@ -38,7 +38,8 @@ from collections.abc import Callable
 import numpy as np
 
 from kinematics.model import ArticulatedModel, IKSolver
-from kinematics.model.fk_kernels import fk_masked
+from kinematics.model.body import _to_world
+from kinematics.model.fk_kernels import fk_over, frame_over
 from kinematics.model.ik_kernels import dls_ik
 from kinematics.planning.contracts import Reach
 
@@ -106,16 +107,6 @@ def batched_ik(model: ArticulatedModel, effector: str, active: tuple, Q0: np.nda
                tree.base, tree._const, tree._theta, tree._d, tree._revolute, tree.parents, frame, offset,
                iterations, DLS_BIAS, DLS_MAX_STEP, DLS_STILL, DLS_DONE)
     return Q, k
-
-
-def _frames(model: ArticulatedModel, Q: np.ndarray, build: np.ndarray, T: np.ndarray | None = None) -> np.ndarray:
-    """T (N, n+1, 4, 4) of postures Q with the frames of the joints ``build`` written (T made
-    when None; its other frames are left as they were): :func:`fk_masked`, bitwise ``tree.fk``'s."""
-    tree = model.tree
-    if T is None:
-        T = np.empty((len(Q), tree.n + 1, 4, 4))
-    fk_masked(tree.base, tree._const, tree._theta, tree._d, tree._revolute, tree.parents, Q, build, T)
-    return T
 
 
 class ReachPostures:
@@ -216,28 +207,23 @@ class ReachPostures:
         frames (built for those only; bitwise ``tree.fk``'s)."""
         tree = self.model.tree
         eff = self.model.effector(term.effector)
-        carry = tree.ancestors[eff.frame]
         # Postures that differ from q_start only in the active joints share its other frames:
         # those are copied, and only the frames an active joint carries are built.
         if self._moved is None:
             act = list(self.active)
-            self._moved = tree._moves[act].any(axis=0)
+            self._moved = np.ascontiguousarray(tree._moves[act].any(axis=0))
             self._fixed = ~np.isin(np.arange(tree.n), act)
             self._T_start = tree.fk(self.q_start)[0]
         shared = bool(np.all(P[:, self._fixed] == self.q_start[self._fixed]))
         build = self._moved if shared else np.ones(tree.n, dtype=bool)
+        args = (self._T_start, tree._const, tree._theta, tree._d, tree._revolute, tree.parents, P)
+        placed = np.empty((len(P), 4, 4))                        # the effector's frame
+        frame_over(*args, np.ascontiguousarray(tree.ancestors[eff.frame] & build), eff.frame, placed)
+        tip = _to_world(placed[:, None], 0, eff.offset)         # eff.position's arithmetic
+        P = P[np.linalg.norm(tip - term.target, axis=1) <= tol]
         T = np.empty((len(P), tree.n + 1, 4, 4))
-        on_chain = 1 + np.flatnonzero(carry)                     # the frames the effector's place reads
-        if shared:
-            copied = 1 + np.flatnonzero(carry & ~build)
-            T[:, copied] = self._T_start[copied]
-        T = _frames(self.model, P, carry & build, T)
-        keep = np.flatnonzero(np.linalg.norm(eff.position(T) - term.target, axis=1) <= tol)
-        P, full = P[keep], np.empty((len(keep), tree.n + 1, 4, 4))
-        if shared:
-            full[:] = self._T_start
-        full[:, on_chain] = T[keep[:, None], on_chain]
-        return P, _frames(self.model, P, ~carry & build, full)
+        fk_over(self._T_start, tree._const, tree._theta, tree._d, tree._revolute, tree.parents, P, build, T)
+        return P, T
 
     def _starts(self, i: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """The IK starts of reach term i (the start posture, then seeded random postures of the

@@ -205,3 +205,20 @@ def test_goal_frames_of_postures_that_move_other_joints_are_built_whole():
     kept, T = reach._near_target(P, term, 0.3)
     want = P[np.linalg.norm(tip - tip[0], axis=1) <= 0.3]
     assert 1 < len(kept) < len(P) and np.array_equal(kept, want) and np.array_equal(T, tree.fk(want))
+
+
+def test_frames_over_the_start_posture_are_bitwise_the_full_fk():
+    """fk_over / frame_over copy the frames the built joints do not move from T0's posture."""
+    from kinematics.model.fk_kernels import fk_over, frame_over
+    tree, eff = MAN.tree, MAN.effector("right_hand")
+    active = MAN.joints(["spine", "right_arm"])
+    Q = random_starts(MAN, active, MAN.q_home, 40, seed=6)
+    moved = np.ascontiguousarray(tree._moves[list(active)].any(axis=0))
+    assert 0 < moved.sum() < tree.n
+    args = (tree.fk(MAN.q_home)[0], tree._const, tree._theta, tree._d, tree._revolute, tree.parents, Q)
+    T = np.empty((len(Q), tree.n + 1, 4, 4))
+    fk_over(*args, moved, T)
+    assert np.array_equal(T, tree.fk(Q))
+    placed = np.empty((len(Q), 4, 4))
+    frame_over(*args, np.ascontiguousarray(tree.ancestors[eff.frame] & moved), eff.frame, placed)
+    assert np.array_equal(placed, tree.fk(Q)[:, eff.frame])
