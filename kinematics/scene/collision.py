@@ -229,6 +229,55 @@ def _body_arrays(body: Body) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return got
 
 
+_OBSTACLE_ARRAYS: dict = {}
+_MAX_OBSTACLE_SETS = 8     # scenes whose packed obstacles are kept (a design's members share one)
+
+
+def _obstacle_arrays(obstacles: tuple) -> tuple:
+    """The kernels' view of a scene's obstacles (part AABBs, kinds, parameters, prism vertices,
+    mesh triangles and chunks) and each part's obstacle index, once per set of obstacles: the
+    checkers of a design's members share it (Obstacles are immutable). Never written to."""
+    key = tuple(id(o) for o in obstacles)
+    hit = _OBSTACLE_ARRAYS.get(key)
+    if hit is not None and all(a is b for a, b in zip(hit[0], obstacles, strict=True)):
+        return hit[1]
+    aabbs = [o.part_aabbs() for o in obstacles]
+    parts = np.concatenate(aabbs) if obstacles else np.zeros((0, 2, 3))
+    kinds, params, verts, tris, chunks = [], [], [], [], []
+    for o, box in zip(obstacles, aabbs, strict=True):
+        if o.kind == ObstacleKind.PRISM:            # one entry per convex piece
+            for V in prism_pieces(o):
+                g = np.zeros(PART_PARAMETERS)
+                g[:2] = sum(len(v) for v in verts), len(V) // 2
+                kinds.append(PART_PRISM)
+                params.append(g)
+                verts.append(V)
+            continue
+        if o.kind == ObstacleKind.MESH:
+            g = np.zeros(PART_PARAMETERS)
+            tri, ch = mesh_world_chunks(o)
+            ch = ch.copy()
+            ch[:, 6] += sum(len(t) for t in tris)      # its first triangle, after the meshes before
+            g[:2] = sum(len(c) for c in chunks), len(ch)
+            kinds.append(PART_MESH)
+            params.append(g)
+            tris.append(tri)
+            chunks.append(ch)
+            continue
+        for _ in range(len(box)):
+            code, g = part_parameters(o)
+            kinds.append(code)
+            params.append(g)
+    got = (parts, np.array(kinds, dtype=np.int64), np.array(params).reshape(-1, PART_PARAMETERS),
+           np.concatenate(verts) if verts else np.zeros((0, 3)), np.concatenate(tris) if tris else np.zeros((0, 3, 3)),
+           np.concatenate(chunks) if chunks else np.zeros((0, 12)),
+           tuple(i for i, box in enumerate(aabbs) for _ in range(len(box))))
+    _OBSTACLE_ARRAYS[key] = (obstacles, got)           # the obstacles are held: their ids stay theirs
+    while len(_OBSTACLE_ARRAYS) > _MAX_OBSTACLE_SETS:
+        del _OBSTACLE_ARRAYS[next(iter(_OBSTACLE_ARRAYS))]
+    return got
+
+
 class _FclState:
     """Per-process FCL objects of a checker (never pickled)."""
 
@@ -285,44 +334,13 @@ class CollisionChecker:
         self.margin = check_finite_number("margin", margin, low=0.0)
         self.prefilter = bool(prefilter)
         self.obstacles = scene.obstacles
-        self.part_owner = tuple(i for i, o in enumerate(self.obstacles) for _ in range(len(o.part_aabbs())))
 
         shapes = self.body.shapes
         S = len(shapes)
         self._shape_f, self._shape_i, self._local = _body_arrays(self.body)
         self._frames = self._shape_i[:, 0].copy()
-        self._parts = (np.concatenate([o.part_aabbs() for o in self.obstacles]) if self.obstacles
-                       else np.zeros((0, 2, 3)))
-        kinds, params, verts, tris, chunks = [], [], [], [], []
-        for o in self.obstacles:
-            if o.kind == ObstacleKind.PRISM:            # one entry per convex piece
-                for V in prism_pieces(o):
-                    g = np.zeros(PART_PARAMETERS)
-                    g[:2] = sum(len(v) for v in verts), len(V) // 2
-                    kinds.append(PART_PRISM)
-                    params.append(g)
-                    verts.append(V)
-                continue
-            if o.kind == ObstacleKind.MESH:
-                g = np.zeros(PART_PARAMETERS)
-                tri, ch = mesh_world_chunks(o)
-                ch = ch.copy()
-                ch[:, 6] += sum(len(t) for t in tris)      # its first triangle, after the meshes before
-                g[:2] = sum(len(c) for c in chunks), len(ch)
-                kinds.append(PART_MESH)
-                params.append(g)
-                tris.append(tri)
-                chunks.append(ch)
-                continue
-            for _ in range(len(o.part_aabbs())):
-                code, g = part_parameters(o)
-                kinds.append(code)
-                params.append(g)
-        self._prism_v = np.concatenate(verts) if verts else np.zeros((0, 3))
-        self._mesh_t = np.concatenate(tris) if tris else np.zeros((0, 3, 3))
-        self._mesh_c = np.concatenate(chunks) if chunks else np.zeros((0, 12))
-        self._part_kind = np.array(kinds, dtype=np.int64)
-        self._part_f = np.array(params).reshape(-1, PART_PARAMETERS)
+        (self._parts, self._part_kind, self._part_f, self._prism_v, self._mesh_t, self._mesh_c,
+         self.part_owner) = _obstacle_arrays(self.obstacles)
         pairs = self.body.self_collision_pairs() if self.self_collision else []
         self._spairs = np.array(pairs, dtype=np.int64).reshape(-1, 2)
         self._reach = self.margin + PREFILTER_BAND if self.prefilter else math.inf

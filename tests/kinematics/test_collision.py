@@ -534,3 +534,19 @@ def test_meshes_are_measured_triangle_by_triangle(margin):
     np.testing.assert_array_equal(screened.in_collision, ref)
     every = CollisionChecker(s, body, margin=margin, prefilter=False).check(T)
     assert screened.pairs_tested < 0.25 * every.pairs_tested, (screened.pairs_tested, every.pairs_tested)
+
+
+def test_checkers_of_one_scene_share_its_obstacles_packed_once_and_see_only_theirs():
+    """A design's members' checkers share the scene's packed obstacles; a checker built after an
+    obstacle was added packs the new set (and sees it), the earlier one still does not."""
+    arm, other = planar_robot((0.2, 0.1, 0.2)), planar_robot((0.3, 0.3, 0.3))
+    scene = Scene("shared").add_box("box", (0.1, 0.1, 0.1), pose=np.array(
+        [[1, 0, 0, 0.45], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]]))
+    a, b = CollisionChecker(scene, arm.body), CollisionChecker(scene, other.body)
+    assert a._part_f is b._part_f and a._parts is b._parts and a.part_owner == b.part_owner == (0,)
+    scene.add_sphere("ball", 0.05, [0.0, 0.35, 0.0])
+    c = CollisionChecker(scene, arm.body)
+    assert c._parts is not a._parts and c.part_owner == (0, 1) and len(a._parts) == 1
+    T = arm.tree.fk(np.radians([[0.0, 0.0, 0.0], [90.0, 0.0, 0.0]]))   # along x (the box), along y (the ball)
+    assert a.check(T).in_collision.tolist() == [True, False]
+    assert c.check(T).in_collision.tolist() == reference_in_collision(scene, arm.body, T).tolist() == [True, True]
