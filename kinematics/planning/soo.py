@@ -73,6 +73,7 @@ from kinematics.planning.kernels import (
     term_errors,
     weighted_sum,
 )
+from kinematics.planning.prefix_kernels import motion_steps, scan_postures
 from kinematics.planning.reach import ReachPostures
 from kinematics.scene.collision_kernels import NON_FINITE, PROVEN_HIT
 
@@ -418,8 +419,44 @@ class _Search:
     def free_motion_prefix(self, Q: np.ndarray, start: np.ndarray | None = None) -> int:
         """How many postures of the segment Q, moving on from ``start`` (default q), can be
         reached without leaving the free space (each within limits, collision-free, motions
-        checked at the motion resolution)."""
+        checked at the motion resolution).
+
+        The count of checks is that of checking every posture of Q within the limits, then every
+        motion up to the first posture that is not free; with the checker's compiled screening
+        they are checked in order only up to the first that is blocked (:func:`scan_postures`).
+        """
         start = self.q if start is None else start
+        if self._screen_inputs is None:
+            return self._free_motion_prefix_plain(Q, start)
+        Q = np.ascontiguousarray(Q, dtype=float)
+        self.n_checks += int(np.all((Q >= self.lo) & (Q <= self.hi), axis=1).sum())
+        q0 = np.ascontiguousarray(start, dtype=float)
+        n = self._scan(Q, q0, None)
+        res = self.settings.motion_resolution
+        if res is None or n == 0:
+            return n
+        k = motion_steps(Q[:n], q0, res)
+        self.n_checks += int((k - 1).sum())
+        return n if k.max() <= 1 else self._scan(Q[:n], q0, k)
+
+    def _scan(self, Q: np.ndarray, q0: np.ndarray, k: np.ndarray | None) -> int:
+        """The index of the first posture of Q (k None) or of the first motion to one (k: the
+        motions' steps) that is blocked, len(Q) if none; FCL for what the screening leaves."""
+        tree = self.tree
+        i, j, pending = 0, 0, -1
+        steps = np.ones(len(Q), dtype=np.int64) if k is None else k
+        while True:
+            i, j, v = scan_postures(Q, q0, steps, self.lo, self.hi, tree.base, tree._const, tree._theta, tree._d,
+                                    tree._revolute, tree.parents, self._Tm, k is not None, i, j, pending,
+                                    *self._screen_inputs)
+            if v == 0 or v == PROVEN_HIT:
+                return i
+            if v == NON_FINITE:
+                self.checker.check(self._Tm)          # raises the checker's InputError
+            pending = int(self.checker.fcl_rows_collide(v))
+
+    def _free_motion_prefix_plain(self, Q: np.ndarray, start: np.ndarray) -> int:
+        """:meth:`free_motion_prefix` with the checker's own ``check`` (any checker)."""
         ok = self.free(Q)
         bad = np.flatnonzero(~ok)
         n = len(Q) if not len(bad) else int(bad[0])

@@ -1,0 +1,82 @@
+"""The postures an agent hands back, checked in order in one compiled loop.
+
+:func:`scan_postures` builds each posture of a segment (or each posture on the way between two
+of them, at the motion resolution) with the FK's own arithmetic and screens it, stopping at the
+first one the screening does not prove free; the planner's FCL judges that one and the scan goes
+on. It answers where :meth:`kinematics.planning.soo._Search.free_motion_prefix` stops, without
+building or checking the postures after the first blocked one.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from kinematics.model.fk_kernels import _joint_frame
+from kinematics.scene.collision_kernels import PROVEN_HIT, screen
+
+
+@njit(cache=True, nogil=True)
+def motion_steps(Q: np.ndarray, q0: np.ndarray, res: float) -> np.ndarray:  # pragma: no cover - compiled
+    """(N,) the number of motion steps to each posture of Q from the one before (q0 first):
+    ceil(span / res - 1e-9), at least 1, span the largest joint change (the planner's rule)."""
+    N, n = Q.shape
+    k = np.empty(N, dtype=np.int64)
+    for i in range(N):
+        span = 0.0
+        for j in range(n):
+            prev = q0[j] if i == 0 else Q[i - 1, j]
+            span = max(span, abs(Q[i, j] - prev))
+        k[i] = max(1, math.ceil(span / res - 1e-9))
+    return k
+
+
+@njit(cache=True, nogil=True)
+def scan_postures(Q, q0, k, lo, hi, base, C, theta, d, revolute, parents, Tbuf, motions, i0, j0, pending,
+                  shape_f, shape_i, local, parts, part_kind, part_f, prism_v, mesh_t, mesh_c, spairs, free_above,
+                  hit_below, reach, exact, out, R_out, t_out):  # pragma: no cover - compiled
+    """The first posture of a scan that is not proven free: (i, j, verdict).
+
+    Not ``motions``: the postures Q[i], i from i0; outside the joint limits is PROVEN_HIT. With
+    ``motions``: the postures between Q[i - 1] (q0 for i = 0) and Q[i], the j-th of k[i] - 1 at
+    prev + (j / k[i]) (Q[i] - prev), as the planner interpolates them, from (i0, j0). The
+    verdict is PROVEN_HIT, rows for FCL (then ``Tbuf[0]`` holds its frames and the checker's
+    buffers its rows) or NON_FINITE; (len(Q), 0, 0) when all are free. ``pending``: FCL's answer
+    for the posture (i0, j0) a previous call stopped at (1 collides: stop there; 0 free: go on
+    after it; -1: none).
+    """
+    N, n = Q.shape
+    x = np.empty(n)
+    i, j = i0, j0
+    if pending == 1:
+        return i, j, PROVEN_HIT
+    if pending == 0:
+        j += 1                                   # go on after the posture FCL found free
+    while i < N:
+        stop = k[i] if motions else 1            # motions: j = 1 .. k[i] - 1; postures: j = 0
+        if motions and j < 1:
+            j = 1
+        while j < stop:
+            if motions:
+                f = j / k[i]
+                for c in range(n):
+                    prev = q0[c] if i == 0 else Q[i - 1, c]
+                    x[c] = prev + f * (Q[i, c] - prev)
+            else:
+                for c in range(n):
+                    x[c] = Q[i, c]
+                    if not (x[c] >= lo[c] and x[c] <= hi[c]):
+                        return i, 0, PROVEN_HIT
+            Tbuf[0, 0] = base
+            for c in range(n):
+                _joint_frame(Tbuf, 0, parents[c] + 1, c + 1, C[c], theta[c], d[c], x[c], revolute[c])
+            v = screen(Tbuf, 0, shape_f, shape_i, local, parts, part_kind, part_f, prism_v, mesh_t, mesh_c, spairs,
+                       free_above, hit_below, reach, exact, out, R_out, t_out)
+            if v != 0:
+                return i, j, v
+            j += 1
+        i += 1
+        j = 0
+    return N, 0, 0
