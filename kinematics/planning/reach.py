@@ -242,11 +242,14 @@ class ReachPostures:
             self._start_sets[i] = Q0, term.target + u
         return self._start_sets[i]
 
-    def goals(self, free: Callable[[np.ndarray, np.ndarray], np.ndarray]) -> np.ndarray:
+    def goals(self, free: Callable[..., np.ndarray], masked: bool = False) -> np.ndarray:
         """(k, n) collision-free postures that bring the first reach term's effector within
         eps / weight of its target, from GOAL_STARTS starts of :func:`batched_ik` and
         seeded postures around them; ``free(Q, T)`` checks (N, n) postures given their frames
-        (N, n+1, 4, 4). Computed once per plan."""
+        (N, n+1, 4, 4). With ``masked``, ``free(Q, T, moved=...)`` also gets the (n+1,) frames
+        an active joint carries when the candidates differ from the start posture only in the
+        active joints (the other frames are then the start's, bitwise; see
+        ``kinematics.planning.soo._Search.free``). Computed once per plan."""
         if self._goals is None:
             n = len(self.q_start)
             found = np.zeros((0, n))
@@ -260,6 +263,10 @@ class ReachPostures:
                         self._solved[0].append((Q[0], float(self._residual(term, Q[:1])[0])))
                     P, TP = self._around(Q, term, tol, per=16)
                     Q, T = np.vstack([Q, P]), np.concatenate([T, TP])
-                    found = Q[free(Q, T)]
+                    shared = bool(np.all(Q[:, self._fixed] == self.q_start[self._fixed]))
+                    if masked and shared:
+                        found = Q[free(Q, T, moved=np.concatenate([[False], self._moved]))]
+                    else:
+                        found = Q[free(Q, T)]
             self._goals = found
         return self._goals

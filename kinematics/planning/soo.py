@@ -245,11 +245,12 @@ class _Search:
         self.n_greedy = 0                # greedy steps taken: what max_steps bounds
         self.max_nodes = settings.node_budget(len(self.active))
         self.reach = ReachPostures(model, self.objective.terms, self.active, self.q, settings.eps, rng)
+        self._start_ok: bool | None = None   # the start posture free (_start_free)
         self.spent: str | None = None    # the budget an agent ran out of at this minimum
         self.budget: str | None = None   # the budget the plan ran out of
 
     def goal_postures(self) -> np.ndarray:
-        return self.reach.goals(self.free)
+        return self.reach.goals(self.free, masked=True)
 
     def ran_out(self, budget: str) -> PlanStatus:
         self.budget = budget
@@ -259,9 +260,13 @@ class _Search:
         self.spent = budget
 
     # ---- services for interventions
-    def free(self, Q: np.ndarray, T: np.ndarray | None = None) -> np.ndarray:
+    def free(self, Q: np.ndarray, T: np.ndarray | None = None, moved: np.ndarray | None = None) -> np.ndarray:
         """Whether each posture Q (N, n) lies within the limits and is collision-free; T, their
-        frames when the caller has them (else built here)."""
+        frames when the caller has them (else built here). ``moved`` (n+1,) bool, with T: the
+        frames that may differ from the plan's start posture's, given only when the others are
+        bitwise the start's (the goal postures); a checker with ``_check_moved`` then screens
+        only the pairs with a shape on those frames, the others free as at the start (which is
+        checked once). The same verdicts and checks counted either way."""
         inside = np.all((Q >= self.lo) & (Q <= self.hi), axis=1)
         out = np.zeros(len(Q), dtype=bool)
         if inside.any():
@@ -273,10 +278,20 @@ class _Search:
                      else self.tree.fk(rows))
             elif not inside.all():
                 T = T[inside]
-            report = self.checker.check(T)
+            masked = None if moved is None else getattr(self.checker, "_check_moved", None)
+            if masked is not None and self._start_free():
+                report = masked(T, moved)
+            else:
+                report = self.checker.check(T)
             self.n_checks += int(inside.sum())
             out[inside] = ~report.in_collision
         return out
+
+    def _start_free(self) -> bool:
+        """Whether the start posture is collision-free (not counted: the plan checked it)."""
+        if self._start_ok is None:
+            self._start_ok = not self.checker.check(self.tree.fk(self.path[0])).in_collision[0]
+        return self._start_ok
 
     def path_array(self) -> np.ndarray:
         """``np.array(self.path)``, kept: the path only grows, so the rows added since the last

@@ -41,7 +41,9 @@ Speed comes from doing less, not from changing the answer:
 * A batch of postures is screened in one compiled loop
   (:func:`kinematics.scene.collision_kernels.screen_many`); only the postures the screening
   leaves undecided come back to Python for FCL. :meth:`CollisionChecker.first_free` screens in
-  the caller's order and stops at the first free one.
+  the caller's order and stops at the first free one. Postures that differ from a collision-free
+  one only in some frames (the planner's goal postures: only the active joints move) are
+  screened only for the pairs with a shape on those frames (``CollisionChecker._check_moved``).
 
 Meshes are surfaces for FCL (see :mod:`kinematics.scene`): a shape wholly inside a closed mesh,
 touching none of its triangles, is not in collision. Prisms and primitives are solids.
@@ -74,6 +76,8 @@ from kinematics.scene.collision_kernels import (
     prism_pieces,
     screen,
     screen_many,
+    screen_many_moved,
+    screen_moved,
 )
 from kinematics.scene.derived import mesh_world_chunks, obstacle_fcl_parts
 from kinematics.scene.scene import Obstacle, ObstacleKind, Scene
@@ -494,6 +498,33 @@ class CollisionChecker:
         hit = verdict == PROVEN_HIT
         for k in np.flatnonzero(verdict > 0).tolist():     # undecided: FCL, its pairs screened again
             hit[k], t = self._hit(st, self._screen(T, k))
+            tested += t
+        return CollisionReport(in_collision=hit, min_distance=None, pairs_tested=tested)
+
+    def _check_moved(self, T: np.ndarray, frames: np.ndarray) -> CollisionReport:
+        """:meth:`check` of postures whose frames outside ``frames`` ((n+1,) bool, the frames that
+        may differ) are bitwise those of one collision-free posture: only the pairs with a shape
+        on a frame that may differ are screened and sent to FCL, the others being free as they
+        are there. The same verdicts as :meth:`check`; ``pairs_tested`` can only be smaller.
+        Only for callers that know the other frames are such a posture's (no test here)."""
+        T = self._frames_of(T)
+        st = self._state()
+        moved = np.ascontiguousarray(np.asarray(frames, dtype=bool)[self._frames])
+        N = len(T)
+        if len(self._verdict) < N:
+            self._verdict = np.zeros(max(N, 2 * len(self._verdict)), dtype=np.int64)
+        args = (self._shape_f, self._shape_i, self._local, self._parts, self._part_kind, self._part_f,
+                self._prism_v, self._mesh_t, self._mesh_c, self._spairs, self._free_above, self._hit_below,
+                self._reach, self.prefilter, self._buf, self._R, self._t)
+        done = screen_many_moved(T, np.arange(N, dtype=np.int64), moved, *args, self._verdict)
+        verdict = self._verdict[:done]
+        if done and verdict[-1] == NON_FINITE:
+            raise _non_finite(T)
+        hit = verdict == PROVEN_HIT
+        tested = 0
+        for k in np.flatnonzero(verdict > 0).tolist():     # undecided: FCL on its masked rows, screened again
+            n = screen_moved(T, k, moved, *args)
+            hit[k], t = self._hit(st, n)
             tested += t
         return CollisionReport(in_collision=hit, min_distance=None, pairs_tested=tested)
 

@@ -513,6 +513,24 @@ def screen_many(T: np.ndarray, ks: np.ndarray, shape_f: np.ndarray, shape_i: np.
     return ks.shape[0]
 
 
+@numba.njit(cache=True, nogil=True)
+def screen_many_moved(T: np.ndarray, ks: np.ndarray, moved: np.ndarray, shape_f: np.ndarray, shape_i: np.ndarray,
+                      local: np.ndarray, parts: np.ndarray, part_kind: np.ndarray, part_f: np.ndarray,
+                      prism_v: np.ndarray, mesh_t: np.ndarray, mesh_c: np.ndarray, spairs: np.ndarray,
+                      free_above: float, hit_below: float, reach: float, exact: bool, out: np.ndarray,
+                      R_out: np.ndarray, t_out: np.ndarray, verdict: np.ndarray) -> int:  # pragma: no cover
+    """:func:`screen_many` (without ``stop``) by :func:`screen_moved`: postures that moved only
+    the shapes ``moved`` (S,) bool from one collision-free posture (the frames of the other
+    shapes bitwise that posture's), each screened only for the pairs with a shape that moved."""
+    for i in range(ks.shape[0]):
+        n = screen_moved(T, ks[i], moved, shape_f, shape_i, local, parts, part_kind, part_f, prism_v, mesh_t, mesh_c,
+                         spairs, free_above, hit_below, reach, exact, out, R_out, t_out)
+        verdict[i] = n
+        if n == NON_FINITE:
+            return i + 1
+    return ks.shape[0]
+
+
 def part_parameters(obstacle: Obstacle) -> tuple[int, np.ndarray]:
     """Kernel code and parameters (PART_PARAMETERS,) of an obstacle, in its world pose [m].
 

@@ -384,6 +384,42 @@ def test_first_free_on_mannequin_candidates_agrees_with_check(man):
             q = C[k] if k >= 0 else man.q_home.copy()
 
 
+@pytest.mark.parametrize("self_collision", [False, True])
+@pytest.mark.parametrize("margin", [0.0, 0.01])
+def test_check_of_postures_moving_some_joints_from_a_free_one_skips_the_other_pairs(man, self_collision, margin):
+    """_check_moved: postures that move only the spine and right arm from a collision-free start
+    (the other frames the start's, bit for bit) get check's verdicts, the reference's, with the
+    pairs of the shapes those joints do not carry skipped (fewer FCL rows without the prefilter)."""
+    rng = np.random.default_rng(21 + int(self_collision) + int(margin * 1000))
+    joints = list(man.joints(["spine", "right_arm"]))
+    frames = np.concatenate([[False], man.tree._moves[joints].any(axis=0)])
+    verdicts = []
+    while len(verdicts) < 3:
+        s = random_scene(rng)
+        starts = mannequin_postures(man, rng, 40)
+        ok = np.flatnonzero(~reference_in_collision(s, man.body, man.fk(starts), self_collision, margin))
+        if not len(ok):
+            continue                                          # no free start in this scene
+        q0 = starts[ok[0]]
+        Q = np.repeat(q0[None], 60, axis=0)
+        Q[:, joints] += rng.normal(0, 0.5, size=(60, len(joints)))
+        T = man.fk(Q)
+        T[:, ~frames] = man.fk(q0)[0][~frames]                # the caller's promise, kept exactly
+        ref = reference_in_collision(s, man.body, T, self_collision, margin)
+        tested = {}
+        for prefilter in (True, False):
+            c = CollisionChecker(s, man.body, self_collision=self_collision, margin=margin, prefilter=prefilter)
+            whole, masked = c.check(T), c._check_moved(T, frames)
+            np.testing.assert_array_equal(masked.in_collision, ref)
+            np.testing.assert_array_equal(whole.in_collision, ref)
+            assert masked.pairs_tested <= whole.pairs_tested
+            tested[prefilter] = whole.pairs_tested, masked.pairs_tested
+        assert tested[False][1] < tested[False][0]              # without screening: the skipped pairs
+        verdicts.append(ref)
+    v = np.concatenate(verdicts)
+    assert 0.1 < v.mean() < 0.9                               # both verdicts well represented
+
+
 @pytest.mark.parametrize("order, msg", [
     ([0, 6], "0..5"), ([-1], "0..5"), ([0.5, 1.0], "integer"), ([[0, 1]], "1-D"), (["a"], "integer"),
 ])

@@ -193,6 +193,33 @@ def test_goal_postures_built_from_shared_frames_are_the_plain_ones(active):
     assert 0 < len(got) < len(fresh().goals(lambda Q, T: np.ones(len(Q), dtype=bool)))   # some hit the shelf
 
 
+@pytest.mark.parametrize("active", [MAN.joints(["spine", "right_arm"]), MAN.joints(["right_arm"])])
+def test_goal_postures_checked_only_for_the_pairs_the_active_joints_move_are_the_same(active):
+    """With ``masked``, the goals' check gets the frames the active joints carry and screens only
+    the pairs with a shape on them (``CollisionChecker._check_moved``): the same goals as the
+    whole check, with the other frames the start's bit for bit."""
+    tree = MAN.tree
+    term = Reach("right_hand", MAN.effector("right_hand").position(MAN.fk(MAN.q_home))[0] + [0.3, -0.1, 0.25])
+    shelf = Scene("shelf").add_box("shelf", (0.4, 0.4, 0.02), pose=np.array(
+        [[1, 0, 0, term.target[0]], [0, 1, 0, term.target[1]], [0, 0, 1, term.target[2] - 0.12], [0, 0, 0, 1.0]]))
+    checker = CollisionChecker(shelf, MAN.body)
+    assert not checker.check(MAN.fk(MAN.q_home)).in_collision[0]          # the start is free
+    carried = np.concatenate([[False], tree._moves[list(active)].any(axis=0)])
+    seen = []
+
+    def free(Q, T, moved=None):
+        seen.append(moved)
+        assert np.array_equal(T[:, ~carried], np.broadcast_to(tree.fk(MAN.q_home)[0][~carried], T[:, ~carried].shape))
+        return ~(checker.check(T) if moved is None else checker._check_moved(T, moved)).in_collision
+
+    def fresh():
+        return ReachPostures(MAN, (term,), active, MAN.q_home, 0.01, np.random.default_rng(4))
+
+    got, want = fresh().goals(free, masked=True), fresh().goals(free)
+    assert np.array_equal(seen[0], carried) and seen[1] is None
+    assert 0 < len(got) and np.array_equal(got, want)
+
+
 def test_goal_frames_of_postures_that_move_other_joints_are_built_whole():
     """Postures whose joints outside the active set differ from the start's: nothing copied."""
     active = MAN.joints(["right_arm"])
