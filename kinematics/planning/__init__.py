@@ -25,8 +25,9 @@ from kinematics.planning.guidance import MotionCaptureGuidance
 from kinematics.planning.operators import Operator, OperatorView, ReplayOperator, TerminalOperator
 from kinematics.planning.policy import CooperationPolicy, default_policy
 from kinematics.planning.posture import Backtrack, PosturePerturbation
+from kinematics.planning.reach import reach_radius
 from kinematics.planning.sampling import SamplingEscape
-from kinematics.planning.soo import SOOPlanner, plan, reach_radius
+from kinematics.planning.soo import SOOPlanner, plan
 from kinematics.planning.step import StepEscalation
 
 __all__ = ["Backtrack", "ConnectEscape", "CooperationPolicy", "Gaze", "InterventionEvent", "MotionCaptureGuidance",

@@ -230,11 +230,18 @@ def _motion_far(T, Tc, moved, a, delta, revolute, shape_f, shape_i, parts, spair
 
 
 @njit(cache=True, nogil=True)
-def greedy_run(T, q, cs, qkey, smoved, joints, deltas, lo, hi, C, theta, d, revolute, parents, moves, need, kind, frame,
-               offset, direction, target, weights, scratch, keep, D, order, D_sorted, Tout, Tm, tabu, vkeys, n_v,
-               res, eps, best, stop_on_best, steps_left, Qout, Dout, info, shape_f, shape_i, local, parts, part_kind,
-               part_f, prism_v, mesh_t, mesh_c, spairs, free_above, hit_below, reach, exact, out, R_out,
-               t_out) -> int:  # pragma: no cover - compiled
+def greedy_run(T: np.ndarray, q: np.ndarray, cs: np.ndarray, qkey: np.ndarray, smoved: np.ndarray,
+               joints: np.ndarray, deltas: np.ndarray, lo: np.ndarray, hi: np.ndarray, C: np.ndarray,
+               theta: np.ndarray, d: np.ndarray, revolute: np.ndarray, parents: np.ndarray, moves: np.ndarray,
+               need: np.ndarray, kind: np.ndarray, frame: np.ndarray, offset: np.ndarray, direction: np.ndarray,
+               target: np.ndarray, weights: np.ndarray, scratch: np.ndarray, keep: np.ndarray, D: np.ndarray,
+               order: np.ndarray, D_sorted: np.ndarray, Tout: np.ndarray, Tm: np.ndarray, tabu: np.ndarray,
+               vkeys: np.ndarray, n_v: int, res: float, eps: float, best: float, stop_on_best: bool, steps_left: int,
+               Qout: np.ndarray, Dout: np.ndarray, info: np.ndarray, shape_f: np.ndarray, shape_i: np.ndarray,
+               local: np.ndarray, parts: np.ndarray, part_kind: np.ndarray, part_f: np.ndarray, prism_v: np.ndarray,
+               mesh_t: np.ndarray, mesh_c: np.ndarray, spairs: np.ndarray, free_above: float, hit_below: float,
+               reach: float, exact: bool, out: np.ndarray, R_out: np.ndarray,
+               t_out: np.ndarray) -> int:  # pragma: no cover - compiled
     """Greedy steps from q (frames T, joint terms cs, key qkey, all updated in place) until the
     planner must look; returns a RUN_ code.
 

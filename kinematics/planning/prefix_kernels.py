@@ -34,9 +34,14 @@ def motion_steps(Q: np.ndarray, q0: np.ndarray, res: float) -> np.ndarray:  # pr
 
 
 @njit(cache=True, nogil=True)
-def scan_postures(Q, q0, k, lo, hi, base, C, theta, d, revolute, parents, Tbuf, motions, i0, j0, pending,
-                  shape_f, shape_i, local, parts, part_kind, part_f, prism_v, mesh_t, mesh_c, spairs, free_above,
-                  hit_below, reach, exact, out, R_out, t_out):  # pragma: no cover - compiled
+def scan_postures(Q: np.ndarray, q0: np.ndarray, k: np.ndarray, lo: np.ndarray, hi: np.ndarray, base: np.ndarray,
+                  C: np.ndarray, theta: np.ndarray, d: np.ndarray, revolute: np.ndarray, parents: np.ndarray,
+                  Tbuf: np.ndarray, motions: bool, i0: int, j0: int, pending: int, shape_f: np.ndarray,
+                  shape_i: np.ndarray, local: np.ndarray, parts: np.ndarray, part_kind: np.ndarray,
+                  part_f: np.ndarray, prism_v: np.ndarray, mesh_t: np.ndarray, mesh_c: np.ndarray,
+                  spairs: np.ndarray, free_above: float, hit_below: float, reach: float, exact: bool,
+                  out: np.ndarray, R_out: np.ndarray,
+                  t_out: np.ndarray) -> tuple[int, int, int]:  # pragma: no cover - compiled
     """The first posture of a scan that is not proven free: (i, j, verdict).
 
     Not ``motions``: the postures Q[i], i from i0; outside the joint limits is PROVEN_HIT. With

@@ -2,7 +2,7 @@
 
 Two tests decide that a reach target lies outside the reach envelope (``PlanStatus.OUT_OF_REACH``):
 
-* before planning, a bound from the chain's lengths (:func:`kinematics.planning.soo.reach_radius`):
+* before planning, a bound from the chain's lengths (:func:`reach_radius`, below):
   no posture of the active joints brings the effector farther from the first active joint than
   the sum of the distances between successive active joint origins and the effector, so a
   target farther than that (by more than eps / weight) is out of reach whatever the joint
@@ -33,7 +33,7 @@ copied from the start posture's; the collision check gets these frames, bitwise 
 from __future__ import annotations
 
 from collections import OrderedDict
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -270,3 +270,65 @@ class ReachPostures:
                         found = Q[free(Q, T)]
             self._goals = found
         return self._goals
+
+
+def reach_radius(model: ArticulatedModel, effector: str, active: Sequence[int],
+                 q: np.ndarray) -> tuple[np.ndarray, float] | None:
+    """The reach envelope of an effector when only ``active`` joints move.
+
+    Returns (centre (3,), radius) with every reachable effector position inside the ball, or
+    None when an active prismatic joint makes the envelope unbounded by this measure. The distance
+    between successive active joint origins along the chain is invariant under the revolute
+    joints, so the radius is their sum.
+    """
+    try:
+        key = (id(model), effector, tuple(active), np.asarray(q, dtype=float).tobytes())
+    except (TypeError, ValueError):
+        return _reach_radius(model, effector, active, q)       # raises the InputError naming it
+    hit = _ENVELOPES.get(key)
+    if hit is not None and hit[0] is model:       # the model is held, so its id is not reused
+        return hit[1]
+    env = _reach_radius(model, effector, active, q)
+    if env is not None:
+        env[0].setflags(write=False)              # shared by the calls that ask again
+    _ENVELOPES[key] = (model, env)
+    while len(_ENVELOPES) > _MAX_ENVELOPES:
+        _ENVELOPES.popitem(last=False)
+    return env
+
+
+_ENVELOPES: OrderedDict = OrderedDict()
+_MAX_ENVELOPES = 16      # reach_radius answers kept: a plan asks at its start for its budget
+                         # and its out-of-reach test, with the same arguments
+
+
+def _reach_radius(model: ArticulatedModel, effector: str, active: Sequence[int],
+                  q: np.ndarray) -> tuple[np.ndarray, float] | None:
+    """:func:`reach_radius` computed (the cache's miss)."""
+    tree = model.tree
+    e = model.effector(effector)
+    moving = set(active)
+    chain = [j for j in range(tree.n) if tree.ancestors[e.frame, j] and j in moving]
+    T = tree.fk(q)[0]
+    tip = T[e.frame, :3, :3] @ e.offset + T[e.frame, :3, 3]
+    if not chain:
+        return tip.copy(), 0.0
+    if any(tree.joints[j].kind == "prismatic" for j in chain):
+        return None
+    points = [T[j + 1, :3, 3] for j in chain] + [tip]
+    radius = float(sum(np.linalg.norm(b - a) for a, b in zip(points[:-1], points[1:], strict=True)))
+    return points[0].copy(), radius
+
+
+def descent_rate(model: ArticulatedModel, terms: Sequence, active: Sequence[int], q: np.ndarray) -> float:
+    """How fast D can drop per radian of one joint [m/rad]: the sum over the terms of the weight
+    times the lever (a reach: its envelope radius, the effector's largest lever arm; a gaze: 1).
+    A reach moved by an active prismatic joint counts 1 m/m. Sizes the step budget."""
+    rate = 0.0
+    for t in terms:
+        if isinstance(t, Reach):
+            env = reach_radius(model, t.effector, active, q)
+            rate += t.weight * (1.0 if env is None else env[1])
+        else:
+            rate += t.weight
+    return rate

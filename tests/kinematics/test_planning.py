@@ -125,7 +125,7 @@ def test_reach_radius_is_the_sum_of_link_lengths():
 
 
 def test_reach_radius_asked_again_gives_the_kept_answer_and_a_new_posture_a_new_one():
-    from kinematics.planning.soo import _reach_radius
+    from kinematics.planning.reach import _reach_radius
     first = reach_radius(ROBOT, "tip", (1, 2), Q0)
     again = reach_radius(ROBOT, "tip", (1, 2), Q0.copy())
     assert again is first and not first[0].flags.writeable      # kept, and shared read-only
