@@ -12,10 +12,12 @@ import numpy as np
 import pytest
 
 CHROMIUM = Path("/usr/bin/chromium")
-# [s] per Chromium call: a render takes 5-40 s on a loaded 2-core machine, but now and then a
-# headless call never returns (its virtual-time budget never runs out: seen twice in 300 s
-# timeouts); such a call is killed with its children and made again, up to TRIES times
-TIMEOUT = 120
+# [s] per Chromium call: a render takes 5-40 s on a 2-core machine, more under load (the page's
+# three.js loop draws every frame of the virtual-time budget in software: a screenshot of the
+# design page ran past 120 s three times in one CI run), and now and then a headless call never
+# returns (seen twice in 300 s timeouts); such a call is killed with its children and made
+# again, with a fresh profile, up to TRIES times
+TIMEOUT = 180
 TRIES = 3
 
 
@@ -27,8 +29,10 @@ def run_chromium(args: list, *, cwd: Path | None = None, text: bool = True) -> s
     """Run headless Chromium with ``args`` (the binary first), its output captured: in its own
     process group, so a call past TIMEOUT is killed with its renderer and GPU processes (which
     would otherwise hold the pipes open), and made again, up to TRIES times."""
-    for _ in range(TRIES):
-        proc = subprocess.Popen([str(a) for a in args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+    for attempt in range(TRIES):
+        # a killed Chromium may leave its profile locked: each try gets a profile of its own
+        argv = [f"{a}-{attempt}" if attempt and str(a).startswith("--user-data-dir=") else str(a) for a in args]
+        proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                 stdin=subprocess.DEVNULL, cwd=cwd, text=text, start_new_session=True)
         try:
             out, err = proc.communicate(timeout=TIMEOUT)
