@@ -21,8 +21,7 @@ import math
 import numpy as np
 from numba import njit
 
-from kinematics.model.fk_kernels import _frame_of
-from kinematics.planning.kernels import _term_errors_into, _weighted
+from kinematics.planning.kernels import _joint_term, _moved_frame, kept_candidate_distances
 from kinematics.scene.collision_kernels import PROVEN_HIT, SHAPE_CAPSULE, screen_moved
 
 RUN_MINIMUM = 0     # the next step is a local minimum: no free candidate, or it is visited
@@ -46,69 +45,14 @@ def shapes_moved(moves: np.ndarray, shape_i: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True, nogil=True)
-def joint_terms(q: np.ndarray, theta: np.ndarray, d: np.ndarray, revolute: np.ndarray,
-                cs: np.ndarray) -> None:  # pragma: no cover - compiled
-    """cs[j] = (cos, sin, offset) of joint j at q, as :func:`_joint_frame` computes them."""
-    for j in range(q.shape[0]):
-        _joint_term(q[j], theta[j], d[j], revolute[j], cs[j])
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _joint_term(qj, theta, d, revolute, out):  # pragma: no cover - compiled
-    th = theta + qj if revolute else theta
-    out[0], out[1] = math.cos(th), math.sin(th)
-    out[2] = d if revolute else d + qj
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _moved_frame(T, i, j, a, parents, C, cs, ca):  # pragma: no cover - compiled
-    """Frame j of T[i] from its parent's: joint a's moved terms ``ca``, the others' kept in cs
-    (scalars read one by one: a row view per frame would cost more than the frame)."""
-    if j == a:
-        _frame_of(T, i, parents[j] + 1, j + 1, C[j], ca[0], ca[1], ca[2])
-    else:
-        _frame_of(T, i, parents[j] + 1, j + 1, C[j], cs[j, 0], cs[j, 1], cs[j, 2])
-
-
-@njit(cache=True, nogil=True, inline="always")
-def _copy_frame(dst, i, src, j):  # pragma: no cover - compiled
-    """dst[i, j] = src[j], element by element (cheaper than numba's sub-array assignment)."""
-    for r in range(4):
-        for c in range(4):
-            dst[i, j, r, c] = src[j, r, c]
-
-
-@njit(cache=True, nogil=True)
 def _sorted_candidates(T0, q, cs, joints, deltas, lo, hi, C, theta, d, revolute, parents, moves, need, kind,
                        frame, offset, direction, target, weights, scratch, keep, D, order, D_sorted, ca,
                        e):  # pragma: no cover - compiled
     """:func:`kinematics.planning.kernels.sorted_candidates` with the kept joint terms and no
     allocation (``e``: (n_terms,) scratch); the same order: a stable insertion sort, as numpy's
     stable argsort orders."""
-    n = q.shape[0]
-    scratch[0] = T0
-    _term_errors_into(scratch, 0, kind, frame, offset, direction, target, e)
-    d0 = _weighted(e, weights)
-    count = 0
-    for k in range(joints.shape[0]):
-        a = joints[k]
-        v = q[a] + deltas[k]
-        if not (v >= lo[a] and v <= hi[a]):
-            continue
-        if need[a]:
-            _joint_term(v, theta[a], d[a], revolute[a], ca)
-            for j in range(a, n):
-                if moves[a, j] and need[j]:
-                    _moved_frame(scratch, 0, j, a, parents, C, cs, ca)
-            _term_errors_into(scratch, 0, kind, frame, offset, direction, target, e)
-            D[count] = _weighted(e, weights)
-            for j in range(a, n):
-                if moves[a, j] and need[j]:
-                    _copy_frame(scratch, 0, T0, j + 1)
-        else:
-            D[count] = d0
-        keep[count] = k
-        count += 1
+    count = kept_candidate_distances(T0, q, cs, joints, deltas, lo, hi, C, theta, d, revolute, parents, moves,
+                                     need, kind, frame, offset, direction, target, weights, scratch, keep, D, ca, e)
     for i in range(count):
         if math.isnan(D[i]):
             return -1

@@ -12,7 +12,7 @@ import math
 import numpy as np
 from numba import njit
 
-from kinematics.model.fk_kernels import _joint_frame
+from kinematics.model.fk_kernels import _frame_of, _joint_frame
 from kinematics.scene.collision_kernels import PROVEN_HIT, screen
 
 TERM_REACH, TERM_GAZE = 0, 1
@@ -75,6 +75,39 @@ def weighted_sum(E: np.ndarray, weights: np.ndarray) -> np.ndarray:  # pragma: n
 
 
 @njit(cache=True, nogil=True)
+def joint_terms(q: np.ndarray, theta: np.ndarray, d: np.ndarray, revolute: np.ndarray,
+                cs: np.ndarray) -> None:  # pragma: no cover - compiled
+    """cs[j] = (cos, sin, offset) of joint j at q, as :func:`_joint_frame` computes them."""
+    for j in range(q.shape[0]):
+        _joint_term(q[j], theta[j], d[j], revolute[j], cs[j])
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _joint_term(qj, theta, d, revolute, out):  # pragma: no cover - compiled
+    th = theta + qj if revolute else theta
+    out[0], out[1] = math.cos(th), math.sin(th)
+    out[2] = d if revolute else d + qj
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _moved_frame(T, i, j, a, parents, C, cs, ca):  # pragma: no cover - compiled
+    """Frame j of T[i] from its parent's: joint a's moved terms ``ca``, the others' kept in cs
+    (scalars read one by one: a row view per frame would cost more than the frame)."""
+    if j == a:
+        _frame_of(T, i, parents[j] + 1, j + 1, C[j], ca[0], ca[1], ca[2])
+    else:
+        _frame_of(T, i, parents[j] + 1, j + 1, C[j], cs[j, 0], cs[j, 1], cs[j, 2])
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _copy_frame(dst, i, src, j):  # pragma: no cover - compiled
+    """dst[i, j] = src[j], element by element (cheaper than numba's sub-array assignment)."""
+    for r in range(4):
+        for c in range(4):
+            dst[i, j, r, c] = src[j, r, c]
+
+
+@njit(cache=True, nogil=True)
 def candidate_distances(T0: np.ndarray, q: np.ndarray, joints: np.ndarray, deltas: np.ndarray, lo: np.ndarray,
                         hi: np.ndarray, C: np.ndarray, theta: np.ndarray, d: np.ndarray, revolute: np.ndarray,
                         parents: np.ndarray, moves: np.ndarray, need: np.ndarray, kind: np.ndarray,
@@ -89,8 +122,24 @@ def candidate_distances(T0: np.ndarray, q: np.ndarray, joints: np.ndarray, delta
     moves a term's frame) are recomputed, in ``scratch`` (1, n+1, 4, 4), with the FK's own
     routine, so D is bitwise that of :func:`term_errors` on the full candidate FK.
     """
+    cs = np.empty((q.shape[0], 3))
+    joint_terms(q, theta, d, revolute, cs)
+    return kept_candidate_distances(T0, q, cs, joints, deltas, lo, hi, C, theta, d, revolute, parents, moves, need,
+                                    kind, frame, offset, direction, target, weights, scratch, keep, D, np.empty(3),
+                                    np.empty(kind.shape[0]))
+
+
+@njit(cache=True, nogil=True)
+def kept_candidate_distances(T0: np.ndarray, q: np.ndarray, cs: np.ndarray, joints: np.ndarray, deltas: np.ndarray,
+                             lo: np.ndarray, hi: np.ndarray, C: np.ndarray, theta: np.ndarray, d: np.ndarray,
+                             revolute: np.ndarray, parents: np.ndarray, moves: np.ndarray, need: np.ndarray,
+                             kind: np.ndarray, frame: np.ndarray, offset: np.ndarray, direction: np.ndarray,
+                             target: np.ndarray, weights: np.ndarray, scratch: np.ndarray, keep: np.ndarray,
+                             D: np.ndarray, ca: np.ndarray, e: np.ndarray) -> int:  # pragma: no cover - compiled
+    """:func:`candidate_distances` given the joint terms of q (``cs``, :func:`joint_terms`): only
+    the moved joint's cos and sin are computed per candidate (``ca``, ``e``: scratch of 3 and
+    of the terms), the frames restored element by element; the same bits."""
     n = q.shape[0]
-    e = np.empty(kind.shape[0])
     scratch[0] = T0
     _term_errors_into(scratch, 0, kind, frame, offset, direction, target, e)
     d0 = _weighted(e, weights)
@@ -101,15 +150,15 @@ def candidate_distances(T0: np.ndarray, q: np.ndarray, joints: np.ndarray, delta
         if not (v >= lo[a] and v <= hi[a]):
             continue
         if need[a]:
+            _joint_term(v, theta[a], d[a], revolute[a], ca)
             for j in range(a, n):
                 if moves[a, j] and need[j]:
-                    qj = v if j == a else q[j]
-                    _joint_frame(scratch, 0, parents[j] + 1, j + 1, C[j], theta[j], d[j], qj, revolute[j])
+                    _moved_frame(scratch, 0, j, a, parents, C, cs, ca)
             _term_errors_into(scratch, 0, kind, frame, offset, direction, target, e)
             D[count] = _weighted(e, weights)
             for j in range(a, n):
                 if moves[a, j] and need[j]:
-                    scratch[0, j + 1] = T0[j + 1]
+                    _copy_frame(scratch, 0, T0, j + 1)
         else:
             D[count] = d0
         keep[count] = k

@@ -59,13 +59,13 @@ from kinematics.planning.greedy_kernels import (
     RUN_STOPPED,
     RUN_VERDICT,
     greedy_run,
-    joint_terms,
     shapes_moved,
 )
 from kinematics.planning.kernels import (
     TERM_GAZE,
     candidate_distances,
     greedy_pick,
+    joint_terms,
     screen_in_order,
     screen_motion,
     sorted_candidates,
