@@ -230,30 +230,6 @@ def sorted_candidates(T0: np.ndarray, q: np.ndarray, joints: np.ndarray, deltas:
 
 
 @njit(cache=True, nogil=True)
-def greedy_pick(T0: np.ndarray, q: np.ndarray, joints: np.ndarray, deltas: np.ndarray, lo: np.ndarray,
-                hi: np.ndarray, C: np.ndarray, theta: np.ndarray, d: np.ndarray, revolute: np.ndarray,
-                parents: np.ndarray, moves: np.ndarray, need: np.ndarray, kind: np.ndarray, frame: np.ndarray,
-                offset: np.ndarray, direction: np.ndarray, target: np.ndarray, weights: np.ndarray,
-                scratch: np.ndarray, keep: np.ndarray, D: np.ndarray, order: np.ndarray, D_sorted: np.ndarray,
-                Tout: np.ndarray, shape_f: np.ndarray, shape_i: np.ndarray, local: np.ndarray, parts: np.ndarray,
-                part_kind: np.ndarray, part_f: np.ndarray, prism_v: np.ndarray, mesh_t: np.ndarray,
-                mesh_c: np.ndarray, spairs: np.ndarray, free_above: float, hit_below: float, reach: float,
-                exact: bool, out: np.ndarray, R_out: np.ndarray,
-                t_out: np.ndarray) -> tuple[int, int, int]:  # pragma: no cover - compiled
-    """One greedy step without a tabu set in one call: :func:`sorted_candidates`, then
-    :func:`screen_in_order` from the first. Returns (count, position, verdict); count -1 (NaN D)
-    or 0 leaves position and verdict meaningless."""
-    count = sorted_candidates(T0, q, joints, deltas, lo, hi, C, theta, d, revolute, parents, moves, need, kind,
-                              frame, offset, direction, target, weights, scratch, keep, D, order, D_sorted)
-    if count <= 0:
-        return count, 0, 0
-    pos, v = screen_in_order(T0, q, joints, deltas, order[:count], 0, C, theta, d, revolute, parents, moves, Tout,
-                             shape_f, shape_i, local, parts, part_kind, part_f, prism_v, mesh_t, mesh_c, spairs,
-                             free_above, hit_below, reach, exact, out, R_out, t_out)
-    return count, pos, v
-
-
-@njit(cache=True, nogil=True)
 def screen_motion(T0: np.ndarray, q: np.ndarray, joint: int, between: np.ndarray, start: int, C: np.ndarray,
                   theta: np.ndarray, d: np.ndarray, revolute: np.ndarray, parents: np.ndarray, moves: np.ndarray,
                   Tout: np.ndarray, shape_f: np.ndarray, shape_i: np.ndarray, local: np.ndarray, parts: np.ndarray,

@@ -64,7 +64,6 @@ from kinematics.planning.greedy_kernels import (
 from kinematics.planning.kernels import (
     TERM_GAZE,
     candidate_distances,
-    greedy_pick,
     joint_terms,
     screen_in_order,
     screen_motion,
@@ -254,21 +253,12 @@ class _Search:
         D of every candidate comes from a compiled call that builds only the frames the terms
         read; the full frames are built only for the candidates checked, in order of D, so the
         choice and the count of checks are those of building them all. With the checker's
-        compiled screening and no tabu set, the whole step up to FCL is one call (greedy_pick).
+        compiled screening the steps run in :meth:`descend`; this one takes the steps it hands
+        back (a NaN D, which numpy orders) and the steps of checkers without it.
         """
         joints, deltas = self._candidates()
         tree, ob = self.tree, self.objective
         fused = self._screen_inputs is not None
-        if fused and not self.tabu:
-            count, pos, verdict = greedy_pick(
-                self.T, self.q, joints, deltas, self.lo, self.hi, tree._const, tree._theta, tree._d, tree._revolute,
-                tree.parents, tree._moves, self._need, ob._kind, ob._frame, ob._offset, ob._direction, ob._target,
-                ob._weights, self._scratch, self._keep, self._D, self._order, self._Ds, self._Tout,
-                *self._screen_inputs)
-            if count == 0:
-                return None
-            if count > 0:
-                return self._fused_pick(joints, deltas, self._order[:count], self._Ds[:count], pos, verdict)
         count = sorted_candidates(self.T, self.q, joints, deltas, self.lo, self.hi, tree._const, tree._theta,
                                   tree._d, tree._revolute, tree.parents, tree._moves, self._need, ob._kind,
                                   ob._frame, ob._offset, ob._direction, ob._target, ob._weights, self._scratch,

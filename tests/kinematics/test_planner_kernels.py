@@ -10,7 +10,6 @@ from kinematics.planning import Gaze, Reach
 from kinematics.planning.kernels import (
     _moved_frames,
     candidate_distances,
-    greedy_pick,
     screen_in_order,
     screen_motion,
     sorted_candidates,
@@ -109,33 +108,6 @@ def test_screen_in_order_stops_where_the_batched_screening_does():
         seen.add("free" if verdict == 0 else "fcl")
         seen.add("hit first" if pos > start else "first")
     assert {"free", "hit first"} <= seen
-
-
-def test_greedy_pick_is_the_sorted_candidates_then_the_screening_in_order():
-    man, tree, obj, need, joints = _setup()
-    n = tree.n
-    checker = CollisionChecker(bay(), man.body)
-    rng = np.random.default_rng(2)
-    lo, hi = tree.qlim[:, 0], tree.qlim[:, 1]
-    fk = (tree._const, tree._theta, tree._d, tree._revolute, tree.parents, tree._moves)
-    ob = (need, obj._kind, obj._frame, obj._offset, obj._direction, obj._target, obj._weights)
-    for _ in range(30):
-        q = np.clip(man.q_home + rng.normal(0.0, 0.6, n), lo, hi)
-        deltas = np.tile([0.2, -0.2], n)
-        T0 = tree.fk(q)[0]
-        bufs = [np.empty((1, n + 1, 4, 4)), np.empty(2 * n, dtype=np.int64), np.empty(2 * n),
-                np.empty(2 * n, dtype=np.int64), np.empty(2 * n)]
-        Tout = np.empty((1, n + 1, 4, 4))
-        count, pos, verdict = greedy_pick(T0, q, joints, deltas, lo, hi, *fk, *ob, *bufs, Tout,
-                                          *checker.screen_inputs())
-        order = np.empty(2 * n, dtype=np.int64)
-        c2 = sorted_candidates(T0, q, joints, deltas, lo, hi, *fk, *ob, bufs[0], bufs[1], bufs[2], order,
-                               np.empty(2 * n))
-        T2 = np.empty((1, n + 1, 4, 4))
-        p2, v2 = screen_in_order(T0, q, joints, deltas, order[:c2], 0, *fk, T2, *checker.screen_inputs())
-        assert (count, pos, verdict) == (c2, p2, v2) and np.array_equal(bufs[3][:count], order[:c2])
-        if pos < count:
-            assert np.array_equal(Tout, T2)
 
 
 def test_screen_motion_stops_at_the_first_posture_on_the_way_not_proven_free():
