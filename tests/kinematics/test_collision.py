@@ -243,6 +243,33 @@ def test_box_capsule_touching_and_just_apart(prefilter):
             assert r.in_collision[0] and r.min_distance[0] <= 0
 
 
+def test_the_convex_search_ends_at_a_proven_hit_with_the_full_searchs_verdict():
+    """A box's or cylinder's golden-section search stops once a point proves the hit; its value
+    is then classed (hit, free or FCL's band) as the full search's is, for segments placed
+    from deep inside to well outside."""
+    rng = np.random.default_rng(5)
+    free_above, hit_below = 1e-3, -1e-4
+    early = 0
+    for trial in range(400):
+        P = pose(rng.normal(size=3) * 0.1, random_rotation(rng))
+        if trial % 2:
+            kind, g = kernels.part_parameters(Scene().add_box("o", rng.uniform(0.05, 0.5, 3), P).obstacles[0])
+        else:
+            obstacle = Scene().add_cylinder("o", rng.uniform(0.02, 0.2), rng.uniform(0.05, 0.8), P).obstacles[0]
+            kind, g = kernels.part_parameters(obstacle)
+        p = rng.normal(size=3) * 0.2
+        q = p + rng.normal(size=3) * 0.3
+        r = rng.uniform(0.0, 0.1)
+        full = kernels._capsule_part(p, q, r, kind, g, -math.inf)
+        got = kernels._capsule_part(p, q, r, kind, g, hit_below)
+        def cls(d):
+            return "hit" if d < hit_below else "free" if d > free_above else "band"
+        assert cls(got) == cls(full), (trial, got, full)
+        assert got >= full - 1e-12 and (cls(full) == "hit" or got == full)
+        early += got != full
+    assert early > 30                      # the early end is exercised
+
+
 def test_contained_shapes():
     small_box = Body((Box("b", 0, (0, 0, 0), (0.01, 0.02, 0.03)),))
     small_capsule = Body((Capsule("c", 0, (0, 0, -0.05), (0, 0, 0.05), 0.01),))
