@@ -21,7 +21,7 @@ import math
 import numpy as np
 from numba import njit
 
-from kinematics.planning.kernels import _joint_term, _moved_frame, kept_candidate_distances
+from kinematics.planning.kernels import _copy_frame, _joint_term, _moved_frame, kept_candidate_distances
 from kinematics.scene.collision_kernels import PROVEN_HIT, SHAPE_CAPSULE, screen_moved
 
 RUN_MINIMUM = 0     # the next step is a local minimum: no free candidate, or it is visited
@@ -68,12 +68,20 @@ def _sorted_candidates(T0, q, cs, joints, deltas, lo, hi, C, theta, d, revolute,
 
 @njit(cache=True, nogil=True)
 def _build(T0, q, cs, a, delta, theta, d, revolute, parents, moves, C, Tout, ca):  # pragma: no cover
-    """The frames of q with joint a moved by delta into Tout[0] (those a carries rebuilt)."""
-    Tout[0] = T0
+    """The frames of q with joint a moved by delta into Tout[0] (those a carries rebuilt),
+    given Tout[0] holds q's frames T0 (:func:`_restore` puts them back)."""
     _joint_term(q[a] + delta, theta[a], d[a], revolute[a], ca)
     for j in range(a, q.shape[0]):
         if moves[a, j]:
             _moved_frame(Tout, 0, j, a, parents, C, cs, ca)
+
+
+@njit(cache=True, nogil=True)
+def _restore(T0, a, moves, Tout):  # pragma: no cover - compiled
+    """Tout[0] back to the frames T0 after :func:`_build` moved joint a."""
+    for j in range(a, moves.shape[0]):
+        if moves[a, j]:
+            _copy_frame(Tout, 0, T0, j + 1)
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -205,6 +213,7 @@ def greedy_run(T: np.ndarray, q: np.ndarray, cs: np.ndarray, qkey: np.ndarray, s
     checks, steps = 0, 0
     code = RUN_STOPPED
     info[RUN_VISITED] = 0
+    Tout[0] = T                                   # _build's starting frames, kept by _restore
     while steps < Qout.shape[0] and steps < steps_left:
         count = _sorted_candidates(T, q, cs, joints, deltas, lo, hi, C, theta, d, revolute, parents, moves, need,
                                    kind, frame, offset, direction, target, weights, scratch, keep, D, order,
@@ -235,6 +244,7 @@ def greedy_run(T: np.ndarray, q: np.ndarray, cs: np.ndarray, qkey: np.ndarray, s
                                  t_out)
                 if v != PROVEN_HIT:
                     break
+                _restore(T, joints[k], moves, Tout)
                 pos += 1
             if pos == count:
                 checks += count - at
@@ -249,6 +259,8 @@ def greedy_run(T: np.ndarray, q: np.ndarray, cs: np.ndarray, qkey: np.ndarray, s
                 blocked = False
                 far = _motion_far(T, Tout, smoved[a], a, delta, revolute[a], shape_f, shape_i, parts, spairs,
                                   reach, lo_b, hi_b)
+                if not far:
+                    Tm[0] = T                     # each posture on the way rebuilds the same frames
                 for i in range(1, 1 if far else kk):      # far: each screens free on its boxes
                     _build(T, q, cs, a, delta * i / kk, theta, d, revolute, parents, moves, C, Tm, ca)
                     mv = screen_moved(Tm, 0, smoved[a], shape_f, shape_i, local, parts, part_kind, part_f, prism_v,
@@ -263,6 +275,7 @@ def greedy_run(T: np.ndarray, q: np.ndarray, cs: np.ndarray, qkey: np.ndarray, s
                     break
                 checks += pos + 1 - at + kk - 1
                 if blocked:
+                    _restore(T, a, moves, Tout)
                     at = pos + 1
                     continue
             else:
