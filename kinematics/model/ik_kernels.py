@@ -110,3 +110,43 @@ def dls_ik(Q: np.ndarray, aims: np.ndarray, target: np.ndarray, tol: float, firs
             if math.sqrt(r0 * r0 + r1 * r1 + r2 * r2) <= tol:
                 return k
     return K
+
+
+@njit(cache=True, nogil=True)
+def perturbed_in_limits(Q: np.ndarray, per: int, scale: np.ndarray, Z: np.ndarray, act: np.ndarray,
+                        lo: np.ndarray, hi: np.ndarray, T0: np.ndarray, C: np.ndarray, theta: np.ndarray,
+                        d: np.ndarray, revolute: np.ndarray, parents: np.ndarray, build: np.ndarray, frame: int,
+                        P: np.ndarray, out: np.ndarray) -> int:  # pragma: no cover - compiled
+    """The rows of ``np.repeat(Q, per, axis=0)`` with their active joints moved by ``scale * Z``
+    that lie within the limits lo, hi (all joints), written in order into P, with frame
+    ``frame`` of each (as :func:`kinematics.model.fk_kernels.frame_over`: the joints ``build``
+    built over T0 in one scratch set) into out; returns how many. The same arithmetic, so the
+    same bits, as the numpy repeat, ``P[:, act] += scale[:, None] * Z`` and limits test.
+
+    Q (k, n); scale (k * per,); Z (k * per, len(act)); P (k * per, n); out (k * per, 4, 4).
+    """
+    K, n = Q.shape
+    S = np.empty((1, n + 1, 4, 4))
+    S[0] = T0
+    row = np.empty(n)
+    kept = 0
+    for r in range(K * per):
+        i = r // per
+        for j in range(n):
+            row[j] = Q[i, j]
+        for c in range(act.shape[0]):
+            row[act[c]] = row[act[c]] + scale[r] * Z[r, c]
+        inside = True
+        for j in range(n):
+            if not (row[j] >= lo[j] and row[j] <= hi[j]):
+                inside = False
+                break
+        if not inside:
+            continue
+        for j in range(n):
+            P[kept, j] = row[j]
+            if build[j]:
+                _joint_frame(S, 0, parents[j] + 1, j + 1, C[j], theta[j], d[j], row[j], revolute[j])
+        out[kept] = S[0, frame]
+        kept += 1
+    return kept

@@ -24,23 +24,28 @@ goal trees from, and the sampling escape steers at, come from the same damped le
 (Levenberg-Marquardt with Sugihara's error-dependent damping) run from all GOAL_STARTS starts
 (the reach test's, drawn once per plan), each start in one compiled loop
 (:mod:`kinematics.model.ik_kernels`). Any of its solutions within eps / weight also settles
-the reach test. The goal candidates' frames are built in two passes
-(:mod:`kinematics.model.fk_kernels`): first only the effector's, in one scratch set, for the
-within-eps test, then every frame of the candidates kept, with those no active joint moves
-copied from the start posture's; the collision check gets these frames, bitwise ``tree.fk``'s.
+the reach test. The goal candidates differ from the start posture only in the active joints.
+Their frames are built in two passes: first only the effector's, in one scratch set, for the
+within-eps test (for the postures drawn around the solutions in the same compiled pass that
+draws them and tests the limits, :func:`kinematics.model.ik_kernels.perturbed_in_limits`), then,
+once for all the candidates kept, every frame an active joint carries, the others copied from
+the start posture's, into a scratch array reused by later plans; the collision check gets these
+frames, bitwise ``tree.fk``'s.
 """
 
 from __future__ import annotations
 
+import threading
 from collections import OrderedDict
 from collections.abc import Callable, Sequence
+from functools import lru_cache
 
 import numpy as np
 
 from kinematics.model import ArticulatedModel, IKSolver
 from kinematics.model.body import _to_world
 from kinematics.model.fk_kernels import fk_over, frame_over
-from kinematics.model.ik_kernels import dls_ik
+from kinematics.model.ik_kernels import dls_ik, perturbed_in_limits
 from kinematics.planning.contracts import Reach
 
 _SOLVERS: OrderedDict = OrderedDict()
@@ -70,6 +75,15 @@ DLS_DONE = 1e-5          # a start this close to its aim [m] is done (eps is cen
 GOAL_STARTS = 128        # starts of the goal postures' IK: cheap compiled, so many, to spread
                          # the solutions over the self-motion and find the free ones
 REACH_CONFIRM = 4        # IPOPT solves that must all miss before a target is out of reach
+_SCRATCH = threading.local()     # the goal candidates' frames: one array per thread, reused by plans
+
+
+@lru_cache(maxsize=8)
+def _spread(per: int) -> np.ndarray:
+    """The scales (per,) of the postures drawn around an IK solution, in units of tol."""
+    out = np.geomspace(0.25, 4.0, per)
+    out.setflags(write=False)
+    return out
 
 
 def _chain(model: ArticulatedModel, effector: str) -> tuple:
@@ -189,41 +203,57 @@ class ReachPostures:
                 return True
         return False
 
-    def _around(self, Q: np.ndarray, term: Reach, tol: float, per: int = 64) -> tuple[np.ndarray, np.ndarray]:
-        """Seeded random postures around the IK solutions Q that still bring the effector within
-        tol of the target, and their frames: the solutions may all touch an obstacle beside it.
-        The reach test builds only the effector's frames; the rest only for the postures kept."""
-        act = list(self.active)
-        tree = self.model.tree
-        rng = self._child()
-        P = np.repeat(Q, per, axis=0)
-        scale = tol * np.geomspace(0.25, 4.0, per)[np.tile(np.arange(per), len(Q))]
-        P[:, act] += scale[:, None] * rng.normal(size=(len(P), len(act)))
-        P = P[tree.within_limits(P)]
-        return self._near_target(P, term, tol)
+    def _frames_once(self) -> None:
+        """What the goal candidates' frames share with the start posture, built on first use:
+        the frames an active joint carries (the others are the start's) and the start's frames."""
+        if self._moved is None:
+            tree = self.model.tree
+            self._act = np.asarray(self.active, dtype=np.int64)
+            self._moved = np.ascontiguousarray(tree._moves[list(self.active)].any(axis=0))
+            self._T_start = tree.fk(self.q_start)[0]
 
-    def _near_target(self, P: np.ndarray, term: Reach, tol: float) -> tuple[np.ndarray, np.ndarray]:
-        """The postures P whose effector lies within tol of the term's target, and their full
-        frames (built for those only; bitwise ``tree.fk``'s)."""
+    def _tips_within(self, placed: np.ndarray, term: Reach, tol: float) -> np.ndarray:
+        """Whether each effector frame (N, 4, 4) puts the effector within tol of the target
+        (``eff.position``'s arithmetic)."""
+        tip = _to_world(placed[:, None], 0, self.model.effector(term.effector).offset)
+        return np.linalg.norm(tip - term.target, axis=1) <= tol
+
+    def _around(self, Q: np.ndarray, term: Reach, tol: float, per: int = 64) -> np.ndarray:
+        """Seeded random postures around the IK solutions Q that still bring the effector within
+        tol of the target: the solutions may all touch an obstacle beside it. Drawn, limited and
+        their effector frames built in one compiled pass (:func:`perturbed_in_limits`)."""
         tree = self.model.tree
         eff = self.model.effector(term.effector)
-        # Postures that differ from q_start only in the active joints share its other frames:
-        # those are copied, and only the frames an active joint carries are built.
-        if self._moved is None:
-            act = list(self.active)
-            self._moved = np.ascontiguousarray(tree._moves[act].any(axis=0))
-            self._fixed = ~np.isin(np.arange(tree.n), act)
-            self._T_start = tree.fk(self.q_start)[0]
-        shared = bool(np.all(P[:, self._fixed] == self.q_start[self._fixed]))
-        build = self._moved if shared else np.ones(tree.n, dtype=bool)
-        args = (self._T_start, tree._const, tree._theta, tree._d, tree._revolute, tree.parents, P)
+        Z = self._child().normal(size=(len(Q) * per, len(self.active)))
+        scale = np.tile(tol * _spread(per), len(Q))
+        P = np.empty((len(Q) * per, tree.n))
+        placed = np.empty((len(P), 4, 4))
+        k = perturbed_in_limits(Q, per, scale, Z, self._act, tree.qlim[:, 0], tree.qlim[:, 1], self._T_start,
+                                tree._const, tree._theta, tree._d, tree._revolute, tree.parents,
+                                np.ascontiguousarray(tree.ancestors[eff.frame] & self._moved), eff.frame, P, placed)
+        return P[:k][self._tips_within(placed[:k], term, tol)]
+
+    def _near_target(self, P: np.ndarray, term: Reach, tol: float) -> np.ndarray:
+        """The postures P (which differ from q_start only in the active joints) whose effector
+        lies within tol of the term's target; only the frames of the effector's chain are built."""
+        tree = self.model.tree
+        eff = self.model.effector(term.effector)
         placed = np.empty((len(P), 4, 4))                        # the effector's frame
-        frame_over(*args, np.ascontiguousarray(tree.ancestors[eff.frame] & build), eff.frame, placed)
-        tip = _to_world(placed[:, None], 0, eff.offset)         # eff.position's arithmetic
-        P = P[np.linalg.norm(tip - term.target, axis=1) <= tol]
-        T = np.empty((len(P), tree.n + 1, 4, 4))
-        fk_over(self._T_start, tree._const, tree._theta, tree._d, tree._revolute, tree.parents, P, build, T)
-        return P, T
+        frame_over(self._T_start, tree._const, tree._theta, tree._d, tree._revolute, tree.parents, P,
+                   np.ascontiguousarray(tree.ancestors[eff.frame] & self._moved), eff.frame, placed)
+        return P[self._tips_within(placed, term, tol)]
+
+    def _frames(self, Q: np.ndarray) -> np.ndarray:
+        """The frames (N, n+1, 4, 4) of postures Q that differ from q_start only in the active
+        joints: those an active joint carries built, the others copied (bitwise ``tree.fk``'s),
+        in this thread's scratch array (valid until the next call)."""
+        tree = self.model.tree
+        buf = getattr(_SCRATCH, "T", None)
+        if buf is None or buf.shape[1] != tree.n + 1 or len(buf) < len(Q):
+            buf = _SCRATCH.T = np.empty((max(len(Q), 2 * (0 if buf is None else len(buf))), tree.n + 1, 4, 4))
+        T = buf[:len(Q)]
+        fk_over(self._T_start, tree._const, tree._theta, tree._d, tree._revolute, tree.parents, Q, self._moved, T)
+        return T
 
     def _starts(self, i: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """The IK starts of reach term i (the start posture, then seeded random postures of the
@@ -247,8 +277,8 @@ class ReachPostures:
         eps / weight of its target, from GOAL_STARTS starts of :func:`batched_ik` and
         seeded postures around them; ``free(Q, T)`` checks (N, n) postures given their frames
         (N, n+1, 4, 4). With ``masked``, ``free(Q, T, moved=...)`` also gets the (n+1,) frames
-        an active joint carries when the candidates differ from the start posture only in the
-        active joints (the other frames are then the start's, bitwise; see
+        an active joint carries (the candidates differ from the start posture only in the active
+        joints, so the other frames are the start's, bitwise; see
         ``kinematics.planning.soo._Search.free``). Computed once per plan."""
         if self._goals is None:
             n = len(self.q_start)
@@ -256,15 +286,16 @@ class ReachPostures:
             if self.reaches:
                 term = self.reaches[0]
                 tol = self.eps / term.weight
+                self._frames_once()
                 Q0, aims = self._starts()
-                Q, T = self._near_target(batched_ik(self.model, term.effector, self.active, Q0, aims)[0], term, tol)
+                # the IK and the postures around its solutions change only the active joints
+                Q = self._near_target(batched_ik(self.model, term.effector, self.active, Q0, aims)[0], term, tol)
                 if len(Q):
                     if not self._solved[0]:                  # reachable: the reach test needs no IPOPT
                         self._solved[0].append((Q[0], float(self._residual(term, Q[:1])[0])))
-                    P, TP = self._around(Q, term, tol, per=16)
-                    Q, T = np.vstack([Q, P]), np.concatenate([T, TP])
-                    shared = bool(np.all(Q[:, self._fixed] == self.q_start[self._fixed]))
-                    if masked and shared:
+                    Q = np.vstack([Q, self._around(Q, term, tol, per=16)])
+                    T = self._frames(Q)                        # built once, for the kept only
+                    if masked:
                         found = Q[free(Q, T, moved=np.concatenate([[False], self._moved]))]
                     else:
                         found = Q[free(Q, T)]

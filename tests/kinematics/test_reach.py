@@ -220,18 +220,27 @@ def test_goal_postures_checked_only_for_the_pairs_the_active_joints_move_are_the
     assert 0 < len(got) and np.array_equal(got, want)
 
 
-def test_goal_frames_of_postures_that_move_other_joints_are_built_whole():
-    """Postures whose joints outside the active set differ from the start's: nothing copied."""
-    active = MAN.joints(["right_arm"])
+def test_postures_drawn_around_solutions_are_numpys_bit_for_bit():
+    """perturbed_in_limits: the repeat, the scaled noise on the active joints, the limits test
+    and the effector's frame in one compiled pass, the same rows and bits as numpy's steps."""
+    from kinematics.model.ik_kernels import perturbed_in_limits
     tree, eff = MAN.tree, MAN.effector("right_hand")
-    reach = ReachPostures(MAN, (Reach("right_hand", [0.4, -0.3, 1.1]),), active, MAN.q_home, 0.01,
-                          np.random.default_rng(1))
-    P = random_starts(MAN, tuple(range(tree.n)), MAN.q_home, 60, seed=3)
-    tip = eff.position(tree.fk(P))
-    term = Reach("right_hand", tip[0])
-    kept, T = reach._near_target(P, term, 0.3)
-    want = P[np.linalg.norm(tip - tip[0], axis=1) <= 0.3]
-    assert 1 < len(kept) < len(P) and np.array_equal(kept, want) and np.array_equal(T, tree.fk(want))
+    active = MAN.joints(["spine", "right_arm"])
+    act = list(active)
+    per = 16
+    Q = random_starts(MAN, active, MAN.q_home, 12, seed=5)
+    scale = np.tile(0.4 * np.geomspace(0.25, 4.0, per), len(Q))     # wide: some leave the limits
+    Z = np.random.default_rng(2).normal(size=(len(Q) * per, len(act)))
+    want = np.repeat(Q, per, axis=0)
+    want[:, act] += scale[:, None] * Z
+    want = want[tree.within_limits(want)]
+    moved = np.ascontiguousarray(tree._moves[act].any(axis=0))
+    P, placed = np.empty((len(Q) * per, tree.n)), np.empty((len(Q) * per, 4, 4))
+    k = perturbed_in_limits(Q, per, scale, Z, np.asarray(act, dtype=np.int64), tree.qlim[:, 0], tree.qlim[:, 1],
+                            tree.fk(MAN.q_home)[0], tree._const, tree._theta, tree._d, tree._revolute, tree.parents,
+                            np.ascontiguousarray(tree.ancestors[eff.frame] & moved), eff.frame, P, placed)
+    assert 0 < k == len(want) < len(P) and np.array_equal(P[:k], want)
+    assert np.array_equal(placed[:k], tree.fk(want)[:, eff.frame])
 
 
 def test_frames_over_the_start_posture_are_bitwise_the_full_fk():
