@@ -212,11 +212,11 @@ class ReachPostures:
             self._moved = np.ascontiguousarray(tree._moves[list(self.active)].any(axis=0))
             self._T_start = tree.fk(self.q_start)[0]
 
-    def _tips_within(self, placed: np.ndarray, term: Reach, tol: float) -> np.ndarray:
-        """Whether each effector frame (N, 4, 4) puts the effector within tol of the target
-        (``eff.position``'s arithmetic)."""
+    def _tip_distances(self, placed: np.ndarray, term: Reach) -> np.ndarray:
+        """How far each effector frame (N, 4, 4) puts the effector from the target (the
+        arithmetic of ``eff.position`` and :meth:`_residual`, so the same bits)."""
         tip = _to_world(placed[:, None], 0, self.model.effector(term.effector).offset)
-        return np.linalg.norm(tip - term.target, axis=1) <= tol
+        return np.linalg.norm(tip - term.target, axis=1)
 
     def _around(self, Q: np.ndarray, term: Reach, tol: float, per: int = 64) -> np.ndarray:
         """Seeded random postures around the IK solutions Q that still bring the effector within
@@ -231,17 +231,20 @@ class ReachPostures:
         k = perturbed_in_limits(Q, per, scale, Z, self._act, tree.qlim[:, 0], tree.qlim[:, 1], self._T_start,
                                 tree._const, tree._theta, tree._d, tree._revolute, tree.parents,
                                 np.ascontiguousarray(tree.ancestors[eff.frame] & self._moved), eff.frame, P, placed)
-        return P[:k][self._tips_within(placed[:k], term, tol)]
+        return P[:k][self._tip_distances(placed[:k], term) <= tol]
 
-    def _near_target(self, P: np.ndarray, term: Reach, tol: float) -> np.ndarray:
+    def _near_target(self, P: np.ndarray, term: Reach, tol: float) -> tuple[np.ndarray, np.ndarray]:
         """The postures P (which differ from q_start only in the active joints) whose effector
-        lies within tol of the term's target; only the frames of the effector's chain are built."""
+        lies within tol of the term's target, and their distances to it; only the frames of the
+        effector's chain are built."""
         tree = self.model.tree
         eff = self.model.effector(term.effector)
         placed = np.empty((len(P), 4, 4))                        # the effector's frame
         frame_over(self._T_start, tree._const, tree._theta, tree._d, tree._revolute, tree.parents, P,
                    np.ascontiguousarray(tree.ancestors[eff.frame] & self._moved), eff.frame, placed)
-        return P[self._tips_within(placed, term, tol)]
+        r = self._tip_distances(placed, term)
+        near = r <= tol
+        return P[near], r[near]
 
     def _frames(self, Q: np.ndarray) -> np.ndarray:
         """The frames (N, n+1, 4, 4) of postures Q that differ from q_start only in the active
@@ -289,10 +292,10 @@ class ReachPostures:
                 self._frames_once()
                 Q0, aims = self._starts()
                 # the IK and the postures around its solutions change only the active joints
-                Q = self._near_target(batched_ik(self.model, term.effector, self.active, Q0, aims)[0], term, tol)
+                Q, r = self._near_target(batched_ik(self.model, term.effector, self.active, Q0, aims)[0], term, tol)
                 if len(Q):
                     if not self._solved[0]:                  # reachable: the reach test needs no IPOPT
-                        self._solved[0].append((Q[0], float(self._residual(term, Q[:1])[0])))
+                        self._solved[0].append((Q[0], float(r[0])))
                     Q = np.vstack([Q, self._around(Q, term, tol, per=16)])
                     T = self._frames(Q)                        # built once, for the kept only
                     if masked:

@@ -187,9 +187,12 @@ def test_goal_postures_built_from_shared_frames_are_the_plain_ones(active):
     def fresh():
         return ReachPostures(MAN, (term,), active, MAN.q_home, 0.01, np.random.default_rng(4))
 
-    got = fresh().goals(free)
+    first = fresh()
+    got = first.goals(free)
     want = plain_goals(fresh(), term, lambda Q: ~checker.check(tree.fk(Q)).in_collision)
     assert checks == [True] and np.array_equal(got, want)
+    (q, r), = first._solved[0]                 # the reach test settled, with the residual's own bits
+    assert r == float(first._residual(term, q[None])[0])
     assert 0 < len(got) < len(fresh().goals(lambda Q, T: np.ones(len(Q), dtype=bool)))   # some hit the shelf
 
 
