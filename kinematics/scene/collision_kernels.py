@@ -576,6 +576,38 @@ def mesh_triangles(obstacle: Obstacle) -> np.ndarray:
     return np.ascontiguousarray(W[np.asarray(F, np.int64)])
 
 
+@numba.njit(cache=True, nogil=True)
+def _chunk_order(cen: np.ndarray, leaf: int) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`mesh_chunks`' halving of the centroids (F, 3): the triangle order and each leaf's
+    (start, count). Depth first, the lower half first; each part sorted stably along its
+    widest axis (the first of equal ones), so the order is that of ``np.argsort(kind="stable")``."""
+    F = len(cen)
+    order = np.empty(F, dtype=np.int64)
+    leaves = np.empty((max(1, 2 * F // leaf + 2), 2), dtype=np.int64)
+    stack = [np.arange(F)]
+    n_order, n_leaves = 0, 0
+    while len(stack):
+        idx = stack.pop()
+        if len(idx) <= leaf:
+            leaves[n_leaves, 0], leaves[n_leaves, 1] = n_order, len(idx)
+            n_leaves += 1
+            order[n_order:n_order + len(idx)] = idx
+            n_order += len(idx)
+            continue
+        axis, widest = 0, -1.0
+        for a in range(3):
+            lo, hi = cen[idx[0], a], cen[idx[0], a]
+            for i in idx:
+                lo, hi = min(lo, cen[i, a]), max(hi, cen[i, a])
+            if hi - lo > widest:
+                axis, widest = a, hi - lo
+        idx = idx[np.argsort(cen[idx, axis], kind="mergesort")]
+        half = len(idx) // 2
+        stack.append(idx[half:])
+        stack.append(idx[:half])
+    return order, leaves[:n_leaves]
+
+
 def mesh_chunks(tri: np.ndarray, first: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """The triangles (F, 3, 3) of one mesh reordered into spatially compact chunks of at most
     MESH_CHUNK, and each chunk as :func:`screen` reads it: (C, 12) box lo (3), hi (3), first
@@ -584,28 +616,18 @@ def mesh_chunks(tri: np.ndarray, first: int = 0) -> tuple[np.ndarray, np.ndarray
     Chunks come from halving the triangles at the median of their centroids along the widest
     axis, recursively, so a capsule far from most of a large mesh skips it chunk by chunk.
     """
-    order, leaves = [], []
-    cen = tri.mean(axis=1)
-    stack = [np.arange(len(tri))]
-    while stack:
-        idx = stack.pop()
-        if len(idx) <= MESH_CHUNK:
-            leaves.append((len(order), len(idx)))
-            order.extend(idx.tolist())
-            continue
-        c = cen[idx]
-        axis = int(np.argmax(c.max(axis=0) - c.min(axis=0)))
-        idx = idx[np.argsort(c[:, axis], kind="stable")]
-        half = len(idx) // 2
-        stack.extend([idx[half:], idx[:half]])
-    out = np.ascontiguousarray(tri[np.array(order, dtype=np.int64)]) if order else tri.copy()
+    order, leaves = _chunk_order(np.ascontiguousarray(tri.mean(axis=1)), MESH_CHUNK)
+    out = np.ascontiguousarray(tri[order]) if len(order) else tri.copy()
+    start, count = leaves[:, 0], leaves[:, 1]
     chunks = np.zeros((len(leaves), 12))
-    for c, (start, count) in enumerate(leaves):
-        T = out[start:start + count]
-        chunks[c, :3], chunks[c, 3:6] = T.min(axis=(0, 1)), T.max(axis=(0, 1))
-        chunks[c, 6:8] = first + start, count
-        centre = (chunks[c, :3] + chunks[c, 3:6]) / 2
-        chunks[c, 8:11], chunks[c, 11] = centre, np.linalg.norm(T - centre, axis=2).max() * (1 + 1e-12)
+    chunks[:, 6], chunks[:, 7] = first + start, count
+    for n in np.unique(count):          # the leaves of one size at once (a mesh has two or three)
+        rows = np.flatnonzero(count == n)
+        T = out[start[rows, None] + np.arange(n)]                  # (L, n, 3, 3)
+        lo, hi = T.min(axis=(1, 2)), T.max(axis=(1, 2))
+        centre = (lo + hi) / 2
+        chunks[rows, :3], chunks[rows, 3:6], chunks[rows, 8:11] = lo, hi, centre
+        chunks[rows, 11] = np.linalg.norm(T - centre[:, None, None], axis=3).max(axis=(1, 2)) * (1 + 1e-12)
     return out, chunks
 
 

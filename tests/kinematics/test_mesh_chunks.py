@@ -48,3 +48,41 @@ def _plain(p, q, t):
         return 0.0
     d = min(_segment_segment(p, q, a, b), _segment_segment(p, q, b, c), _segment_segment(p, q, c, a))
     return min(d, _point_triangle_plane(p, a, b, c), _point_triangle_plane(q, a, b, c))
+
+
+def _halving_in_numpy(tri: np.ndarray, first: int) -> tuple[np.ndarray, np.ndarray]:
+    """mesh_chunks as it was written in numpy, one leaf at a time (the compiled halving and the
+    leaves batched by size must give its bits)."""
+    order, leaves = [], []
+    cen = tri.mean(axis=1)
+    stack = [np.arange(len(tri))]
+    while stack:
+        idx = stack.pop()
+        if len(idx) <= MESH_CHUNK:
+            leaves.append((len(order), len(idx)))
+            order.extend(idx.tolist())
+            continue
+        c = cen[idx]
+        axis = int(np.argmax(c.max(axis=0) - c.min(axis=0)))
+        idx = idx[np.argsort(c[:, axis], kind="stable")]
+        stack.extend([idx[len(idx) // 2:], idx[:len(idx) // 2]])
+    out = np.ascontiguousarray(tri[np.array(order, dtype=np.int64)])
+    chunks = np.zeros((len(leaves), 12))
+    for c, (start, count) in enumerate(leaves):
+        T = out[start:start + count]
+        chunks[c, :3], chunks[c, 3:6] = T.min(axis=(0, 1)), T.max(axis=(0, 1))
+        chunks[c, 6:8] = first + start, count
+        centre = (chunks[c, :3] + chunks[c, 3:6]) / 2
+        chunks[c, 8:11], chunks[c, 11] = centre, np.linalg.norm(T - centre, axis=2).max() * (1 + 1e-12)
+    return out, chunks
+
+
+def test_mesh_chunks_has_the_bits_of_the_plain_halving():
+    rng = np.random.default_rng(11)
+    meshes = [np.ascontiguousarray(trimesh.creation.torus(0.12, 0.025).triangles)]
+    for k in range(60):
+        tri = rng.normal(size=(int(rng.integers(1, 400)), 3, 3)) * rng.uniform(0.01, 2.0) + rng.normal(size=3)
+        meshes.append(np.round(tri, 1) if k % 3 == 0 else tri)        # rounded: equal centroids, equal widths
+    for k, tri in enumerate(meshes):
+        want, got = _halving_in_numpy(tri, k), mesh_chunks(tri, k)
+        assert got[0].tobytes() == want[0].tobytes() and got[1].tobytes() == want[1].tobytes()
