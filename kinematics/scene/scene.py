@@ -23,6 +23,7 @@ Geometry conventions (all lengths in metres, every frame right-handed), by :clas
 from __future__ import annotations
 
 import enum
+import functools
 import os
 import sys
 from collections.abc import Mapping
@@ -147,25 +148,22 @@ class Obstacle:
     # ----------------------------------------------------------------- plain geometry
     def local_mesh_data(self) -> tuple[np.ndarray, np.ndarray]:
         """(vertices (V, 3), faces (F, 3)) in the obstacle frame; primitives are tessellated."""
-        import trimesh
-
         g = self.geometry
-        # The tessellations are for drawing and plots: within 2 mm of the exact shape at the sizes
-        # of a workplace (cedo's choice; the tests check the AABB to 2 mm).
         match self.kind:
             case ObstacleKind.MESH:
                 return np.array(g["vertices"]), np.array(g["faces"])
             case ObstacleKind.PRISM:
                 return prism_mesh(g["polygon"], g["triangles"], g["z"][0], g["z"][1])
             case ObstacleKind.BOX:
-                m = trimesh.creation.box(extents=g["size"])
+                sizes = tuple(float(v) for v in g["size"])
             case ObstacleKind.SPHERE:
-                m = trimesh.creation.icosphere(subdivisions=3, radius=g["radius"])
+                sizes = (float(g["radius"]),)
             case ObstacleKind.CYLINDER:
-                m = trimesh.creation.cylinder(radius=g["radius"], height=g["height"], sections=48)
+                sizes = (float(g["radius"]), float(g["height"]))
             case ObstacleKind.CAPSULE:
-                m = trimesh.creation.capsule(height=g["length"], radius=g["radius"], count=[32, 32])
-        return np.array(m.vertices), np.array(m.faces)
+                sizes = (float(g["length"]), float(g["radius"]))
+        V, F = _tessellation(self.kind, sizes)
+        return V.copy(), F.copy()
 
     def mesh(self) -> Any:
         """A ``trimesh.Trimesh`` of the obstacle in the world (primitives tessellated)."""
@@ -186,7 +184,8 @@ class Obstacle:
         return np.array(out)
 
     def fcl_objects(self) -> list:
-        """Fresh ``fcl.CollisionObject`` s in world pose: one, or one per convex piece of a prism."""
+        """Fresh ``fcl.CollisionObject`` s in world pose: one, or one per convex piece of a prism (a
+        mesh's BVH, only ever read, is shared by the obstacles of the same mesh: ``_mesh_bvh``)."""
         import fcl
 
         g = self.geometry
@@ -200,18 +199,59 @@ class Obstacle:
             case ObstacleKind.CAPSULE:
                 geoms = [fcl.Capsule(float(g["radius"]), float(g["length"]))]
             case ObstacleKind.MESH:
-                bvh = fcl.BVHModel()
-                V, F = np.asarray(g["vertices"], float), np.asarray(g["faces"], np.int64)
-                bvh.beginModel(len(F), len(V))
-                bvh.addSubModel(V, F)
-                bvh.endModel()
-                geoms = [bvh]
+                geoms = [_mesh_bvh(np.asarray(g["vertices"], float), np.asarray(g["faces"], np.int64))]
             case ObstacleKind.PRISM:
                 z0, z1 = float(g["z"][0]), float(g["z"][1])
                 geoms = [fcl.Convex(extrude(g["polygon"][ring], z0, z1), len(ring) + 2, convex_prism_faces(len(ring)))
                          for ring in g["pieces"]]
         tf = fcl.Transform(np.array(self.pose[:3, :3]), np.array(self.pose[:3, 3]))
         return [fcl.CollisionObject(geom, tf) for geom in geoms]
+
+
+# The BVHs of the meshes last built, by their local vertices and faces: a study places the same
+# mesh files in every design, and only the pose (the CollisionObject's transform) differs. A
+# BVH is only read by FCL, so CollisionObjects share it.
+_BVHS: dict = {}
+_MAX_BVHS = 16
+
+
+def _mesh_bvh(V: np.ndarray, F: np.ndarray) -> Any:
+    """An ``fcl.BVHModel`` of the mesh (V, 3), (F, 3) in its own frame, built once per content."""
+    import fcl
+
+    key = (V.shape, F.shape, V.tobytes(), F.tobytes())
+    bvh = _BVHS.pop(key, None)
+    if bvh is None:
+        bvh = fcl.BVHModel()
+        bvh.beginModel(len(F), len(V))
+        bvh.addSubModel(V, F)
+        bvh.endModel()
+    _BVHS[key] = bvh                                   # the newest last; the oldest goes first
+    while len(_BVHS) > _MAX_BVHS:
+        del _BVHS[next(iter(_BVHS))]
+    return bvh
+
+
+@functools.lru_cache(maxsize=64)
+def _tessellation(kind: ObstacleKind, sizes: tuple) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices, faces) of a primitive of these sizes in its own frame, built once per sizes (a
+    study's designs move the same parts); the cached arrays are never handed out, only copies.
+
+    The tessellations are for drawing, plots and the surfaces to see: within 2 mm of the exact
+    shape at the sizes of a workplace (cedo's choice; the tests check the AABB to 2 mm).
+    """
+    import trimesh
+
+    match kind:
+        case ObstacleKind.BOX:
+            m = trimesh.creation.box(extents=np.array(sizes))
+        case ObstacleKind.SPHERE:
+            m = trimesh.creation.icosphere(subdivisions=3, radius=sizes[0])
+        case ObstacleKind.CYLINDER:
+            m = trimesh.creation.cylinder(radius=sizes[0], height=sizes[1], sections=48)
+        case ObstacleKind.CAPSULE:
+            m = trimesh.creation.capsule(height=sizes[0], radius=sizes[1], count=[32, 32])
+    return np.array(m.vertices), np.array(m.faces)
 
 
 def _primitive_aabb(kind: ObstacleKind, geometry: Mapping, pose: np.ndarray) -> np.ndarray:

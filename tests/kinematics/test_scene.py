@@ -398,3 +398,37 @@ def test_scene_pickles_before_and_after_fcl_objects(tmp_path):
         assert len(again.fcl_objects()) == 7                       # rebuilt in this "process"
         assert probe_hits(again, (5.1, 5, 5)) and probe_hits(again, (0.5, 1.5, 3.5))
         assert not probe_hits(again, (1.5, 1.5, 3.5))
+
+
+def test_a_mesh_placed_twice_answers_fcl_as_a_fresh_bvh_would():
+    # The BVH is built once per mesh content and shared (kinematics.scene.scene._mesh_bvh): the
+    # second design's copy must measure every distance with the bits of its own fresh BVH.
+    m = trimesh.creation.torus(0.12, 0.025)
+    V, F = np.array(m.vertices), np.array(m.faces)
+    poses = [np.eye(4), np.eye(4)]
+    poses[1][:3, 3] = (0.3, -0.1, 0.9)
+    rng = np.random.default_rng(4)
+    probes = rng.uniform(-0.3, 1.2, (40, 3))
+    for pose in poses:
+        shared = Scene().add_mesh("m", (V, F), pose).fcl_objects()[0]
+        fresh_bvh = fcl.BVHModel()
+        fresh_bvh.beginModel(len(F), len(V))
+        fresh_bvh.addSubModel(V, F)
+        fresh_bvh.endModel()
+        fresh = fcl.CollisionObject(fresh_bvh, fcl.Transform(pose[:3, :3], pose[:3, 3]))
+        for p in probes:
+            ball = fcl.CollisionObject(fcl.Sphere(0.05), fcl.Transform(p))
+            d = [fcl.distance(o, ball, fcl.DistanceRequest(), fcl.DistanceResult()) for o in (shared, fresh)]
+            hit = [fcl.collide(o, ball, fcl.CollisionRequest(), fcl.CollisionResult()) for o in (shared, fresh)]
+            assert d[0] == d[1] and hit[0] == hit[1]
+
+
+def test_a_primitive_tessellation_is_the_callers_own_copy():
+    s = Scene().add_cylinder("c", 0.05, 0.2).add_cylinder("d", 0.05, 0.2)
+    V, F = s.obstacle("c").local_mesh_data()
+    V0 = V.copy()
+    V[:] = 0.0                                  # the caller's to change: the next one is untouched
+    V2, F2 = s.obstacle("d").local_mesh_data()
+    assert V2.tobytes() == V0.tobytes() and F2.tobytes() == F.tobytes()
+    m = trimesh.creation.cylinder(radius=0.05, height=0.2, sections=48)
+    assert V2.tobytes() == np.array(m.vertices).tobytes()        # the tessellation trimesh gives
