@@ -282,13 +282,25 @@ def _obstacle_arrays(obstacles: tuple) -> tuple:
     return got
 
 
+_BODY_GEOMETRIES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _body_geometries(body: Body) -> tuple:
+    """The FCL geometries of a body's shapes, once per body and process: only FCL reads them, so
+    the CollisionObjects of every checker of the body (one per design) share them."""
+    got = _BODY_GEOMETRIES.get(body)
+    if got is None:
+        got = _BODY_GEOMETRIES[body] = tuple(shape_geometry(s) for s in body.shapes)
+    return got
+
+
 class _FclState:
     """Per-process FCL objects of a checker (never pickled)."""
 
     __slots__ = ("shapes", "parts", "request", "result", "drequest", "dresult")
 
     def __init__(self, body: Body, obstacles: Sequence[Obstacle]) -> None:
-        self.shapes = [fcl.CollisionObject(shape_geometry(s), fcl.Transform()) for s in body.shapes]
+        self.shapes = [fcl.CollisionObject(g, fcl.Transform()) for g in _body_geometries(body)]
         self.parts = [obj for o in obstacles for obj in obstacle_fcl_parts(o)]
         self.request = fcl.CollisionRequest()
         self.result = fcl.CollisionResult()

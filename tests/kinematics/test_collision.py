@@ -3,6 +3,7 @@ first_free order semantics, the prefilter, pickling and build-once FCL state."""
 
 import math
 import pickle
+import weakref
 
 import fcl
 import numpy as np
@@ -469,6 +470,7 @@ def test_fcl_objects_are_built_once_and_only_lazily(monkeypatch, man):
 
     monkeypatch.setattr(scene_module.Obstacle, "fcl_objects", count_obstacle)
     monkeypatch.setattr(collision, "shape_geometry", count_shape)
+    monkeypatch.setattr(collision, "_BODY_GEOMETRIES", weakref.WeakKeyDictionary())  # as in a fresh process
     s = random_scene(np.random.default_rng(1))
     c = CollisionChecker(s, man.body, self_collision=True)
     assert counts == {"obstacle": 0, "shape": 0}                          # the constructor builds nothing
@@ -478,6 +480,12 @@ def test_fcl_objects_are_built_once_and_only_lazily(monkeypatch, man):
         c.check(T)
         c.first_free(T, range(10))
     assert counts == {"obstacle": len(s.obstacles), "shape": len(man.body.shapes)}
+    # Another checker of the body in another scene (the next design) builds only that scene's.
+    s2 = random_scene(np.random.default_rng(3))
+    c2 = CollisionChecker(s2, man.body, self_collision=True)
+    got = c2.check(T).in_collision
+    assert counts == {"obstacle": len(s.obstacles) + len(s2.obstacles), "shape": len(man.body.shapes)}
+    assert got.tolist() == reference_in_collision(s2, man.body, T, self_collision=True).tolist()
 
 
 def test_checker_pickles_before_and_after_use(man):
