@@ -196,9 +196,39 @@ class Surface:
                            else "expected an integer >= 0")
 
     def build(self, scene: Scene) -> SightTarget:
-        """The obstacle's surface samples in this design's scene."""
-        return mesh_target(scene.obstacle(self.obstacle).mesh(), samples=self.samples, seed=self.seed,
-                           name=self.obstacle)
+        """The obstacle's surface samples in this design's scene (the bits of :func:`mesh_target`
+        of ``Obstacle.mesh()``, without building the Trimesh: see :func:`_area_samples`)."""
+        ob = scene.obstacle(self.obstacle)
+        V, F = ob.local_mesh_data()
+        W = V @ ob.pose[:3, :3].T + ob.pose[:3, 3]              # as Obstacle.mesh() places them
+        return _area_samples(W, np.asarray(F, np.int64), self.samples, self.seed, self.obstacle)
+
+
+def _area_samples(V: np.ndarray, F: np.ndarray, samples: int, seed: int, name: str) -> SightTarget:
+    """``mesh_target(trimesh.Trimesh(V, F, process=False), ...)`` of finite world vertices V,
+    computed as trimesh computes it (``trimesh.sample.sample_surface``, ``Trimesh.area_faces``
+    and ``face_normals``, operation for operation: the same bits, which the tests check) but
+    without a Trimesh and its caches, a design's scene building one per task."""
+    tri = V[F]
+    edges = tri[:, 1:, :] - tri[:, :2, :]
+    cross = np.cross(edges[:, 0], edges[:, 1])
+    area = np.sqrt((cross**2).sum(axis=1)) / 2.0
+    if not area.sum() > 1e-12:
+        raise fail(f"sight {name!r}.mesh", f"area {area.sum():g} m^2", "an object to see needs a surface (area > 0)")
+    weight_cum = np.cumsum(area)
+    random = np.random.default_rng(int(seed)).random
+    face = np.searchsorted(weight_cum, random(int(samples)) * weight_cum[-1])
+    origins = V[F[:, 0]]
+    vectors = V[F[:, 1:]] - origins[:, None, :]
+    lengths = random((len(face), 2, 1))
+    lengths[lengths.sum(axis=1).reshape(-1) > 1.0] -= 1.0
+    P = (vectors[face] * np.abs(lengths)).sum(axis=1) + origins[face]
+    norm = np.sqrt(np.dot(cross * cross, [1.0] * 3))        # trimesh.util.unitize
+    valid = norm > trimesh.tol.zero
+    norm[valid] **= -1
+    unit = cross * norm.reshape((-1, 1))
+    unit[~valid] = 0.0                                       # a degenerate face: no normal
+    return SightTarget(name, P, unit[face], np.ones(len(P)))
 
 
 SIGHT_SPECS = (ScreenFace, Surface)

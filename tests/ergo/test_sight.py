@@ -348,3 +348,21 @@ def test_frames_sharing_their_eyes_see_the_scene_as_each_frame_alone():
         assert np.array_equal(together.occluded_scene[f], alone.occluded_scene[0])
         assert np.array_equal(together.field[f], alone.field[0])
         assert together.per_frame[f] == alone.per_frame[0]
+
+
+def test_a_surface_has_the_bits_of_mesh_target_of_the_obstacles_trimesh():
+    # Surface.build samples without a Trimesh: it must give mesh_target's samples, bit for bit.
+    from kinematics.scene import pose
+
+    tilted = pose(0.4, -0.2, 1.1, -0.7, yaw=1.9, roll=0.3)
+    m = trimesh.creation.torus(0.12, 0.025)
+    scene = (Scene().add_cylinder("cylinder", 0.07, 0.2, tilted).add_box("box", (0.3, 0.1, 0.05), tilted)
+             .add_sphere("sphere", 0.1, (1.0, 0.0, 0.5)).add_capsule("capsule", 0.04, 0.3, tilted)
+             .add_prism("prism", [(0, 0), (0.4, 0), (0.4, 0.3), (0.2, 0.1), (0, 0.3)], (0.0, 0.2), tilted)
+             .add_mesh("torus", m, tilted))
+    for ob in scene.obstacles:
+        for samples, seed in ((64, 0), (7, 3)):
+            got = Surface(ob.name, samples=samples, seed=seed).build(scene)
+            want = mesh_target(ob.mesh(), samples=samples, seed=seed, name=ob.name)
+            for a, b in ((got.points, want.points), (got.normals, want.normals), (got.weights, want.weights)):
+                assert a.tobytes() == b.tobytes()
