@@ -278,6 +278,9 @@ class KinematicTree:
 
     def check_q(self, Q: np.ndarray, field_name: str = "Q") -> np.ndarray:
         """Validate joint vectors: returns a float64 (N, n) array; accepts (n,) as N = 1."""
+        if type(Q) is np.ndarray and Q.dtype == np.float64 and Q.ndim == 2 and Q.shape[1] == self.n:
+            if np.isfinite(Q).all():      # the planner's own arrays: what the general path returns
+                return Q
         Q = check_finite_array(field_name, Q)
         if Q.ndim == 1:
             Q = Q[None, :]
