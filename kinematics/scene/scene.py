@@ -61,14 +61,23 @@ POSE_TOLERANCE = 1e-9
 
 
 # --------------------------------------------------------------------------- small helpers
+def _is_rigid(M: np.ndarray) -> bool:
+    """Whether a finite (4, 4) M is rigid to POSE_TOLERANCE: R^T R = I, det R = 1, last row
+    0 0 0 1 (in plain floats: a scene builder checks a dozen poses a design)."""
+    (a, b, c, _), (d, e, f, _), (g, h, i, _), last = M.tolist()
+    det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+    gram = (a * a + d * d + g * g - 1.0, b * b + e * e + h * h - 1.0, c * c + f * f + i * i - 1.0,
+            a * b + d * e + g * h, a * c + d * f + g * i, b * c + e * f + h * i)
+    return (max(map(abs, gram)) <= POSE_TOLERANCE and abs(det - 1.0) <= POSE_TOLERANCE
+            and last == [0.0, 0.0, 0.0, 1.0])
+
+
 def _check_pose(field_name: str, pose) -> np.ndarray:
     """A rigid (4, 4) pose, identity for None; returned read-only."""
     if pose is None:
         return frozen_array(np.eye(4))
     M = check_finite_array(field_name, pose, (4, 4))
-    R = M[:3, :3]
-    if (np.abs(R.T @ R - np.eye(3)).max() > POSE_TOLERANCE or abs(np.linalg.det(R) - 1.0) > POSE_TOLERANCE
-            or np.abs(M[3] - [0.0, 0.0, 0.0, 1.0]).max() > 0):
+    if not _is_rigid(M):
         raise fail(field_name, M.round(6).tolist(),
                    "expected a rigid (4, 4) pose: orthonormal rotation with det +1 (to 1e-9), "
                    "last row 0 0 0 1")
