@@ -25,12 +25,13 @@ from __future__ import annotations
 
 import math
 import time
+import weakref
 from collections.abc import Sequence
 
 import numpy as np
 
 from kinematics.errors import check_finite_number, fail, is_int
-from kinematics.model import ArticulatedModel
+from kinematics.model import ArticulatedModel, KinematicTree
 from kinematics.model.fk_kernels import fk_batch, fk_masked
 from kinematics.planning.contracts import (
     DEFAULT_SETTINGS,
@@ -122,6 +123,18 @@ def _int_key(q: np.ndarray) -> np.ndarray:
     return (q * 1e9).round().astype(np.int64)
 
 
+_SHAPES_MOVED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def _shapes_moved(tree: KinematicTree, shape_i: np.ndarray) -> np.ndarray:
+    """``shapes_moved`` of a tree and a checker's packed shapes (shared per body), once per pair:
+    every plan of a member in every design asks it. Never written to."""
+    got = _SHAPES_MOVED.get(tree)
+    if got is None or got[0] is not shape_i:
+        got = _SHAPES_MOVED[tree] = (shape_i, shapes_moved(tree._moves, shape_i))
+    return got[1]
+
+
 class _Search:
     """The mutable state of one planning run."""
 
@@ -141,7 +154,7 @@ class _Search:
         self.active = tuple(int(j) for j in sorted(active))
         self.lo, self.hi = self.tree.qlim[:, 0], self.tree.qlim[:, 1]
         self.dq = self.base_dq = settings.step
-        self.T = self.tree.fk(self.q)[0]
+        self.T = self.tree.fk(self.q[None])[0]
         self.path = [self.q.copy()]
         self._path_rows = np.zeros((0, n))        # np.array(self.path) as of the last state()
         self.dist_path = [float(self.objective.distances(self.T[None])[0])]
@@ -169,7 +182,7 @@ class _Search:
         inputs = getattr(checker, "screen_inputs", None)
         self._screen_inputs = None if inputs is None else inputs()
         if self._screen_inputs is not None:
-            self._smoved = shapes_moved(self.tree._moves, self._screen_inputs[1])
+            self._smoved = _shapes_moved(self.tree, self._screen_inputs[1])
         self.best = self.dist_path[0]
         self.n_checks = 0
         self.n_interventions = 0
