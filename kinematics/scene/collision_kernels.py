@@ -608,6 +608,31 @@ def _chunk_order(cen: np.ndarray, leaf: int) -> tuple[np.ndarray, np.ndarray]:
     return order, leaves[:n_leaves]
 
 
+@numba.njit(cache=True, nogil=True)
+def _chunk_boxes(out: np.ndarray, leaves: np.ndarray, first: float) -> np.ndarray:
+    """The (C, 12) rows of :func:`mesh_chunks` for its ordered triangles and leaves (start,
+    count): box, first triangle, count, and the sphere about the box centre through the farthest
+    vertex, its squared length summed in numpy's order, (x^2 + y^2) + z^2."""
+    chunks = np.zeros((len(leaves), 12))
+    for c in range(len(leaves)):
+        start, count = leaves[c, 0], leaves[c, 1]
+        for a in range(3):
+            lo, hi = out[start, 0, a], out[start, 0, a]
+            for t in range(start, start + count):
+                for v in range(3):
+                    lo, hi = min(lo, out[t, v, a]), max(hi, out[t, v, a])
+            chunks[c, a], chunks[c, 3 + a] = lo, hi
+            chunks[c, 8 + a] = (lo + hi) / 2
+        chunks[c, 6], chunks[c, 7] = first + start, count
+        far = 0.0
+        for t in range(start, start + count):
+            for v in range(3):
+                x, y, z = out[t, v, 0] - chunks[c, 8], out[t, v, 1] - chunks[c, 9], out[t, v, 2] - chunks[c, 10]
+                far = max(far, math.sqrt((x * x + y * y) + z * z))
+        chunks[c, 11] = far * (1 + 1e-12)
+    return chunks
+
+
 def mesh_chunks(tri: np.ndarray, first: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """The triangles (F, 3, 3) of one mesh reordered into spatially compact chunks of at most
     MESH_CHUNK, and each chunk as :func:`screen` reads it: (C, 12) box lo (3), hi (3), first
@@ -618,17 +643,9 @@ def mesh_chunks(tri: np.ndarray, first: int = 0) -> tuple[np.ndarray, np.ndarray
     """
     order, leaves = _chunk_order(np.ascontiguousarray(tri.mean(axis=1)), MESH_CHUNK)
     out = np.ascontiguousarray(tri[order]) if len(order) else tri.copy()
-    start, count = leaves[:, 0], leaves[:, 1]
-    chunks = np.zeros((len(leaves), 12))
-    chunks[:, 6], chunks[:, 7] = first + start, count
-    for n in np.unique(count):          # the leaves of one size at once (a mesh has two or three)
-        rows = np.flatnonzero(count == n)
-        T = out[start[rows, None] + np.arange(n)]                  # (L, n, 3, 3)
-        lo, hi = T.min(axis=(1, 2)), T.max(axis=(1, 2))
-        centre = (lo + hi) / 2
-        chunks[rows, :3], chunks[rows, 3:6], chunks[rows, 8:11] = lo, hi, centre
-        chunks[rows, 11] = np.linalg.norm(T - centre[:, None, None], axis=3).max(axis=(1, 2)) * (1 + 1e-12)
-    return out, chunks
+    if leaves[:, 1].min() == 0:
+        raise ValueError("a mesh needs at least one triangle")     # numpy's min of nothing, as before
+    return out, _chunk_boxes(out, leaves, float(first))
 
 
 def pack_shapes(shapes: Sequence[Capsule | Box]) -> tuple[np.ndarray, np.ndarray]:

@@ -51,8 +51,8 @@ def _plain(p, q, t):
 
 
 def _halving_in_numpy(tri: np.ndarray, first: int) -> tuple[np.ndarray, np.ndarray]:
-    """mesh_chunks as it was written in numpy, one leaf at a time (the compiled halving and the
-    leaves batched by size must give its bits)."""
+    """mesh_chunks as it was written in numpy, one leaf at a time (the compiled halving and
+    chunk boxes must give its values)."""
     order, leaves = [], []
     cen = tri.mean(axis=1)
     stack = [np.arange(len(tri))]
@@ -77,7 +77,7 @@ def _halving_in_numpy(tri: np.ndarray, first: int) -> tuple[np.ndarray, np.ndarr
     return out, chunks
 
 
-def test_mesh_chunks_has_the_bits_of_the_plain_halving():
+def test_mesh_chunks_gives_the_plain_halvings_order_and_chunks():
     rng = np.random.default_rng(11)
     meshes = [np.ascontiguousarray(trimesh.creation.torus(0.12, 0.025).triangles)]
     for k in range(60):
@@ -85,4 +85,7 @@ def test_mesh_chunks_has_the_bits_of_the_plain_halving():
         meshes.append(np.round(tri, 1) if k % 3 == 0 else tri)        # rounded: equal centroids, equal widths
     for k, tri in enumerate(meshes):
         want, got = _halving_in_numpy(tri, k), mesh_chunks(tri, k)
-        assert got[0].tobytes() == want[0].tobytes() and got[1].tobytes() == want[1].tobytes()
+        assert got[0].tobytes() == want[0].tobytes()
+        # Equal values: numpy's min of a 0.0 and a -0.0 may give either, the compiled loop the
+        # first; the sign of a zero bound changes no comparison the screening or the rays make.
+        assert np.array_equal(got[1], want[1])
