@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import enum
 import functools
+import hashlib
 import os
 import sys
 from collections.abc import Mapping
@@ -228,7 +229,9 @@ def _mesh_bvh(V: np.ndarray, F: np.ndarray) -> Any:
     """An ``fcl.BVHModel`` of the mesh (V, 3), (F, 3) in its own frame, built once per content."""
     import fcl
 
-    key = (V.shape, F.shape, V.tobytes(), F.tobytes())
+    digest = hashlib.blake2b(V.tobytes(), digest_size=16)     # a digest, not the bytes: a big mesh's
+    digest.update(F.tobytes())                                # key stays small
+    key = (V.shape, F.shape, digest.digest())
     bvh = _BVHS.pop(key, None)
     if bvh is None:
         bvh = fcl.BVHModel()
