@@ -583,6 +583,63 @@ def mesh_triangles(obstacle: Obstacle) -> np.ndarray:
     return np.ascontiguousarray(W[np.asarray(F, np.int64)])
 
 
+@numba.njit(cache=True, nogil=True)
+def _chunk_order(cen: np.ndarray, leaf: int) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`mesh_chunks`' halving of the centroids (F, 3): the triangle order and each leaf's
+    (start, count). Depth first, the lower half first; each part sorted stably along its
+    widest axis (the first of equal ones), so the order is that of ``np.argsort(kind="stable")``."""
+    F = len(cen)
+    order = np.empty(F, dtype=np.int64)
+    leaves = np.empty((max(1, 2 * F // leaf + 2), 2), dtype=np.int64)
+    stack = [np.arange(F)]
+    n_order, n_leaves = 0, 0
+    while len(stack):
+        idx = stack.pop()
+        if len(idx) <= leaf:
+            leaves[n_leaves, 0], leaves[n_leaves, 1] = n_order, len(idx)
+            n_leaves += 1
+            order[n_order:n_order + len(idx)] = idx
+            n_order += len(idx)
+            continue
+        axis, widest = 0, -1.0
+        for a in range(3):
+            lo, hi = cen[idx[0], a], cen[idx[0], a]
+            for i in idx:
+                lo, hi = min(lo, cen[i, a]), max(hi, cen[i, a])
+            if hi - lo > widest:
+                axis, widest = a, hi - lo
+        idx = idx[np.argsort(cen[idx, axis], kind="mergesort")]
+        half = len(idx) // 2
+        stack.append(idx[half:])
+        stack.append(idx[:half])
+    return order, leaves[:n_leaves]
+
+
+@numba.njit(cache=True, nogil=True)
+def _chunk_boxes(out: np.ndarray, leaves: np.ndarray, first: float) -> np.ndarray:
+    """The (C, 12) rows of :func:`mesh_chunks` for its ordered triangles and leaves (start,
+    count): box, first triangle, count, and the sphere about the box centre through the farthest
+    vertex, its squared length summed in numpy's order, (x^2 + y^2) + z^2."""
+    chunks = np.zeros((len(leaves), 12))
+    for c in range(len(leaves)):
+        start, count = leaves[c, 0], leaves[c, 1]
+        for a in range(3):
+            lo, hi = out[start, 0, a], out[start, 0, a]
+            for t in range(start, start + count):
+                for v in range(3):
+                    lo, hi = min(lo, out[t, v, a]), max(hi, out[t, v, a])
+            chunks[c, a], chunks[c, 3 + a] = lo, hi
+            chunks[c, 8 + a] = (lo + hi) / 2
+        chunks[c, 6], chunks[c, 7] = first + start, count
+        far = 0.0
+        for t in range(start, start + count):
+            for v in range(3):
+                x, y, z = out[t, v, 0] - chunks[c, 8], out[t, v, 1] - chunks[c, 9], out[t, v, 2] - chunks[c, 10]
+                far = max(far, math.sqrt((x * x + y * y) + z * z))
+        chunks[c, 11] = far * (1 + 1e-12)
+    return chunks
+
+
 def mesh_chunks(tri: np.ndarray, first: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """The triangles (F, 3, 3) of one mesh reordered into spatially compact chunks of at most
     MESH_CHUNK, and each chunk as :func:`screen` reads it: (C, 12) box lo (3), hi (3), first
@@ -591,29 +648,11 @@ def mesh_chunks(tri: np.ndarray, first: int = 0) -> tuple[np.ndarray, np.ndarray
     Chunks come from halving the triangles at the median of their centroids along the widest
     axis, recursively, so a capsule far from most of a large mesh skips it chunk by chunk.
     """
-    order, leaves = [], []
-    cen = tri.mean(axis=1)
-    stack = [np.arange(len(tri))]
-    while stack:
-        idx = stack.pop()
-        if len(idx) <= MESH_CHUNK:
-            leaves.append((len(order), len(idx)))
-            order.extend(idx.tolist())
-            continue
-        c = cen[idx]
-        axis = int(np.argmax(c.max(axis=0) - c.min(axis=0)))
-        idx = idx[np.argsort(c[:, axis], kind="stable")]
-        half = len(idx) // 2
-        stack.extend([idx[half:], idx[:half]])
-    out = np.ascontiguousarray(tri[np.array(order, dtype=np.int64)]) if order else tri.copy()
-    chunks = np.zeros((len(leaves), 12))
-    for c, (start, count) in enumerate(leaves):
-        T = out[start:start + count]
-        chunks[c, :3], chunks[c, 3:6] = T.min(axis=(0, 1)), T.max(axis=(0, 1))
-        chunks[c, 6:8] = first + start, count
-        centre = (chunks[c, :3] + chunks[c, 3:6]) / 2
-        chunks[c, 8:11], chunks[c, 11] = centre, np.linalg.norm(T - centre, axis=2).max() * (1 + 1e-12)
-    return out, chunks
+    order, leaves = _chunk_order(np.ascontiguousarray(tri.mean(axis=1)), MESH_CHUNK)
+    out = np.ascontiguousarray(tri[order]) if len(order) else tri.copy()
+    if leaves[:, 1].min() == 0:
+        raise ValueError("a mesh needs at least one triangle")     # numpy's min of nothing, as before
+    return out, _chunk_boxes(out, leaves, float(first))
 
 
 def pack_shapes(shapes: Sequence[Capsule | Box]) -> tuple[np.ndarray, np.ndarray]:
