@@ -172,9 +172,10 @@ def _chunked_hits(o, d, limit, tri, chunks):  # pragma: no cover - compiled
 
 
 def reference_ray_hits(scene: Scene, origins: ArrayLike, directions: ArrayLike, *,
-                       max_distance: ArrayLike | None = None) -> np.ndarray:
+                       max_distance: ArrayLike | None = None, any_below: bool = False) -> np.ndarray:
     """:func:`ray_hits` obstacle by obstacle in numpy, its plain form (the tests hold the
-    compiled pass to it): the same parameters and the same distances."""
+    compiled pass to it): the same parameters and the same distances (with ``any_below``, the
+    nearest hit, which is one below ``max_distance`` whenever any is)."""
     o, d, limit = _rays(origins, directions, max_distance)
     best = np.full(len(o), np.inf)
     for ob in scene.obstacles:
@@ -331,7 +332,7 @@ def _outside_cone(ox, oy, oz, ax, ay, az, half, cx, cy, cz, radius):  # pragma: 
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def _scene_hits(o, d, limit, kind, R, p, g, tri, chunks, bound):  # pragma: no cover - compiled
+def _scene_hits(o, d, limit, stop_below, kind, R, p, g, tri, chunks, bound):  # pragma: no cover - compiled
     """The first hit of each ray (R, 3), d unit, on K obstacles, (R,) [m], inf on none.
 
     kind (K,) int: _BOX, _SPHERE, _CYLINDER, _CAPSULE or _MESH; R (K, 3, 3), p (K, 3) each
@@ -341,6 +342,8 @@ def _scene_hits(o, d, limit, kind, R, p, g, tri, chunks, bound):  # pragma: no c
     mesh's chunks from p[k, 0] to p[k, 1]; limit (R,): a mesh whose box the ray enters beyond
     it is skipped; bound (K, 4): each obstacle's bounding sphere (centre, radius): a run of rays
     from one origin (one eye to an object's samples) leaves out the obstacles outside its cone.
+    stop_below: a ray's obstacles are left at its first hit below its limit (the caller reads
+    only whether it meets something before its limit; that hit, not the nearest, is returned).
     """
     out = np.full(o.shape[0], np.inf)
     culled = np.zeros(kind.shape[0], dtype=np.bool_)
@@ -378,6 +381,8 @@ def _scene_hits(o, d, limit, kind, R, p, g, tri, chunks, bound):  # pragma: no c
                 else:
                     t = _capsule_hit(lx, ly, lz, ex, ey, ez, g[k, 0], g[k, 1])
             best = min(best, t)
+            if stop_below and best < limit[i]:
+                break
         out[i] = best
     return out
 
@@ -434,7 +439,7 @@ def _packed(obstacles: tuple) -> tuple:
 
 
 def ray_hits(scene: Scene, origins: ArrayLike, directions: ArrayLike, *,
-             max_distance: ArrayLike | None = None) -> np.ndarray:
+             max_distance: ArrayLike | None = None, any_below: bool = False) -> np.ndarray:
     """Distance to the first obstacle along each ray, every obstacle in one compiled pass.
 
     Parameters
@@ -445,6 +450,10 @@ def ray_hits(scene: Scene, origins: ArrayLike, directions: ArrayLike, *,
     max_distance : (N,) float or None: only hits closer than this matter (an occluder must lie
         before the target), so a mesh or prism whose bounding box the ray enters beyond it is
         skipped and reported as no hit
+    any_below : the caller reads only whether each ray meets something closer than
+        ``max_distance`` (an occlusion test): a ray's obstacles are left at its first hit below
+        it, and that hit is returned rather than the nearest (the same verdict, at less cost;
+        about a third of a maintenance case's rays are hidden, most by a box met before a mesh)
 
     Returns
     -------
@@ -453,7 +462,8 @@ def ray_hits(scene: Scene, origins: ArrayLike, directions: ArrayLike, *,
     o, d, limit = _rays(origins, directions, max_distance)
     if not scene.obstacles:
         return np.full(len(o), np.inf)
-    return _scene_hits(o, d, np.ascontiguousarray(np.broadcast_to(limit, len(o)), dtype=float), *_pack(scene))
+    return _scene_hits(o, d, np.ascontiguousarray(np.broadcast_to(limit, len(o)), dtype=float),
+                       bool(any_below) and max_distance is not None, *_pack(scene))
 
 
 def _rays(origins: ArrayLike, directions: ArrayLike, max_distance: ArrayLike | None) -> tuple:

@@ -402,7 +402,7 @@ def _scene_occlusion(scene: Scene, E: np.ndarray, D: np.ndarray, dist: np.ndarra
     f_idx = first[u_idx]
     reach = dist[f_idx, s_idx] - SAMPLE_TOLERANCE
     hit = np.zeros(union.shape, dtype=bool)
-    hit[u_idx, s_idx] = ray_hits(scene, E[f_idx], D[f_idx, s_idx], max_distance=reach) < reach
+    hit[u_idx, s_idx] = ray_hits(scene, E[f_idx], D[f_idx, s_idx], max_distance=reach, any_below=True) < reach
     return hit[inverse] & cast
 
 

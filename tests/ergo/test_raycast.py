@@ -120,3 +120,25 @@ def test_runs_of_rays_from_one_eye_meet_what_the_numpy_pass_meets(spread):
         _same(ours, reference_ray_hits(scene, o, d), exact=False)
         _same(ours, np.array([ray_hits(scene, o[i:i + 1], d[i:i + 1])[0] for i in range(len(o))]), exact=True)
         assert np.isfinite(ours).sum() > 10
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_an_occlusion_query_gives_every_rays_verdict_and_a_hit_below_its_limit(seed):
+    """any_below: a ray leaves its obstacles at its first hit closer than its limit, so it may
+    report that hit rather than the nearest; whether something lies before the limit is the
+    full pass's verdict, ray by ray, from scattered rays and from runs of one eye alike."""
+    rng = np.random.default_rng(seed)
+    scene = _scene(rng)
+    o, d = _rays(rng, 4000)
+    eye = np.array([1.5, -1.2, 0.8])
+    o = np.vstack([o, np.broadcast_to(eye, (400, 3))])
+    d = np.vstack([d, (np.array([-0.2, 0.5, 0.4]) - eye) + rng.normal(0.0, 0.6, (400, 3))])
+    limit = rng.uniform(0.0, 3.0, len(o))
+    full = ray_hits(scene, o, d, max_distance=limit)
+    quick = ray_hits(scene, o, d, max_distance=limit, any_below=True)
+    np.testing.assert_array_equal(quick < limit, full < limit)
+    hidden = full < limit
+    assert 0.1 < hidden.mean() < 0.9                      # both verdicts occur
+    assert np.all(quick[hidden] >= full[hidden]) and np.any(quick[hidden] > full[hidden])  # it stopped early
+    ref = reference_ray_hits(scene, o, d, max_distance=limit, any_below=True)   # the nearest: a valid answer
+    np.testing.assert_array_equal(ref < limit, full < limit)
