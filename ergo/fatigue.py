@@ -469,6 +469,24 @@ def fatigue_from_torques(joints: Sequence[str], torque_nm: ArrayLike, strength_n
     hold = check_finite_number("hold_s", hold_s, low=0.0)
     k = _rate("k", k, (J,), positive=True)
     R = _rate("R", R, (J,), positive=False)
+    return _fatigue(joints, tau, s, dt, hold, k, R, *_integration(method, recovery, rest_below))
+
+
+def _integration(method, recovery, rest_below) -> tuple:
+    """The checked (Method, Recovery, rest_below) of the fatigue functions."""
+    return (Method(check_choice("method", method, METHODS)),
+            Recovery(check_choice("recovery", recovery, RECOVERY_MODES)),
+            check_finite_number("rest_below", rest_below, low=0.0))
+
+
+def _fatigue(joints: tuple, tau: np.ndarray, s: np.ndarray, dt: float, hold: float, k: np.ndarray,
+             R: np.ndarray, method: Method, recovery: Recovery, rest_below: float) -> FatigueResult:
+    """:func:`fatigue_from_torques` on checked items: tau (M, J) finite >= 0 [N.m], s (M, J)
+    > 0 [N.m], dt > 0, hold >= 0 [s], k (J,) > 0 and R (J,) >= 0 [1/s] arrays of the caller's
+    own (they are frozen, not copied). ``fatigue_over_trajectory`` calls it on the torques it
+    computed: the checks of arrays built finite and of the right shapes were a third of its
+    time."""
+    M, J = tau.shape
     # Samples: the M postures, then the end of the hold; a zero-length hold adds no time.
     times = np.arange(M) * dt
     tau = np.vstack([tau, tau[-1:]])
@@ -482,21 +500,20 @@ def fatigue_from_torques(joints: Sequence[str], torque_nm: ArrayLike, strength_n
     else:
         # residual_capacity's model on what is checked here (frac finite and >= 0, k and R (J,),
         # fresh muscles): its own checks of these arrays were most of a case's fatigue time.
-        method = Method(check_choice("method", method, METHODS))
-        recovery = Recovery(check_choice("recovery", recovery, RECOVERY_MODES))
-        rest_below = check_finite_number("rest_below", rest_below, low=0.0)
+        steps = np.diff(times)
+        if np.any(steps <= 0):           # a hold too short to add to the motion's time
+            raise fail("times", _short(times), "sample instants must be strictly increasing")
         integrate = _closed if method is Method.CLOSED else _ode
-        cap = integrate(frac, _steps(len(times), None, times), k, R, recovery, rest_below, np.ones(J))
+        cap = integrate(frac, steps, k, R, recovery, rest_below, np.ones(J))
     final = cap[-1]
     worst = int(np.argmin(final))
     exhausted = np.any(cap < frac - 1e-12, axis=0)
-    exhausted.setflags(write=False)
+    for a in (times, tau, s, frac, cap, final, exhausted, k, R):
+        a.setflags(write=False)
     return FatigueResult(
-        joints=joints, times=frozen_array(times, float), torque_nm=frozen_array(tau, float),
-        strength_nm=frozen_array(s, float), load_fraction=frozen_array(frac, float),
-        capacity=frozen_array(cap, float), final_capacity=frozen_array(final, float),
-        fatigue_index=float(1.0 - final[worst]), most_fatigued=joints[worst], exhausted=exhausted,
-        k_per_s=frozen_array(k, float), R_per_s=frozen_array(R, float))
+        joints=joints, times=times, torque_nm=tau, strength_nm=s, load_fraction=frac, capacity=cap,
+        final_capacity=final, fatigue_index=float(1.0 - final[worst]), most_fatigued=joints[worst],
+        exhausted=exhausted, k_per_s=k, R_per_s=R)
 
 
 def fatigue_over_trajectory(mannequin: Mannequin, path: ArrayLike, dt_per_step: float, hold_s: float,
@@ -543,10 +560,15 @@ def fatigue_over_trajectory(mannequin: Mannequin, path: ArrayLike, dt_per_step: 
         flex = np.array([strengths[j].resist_flexing_nm for j in names])
         ext = np.array([strengths[j].resist_extending_nm for j in names])
     s = np.where(tq.axial >= 0.0, flex, ext)
-    kv = _default_k(names) if k is None else _per_joint("k", k, names)
-    Rv = _per_joint("R", R, names)
-    return fatigue_from_torques(names, tq.magnitude, s, dt_per_step, hold_s, kv, Rv,
-                                recovery=recovery, rest_below=rest_below, method=method)
+    if strengths is not None and np.any(s <= 0):
+        raise fail("strength_nm", _short(s), "every strength must be > 0")
+    kv = _default_k(names) if k is None else _rate("k", _per_joint("k", k, names), (len(names),), positive=True)
+    Rv = _rate("R", _per_joint("R", R, names), (len(names),), positive=False)
+    dt = check_finite_number("dt_per_step", dt_per_step, low=0.0, low_open=True)
+    hold = check_finite_number("hold_s", hold_s, low=0.0)
+    # The torques are finite and >= 0 (norms of moments of a checked path) and the strengths
+    # > 0: fatigue_from_torques's checks of them are skipped.
+    return _fatigue(names, tq.magnitude, s, dt, hold, kv, Rv, *_integration(method, recovery, rest_below))
 
 
 def planar_fatigue_over_trajectory(robot: PlanarRobot, path: ArrayLike, dt_per_step: float, hold_s: float, *,
