@@ -11,6 +11,7 @@ Units: SI (N.m, kg, m, m/s^2, years for age).
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import numba
@@ -29,6 +30,8 @@ __all__ = [
 ]
 
 G = 9.81  # standard gravity [m/s^2] (rounded; 9.80665 by definition)
+# What joint_torques reads of each mannequin (_items), weakly by mannequin.
+_ITEMS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 # The joints whose static moment is computed on the mannequin -> the joint of
 # kinematics.model.human.JOINT_NAMES whose frame origin is the joint centre and whose z axis is
@@ -178,6 +181,23 @@ def _moments(T, joint_frames, carries, points, forces):  # pragma: no cover - co
     return M
 
 
+@numba.njit(cache=True, nogil=True)
+def _axial(M, T, joint_frames):  # pragma: no cover - compiled
+    """(N, J): each moment M (N, J, 3) on its joint frame's z axis, summed in the order of the
+    former numpy einsum over the axis (0 + x + y + z, products unfused), so the same bits."""
+    N, J = M.shape[0], M.shape[1]
+    out = np.empty((N, J))
+    for n in range(N):
+        for c in range(J):
+            jf = joint_frames[c]
+            s = 0.0
+            s += M[n, c, 0] * T[n, jf, 0, 2]
+            s += M[n, c, 1] * T[n, jf, 1, 2]
+            s += M[n, c, 2] * T[n, jf, 2, 2]
+            out[n, c] = s
+    return out
+
+
 def _torques(T, joint_frames, ancestors, item_frames, points, forces, names) -> JointTorques:
     """Moments about the origins of ``joint_frames`` of the forces of K items.
 
@@ -189,9 +209,7 @@ def _torques(T, joint_frames, ancestors, item_frames, points, forces, names) -> 
     carries = ancestors[np.asarray(item_frames, dtype=np.int64)][:, joint_frames - 1].T
     M = _moments(T, joint_frames, np.ascontiguousarray(carries), np.ascontiguousarray(points),
                  np.ascontiguousarray(forces, dtype=float))
-    axial = np.empty(M.shape[:2])
-    for c, jf in enumerate(joint_frames):
-        axial[:, c] = np.einsum("ni,ni->n", M[:, c], T[:, jf, :3, 2])
+    axial = _axial(M, T, joint_frames)
     M.setflags(write=False)
     mag = np.linalg.norm(M, axis=-1)
     mag.setflags(write=False)
@@ -233,19 +251,31 @@ def joint_torques(mannequin: Mannequin, Q: ArrayLike, load_kg: float = 0.0, hand
     load_kg = check_finite_number("load_kg", load_kg, low=0.0)
     gv = _gravity(g, gravity_direction)
     T = mannequin.tree.frames(mannequin.tree.check_q(Q, "Q"), frames)
-    held = list(mannequin.segments)
-    local = [s.com for s in held]
-    forces = [s.mass_kg * gv for s in held]
-    item_frames = [s.frame for s in held]
+    item_frames, local, masses, joints = _items(mannequin)
+    forces = masses[:, None] * gv                  # each segment's mass_kg * gv, as before
     if load_kg > 0:
         eff = mannequin.effector(f"{side.value}_hand")
-        local.append(eff.offset)
-        forces.append(load_kg * gv)
-        item_frames.append(eff.frame)
-    item_frames = np.array(item_frames, dtype=np.int64)
-    points = world_points(T, item_frames, np.array(local))
-    joints = [mannequin.tree.index(j) + 1 for j in STATIC_JOINTS.values()]
-    return _torques(T, joints, mannequin.tree.ancestors, item_frames, points, np.array(forces), STATIC_JOINTS)
+        local = np.vstack([local, eff.offset])
+        forces = np.vstack([forces, load_kg * gv])
+        item_frames = np.append(item_frames, eff.frame)
+    points = world_points(T, item_frames, local)
+    return _torques(T, joints, mannequin.tree.ancestors, item_frames, points, forces, STATIC_JOINTS)
+
+
+def _items(mannequin: Mannequin) -> tuple:
+    """The segments' frames (K,), centres of mass in them (K, 3) [m] and masses (K,) [kg], and
+    the frames of the :data:`STATIC_JOINTS` (J,): kept per mannequin (weakly), as they never
+    change (built for every case of every design otherwise)."""
+    got = _ITEMS.get(mannequin)
+    if got is None:
+        held = mannequin.segments
+        got = (np.array([s.frame for s in held], dtype=np.int64), np.array([s.com for s in held]).reshape(-1, 3),
+               np.array([s.mass_kg for s in held], dtype=float),
+               np.array([mannequin.tree.index(j) + 1 for j in STATIC_JOINTS.values()], dtype=np.int64))
+        for a in got:
+            a.setflags(write=False)
+        _ITEMS[mannequin] = got
+    return got
 
 
 def planar_joint_torques(robot: PlanarRobot, Q: ArrayLike, link_mass_kg: ArrayLike, *,
