@@ -151,6 +151,8 @@ def _field_weights(cos_eye, cos_face, down, dist, display, character_height, opt
     the zone and viewing distance count; optimum, maximum: the eye rotations [rad] of
     ``eye_rotation_weight``. Returns field (F, S), 0 for a sample at the eye.
     (The cosines come from the caller's numpy einsum: its summation order is its own.)
+    A factor of 0.0 ends a sample's product (the rest, finite in [0, 1], keep it 0.0): about
+    half of a maintenance case's samples lie outside the cone and need one arc cosine.
     """
     F, S = dist.shape
     field = np.empty((F, S))
@@ -162,9 +164,12 @@ def _field_weights(cos_eye, cos_face, down, dist, display, character_height, opt
                 w = 1.0 if a <= maximum else 0.0
             else:
                 w = _ramp1(a, maximum, optimum)
+            if w == 0.0 or dist[f, s] <= 1e-12:      # outside the cone: the other factors,
+                field[f, s] = 0.0                    # finite in [0, 1], would leave it 0.0
+                continue
             if facing:
                 w = w * _ramp1(_acos_deg(cos_face[f, s]), FACING_ZERO_DEG, FACING_FULL_DEG)
-            if display:
+            if display and w > 0.0:                  # (seen from behind: 0.0 whatever the zone)
                 d = math.degrees(math.asin(min(max(down[f, s], -1.0), 1.0)))
                 w = w * min(_ramp1(d, ZONE_TOP_DEG - ZONE_FALLOFF_DEG, ZONE_TOP_DEG),
                             _ramp1(d, ZONE_BOTTOM_DEG + ZONE_FALLOFF_DEG, ZONE_BOTTOM_DEG))
@@ -172,5 +177,5 @@ def _field_weights(cos_eye, cos_face, down, dist, display, character_height, opt
                 arcmin = math.degrees(2.0 * math.atan(character_height / (2.0 * m))) * 60.0
                 w = w * min(_ramp1(arcmin, CHARACTER_ZERO_LOW_ARCMIN, CHARACTER_MIN_ARCMIN),
                             _ramp1(arcmin, CHARACTER_ZERO_HIGH_ARCMIN, CHARACTER_MAX_ARCMIN))
-            field[f, s] = w if dist[f, s] > 1e-12 else 0.0
+            field[f, s] = w
     return field
