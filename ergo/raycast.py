@@ -47,10 +47,27 @@ def _box_hit(ox, oy, oz, dx, dy, dz, R, p, hx, hy, hz):  # pragma: no cover - co
     """The slab test of one world ray o + t d against a box posed (R, p), half sides h: the ray
     in the box's frame axis by axis; the entry distance, the exit for a ray starting inside,
     inf on a miss."""
+    lx, ly, lz = _box_origin(ox, oy, oz, R, p)
+    return _box_slab(lx, ly, lz, dx, dy, dz, R, hx, hy, hz)
+
+
+@numba.njit(cache=True, nogil=True)
+def _box_origin(ox, oy, oz, R, p):  # pragma: no cover - compiled
+    """The ray's origin in the frame of a box posed (R, p), axis by axis."""
+    return ((ox - p[0]) * R[0, 0] + (oy - p[1]) * R[1, 0] + (oz - p[2]) * R[2, 0],
+            (ox - p[0]) * R[0, 1] + (oy - p[1]) * R[1, 1] + (oz - p[2]) * R[2, 1],
+            (ox - p[0]) * R[0, 2] + (oy - p[1]) * R[1, 2] + (oz - p[2]) * R[2, 2])
+
+
+@numba.njit(cache=True, nogil=True)
+def _box_slab(lx, ly, lz, dx, dy, dz, R, hx, hy, hz):  # pragma: no cover - compiled
+    """:func:`_box_hit` from the ray's origin l in the box's frame (``_box_origin``; once per
+    run of rays from one eye) and its world direction d."""
     half = (hx, hy, hz)
+    loc = (lx, ly, lz)
     lo, hi = -np.inf, np.inf
     for k in range(3):
-        ok = (ox - p[0]) * R[0, k] + (oy - p[1]) * R[1, k] + (oz - p[2]) * R[2, k]
+        ok = loc[k]
         dk = dx * R[0, k] + dy * R[1, k] + dz * R[2, k]
         if dk == 0.0:
             if ok < -half[k] or ok > half[k]:
@@ -331,6 +348,18 @@ def _outside_cone(ox, oy, oz, ax, ay, az, half, cx, cy, cz, radius):  # pragma: 
     return off > half + math.asin(radius / L) + CONE_MARGIN
 
 
+@numba.njit(cache=True, nogil=True)
+def _sphere_out(ox, oy, oz, dx, dy, dz, bound, limit):  # pragma: no cover - compiled
+    """Whether the ray o + t d (d unit) can meet nothing inside the sphere ``bound`` (centre,
+    radius) at 0 < t < limit: its line passes the sphere, or the sphere lies behind the origin or
+    beyond the limit (an occlusion query: a hit there would not count). The radius carries the
+    bounding spheres' 1e-9 padding, far above the rounding of these products."""
+    vx, vy, vz = bound[0] - ox, bound[1] - oy, bound[2] - oz
+    b = vx * dx + vy * dy + vz * dz
+    r = bound[3]
+    return vx * vx + vy * vy + vz * vz - b * b > r * r or b + r < 0.0 or b - r >= limit
+
+
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _scene_hits(o, d, limit, stop_below, kind, R, p, g, tri, chunks, bound):  # pragma: no cover - compiled
     """The first hit of each ray (R, 3), d unit, on K obstacles, (R,) [m], inf on none.
@@ -342,35 +371,44 @@ def _scene_hits(o, d, limit, stop_below, kind, R, p, g, tri, chunks, bound):  # 
     mesh's chunks from p[k, 0] to p[k, 1]; limit (R,): a mesh whose box the ray enters beyond
     it is skipped; bound (K, 4): each obstacle's bounding sphere (centre, radius): a run of rays
     from one origin (one eye to an object's samples) leaves out the obstacles outside its cone.
-    stop_below: a ray's obstacles are left at its first hit below its limit (the caller reads
-    only whether it meets something before its limit; that hit, not the nearest, is returned).
+    stop_below: a ray's obstacles are left at its first hit below its limit, and an obstacle
+    whose bounding sphere it passes, or meets only behind it or beyond its limit, is not tested
+    (the caller reads only whether it meets something before its limit; the first hit found
+    below it is returned, not the nearest). The ray's origin in each box's, cylinder's,
+    sphere's and capsule's frame is computed once per run (one eye's rays): the same products.
     """
+    K = kind.shape[0]
     out = np.full(o.shape[0], np.inf)
-    culled = np.zeros(kind.shape[0], dtype=np.bool_)
+    culled = np.zeros(K, dtype=np.bool_)
     same = np.zeros(o.shape[0], dtype=np.int64)
+    local = np.zeros((K, 3))                             # the run's origin in each obstacle's frame
     run_end = 0
     for i in range(o.shape[0]):
         ox, oy, oz, dx, dy, dz = o[i, 0], o[i, 1], o[i, 2], d[i, 0], d[i, 1], d[i, 2]
         if i == run_end:
             run_end, ax, ay, az, half = _run_cone(o, d, same, i)
-            for k in range(kind.shape[0]):
+            for k in range(K):
                 culled[k] = _outside_cone(ox, oy, oz, ax, ay, az, half, bound[k, 0], bound[k, 1], bound[k, 2],
                                          bound[k, 3])
+                if kind[k] == _BOX:                      # the same products as each ray's own
+                    local[k, 0], local[k, 1], local[k, 2] = _box_origin(ox, oy, oz, R[k], p[k])
+                elif kind[k] != _MESH:
+                    qx, qy, qz = ox - p[k, 0], oy - p[k, 1], oz - p[k, 2]
+                    local[k, 0] = qx * R[k, 0, 0] + qy * R[k, 1, 0] + qz * R[k, 2, 0]
+                    local[k, 1] = qx * R[k, 0, 1] + qy * R[k, 1, 1] + qz * R[k, 2, 1]
+                    local[k, 2] = qx * R[k, 0, 2] + qy * R[k, 1, 2] + qz * R[k, 2, 2]
         best = np.inf
-        for k in range(kind.shape[0]):
-            if culled[k]:
+        for k in range(K):
+            if culled[k] or (stop_below and _sphere_out(ox, oy, oz, dx, dy, dz, bound[k], limit[i])):
                 continue
             if kind[k] == _BOX:
-                t = _box_hit(ox, oy, oz, dx, dy, dz, R[k], p[k], g[k, 0], g[k, 1], g[k, 2])
+                t = _box_slab(local[k, 0], local[k, 1], local[k, 2], dx, dy, dz, R[k], g[k, 0], g[k, 1], g[k, 2])
             elif kind[k] == _MESH:
                 if not _aabb_entry(ox, oy, oz, dx, dy, dz, g[k, :3], g[k, 3:]) < limit[i]:
                     continue
                 t = _chunked_hit(ox, oy, oz, dx, dy, dz, limit[i], tri, chunks, int(p[k, 0]), int(p[k, 1]))
             else:                                        # the ray in the obstacle's frame
-                qx, qy, qz = ox - p[k, 0], oy - p[k, 1], oz - p[k, 2]
-                lx = qx * R[k, 0, 0] + qy * R[k, 1, 0] + qz * R[k, 2, 0]
-                ly = qx * R[k, 0, 1] + qy * R[k, 1, 1] + qz * R[k, 2, 1]
-                lz = qx * R[k, 0, 2] + qy * R[k, 1, 2] + qz * R[k, 2, 2]
+                lx, ly, lz = local[k, 0], local[k, 1], local[k, 2]
                 ex = dx * R[k, 0, 0] + dy * R[k, 1, 0] + dz * R[k, 2, 0]
                 ey = dx * R[k, 0, 1] + dy * R[k, 1, 1] + dz * R[k, 2, 1]
                 ez = dx * R[k, 0, 2] + dy * R[k, 1, 2] + dz * R[k, 2, 2]
