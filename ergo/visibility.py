@@ -274,6 +274,9 @@ def body_ray_hits(model: ArticulatedModel, T: np.ndarray, origins: np.ndarray, d
     far = np.ascontiguousarray(far, dtype=float)
     frame = np.ascontiguousarray(frame, dtype=np.int64)
     n_parts, part, caps, ends, radius = _body_arrays(model.body)
+    used = np.unique(frame)
+    if len(used) < len(T):                 # the capsules posed only in the postures with rays
+        T, frame = T[used], np.searchsorted(used, frame)
     skip = np.zeros((len(o), n_parts), dtype=bool)
     boxes = []
     for k, s in enumerate(shapes):
@@ -304,7 +307,8 @@ class ObjectVisibility:
     per_frame : (F,) float in [0, 1], the weighted share of the object seen in each frame
     field : (F, S) float, each sample's field weight (``ergo.visual_field``)
     occluded_scene, occluded_body : (F, S) bool, the ray met the scene / the body first (only
-        rays with a field weight > 0 are cast; the others are False)
+        rays with a field weight > 0 are cast, and against the body only those the scene does
+        not hide; the others are False)
     angle : (F,) float, the object's centre off the line of sight [rad]
     distance : (F,) float, eyes to the object's centre [m]
     """
@@ -364,8 +368,9 @@ def object_visibility(eyes: ArrayLike, sight: ArrayLike, target: SightTarget, sc
     if len(f_idx):
         if scene is not None and scene.obstacles:
             occ_scene = _scene_occlusion(scene, E, D, dist, cast)
-        if body is not None:
+        if body is not None:                 # the rays the scene hides need no body (a third)
             model, T = body
+            f_idx, s_idx = np.nonzero(cast & ~occ_scene) if occ_scene.any() else (f_idx, s_idx)
             reach = dist[f_idx, s_idx] - SAMPLE_TOLERANCE
             occ_body[f_idx, s_idx] = body_ray_hits(model, T, E[f_idx], D[f_idx, s_idx], f_idx,
                                                    dist[f_idx, s_idx]) < reach
