@@ -563,7 +563,10 @@ def fatigue_over_trajectory(mannequin: Mannequin, path: ArrayLike, dt_per_step: 
     if strengths is not None and np.any(s <= 0):
         raise fail("strength_nm", _short(s), "every strength must be > 0")
     kv = _default_k(names) if k is None else _rate("k", _per_joint("k", k, names), (len(names),), positive=True)
-    Rv = _rate("R", _per_joint("R", R, names), (len(names),), positive=False)
+    if isinstance(R, Mapping):
+        Rv = _rate("R", _per_joint("R", R, names), (len(names),), positive=False)
+    else:                                  # one rate for every joint (0 by default)
+        Rv = np.full(len(names), check_finite_number("R", R, low=0.0))
     dt = check_finite_number("dt_per_step", dt_per_step, low=0.0, low_open=True)
     hold = check_finite_number("hold_s", hold_s, low=0.0)
     # The torques are finite and >= 0 (norms of moments of a checked path) and the strengths
