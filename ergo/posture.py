@@ -143,51 +143,56 @@ def mannequin_posture(mannequin: Mannequin, Q: ArrayLike, *, frames: np.ndarray 
     trunk_flexion = np.arctan2(axis[:, 0], axis[:, 2])
     trunk_side_bend = np.arctan2(axis[:, 1], axis[:, 2])
 
-    def in_trunk(v: np.ndarray) -> np.ndarray:
-        return np.einsum("fji,fj->fi", trunk, v)
+    def in_trunk(v: np.ndarray) -> np.ndarray:           # (2, F, 3) world -> trunk coordinates
+        # An einsum per arm: one over both is 3x slower (its inner loop is the 3 coordinates).
+        return np.stack([np.einsum("fji,fj->fi", trunk, arm) for arm in v])
 
-    arms = {key: np.empty((2, F)) for key in ("flex", "abd", "elev", "elbow", "wflex", "wdev", "twist")}
-    flags = {key: np.zeros((2, F), dtype=bool) for key in ("raised", "across", "side", "twist_end")}
-    for row, arm_side in enumerate(Side):              # rows in Side order: right, left
-        side, s = arm_side.value, arm_side.sign
-        shoulder = _origin(T, f"{side}_shoulder_flexion")
-        elbow = _origin(T, f"{side}_elbow_flexion")
-        wrist = _origin(T, f"{side}_wrist_flexion")
-        hand = mannequin.effector(f"{side}_hand").position(T)
-        u = in_trunk(elbow - shoulder)                       # upper arm, trunk coordinates
-        u = u / np.linalg.norm(u, axis=1, keepdims=True)
-        elevation = np.arccos(np.clip(-u[:, 2], -1.0, 1.0))
-        arms["elev"][row] = elevation
-        # RULA's two upper-arm measures, separated as the worksheet does: flexion (+) or
-        # extension (-) is the angle of the arm's projection on the trunk's sagittal plane
-        # (x-z), seen from the side; abduction is the angle out of that plane, + away from the
-        # body, scored as the worksheet's +1 (``EvaluationSettings.abducted_threshold_deg``).
-        # An arm raised sideways therefore has no flexion and is not scored on the flexion
-        # bands a second time. (The mannequin's shoulder flexes about the trunk's lateral axis,
-        # then abducts: its two joints are exactly these angles while the arm is below the
-        # lateral axis.) Seen end-on, near the lateral axis, the projection has no direction.
-        sagittal = np.hypot(u[:, 0], u[:, 2])
-        arms["flex"][row] = np.where(sagittal > math.sin(END_ON_FROM_LATERAL), np.arctan2(u[:, 0], -u[:, 2]), 0.0)
-        arms["abd"][row] = np.arcsin(np.clip(s * u[:, 1], -1.0, 1.0))
-        arms["elbow"][row] = _angle(elbow - shoulder, wrist - elbow)
-        arms["wflex"][row] = Q[:, _J[f"{side}_wrist_flexion"]]
-        arms["wdev"][row] = Q[:, _J[f"{side}_wrist_deviation"]]
-        twist = Q[:, _J[f"{side}_forearm_pronation"]]
-        arms["twist"][row] = twist
-        lo, hi = joint_limits(f"{side}_forearm_pronation")
-        flags["twist_end"][row] = (twist >= TWIST_NEAR_END_FRACTION * hi) | (twist <= TWIST_NEAR_END_FRACTION * lo)
-        # "beyond 90 deg" with the worksheet's boundary tolerance: an arm at 90 deg through
-        # forward kinematics (90 + 1e-14) is at the boundary, not beyond it.
-        flags["raised"][row] = arms["elev"][row] > SHOULDER_RAISED_ELEVATION + math.radians(NEUTRAL_TOL_DEG)
-        # Where the hand works: across the trunk's midsagittal plane, or out to the side.
-        trunk_origin = T[:, _J["spine_rotation"] + 1, :3, 3]
-        h = in_trunk(hand - trunk_origin)
-        flags["across"][row] = s * h[:, 1] < 0.0
-        fore = in_trunk(wrist - elbow)
-        fore = fore / np.linalg.norm(fore, axis=1, keepdims=True)
-        outward = s * fore[:, 1]
-        flags["side"][row] = ((outward > np.abs(fore[:, 0]) * math.tan(OUT_TO_SIDE_AZIMUTH))
-                              & (np.hypot(fore[:, 0], fore[:, 1]) >= math.cos(OUT_TO_SIDE_MAX_DROOP)))
+    # Both arms at once, (2, F) rows in Side order (right, left): each element the arithmetic of
+    # the former loop over the arms (the same ufuncs and einsum reductions), half the calls.
+    sides = tuple(Side)
+    s = np.array([[arm_side.sign] for arm_side in sides])                       # (2, 1)
+
+    def origins(joint: str) -> np.ndarray:
+        return np.stack([_origin(T, f"{arm_side.value}_{joint}") for arm_side in sides])
+
+    def q_of(joint: str) -> np.ndarray:
+        return Q[:, [_J[f"{arm_side.value}_{joint}"] for arm_side in sides]].T
+
+    shoulder, elbow, wrist = origins("shoulder_flexion"), origins("elbow_flexion"), origins("wrist_flexion")
+    hand = np.stack([mannequin.effector(f"{arm_side.value}_hand").position(T) for arm_side in sides])
+    u = in_trunk(elbow - shoulder)                           # upper arm, trunk coordinates
+    u = u / np.linalg.norm(u, axis=2, keepdims=True)
+    elevation = np.arccos(np.clip(-u[..., 2], -1.0, 1.0))
+    # RULA's two upper-arm measures, separated as the worksheet does: flexion (+) or
+    # extension (-) is the angle of the arm's projection on the trunk's sagittal plane
+    # (x-z), seen from the side; abduction is the angle out of that plane, + away from the
+    # body, scored as the worksheet's +1 (``EvaluationSettings.abducted_threshold_deg``).
+    # An arm raised sideways therefore has no flexion and is not scored on the flexion
+    # bands a second time. (The mannequin's shoulder flexes about the trunk's lateral axis,
+    # then abducts: its two joints are exactly these angles while the arm is below the
+    # lateral axis.) Seen end-on, near the lateral axis, the projection has no direction.
+    sagittal = np.hypot(u[..., 0], u[..., 2])
+    flex = np.where(sagittal > math.sin(END_ON_FROM_LATERAL), np.arctan2(u[..., 0], -u[..., 2]), 0.0)
+    abd = np.arcsin(np.clip(s * u[..., 1], -1.0, 1.0))
+    elbow_angle = _angle(elbow - shoulder, wrist - elbow)
+    twist = q_of("forearm_pronation")
+    limits = np.array([joint_limits(f"{arm_side.value}_forearm_pronation") for arm_side in sides])
+    lo, hi = limits[:, :1], limits[:, 1:]
+    twist_end = (twist >= TWIST_NEAR_END_FRACTION * hi) | (twist <= TWIST_NEAR_END_FRACTION * lo)
+    # "beyond 90 deg" with the worksheet's boundary tolerance: an arm at 90 deg through
+    # forward kinematics (90 + 1e-14) is at the boundary, not beyond it.
+    raised = elevation > SHOULDER_RAISED_ELEVATION + math.radians(NEUTRAL_TOL_DEG)
+    # Where the hand works: across the trunk's midsagittal plane, or out to the side.
+    h = in_trunk(hand - T[:, _J["spine_rotation"] + 1, :3, 3])
+    across = s * h[..., 1] < 0.0
+    fore = in_trunk(wrist - elbow)
+    fore = fore / np.linalg.norm(fore, axis=2, keepdims=True)
+    outward = s * fore[..., 1]
+    out_to_side = ((outward > np.abs(fore[..., 0]) * math.tan(OUT_TO_SIDE_AZIMUTH))
+                   & (np.hypot(fore[..., 0], fore[..., 1]) >= math.cos(OUT_TO_SIDE_MAX_DROOP)))
+    arms = {"flex": flex, "abd": abd, "elev": elevation, "elbow": elbow_angle, "wflex": q_of("wrist_flexion"),
+            "wdev": q_of("wrist_deviation"), "twist": twist}
+    flags = {"raised": raised, "across": across, "side": out_to_side, "twist_end": twist_end}
 
     if mannequin.posture == "seated":
         legs = np.ones(F, dtype=bool)
