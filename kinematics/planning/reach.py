@@ -28,9 +28,10 @@ the reach test. The goal candidates differ from the start posture only in the ac
 Their frames are built in two passes: first only the effector's, in one scratch set, for the
 within-eps test (for the postures drawn around the solutions in the same compiled pass that
 draws them and tests the limits, :func:`kinematics.model.ik_kernels.perturbed_in_limits`), then,
-once for all the candidates kept, every frame an active joint carries, the others copied from
-the start posture's, into a scratch array reused by later plans; the collision check gets these
-frames, bitwise ``tree.fk``'s.
+for the candidates kept, every frame an active joint carries over the start posture's others,
+bitwise ``tree.fk``'s: in the planner's masked check each candidate's in a one-row scratch as it
+is screened (``CollisionChecker._check_over``), else all into a scratch array reused by later
+plans.
 """
 
 from __future__ import annotations
@@ -279,10 +280,11 @@ class ReachPostures:
         """(k, n) collision-free postures that bring the first reach term's effector within
         eps / weight of its target, from GOAL_STARTS starts of :func:`batched_ik` and
         seeded postures around them; ``free(Q, T)`` checks (N, n) postures given their frames
-        (N, n+1, 4, 4). With ``masked``, ``free(Q, T, moved=...)`` also gets the (n+1,) frames
-        an active joint carries (the candidates differ from the start posture only in the active
-        joints, so the other frames are the start's, bitwise; see
-        ``kinematics.planning.soo._Search.free``). Computed once per plan."""
+        (N, n+1, 4, 4). With ``masked``, ``free(Q, moved=..., base=...)`` gets instead the (n+1,)
+        frames an active joint carries and the start posture's frames (the candidates differ
+        from it only in the active joints, so their other frames are the start's, bitwise), and
+        builds the candidates' frames itself (see ``kinematics.planning.soo._Search.free``).
+        Computed once per plan."""
         if self._goals is None:
             n = len(self.q_start)
             found = np.zeros((0, n))
@@ -297,11 +299,10 @@ class ReachPostures:
                     if not self._solved[0]:                  # reachable: the reach test needs no IPOPT
                         self._solved[0].append((Q[0], float(r[0])))
                     Q = np.vstack([Q, self._around(Q, term, tol, per=16)])
-                    T = self._frames(Q)                        # built once, for the kept only
-                    if masked:
-                        found = Q[free(Q, T, moved=np.concatenate([[False], self._moved]))]
+                    if masked:                                 # built as they are screened
+                        found = Q[free(Q, moved=np.concatenate([[False], self._moved]), base=self._T_start)]
                     else:
-                        found = Q[free(Q, T)]
+                        found = Q[free(Q, self._frames(Q))]     # built once, for the kept only
             self._goals = found
         return self._goals
 

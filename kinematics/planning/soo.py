@@ -31,7 +31,7 @@ import numpy as np
 
 from kinematics.errors import check_finite_number, fail, is_int
 from kinematics.model import ArticulatedModel
-from kinematics.model.fk_kernels import fk_batch, fk_masked
+from kinematics.model.fk_kernels import fk_batch, fk_masked, fk_over
 from kinematics.planning.contracts import (
     DEFAULT_SETTINGS,
     Checker,
@@ -197,17 +197,32 @@ class _Search:
         self.spent = budget
 
     # ---- services for interventions
-    def free(self, Q: np.ndarray, T: np.ndarray | None = None, moved: np.ndarray | None = None) -> np.ndarray:
+    def free(self, Q: np.ndarray, T: np.ndarray | None = None, moved: np.ndarray | None = None,
+             base: np.ndarray | None = None) -> np.ndarray:
         """Whether each posture Q (N, n) lies within the limits and is collision-free; T, their
-        frames when the caller has them (else built here). ``moved`` (n+1,) bool, with T: the
-        frames that may differ from the plan's start posture's, given only when the others are
-        bitwise the start's (the goal postures); a checker with ``_check_moved`` then screens
-        only the pairs with a shape on those frames, the others free as at the start (which is
-        checked once). The same verdicts and checks counted either way."""
+        frames when the caller has them (else built here). ``moved`` (n+1,) bool, with T or
+        ``base``: the frames that may differ from the plan's start posture's, given only when the
+        others are bitwise the start's (the goal postures); a checker with ``_check_moved`` then
+        screens only the pairs with a shape on those frames, the others free as at the start
+        (which is checked once). ``base`` (n+1, 4, 4), instead of T: the start's frames, the
+        postures' being these with the ``moved`` ones built (with ``_check_over`` each posture's
+        built and screened in turn, never all written out). The same verdicts and checks
+        counted either way."""
         inside = np.all((Q >= self.lo) & (Q <= self.hi), axis=1)
         out = np.zeros(len(Q), dtype=bool)
         if inside.any():
-            if T is None:      # rows within the limits are finite: only the layout is checked
+            masked = None if moved is None else getattr(self.checker, "_check_moved", None)
+            if base is not None and T is None:
+                rows = np.ascontiguousarray(Q[inside])
+                over = getattr(self.checker, "_check_over", None)
+                if masked is not None and over is not None and self._start_free():
+                    self.n_checks += len(rows)
+                    out[inside] = ~over(self.tree, base, rows, moved).in_collision
+                    return out
+                T = np.empty((len(rows), self.tree.n + 1, 4, 4))
+                fk_over(base, self.tree._const, self.tree._theta, self.tree._d, self.tree._revolute,
+                        self.tree.parents, rows, np.ascontiguousarray(moved[1:]), T)
+            elif T is None:      # rows within the limits are finite: only the layout is checked
                 rows = Q[inside]
                 T = (fk_batch(self.tree.base, self.tree._const, self.tree._theta, self.tree._d, self.tree._revolute,
                               self.tree.parents, rows)
@@ -215,7 +230,6 @@ class _Search:
                      else self.tree.fk(rows))
             elif not inside.all():
                 T = T[inside]
-            masked = None if moved is None else getattr(self.checker, "_check_moved", None)
             if masked is not None and self._start_free():
                 report = masked(T, moved)
             else:

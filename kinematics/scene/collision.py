@@ -43,7 +43,8 @@ Speed comes from doing less, not from changing the answer:
   leaves undecided come back to Python for FCL. :meth:`CollisionChecker.first_free` screens in
   the caller's order and stops at the first free one. Postures that differ from a collision-free
   one only in some frames (the planner's goal postures: only the active joints move) are
-  screened only for the pairs with a shape on those frames (``CollisionChecker._check_moved``).
+  screened only for the pairs with a shape on those frames (``CollisionChecker._check_moved``;
+  ``_check_over`` builds each one's frames over the free posture's as it screens it).
 
 Meshes are surfaces for FCL (see :mod:`kinematics.scene`): a shape wholly inside a closed mesh,
 touching none of its triangles, is not in collision. Prisms and primitives are solids.
@@ -80,6 +81,7 @@ from kinematics.scene.collision_kernels import (
     screen_moved,
 )
 from kinematics.scene.derived import mesh_world_chunks, obstacle_fcl_parts
+from kinematics.scene.over_kernels import screen_over_moved
 from kinematics.scene.scene import Obstacle, ObstacleKind, Scene
 
 # Pairs the kernel proves apart by more than margin + PREFILTER_BAND [m], or penetrating by
@@ -526,6 +528,35 @@ class CollisionChecker:
             n = screen_moved(T, k, moved, *args)
             hit[k], t = self._hit(st, n)
             tested += t
+        return CollisionReport(in_collision=hit, min_distance=None, pairs_tested=tested)
+
+    def _check_over(self, tree, T0: np.ndarray, Q: np.ndarray, frames: np.ndarray) -> CollisionReport:
+        """:meth:`_check_moved` of the postures Q (N, n), finite, whose frames are T0's (n+1, 4, 4;
+        one collision-free posture's, of ``tree``) with those in ``frames`` ((n+1,) bool, frame 0
+        not among them) built for each row: built and screened row by row in one scratch
+        (:func:`kinematics.scene.over_kernels.screen_over_moved`), never all written out. The
+        same verdicts and pairs tested as :meth:`_check_moved` of the frames built in full."""
+        frames = np.asarray(frames, dtype=bool)
+        st = self._state()
+        moved = np.ascontiguousarray(frames[self._frames])
+        build = np.ascontiguousarray(frames[1:])
+        S = np.array(T0, dtype=float)[None]
+        N = len(Q)
+        if len(self._verdict) < N:
+            self._verdict = np.zeros(max(N, 2 * len(self._verdict)), dtype=np.int64)
+        hit = np.zeros(N, dtype=bool)
+        tested = at = 0
+        while at < N:
+            done = screen_over_moved(S, tree._const, tree._theta, tree._d, tree._revolute, tree.parents, Q, at, build,
+                                     moved, *self.screen_inputs(), self._verdict)
+            n = int(self._verdict[done - 1])
+            if n == NON_FINITE:
+                raise fail("Q", f"array of shape {Q.shape} with NaN/inf", "every posture must be finite")
+            hit[at:done] = self._verdict[at:done] == PROVEN_HIT
+            if n > 0:                                 # the last row's pairs for FCL are in the buffers
+                hit[done - 1], t = self._hit(st, n)
+                tested += t
+            at = done
         return CollisionReport(in_collision=hit, min_distance=None, pairs_tested=tested)
 
     def screen_inputs(self) -> tuple:

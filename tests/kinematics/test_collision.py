@@ -447,6 +447,39 @@ def test_check_of_postures_moving_some_joints_from_a_free_one_skips_the_other_pa
     assert 0.1 < v.mean() < 0.9                               # both verdicts well represented
 
 
+@pytest.mark.parametrize("self_collision", [False, True])
+@pytest.mark.parametrize("margin", [0.0, 0.01])
+def test_check_of_postures_built_over_a_free_one_as_they_are_screened_is_check_moved(man, self_collision, margin):
+    """_check_over: the postures' frames built row by row over the free start's and screened as
+    they are built give _check_moved's verdicts and FCL pairs on the frames built in full (and the
+    reference's verdicts), with and without the prefilter (every row then goes to FCL)."""
+    rng = np.random.default_rng(31 + int(self_collision) + int(margin * 1000))
+    joints = list(man.joints(["spine", "right_arm"]))
+    frames = np.concatenate([[False], man.tree._moves[joints].any(axis=0)])
+    verdicts, fcl_rows = [], 0
+    while len(verdicts) < 3:
+        s = random_scene(rng)
+        starts = mannequin_postures(man, rng, 40)
+        ok = np.flatnonzero(~reference_in_collision(s, man.body, man.fk(starts), self_collision, margin))
+        if not len(ok):
+            continue
+        q0 = starts[ok[0]]
+        Q = np.repeat(q0[None], 60, axis=0)
+        Q[:, joints] += rng.normal(0, 0.5, size=(60, len(joints)))
+        T = man.fk(Q)
+        ref = reference_in_collision(s, man.body, T, self_collision, margin)
+        for prefilter in (True, False):
+            c = CollisionChecker(s, man.body, self_collision=self_collision, margin=margin, prefilter=prefilter)
+            want = c._check_moved(T, frames)
+            got = c._check_over(man.tree, man.fk(q0)[0], Q, frames)
+            np.testing.assert_array_equal(got.in_collision, want.in_collision)
+            np.testing.assert_array_equal(got.in_collision, ref)
+            assert got.pairs_tested == want.pairs_tested
+            fcl_rows += want.pairs_tested > 0
+        verdicts.append(ref)
+    assert 0.1 < np.concatenate(verdicts).mean() < 0.9 and fcl_rows
+
+
 @pytest.mark.parametrize("order, msg", [
     ([0, 6], "0..5"), ([-1], "0..5"), ([0.5, 1.0], "integer"), ([[0, 1]], "1-D"), (["a"], "integer"),
 ])

@@ -198,9 +198,10 @@ def test_goal_postures_built_from_shared_frames_are_the_plain_ones(active):
 
 @pytest.mark.parametrize("active", [MAN.joints(["spine", "right_arm"]), MAN.joints(["right_arm"])])
 def test_goal_postures_checked_only_for_the_pairs_the_active_joints_move_are_the_same(active):
-    """With ``masked``, the goals' check gets the frames the active joints carry and screens only
-    the pairs with a shape on them (``CollisionChecker._check_moved``): the same goals as the
-    whole check, with the other frames the start's bit for bit."""
+    """With ``masked``, the goals' check gets the start's frames and the frames the active joints
+    carry, builds each candidate's over the start's as it screens it, and screens only the pairs
+    with a shape on them (``CollisionChecker._check_over``): the same goals as the whole check of
+    every frame built (the other frames the start's bit for bit)."""
     tree = MAN.tree
     term = Reach("right_hand", MAN.effector("right_hand").position(MAN.fk(MAN.q_home))[0] + [0.3, -0.1, 0.25])
     shelf = Scene("shelf").add_box("shelf", (0.4, 0.4, 0.02), pose=np.array(
@@ -210,10 +211,13 @@ def test_goal_postures_checked_only_for_the_pairs_the_active_joints_move_are_the
     carried = np.concatenate([[False], tree._moves[list(active)].any(axis=0)])
     seen = []
 
-    def free(Q, T, moved=None):
+    def free(Q, T=None, moved=None, base=None):
         seen.append(moved)
+        if base is not None:                 # the frames are base's with the moved ones built
+            assert T is None and np.array_equal(base, tree.fk(MAN.q_home)[0])
+            return ~checker._check_over(tree, base, Q, moved).in_collision
         assert np.array_equal(T[:, ~carried], np.broadcast_to(tree.fk(MAN.q_home)[0][~carried], T[:, ~carried].shape))
-        return ~(checker.check(T) if moved is None else checker._check_moved(T, moved)).in_collision
+        return ~checker.check(T).in_collision
 
     def fresh():
         return ReachPostures(MAN, (term,), active, MAN.q_home, 0.01, np.random.default_rng(4))
