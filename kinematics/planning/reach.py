@@ -220,19 +220,24 @@ class ReachPostures:
         return np.linalg.norm(tip - term.target, axis=1)
 
     def _around(self, Q: np.ndarray, term: Reach, tol: float, per: int = 64) -> np.ndarray:
-        """Seeded random postures around the IK solutions Q that still bring the effector within
-        tol of the target: the solutions may all touch an obstacle beside it. Drawn, limited and
-        their effector frames built in one compiled pass (:func:`perturbed_in_limits`)."""
+        """The IK solutions Q followed by seeded random postures around them that still bring the
+        effector within tol of the target: the solutions may all touch an obstacle beside it.
+        Drawn, limited and their effector frames built in one compiled pass
+        (:func:`perturbed_in_limits`), written after Q in one array (no stacking)."""
         tree = self.model.tree
         eff = self.model.effector(term.effector)
         Z = self._child().normal(size=(len(Q) * per, len(self.active)))
         scale = np.tile(tol * _spread(per), len(Q))
-        P = np.empty((len(Q) * per, tree.n))
-        placed = np.empty((len(P), 4, 4))
+        P = np.empty((len(Q) * (per + 1), tree.n))
+        P[:len(Q)] = Q
+        placed = np.empty((len(Q) * per, 4, 4))
         k = perturbed_in_limits(Q, per, scale, Z, self._act, tree.qlim[:, 0], tree.qlim[:, 1], self._T_start,
                                 tree._const, tree._theta, tree._d, tree._revolute, tree.parents,
-                                np.ascontiguousarray(tree.ancestors[eff.frame] & self._moved), eff.frame, P, placed)
-        return P[:k][self._tip_distances(placed[:k], term) <= tol]
+                                np.ascontiguousarray(tree.ancestors[eff.frame] & self._moved), eff.frame,
+                                P[len(Q):], placed)
+        keep = np.ones(len(Q) + k, dtype=bool)
+        keep[len(Q):] = self._tip_distances(placed[:k], term) <= tol
+        return P[:len(Q) + k][keep]
 
     def _near_target(self, P: np.ndarray, term: Reach, tol: float) -> tuple[np.ndarray, np.ndarray]:
         """The postures P (which differ from q_start only in the active joints) whose effector
@@ -298,7 +303,7 @@ class ReachPostures:
                 if len(Q):
                     if not self._solved[0]:                  # reachable: the reach test needs no IPOPT
                         self._solved[0].append((Q[0], float(r[0])))
-                    Q = np.vstack([Q, self._around(Q, term, tol, per=16)])
+                    Q = self._around(Q, term, tol, per=16)
                     if masked:                                 # built as they are screened
                         found = Q[free(Q, moved=np.concatenate([[False], self._moved]), base=self._T_start)]
                     else:

@@ -213,7 +213,7 @@ class _Search:
         if inside.any():
             masked = None if moved is None else getattr(self.checker, "_check_moved", None)
             if base is not None and T is None:
-                rows = np.ascontiguousarray(Q[inside])
+                rows = np.ascontiguousarray(Q if inside.all() else Q[inside])     # the goals: all inside
                 over = getattr(self.checker, "_check_over", None)
                 if masked is not None and over is not None and self._start_free():
                     self.n_checks += len(rows)
