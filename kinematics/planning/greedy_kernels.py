@@ -21,7 +21,7 @@ import math
 import numpy as np
 from numba import njit
 
-from kinematics.planning.kernels import _copy_frame, _joint_term, _moved_frame, kept_candidate_distances
+from kinematics.planning.kernels import _copy_frame, _joint_term, _moved_frame, joint_terms, kept_candidate_distances
 from kinematics.scene.collision_kernels import PROVEN_HIT, SHAPE_CAPSULE, screen_moved
 
 RUN_MINIMUM = 0     # the next step is a local minimum: no free candidate, or it is visited
@@ -194,8 +194,9 @@ def greedy_run(T: np.ndarray, q: np.ndarray, cs: np.ndarray, qkey: np.ndarray, s
                mesh_t: np.ndarray, mesh_c: np.ndarray, spairs: np.ndarray, free_above: float, hit_below: float,
                reach: float, exact: bool, out: np.ndarray, R_out: np.ndarray,
                t_out: np.ndarray) -> int:  # pragma: no cover - compiled
-    """Greedy steps from q (frames T, joint terms cs, key qkey, all updated in place) until the
-    planner must look; returns a RUN_ code.
+    """Greedy steps from q (frames T, updated in place) until the planner must look; returns a
+    RUN_ code. ``cs`` and ``qkey`` (n, 3) and (n,) scratch: q's joint terms and key, set here and
+    kept along the steps.
 
     Each step made is written to Qout / Dout (row = step) and its key to vkeys[n_v + step]
     (Qout's length bounds the run); ``info`` gets the steps made, the checks they counted (as
@@ -213,6 +214,9 @@ def greedy_run(T: np.ndarray, q: np.ndarray, cs: np.ndarray, qkey: np.ndarray, s
     checks, steps = 0, 0
     code = RUN_STOPPED
     info[RUN_VISITED] = 0
+    joint_terms(q, theta, d, revolute, cs)
+    for j in range(q.shape[0]):
+        qkey[j] = _key(q[j])
     Tout[0] = T                                   # _build's starting frames, kept by _restore
     while steps < Qout.shape[0] and steps < steps_left:
         count = _sorted_candidates(T, q, cs, joints, deltas, lo, hi, C, theta, d, revolute, parents, moves, need,

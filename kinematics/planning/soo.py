@@ -65,7 +65,6 @@ from kinematics.planning.greedy_kernels import (
 from kinematics.planning.kernels import (
     TERM_GAZE,
     candidate_distances,
-    joint_terms,
     screen_in_order,
     screen_motion,
     sorted_candidates,
@@ -164,7 +163,7 @@ class _Search:
         self._n_v = 1
         self.tabu: set[bytes] = set()
         self._tabu_keys = np.zeros((0, n), dtype=np.int64)      # the tabu keys as integers
-        self._cand_dq: float | None = None
+        self._cands: dict[float, tuple[np.ndarray, np.ndarray]] = {}
         # buffers of the compiled candidate step, built once
         self._need = np.ascontiguousarray(self.tree.ancestors[self.objective._frame].any(axis=0))
         self._scratch = np.empty((1, n + 1, 4, 4))
@@ -179,6 +178,7 @@ class _Search:
         self._runD = np.empty(RUN_BATCH)
         self._info = np.zeros(RUN_INFO, dtype=np.int64)
         self._cs = np.empty((n, 3))
+        self._qkey = np.empty(n, dtype=np.int64)
         inputs = getattr(checker, "screen_inputs", None)
         self._screen_inputs = None if inputs is None else inputs()
         if self._screen_inputs is not None:
@@ -354,12 +354,13 @@ class _Search:
         return None
 
     def _candidates(self) -> tuple[np.ndarray, np.ndarray]:
-        """Joint and delta of each candidate (+dq, -dq per active joint), built once per dq."""
-        if self._cand_dq != self.dq:
+        """Joint and delta of each candidate (+dq, -dq per active joint), built once per dq (the
+        step agents switch between a few)."""
+        cand = self._cands.get(self.dq)
+        if cand is None:
             act = np.asarray(self.active, dtype=np.int64)
-            self._cand = np.repeat(act, 2), np.tile([self.dq, -self.dq], len(act))
-            self._cand_dq = self.dq
-        return self._cand
+            cand = self._cands[self.dq] = np.repeat(act, 2), np.tile([self.dq, -self.dq], len(act))
+        return cand
 
     def _motion_free(self, joint: int, delta: float) -> bool:
         """Whether moving one joint by delta from q stays free at the motion resolution."""
@@ -476,10 +477,9 @@ class _Search:
         joints, deltas = self._candidates()
         self._reserve_keys(RUN_BATCH)
         q, T = self.q.copy(), self.T.copy()
-        joint_terms(q, tree._theta, tree._d, tree._revolute, self._cs)
         res = self.settings.motion_resolution
         code = greedy_run(
-            T, q, self._cs, _int_key(q), self._smoved, joints, deltas, self.lo, self.hi, tree._const, tree._theta,
+            T, q, self._cs, self._qkey, self._smoved, joints, deltas, self.lo, self.hi, tree._const, tree._theta,
             tree._d, tree._revolute, tree.parents, tree._moves, self._need, ob._kind, ob._frame, ob._offset,
             ob._direction, ob._target, ob._weights, self._scratch, self._keep, self._D, self._order, self._Ds,
             self._Tout, self._Tm, self._tabu_keys, self._vkeys, self._n_v, -1.0 if res is None else res, eps,
