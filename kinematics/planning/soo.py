@@ -452,9 +452,10 @@ class _Search:
         self.q, self.T = q, T
         self.path.append(q)
         self.dist_path.append(D)
-        self.visited.add(posture_key(q) if key is None else key)
+        ikey = _int_key(q)
+        self.visited.add(ikey.tobytes() if key is None else key)      # posture_key(q)
         self._reserve_keys(1)
-        self._vkeys[self._n_v] = _int_key(q)
+        self._vkeys[self._n_v] = ikey
         self._n_v += 1
         if D < self.best:
             self.best = D
