@@ -364,6 +364,17 @@ class PlannerState:
         return self._search.free_motion_prefix(np.atleast_2d(np.asarray(Q, dtype=float)),
                                                None if start is None else np.asarray(start, dtype=float))
 
+    def first_free_walk(self, U: np.ndarray, magnitude: float) -> int | None:
+        """The posture perturbation's tries compiled: the first row of U (tries, len(active)),
+        drawn directions of the active joints, whose walk of ``magnitude`` (infinity norm, steps
+        of dq) is reachable and ends off the trajectory, -1 if none, its checks counted; None
+        when the planner has no compiled screening (then the agent tries in Python)."""
+        run = getattr(self._search, "first_free_walk", None)
+        if run is None:
+            return None
+        return run(np.ascontiguousarray(U, dtype=float), np.ascontiguousarray(self.q, dtype=float),
+                   np.asarray(self.active, dtype=np.int64), float(magnitude), float(self.dq))
+
     def objective(self, Q: np.ndarray) -> np.ndarray:
         """D of each posture (N, n); (N,)."""
         Q = np.atleast_2d(np.asarray(Q, dtype=float))

@@ -73,6 +73,7 @@ from kinematics.planning.kernels import (
 )
 from kinematics.planning.prefix_kernels import motion_steps, scan_postures
 from kinematics.planning.reach import ReachPostures, descent_rate, reach_radius
+from kinematics.planning.walk_kernels import first_free_walk
 from kinematics.scene.collision_kernels import NON_FINITE, PROVEN_HIT
 
 
@@ -385,6 +386,21 @@ class _Search:
         Tm = self.tree.fk_candidates(self.T, self.q, np.full(k - 1, joint), between)
         self.n_checks += k - 1
         return not self.checker.check(Tm).in_collision.any()
+
+    def first_free_walk(self, U: np.ndarray, q: np.ndarray, act: np.ndarray, magnitude: float,
+                        dq: float) -> int | None:
+        """The posture perturbation's tries in one compiled loop
+        (:func:`kinematics.planning.walk_kernels.walk_tries`): the first
+        row of U whose walk is free and ends off the trajectory, -1 if none; None without the
+        checker's compiled screening. Checks counted as :meth:`free_motion_prefix` counts them."""
+        if self._screen_inputs is None:
+            return None
+        res = self.settings.motion_resolution
+        found, checks = first_free_walk(U, q, act, magnitude, dq, -1.0 if res is None else res, self.lo, self.hi,
+                                        self.tree, self._Tm, self._vkeys[:self._n_v], self._screen_inputs,
+                                        self.checker)
+        self.n_checks += checks
+        return found
 
     def free_motion_prefix(self, Q: np.ndarray, start: np.ndarray | None = None) -> int:
         """How many postures of the segment Q, moving on from ``start`` (default q), can be
