@@ -364,11 +364,12 @@ class PlannerState:
         return self._search.free_motion_prefix(np.atleast_2d(np.asarray(Q, dtype=float)),
                                                None if start is None else np.asarray(start, dtype=float))
 
-    def first_free_walk(self, U: np.ndarray, magnitude: float) -> int | None:
+    def first_free_walk(self, U: np.ndarray, magnitude: float) -> tuple[int, np.ndarray | None] | None:
         """The posture perturbation's tries compiled: the first row of U (tries, len(active)),
         drawn directions of the active joints, whose walk of ``magnitude`` (infinity norm, steps
-        of dq) is reachable and ends off the trajectory, -1 if none, its checks counted; None
-        when the planner has no compiled screening (then the agent tries in Python)."""
+        of dq) is reachable and ends off the trajectory, and that walk ((-1, None) if none), the
+        checks counted; None when the planner has no compiled screening (then the agent tries in
+        Python). The walk, proposed as it is, is not checked again."""
         run = getattr(self._search, "first_free_walk", None)
         if run is None:
             return None

@@ -7,7 +7,6 @@ import numpy as np
 from kinematics.errors import check_finite_number, check_int
 from kinematics.planning.contracts import PlannerState, Proposal
 from kinematics.planning.motion import free_prefix, interpolate
-from kinematics.planning.walk_kernels import walk
 
 
 class PosturePerturbation:
@@ -39,19 +38,16 @@ class PosturePerturbation:
         rng, m = state.rng, len(state.active)
         saved = rng.bit_generator.state
         U = rng.normal(size=(self.tries, m))
-        found = state.first_free_walk(U, self.magnitude)
-        if found is None:
+        got = state.first_free_walk(U, self.magnitude)
+        if got is None:
             rng.bit_generator.state = saved
             return self.propose_plain(state)
+        found, W = got
         used = self.tries if found < 0 else found + 1
         if used < self.tries:                    # give back the draws not used
             rng.bit_generator.state = saved
             rng.normal(size=(used, m))
-        if found < 0:
-            return None
-        act = np.asarray(state.active, dtype=np.int64)
-        qlim = state.model.tree.qlim[act]        # the kernel's walk: bitwise _walk's, ~15x faster
-        return self._proposal(walk(U[found], state.q, act, qlim[:, 0], qlim[:, 1], self.magnitude, state.dq))
+        return None if W is None else self._proposal(W)
 
     def propose_plain(self, state: PlannerState) -> Proposal | None:
         """:meth:`propose` one try at a time in Python (any planner state)."""

@@ -73,7 +73,7 @@ from kinematics.planning.kernels import (
 )
 from kinematics.planning.prefix_kernels import motion_steps, scan_postures
 from kinematics.planning.reach import ReachPostures, descent_rate, reach_radius
-from kinematics.planning.walk_kernels import first_free_walk
+from kinematics.planning.walk_kernels import first_free_walk, walk
 from kinematics.scene.collision_kernels import NON_FINITE, PROVEN_HIT
 
 
@@ -188,6 +188,7 @@ class _Search:
         self.n_checks = 0
         self.n_interventions = 0
         self.events: list[dict] = []
+        self._free_walk: tuple | None = None     # (walk, q, checks) of the last first_free_walk found
         self.open: list[dict] = []       # events waiting to learn whether they helped
         self.deadline: float | None = None
         self.restore_step = False
@@ -388,19 +389,24 @@ class _Search:
         return not self.checker.check(Tm).in_collision.any()
 
     def first_free_walk(self, U: np.ndarray, q: np.ndarray, act: np.ndarray, magnitude: float,
-                        dq: float) -> int | None:
+                        dq: float) -> tuple[int, np.ndarray | None] | None:
         """The posture perturbation's tries in one compiled loop
-        (:func:`kinematics.planning.walk_kernels.walk_tries`): the first
-        row of U whose walk is free and ends off the trajectory, -1 if none; None without the
-        checker's compiled screening. Checks counted as :meth:`free_motion_prefix` counts them."""
+        (:func:`kinematics.planning.walk_kernels.walk_tries`): the first row of U whose walk is
+        free and ends off the trajectory and that walk, (-1, None) if none; None without the
+        checker's compiled screening. Checks counted as :meth:`free_motion_prefix` counts them;
+        :meth:`apply` counts the walk's again but does not check it again."""
         if self._screen_inputs is None:
             return None
         res = self.settings.motion_resolution
-        found, checks = first_free_walk(U, q, act, magnitude, dq, -1.0 if res is None else res, self.lo, self.hi,
-                                        self.tree, self._Tm, self._vkeys[:self._n_v], self._screen_inputs,
-                                        self.checker)
+        found, checks, own = first_free_walk(U, q, act, magnitude, dq, -1.0 if res is None else res, self.lo,
+                                             self.hi, self.tree, self._Tm, self._vkeys[:self._n_v],
+                                             self._screen_inputs, self.checker)
         self.n_checks += checks
-        return found
+        if found < 0:
+            return -1, None
+        W = walk(U[found], q, act, self.lo[act], self.hi[act], magnitude, dq)
+        self._free_walk = (W, self.q, own)
+        return found, W
 
     def free_motion_prefix(self, Q: np.ndarray, start: np.ndarray | None = None) -> int:
         """How many postures of the segment Q, moving on from ``start`` (default q), can be
@@ -563,7 +569,11 @@ class _Search:
             self.restore_step = self.restore_step or proposal.restore_step
         if proposal.postures is not None and len(proposal.postures):
             Q = self.tree.check_q(proposal.postures, "proposal.postures")
-            Q = Q[: self.free_motion_prefix(Q)]
+            known = self._free_walk
+            if known is not None and known[0] is proposal.postures and known[1] is self.q:
+                self.n_checks += known[2]      # first_free_walk found it free from here: counted only
+            else:
+                Q = Q[: self.free_motion_prefix(Q)]
             if len(Q):
                 T = self.tree.fk(Q)
                 D = self.objective.distances(T)

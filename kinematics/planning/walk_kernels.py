@@ -34,8 +34,8 @@ WALK_NONE = 1       # every try failed
 WALK_FCL = 2        # the screening left WALK_VERDICT for FCL: set WALK_PENDING to its answer, call again
 
 # fields of the ``st`` array (int64): where the loop is, what it counted
-WALK_TRY, WALK_PHASE, WALK_I, WALK_J, WALK_PENDING, WALK_VERDICT, WALK_CHECKS = range(7)
-WALK_STATE = 7
+WALK_TRY, WALK_PHASE, WALK_I, WALK_J, WALK_PENDING, WALK_VERDICT, WALK_CHECKS, WALK_BEFORE = range(8)
+WALK_STATE = 8      # WALK_BEFORE: WALK_CHECKS when the current try began
 
 _FRESH, _POSTURES, _MOTIONS = 0, 1, 2     # WALK_PHASE: a new try, its postures' scan, its motions'
 
@@ -118,6 +118,7 @@ def walk_tries(U: np.ndarray, q: np.ndarray, act: np.ndarray, alo: np.ndarray, a
         N = W.shape[0]
         phase, i, j, pending = st[WALK_PHASE], st[WALK_I], st[WALK_J], st[WALK_PENDING]
         if phase == _FRESH:
+            st[WALK_BEFORE] = st[WALK_CHECKS]
             for r in range(N):
                 inside = True
                 for c in range(W.shape[1]):
@@ -165,16 +166,18 @@ def walk_tries(U: np.ndarray, q: np.ndarray, act: np.ndarray, alo: np.ndarray, a
 
 def first_free_walk(U: np.ndarray, q: np.ndarray, act: np.ndarray, magnitude: float, dq: float, res: float,
                     lo: np.ndarray, hi: np.ndarray, tree: KinematicTree, Tbuf: np.ndarray, vkeys: np.ndarray,
-                    inputs: tuple, checker: Checker) -> tuple[int, int]:
+                    inputs: tuple, checker: Checker) -> tuple[int, int, int]:
     """:func:`walk_tries` to the end, the checker's FCL answering what the screening leaves:
-    (the first successful try or -1, the checks counted). ``Tbuf``: (1, n+1, 4, 4) scratch;
+    (the first successful try or -1, the checks counted, those of the successful try). ``Tbuf``: (1, n+1, 4, 4) scratch;
     ``inputs``: the checker's ``screen_inputs()``; ``vkeys``: the trajectory's posture keys."""
     st = new_walk_state()
     while True:
         code = walk_tries(U, q, act, lo[act], hi[act], magnitude, dq, res, lo, hi, tree.base, tree._const,
                           tree._theta, tree._d, tree._revolute, tree.parents, Tbuf, vkeys, len(vkeys), st, *inputs)
         if code != WALK_FCL:
-            return (int(st[WALK_TRY]) if code == WALK_FOUND else -1), int(st[WALK_CHECKS])
+            if code != WALK_FOUND:
+                return -1, int(st[WALK_CHECKS]), 0
+            return int(st[WALK_TRY]), int(st[WALK_CHECKS]), int(st[WALK_CHECKS] - st[WALK_BEFORE])
         if st[WALK_VERDICT] == NON_FINITE:
             checker.check(Tbuf)                   # raises the checker's InputError
         st[WALK_PENDING] = int(checker.fcl_rows_collide(int(st[WALK_VERDICT])))

@@ -156,3 +156,32 @@ def test_a_checker_without_screening_gets_the_python_tries():
     assert runs[0].path.tobytes() == runs[1].path.tobytes()
     assert runs[0].n_collision_checks == runs[1].n_collision_checks
     assert not math.isnan(runs[0].distance)
+
+
+class PythonTries(PosturePerturbation):
+    """The agent trying in Python with any checker (its proposals are checked again by the planner)."""
+
+    def propose(self, state):
+        return self.propose_plain(state)
+
+
+@pytest.mark.parametrize("body", ["rrr", "mannequin"])
+def test_whole_plans_with_the_compiled_tries_equal_those_with_the_python_tries(body):
+    if body == "rrr":
+        checker, args = rrr_checker(), (RRR, np.radians([10.0, 20.0, 20.0]), [Reach("tip", [-0.25, 0.30, 0.0])])
+        settings, active, seeds = PlannerSettings(step=0.08, eps=0.02, max_interventions=30), None, range(6)
+    else:
+        checker, args = man_checker(), (MAN, MAN.q_home, [Reach("right_hand", [0.55, -0.25, 1.2])])
+        settings = PlannerSettings(step=0.04, eps=0.02, motion_resolution=0.02, max_interventions=12, max_steps=150)
+        active, seeds = MAN.joints(["spine", "neck", "right_arm"]), range(2)
+    moved = 0
+    for seed in seeds:
+        model, q0, terms = args
+        a, b = (plan(model, checker, q0, terms, active=active, settings=settings,
+                     policy=CooperationPolicy([agent], rounds=4), rng=np.random.default_rng(seed))
+                for agent in (PosturePerturbation(), PythonTries()))
+        assert a.path.tobytes() == b.path.tobytes() and a.status is b.status
+        assert a.n_collision_checks == b.n_collision_checks
+        assert a.interventions == b.interventions
+        moved += sum(e.detail.startswith("walk") for e in a.interventions)
+    assert moved >= 4
