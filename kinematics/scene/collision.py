@@ -33,8 +33,8 @@ Speed comes from doing less, not from changing the answer:
   accurate to ~1e-6 m). Convex prism pieces are bounded by separating axes against capsules and
   boxes, meshes measured triangle by triangle against capsules, with the same thresholds.
   Everything else (body boxes against the other kinds and meshes, and measured pairs from
-  ``-PREFILTER_BAND`` to ``margin + PREFILTER_BAND``) goes to FCL. The band (0.1 mm) is far
-  above FCL's collide tolerance and the kernel's errors (~1e-9 m), so every pair the kernel
+  ``-PREFILTER_BAND`` to ``margin + PREFILTER_BAND``) goes to FCL. The band (10 um) is ten
+  times FCL's collide tolerance and far above the kernel's errors (~1e-9 m), so every pair the kernel
   decides is one FCL decides the same way: the verdict is FCL's. ``prefilter=False`` switches
   the screening off (every pair to FCL); the tests check both against
   :func:`reference_in_collision`.
@@ -85,9 +85,11 @@ from kinematics.scene.over_kernels import screen_over_moved
 from kinematics.scene.scene import Obstacle, ObstacleKind, Scene
 
 # Pairs the kernel proves apart by more than margin + PREFILTER_BAND [m], or penetrating by
-# more than PREFILTER_BAND, skip FCL; those in between go to FCL. cedo's choice: far above
-# FCL's collide tolerance (~1e-6 m) and the kernel's rounding (~1e-9 m), far below a margin.
-PREFILTER_BAND = 1e-4
+# more than PREFILTER_BAND, skip FCL; those in between go to FCL. cedo's choice: ten times
+# FCL's collide tolerance (~1e-6 m, test_near_contact_the_kernel_agrees_with_fcl), far above
+# the kernel's rounding (~1e-9 m), far below a margin. Why not wider: a greedy descent slides
+# along obstacles, and at 1e-4 m a maintenance design sent ~80 pairs to FCL (at 1e-5 m, ~4).
+PREFILTER_BAND = 1e-5
 
 
 @dataclass(frozen=True, eq=False)

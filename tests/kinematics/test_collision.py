@@ -153,8 +153,10 @@ def test_near_contact_the_kernel_agrees_with_fcl():
     """Capsules and boxes placed at gaps around the kernel's bands give FCL's verdict."""
     rng = np.random.default_rng(2)
     margin = 5e-3
-    gaps = [-1e-3, -2 * PREFILTER_BAND, -PREFILTER_BAND, -1e-6, 0.0, 1e-6, PREFILTER_BAND,
-            2 * PREFILTER_BAND, 1e-3, margin - PREFILTER_BAND, margin, margin + PREFILTER_BAND,
+    # the kernel decides every gap beyond the band: +-3e-5 and +-1e-4 m (the band until it
+    # was narrowed) check that FCL's collide agrees there too
+    gaps = [-1e-3, -1e-4, -3e-5, -2 * PREFILTER_BAND, -PREFILTER_BAND, -1e-6, 0.0, 1e-6, PREFILTER_BAND,
+            2 * PREFILTER_BAND, 3e-5, 1e-4, 1e-3, margin - PREFILTER_BAND, margin, margin + PREFILTER_BAND,
             margin + 2 * PREFILTER_BAND, 1e-2]
     kinds = ["box", "sphere", "cylinder", "capsule", "mesh"]
     n_cases = placed = 0
