@@ -124,17 +124,25 @@ def _sd_cylinder(x, y, z, g):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True)
-def _segment_convex(p, q, g, kind, r, hit_below):  # pragma: no cover - compiled
+def _segment_convex(p, q, g, kind, r, hit_below, free_above):  # pragma: no cover - compiled
     """Smallest signed distance from the points of segment p-q to a box or cylinder [m], or the
-    first value v found with v - r < hit_below (a capsule of radius r proven to hit).
+    first value v found with v - r < hit_below (a capsule of radius r proven to hit), or a
+    value v with v - r > free_above once every point is proven that far (proven apart).
 
     The signed distance to a convex set is convex, so along the segment it is unimodal and a
     golden-section search finds its minimum; the value returned is that of an actual point.
     The least value seen never rises from one iteration to the next and the search returns
     it, so once v - r < hit_below the answer's is too (rounding keeps the order): the search
     ends there, as the screening only compares the distance with its thresholds.
+
+    Proven apart: the minimum lies in the bracket [lo, hi] (unimodal), and a signed distance
+    moves at most as fast as the point, so no point of the bracket is nearer than
+    max(fc, fd) - L (hi - lo), L the segment's length. Once that bound (less 1e-12 m for
+    rounding) is above free_above + r, the full search's answer, the value of a point, is too.
     """
     dx, dy, dz = q[0] - p[0], q[1] - p[1], q[2] - p[2]
+    length = math.sqrt(dx * dx + dy * dy + dz * dz)
+    apart = free_above + r + 1e-12
     lo, hi = 0.0, 1.0
     phi = GOLDEN_SECTION
     c = hi - phi * (hi - lo)
@@ -148,7 +156,7 @@ def _segment_convex(p, q, g, kind, r, hit_below):  # pragma: no cover - compiled
         fd = _sd_cylinder(p[0] + d * dx, p[1] + d * dy, p[2] + d * dz, g)
         best = min(_sd_cylinder(p[0], p[1], p[2], g), _sd_cylinder(q[0], q[1], q[2], g))
     for _ in range(GOLDEN_ITERATIONS):
-        if min(best, min(fc, fd)) - r < hit_below:
+        if min(best, min(fc, fd)) - r < hit_below or max(fc, fd) - length * (hi - lo) > apart:
             break
         if fc < fd:
             hi, d, fd = d, c, fc
@@ -168,9 +176,10 @@ def _segment_convex(p, q, g, kind, r, hit_below):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True)
-def _capsule_part(p, q, r, kind, g, hit_below):  # pragma: no cover - compiled
+def _capsule_part(p, q, r, kind, g, hit_below, free_above):  # pragma: no cover - compiled
     """Distance of a capsule (segment p-q, radius r) to a sphere, capsule, box or cylinder [m],
-    or for a box or cylinder any value below ``hit_below`` once one is found (a proven hit).
+    or for a box or cylinder any value below ``hit_below`` once one is found (a proven hit), or
+    above ``free_above`` once every point is proven that far (proven apart).
 
     Negative when they overlap (then not the penetration depth, but negative exactly when
     some point of the segment lies within r of the part's inside).
@@ -179,7 +188,7 @@ def _capsule_part(p, q, r, kind, g, hit_below):  # pragma: no cover - compiled
         return _point_segment(g[0], g[1], g[2], p[0], p[1], p[2], q[0], q[1], q[2]) - r - g[3]
     if kind == PART_CAPSULE:
         return _segment_segment(p, q, g[0:3], g[3:6]) - r - g[6]
-    return _segment_convex(p, q, g, kind, r, hit_below) - r
+    return _segment_convex(p, q, g, kind, r, hit_below, free_above) - r
 
 
 @numba.njit(cache=True, nogil=True)
@@ -399,7 +408,8 @@ def _screen(T, k, moved, masked, shape_f, shape_i, local, parts, part_kind, part
                     if d < hit_below:
                         return PROVEN_HIT
                 elif exact and shape_i[s, 1] == SHAPE_CAPSULE and part_kind[o] != PART_FCL:
-                    d = _capsule_part(P0[s], P1[s], shape_f[s, 6], part_kind[o], part_f[o], hit_below)
+                    d = _capsule_part(P0[s], P1[s], shape_f[s, 6], part_kind[o], part_f[o], hit_below,
+                                      free_above)
                     if d > free_above:
                         continue
                     if d < hit_below:

@@ -246,13 +246,13 @@ def test_box_capsule_touching_and_just_apart(prefilter):
             assert r.in_collision[0] and r.min_distance[0] <= 0
 
 
-def test_the_convex_search_ends_at_a_proven_hit_with_the_full_searchs_verdict():
-    """A box's or cylinder's golden-section search stops once a point proves the hit; its value
-    is then classed (hit, free or FCL's band) as the full search's is, for segments placed
-    from deep inside to well outside."""
+def test_the_convex_search_ends_at_a_proven_hit_or_apart_with_the_full_searchs_verdict():
+    """A box's or cylinder's golden-section search stops once a point proves the hit, or once
+    the bracket is proven farther than free_above; its value is then classed (hit, free or
+    FCL's band) as the full search's is, for segments placed from deep inside to well outside."""
     rng = np.random.default_rng(5)
     free_above, hit_below = 1e-3, -1e-4
-    early = 0
+    early = {"hit": 0, "free": 0}
     for trial in range(400):
         P = pose(rng.normal(size=3) * 0.1, random_rotation(rng))
         if trial % 2:
@@ -263,14 +263,16 @@ def test_the_convex_search_ends_at_a_proven_hit_with_the_full_searchs_verdict():
         p = rng.normal(size=3) * 0.2
         q = p + rng.normal(size=3) * 0.3
         r = rng.uniform(0.0, 0.1)
-        full = kernels._capsule_part(p, q, r, kind, g, -math.inf)
-        got = kernels._capsule_part(p, q, r, kind, g, hit_below)
+        full = kernels._capsule_part(p, q, r, kind, g, -math.inf, math.inf)
+        got = kernels._capsule_part(p, q, r, kind, g, hit_below, free_above)
+
         def cls(d):
             return "hit" if d < hit_below else "free" if d > free_above else "band"
         assert cls(got) == cls(full), (trial, got, full)
-        assert got >= full - 1e-12 and (cls(full) == "hit" or got == full)
-        early += got != full
-    assert early > 30                      # the early end is exercised
+        assert got >= full - 1e-12 and (cls(full) != "band" or got == full)
+        if got != full:
+            early[cls(full)] += 1
+    assert early["hit"] > 30 and early["free"] > 30          # both early ends are exercised
 
 
 def test_contained_shapes():
