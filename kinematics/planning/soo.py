@@ -36,7 +36,6 @@ from kinematics.model.fk_kernels import fk_batch, fk_masked, fk_over
 from kinematics.planning.contracts import (
     DEFAULT_SETTINGS,
     Checker,
-    Gaze,
     InterventionEvent,
     PlannerSettings,
     PlannerState,
@@ -63,57 +62,16 @@ from kinematics.planning.greedy_kernels import (
     shapes_moved,
 )
 from kinematics.planning.kernels import (
-    TERM_GAZE,
     candidate_distances,
     screen_in_order,
     screen_motion,
     sorted_candidates,
-    term_errors,
-    weighted_sum,
 )
+from kinematics.planning.objective import Objective
 from kinematics.planning.prefix_kernels import motion_steps, scan_postures
 from kinematics.planning.reach import ReachPostures, descent_rate, reach_radius
 from kinematics.planning.walk_kernels import first_free_walk, walk
 from kinematics.scene.collision_kernels import NON_FINITE, PROVEN_HIT
-
-
-class Objective:
-    """D = sum of weighted effector errors, evaluated on batches of frames.
-
-    Parameters
-    ----------
-    model : ArticulatedModel
-    terms : sequence of Reach / Gaze
-    """
-
-    def __init__(self, model: ArticulatedModel, terms: Sequence) -> None:
-        terms = tuple(terms)
-        if not terms:
-            raise fail("terms", terms, "give at least one Reach or Gaze term")
-        self.terms = terms
-        self._weights = np.array([t.weight for t in terms], dtype=float)
-        m = len(terms)
-        self._kind = np.zeros(m, dtype=np.int64)
-        self._frame = np.zeros(m, dtype=np.int64)
-        self._offset, self._direction, self._target = np.zeros((m, 3)), np.zeros((m, 3)), np.zeros((m, 3))
-        for i, t in enumerate(terms):
-            if not isinstance(t, (Reach, Gaze)):
-                raise fail("terms", t, "expected Reach or Gaze terms")
-            e = model.effector(t.effector)
-            if isinstance(t, Gaze):
-                if e.direction is None:
-                    raise fail("gaze effector", t.effector, "needs an effector with a direction (e.g. 'eyes')")
-                self._kind[i], self._direction[i] = TERM_GAZE, e.direction
-            self._frame[i], self._offset[i], self._target[i] = e.frame, e.offset, t.target
-
-    def errors(self, T: np.ndarray) -> np.ndarray:
-        """Unweighted error of each term; T (K, n+1, 4, 4) -> (K, n_terms) [m or rad]."""
-        return term_errors(T, self._kind, self._frame, self._offset, self._direction, self._target)
-
-    def distances(self, T: np.ndarray) -> np.ndarray:
-        """D of each frame set; T (K, n+1, 4, 4) -> (K,)."""
-        return weighted_sum(self.errors(T), self._weights)
-
 
 RUN_BATCH = 64     # greedy steps per compiled run at most (the deadline is looked at between runs)
 

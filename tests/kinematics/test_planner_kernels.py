@@ -14,7 +14,7 @@ from kinematics.planning.kernels import (
     screen_motion,
     sorted_candidates,
 )
-from kinematics.planning.soo import Objective
+from kinematics.planning.objective import Objective
 from kinematics.scene import CollisionChecker, Scene
 from kinematics.scene.collision_kernels import PROVEN_HIT
 
