@@ -85,15 +85,16 @@ def _fk_inputs(tree, act: np.ndarray, q: np.ndarray) -> tuple:
 
 
 def test_scan_segment_finds_the_first_posture_the_checker_calls_not_free_and_counts_as_the_chunks():
-    checker = CollisionChecker(bay(), MAN.body)
     tree, act = MAN.tree, np.asarray(ACTIVE, dtype=np.int64)
     lo, hi = tree.qlim[:, 0].copy(), tree.qlim[:, 1].copy()
     rng = np.random.default_rng(3)
     q0 = 0.1 * rng.uniform(lo, hi)            # the joints that are not active are carried at these
     T = tree.fk(q0)
-    fk, inputs = _fk_inputs(tree, act, q0), checker.screen_inputs()
-    res, outcomes = 0.02, set()
-    for trial in range(60):
+    fk, res, outcomes = _fk_inputs(tree, act, q0), 0.02, set()
+    # a margin sends the pairs nearer than it to FCL: at 0, FCL judges only a 10 um band
+    for trial, margin in ((t, m) for m in (0.0, 0.005) for t in range(60)):
+        checker = CollisionChecker(bay(), MAN.body, margin=margin)
+        inputs = checker.screen_inputs()
         a, b = rng.uniform(lo[act], hi[act]), rng.uniform(lo[act], hi[act])
         a = 0.3 * a
         if trial % 10 == 0:
