@@ -16,7 +16,7 @@ from kinematics import planar_robot
 from kinematics.model import PAPER_LENGTHS, Anthropometry, mannequin
 from kinematics.planning import CooperationPolicy, PlannerSettings, PosturePerturbation, Reach, plan
 from kinematics.planning.walk_kernels import walk
-from kinematics.scene import CollisionChecker, Scene
+from kinematics.scene import CollisionChecker, Scene, collision
 
 RRR = planar_robot(PAPER_LENGTHS[2])
 MAN = mannequin(Anthropometry(1.755, 84.6, "male"))
@@ -126,7 +126,9 @@ def test_the_compiled_tries_equal_the_python_tries_on_the_rrr_trap(motion_resolu
     assert twin.compared >= 30 and 0 < twin.found < twin.compared
 
 
-def test_the_compiled_tries_equal_the_python_tries_for_a_mannequin():
+def test_the_compiled_tries_equal_the_python_tries_for_a_mannequin(monkeypatch):
+    # a 1 mm band (the checker's is 10 um) sends many near pairs to FCL: the hand-backs run
+    monkeypatch.setattr(collision, "PREFILTER_BAND", 1e-3)
     twin = Twin(counting(man_checker()))
     settings = PlannerSettings(step=0.04, eps=0.02, motion_resolution=0.02, max_interventions=12, max_steps=150)
     active = MAN.joints(["spine", "neck", "right_arm"])

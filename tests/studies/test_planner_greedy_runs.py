@@ -21,7 +21,7 @@ from kinematics.planning.greedy_kernels import (
     _motion_far,
     shapes_moved,
 )
-from kinematics.scene import CollisionChecker
+from kinematics.scene import CollisionChecker, collision
 from kinematics.scene.collision_kernels import NON_FINITE, PROVEN_HIT, screen, screen_moved
 from moo.study import plan_design
 from studies.maintenance import STUDY
@@ -78,7 +78,9 @@ def _fcl_collides(checker: CollisionChecker, rows: int) -> bool:
     return rows > 0 and checker.fcl_rows_collide(rows)
 
 
-def test_screen_moved_decides_as_screen_one_joint_from_a_free_posture():
+def test_screen_moved_decides_as_screen_one_joint_from_a_free_posture(monkeypatch):
+    # a 1 mm band (the checker's is 10 um) leaves many rows to FCL: "fewer rows" is exercised
+    monkeypatch.setattr(collision, "PREFILTER_BAND", 1e-3)
     seen: Counter = Counter()
     for x in _designs():
         _screen_moves(x, seen)
