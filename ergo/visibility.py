@@ -32,7 +32,7 @@ from kinematics.model import ArticulatedModel, Box, Capsule
 from kinematics.model.body import world_points
 from kinematics.scene import Scene
 
-from .raycast import _outside_cone, _run_cone, _slab, ray_hits
+from .raycast import _outside_cone, _pack, _run_cone, _scene_hits, _slab, ray_hits
 from .sight import SAMPLE_TOLERANCE, SightTarget
 from .visual_field import OPTIMUM_EYE_ROTATION_DEG, _field_weights, _rays_to
 
@@ -274,9 +274,18 @@ def body_ray_hits(model: ArticulatedModel, T: np.ndarray, origins: np.ndarray, d
     far = np.ascontiguousarray(far, dtype=float)
     frame = np.ascontiguousarray(frame, dtype=np.int64)
     n_parts, part, caps, ends, radius = _body_arrays(model.body)
-    used = np.unique(frame)
+    if len(frame) and np.all(frame[1:] >= frame[:-1]):
+        # Sorted (object_visibility's rays, frame by frame): the postures with rays are the
+        # runs' firsts and each ray's rank among them its run's count, without unique's sort.
+        new = np.empty(len(frame), dtype=bool)
+        new[0] = True
+        np.not_equal(frame[1:], frame[:-1], out=new[1:])
+        used, rank = frame[new], np.cumsum(new) - 1
+    else:
+        used = np.unique(frame)
+        rank = None
     if len(used) < len(T):                 # the capsules posed only in the postures with rays
-        T, frame = T[used], np.searchsorted(used, frame)
+        T, frame = T[used], np.searchsorted(used, frame) if rank is None else rank
     skip = np.zeros((len(o), n_parts), dtype=bool)
     boxes = []
     for k, s in enumerate(shapes):
@@ -395,20 +404,70 @@ def _scene_occlusion(scene: Scene, E: np.ndarray, D: np.ndarray, dist: np.ndarra
     eyes are the same bits give the same rays, bit for bit, so each such ray is cast once per
     run of frames (for the union of the run's cast samples) and its verdict read in every frame
     of the run that casts it. (Runs, not every repeat: the eyes come back to a position they
-    left in under 1 % of the frames, and runs need no sort.)
+    left in under 1 % of the frames, and runs need no sort.) The rays are gathered and their
+    verdicts spread in compiled passes (``_still_eye_rays``, ``_run_verdicts``): the numpy
+    glue around the cast was a third of this function's time.
     """
     bits = np.ascontiguousarray(E).view(np.int64)           # the bits: a -0.0 is not merged with 0.0
-    new = np.ones(len(E), dtype=bool)
-    new[1:] = np.any(bits[1:] != bits[:-1], axis=1)
-    first = np.flatnonzero(new)                                 # each run's first frame casts its rays
-    inverse = np.cumsum(new) - 1
-    union = np.logical_or.reduceat(cast, first, axis=0)
-    u_idx, s_idx = np.nonzero(union)
-    f_idx = first[u_idx]
-    reach = dist[f_idx, s_idx] - SAMPLE_TOLERANCE
-    hit = np.zeros(union.shape, dtype=bool)
-    hit[u_idx, s_idx] = ray_hits(scene, E[f_idx], D[f_idx, s_idx], max_distance=reach, any_below=True) < reach
-    return hit[inverse] & cast
+    run, ray, o, d, reach = _still_eye_rays(bits, np.ascontiguousarray(E), np.ascontiguousarray(D),
+                                            np.ascontiguousarray(dist), np.ascontiguousarray(cast),
+                                            SAMPLE_TOLERANCE)
+    return _run_verdicts(run, ray, cast, _scene_hits(o, d, reach, True, *_pack(scene)) < reach)
+
+
+@numba.njit(cache=True, nogil=True)
+def _still_eye_rays(bits, E, D, dist, cast, tolerance):  # pragma: no cover - compiled
+    """The rays ``_scene_occlusion`` casts: each frame's run of still eyes run (F,), each (run,
+    sample)'s ray index ray (n_runs, S) (-1: not cast), in the order of numpy's ``nonzero`` of
+    the runs' unions (run, then sample), and those rays: origins o (R, 3) (the run's first
+    eyes), unit directions d (R, 3) (``ergo.raycast.ray_hits``'s norm and division, in numpy's
+    order, so the same bits) and limits reach (R,) (the sample's distance less ``tolerance``).
+    A cast sample lies beyond 1e-12 of the eyes (``_field_weights``), so no direction is 0."""
+    F, S = cast.shape
+    run = np.empty(F, dtype=np.int64)
+    first = np.empty(F, dtype=np.int64)
+    n_runs = 0
+    for f in range(F):
+        if f == 0 or bits[f, 0] != bits[f - 1, 0] or bits[f, 1] != bits[f - 1, 1] or bits[f, 2] != bits[f - 1, 2]:
+            first[n_runs] = f
+            n_runs += 1
+        run[f] = n_runs - 1
+    ray = np.full((n_runs, S), -1, dtype=np.int64)
+    for f in range(F):
+        for s in range(S):
+            if cast[f, s]:
+                ray[run[f], s] = 0
+    R = 0
+    for r in range(n_runs):
+        for s in range(S):
+            if ray[r, s] == 0:
+                ray[r, s] = R
+                R += 1
+    o, d, reach = np.empty((R, 3)), np.empty((R, 3)), np.empty(R)
+    for r in range(n_runs):
+        f = first[r]
+        for s in range(S):
+            i = ray[r, s]
+            if i < 0:
+                continue
+            dx, dy, dz = D[f, s, 0], D[f, s, 1], D[f, s, 2]
+            n = np.sqrt(dx * dx + dy * dy + dz * dz)
+            o[i, 0], o[i, 1], o[i, 2] = E[f, 0], E[f, 1], E[f, 2]
+            d[i, 0], d[i, 1], d[i, 2] = dx / n, dy / n, dz / n
+            reach[i] = dist[f, s] - tolerance
+    return run, ray, o, d, reach
+
+
+@numba.njit(cache=True, nogil=True)
+def _run_verdicts(run, ray, cast, verdict):  # pragma: no cover - compiled
+    """(F, S) bool: each cast (frame, sample)'s verdict (R,), read from its run's ray."""
+    F, S = cast.shape
+    out = np.zeros((F, S), dtype=np.bool_)
+    for f in range(F):
+        for s in range(S):
+            if cast[f, s]:
+                out[f, s] = verdict[ray[run[f], s]]
+    return out
 
 
 def model_object_visibility(model: ArticulatedModel, Q: ArrayLike, target: SightTarget, scene: Scene | None, *,
