@@ -53,7 +53,7 @@ from .objectives import spec
 from .posture import Posture, mannequin_posture, planar_arm_posture
 from .sight import SightTarget, point_target
 from .solutions import path_clearance
-from .visibility import DEFAULT_HALF_ANGLE, DEFAULT_OPTIMUM_ANGLE, fixed_eye_visibility, model_object_visibility
+from .visibility import DEFAULT_HALF_ANGLE, DEFAULT_OPTIMUM_ANGLE, _eyes_visibility, fixed_eye_visibility
 from .visual_field import eye_rotation_weight
 
 AGGREGATES = ("mean", "worst")
@@ -298,9 +298,8 @@ def score_case(case: Case, scene: Scene | None,
             else point_target(case.gaze_target, "gaze")
         vis = None
         if sight is not None:
-            ov = model_object_visibility(model, path, sight, scene, half_angle=settings.half_angle,
-                                         optimum_angle=settings.optimum_angle,
-                                         self_occlusion=settings.self_occlusion, frames=T)
+            ov = _eyes_visibility(model, T, sight, scene, settings.half_angle, settings.optimum_angle,
+                                  settings.self_occlusion)
             vis = (ov.per_frame, ov.angle[-1])
     elif isinstance(model, PlanarRobot):
         posture = planar_arm_posture(path, arm=side)

@@ -29,7 +29,7 @@ from numpy.typing import ArrayLike
 
 from kinematics.errors import check_finite_array, check_finite_number, fail
 from kinematics.model import ArticulatedModel, Box, Capsule
-from kinematics.model.body import world_points
+from kinematics.model.body import world_points, world_points_at
 from kinematics.scene import Scene
 
 from .raycast import _outside_cone, _pack, _run_cone, _scene_hits, _slab, ray_hits
@@ -284,13 +284,14 @@ def body_ray_hits(model: ArticulatedModel, T: np.ndarray, origins: np.ndarray, d
     else:
         used = np.unique(frame)
         rank = None
+    rows = None
     if len(used) < len(T):                 # the capsules posed only in the postures with rays
-        T, frame = T[used], np.searchsorted(used, frame) if rank is None else rank
+        rows, frame = used, np.searchsorted(used, frame) if rank is None else rank
     skip = np.zeros((len(o), n_parts), dtype=bool)
     boxes = []
     for k, s in enumerate(shapes):
         if isinstance(s, Box):                             # rays in the box's frame
-            P = s.world_pose(T)[frame]
+            P = s.world_pose(T if rows is None else T[rows])[frame]
             R, c = P[:, :3, :3], P[:, :3, 3]
             lo, ld = np.einsum("rji,rj->ri", R, o - c), np.einsum("rji,rj->ri", R, d)
             lq = lo + ld * far[:, None]
@@ -299,7 +300,7 @@ def body_ray_hits(model: ArticulatedModel, T: np.ndarray, origins: np.ndarray, d
     best = np.full(len(o), np.inf)
     if len(caps):
         # Both ends of every capsule in one product: each point's own R @ p + t, the same bits.
-        AB = world_points(T, *ends)                                            # (F, 2K, 3)
+        AB = world_points(T, *ends) if rows is None else world_points_at(T, rows, *ends)   # (F, 2K, 3)
         A, B = np.ascontiguousarray(AB[:, :len(caps)]), np.ascontiguousarray(AB[:, len(caps):])
         best = _capsule_hits(o, d, far, frame, A, B, radius, part[caps], skip)
     for k, lo, ld in boxes:
@@ -363,7 +364,13 @@ def object_visibility(eyes: ArrayLike, sight: ArrayLike, target: SightTarget, sc
     un = np.linalg.norm(U, axis=1)
     if np.any(un < 1e-12):
         raise fail("sight", "a zero vector", "every frame needs a line of sight")
-    U = U / un[:, None]
+    return _object_visibility(E, U / un[:, None], target, scene, half_angle, optimum_angle, body)
+
+
+def _object_visibility(E: np.ndarray, U: np.ndarray, target: SightTarget, scene: Scene | None, half_angle: float,
+                       optimum_angle: float, body: tuple | None) -> ObjectVisibility:
+    """:func:`object_visibility` on checked items: eyes E (F, 3) finite, unit lines of sight U
+    (F, 3), the angles checked floats."""
     D, dist = _rays_to(E, target.points)                            # (F, S, 3), (F, S) eyes to samples
     # The weights of ergo.visual_field in one compiled pass; the two cosines stay numpy's einsum,
     # whose summation order is its own (the compiled pass gives the numpy weights' bits).
@@ -371,18 +378,16 @@ def object_visibility(eyes: ArrayLike, sight: ArrayLike, target: SightTarget, sc
     field = _field_weights(np.einsum("fsk,fk->fs", D, U), facing, -D[..., 2], dist, target.display,
                           target.character_height or 0.0, optimum_angle, half_angle)
     cast = field > 0
-    f_idx, s_idx = np.nonzero(cast)
     occ_scene = np.zeros(field.shape, dtype=bool)
     occ_body = np.zeros(field.shape, dtype=bool)
-    if len(f_idx):
+    if cast.any():
         if scene is not None and scene.obstacles:
             occ_scene = _scene_occlusion(scene, E, D, dist, cast)
         if body is not None:                 # the rays the scene hides need no body (a third)
             model, T = body
-            f_idx, s_idx = np.nonzero(cast & ~occ_scene) if occ_scene.any() else (f_idx, s_idx)
-            reach = dist[f_idx, s_idx] - SAMPLE_TOLERANCE
-            occ_body[f_idx, s_idx] = body_ray_hits(model, T, E[f_idx], D[f_idx, s_idx], f_idx,
-                                                   dist[f_idx, s_idx]) < reach
+            frame, o, d, far = _body_rays(E, D, dist, cast, occ_scene)
+            occ_body = _body_verdicts(cast, occ_scene, dist, SAMPLE_TOLERANCE,
+                                      body_ray_hits(model, T, o, d, frame, far))
     seen = np.where(occ_scene | occ_body, 0.0, field)
     centre = target.centre
     to_c = centre - E
@@ -392,6 +397,44 @@ def object_visibility(eyes: ArrayLike, sight: ArrayLike, target: SightTarget, sc
     angle = np.where(dc > 1e-12, np.arccos(np.clip(ca, -1.0, 1.0)), 0.0)
     return ObjectVisibility(per_frame=np.clip(seen @ target.weights, 0.0, 1.0), field=field,
                             occluded_scene=occ_scene, occluded_body=occ_body, angle=angle, distance=dc)
+
+
+@numba.njit(cache=True, nogil=True)
+def _body_rays(E, D, dist, cast, hidden):  # pragma: no cover - compiled
+    """The rays cast against the body: each cast (frame, sample) the scene does not hide
+    (``hidden``), in numpy's ``nonzero`` order: their frames (R,), origins (R, 3), directions
+    (R, 3) and targets' distances (R,), copied as they are."""
+    F, S = cast.shape
+    R = 0
+    for f in range(F):
+        for s in range(S):
+            R += cast[f, s] and not hidden[f, s]
+    frame, o, d, far = np.empty(R, dtype=np.int64), np.empty((R, 3)), np.empty((R, 3)), np.empty(R)
+    i = 0
+    for f in range(F):
+        for s in range(S):
+            if cast[f, s] and not hidden[f, s]:
+                frame[i] = f
+                o[i, 0], o[i, 1], o[i, 2] = E[f, 0], E[f, 1], E[f, 2]
+                d[i, 0], d[i, 1], d[i, 2] = D[f, s, 0], D[f, s, 1], D[f, s, 2]
+                far[i] = dist[f, s]
+                i += 1
+    return frame, o, d, far
+
+
+@numba.njit(cache=True, nogil=True)
+def _body_verdicts(cast, hidden, dist, tolerance, hits):  # pragma: no cover - compiled
+    """(F, S) bool: the body hides each ray of ``_body_rays`` whose hit (R,) lies before its
+    sample's distance less ``tolerance``; False elsewhere."""
+    F, S = cast.shape
+    out = np.zeros((F, S), dtype=np.bool_)
+    i = 0
+    for f in range(F):
+        for s in range(S):
+            if cast[f, s] and not hidden[f, s]:
+                out[f, s] = hits[i] < dist[f, s] - tolerance
+                i += 1
+    return out
 
 
 def _scene_occlusion(scene: Scene, E: np.ndarray, D: np.ndarray, dist: np.ndarray, cast: np.ndarray) -> np.ndarray:
@@ -484,3 +527,17 @@ def model_object_visibility(model: ArticulatedModel, Q: ArrayLike, target: Sight
     T = model.tree.frames(Q, frames)
     return object_visibility(e.position(T), e.world_direction(T), target, scene, half_angle=half_angle,
                              optimum_angle=optimum_angle, body=(model, T) if self_occlusion else None)
+
+
+def _eyes_visibility(model: ArticulatedModel, T: np.ndarray, target: SightTarget, scene: Scene | None,
+                     half_angle: float, optimum_angle: float, self_occlusion: bool) -> ObjectVisibility:
+    """:func:`model_object_visibility` from the "eyes" on the frames T (F, n+1, 4, 4) of a checked
+    path (``ergo.evaluate.score_case``'s): the eyes and lines of sight of a forward kinematics
+    are finite and unit before their normalisation, which is kept (the same bits)."""
+    e = model.effector("eyes")
+    U = e.world_direction(T)
+    return _object_visibility(
+        e.position(T), U / np.linalg.norm(U, axis=1)[:, None], target, scene,
+        check_finite_number("half_angle", half_angle, low=0.0, high=math.pi, low_open=True),
+        check_finite_number("optimum_angle", optimum_angle, low=0.0, high=math.pi),
+        (model, T) if self_occlusion else None)

@@ -157,8 +157,14 @@ def _field_weights(cos_eye, cos_face, down, dist, display, character_height, opt
     F, S = dist.shape
     field = np.empty((F, S))
     facing = cos_face.shape[0] > 0
+    # A cosine this far below the cone's edge is an angle beyond ``maximum`` whatever the
+    # rounding of cos and acos (1e-9 against their ulp, ~1e-16): weight 0.0 without the acos.
+    outside = math.cos(maximum) - 1e-9
     for f in range(F):
         for s in range(S):
+            if cos_eye[f, s] < outside:
+                field[f, s] = 0.0
+                continue
             a = math.acos(min(max(cos_eye[f, s], -1.0), 1.0))
             if maximum <= optimum:
                 w = 1.0 if a <= maximum else 0.0

@@ -36,6 +36,14 @@ def world_points(T: np.ndarray, frames: np.ndarray, local: np.ndarray) -> np.nda
     return (F[:, :, :3, :3] @ local[:, :, None])[..., 0] + F[:, :, :3, 3]
 
 
+def world_points_at(T: np.ndarray, rows: np.ndarray, frames: np.ndarray, local: np.ndarray) -> np.ndarray:
+    """:func:`world_points` in the postures ``rows`` (M,) int of T alone, (M, K, 3) [m]: one
+    gather of each (row, frame)'s transform instead of a copy of ``T[rows]`` and another of its
+    frames; the same gathered transforms and the same product, so the same bits."""
+    F = T[np.asarray(rows)[:, None], frames]
+    return (F[:, :, :3, :3] @ local[:, :, None])[..., 0] + F[:, :, :3, 3]
+
+
 @dataclass(frozen=True, eq=False)
 class Capsule:
     """A shape: the points within ``radius`` of the segment p0-p1, fixed in ``frame``.
