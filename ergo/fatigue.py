@@ -36,6 +36,7 @@ histories (:func:`residual_capacity`, :func:`max_endurance_time`) work in the ti
 from __future__ import annotations
 
 import enum
+import functools
 import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -473,10 +474,22 @@ def fatigue_from_torques(joints: Sequence[str], torque_nm: ArrayLike, strength_n
 
 
 def _integration(method, recovery, rest_below) -> tuple:
-    """The checked (Method, Recovery, rest_below) of the fatigue functions."""
+    """The checked (Method, Recovery, rest_below) of the fatigue functions; the defaults (a
+    str or enum and a float) are checked once."""
+    if isinstance(method, str) and isinstance(recovery, str) and type(rest_below) is float:
+        return _cached_integration(method, recovery, rest_below)
+    return _checked_integration(method, recovery, rest_below)
+
+
+def _checked_integration(method, recovery, rest_below) -> tuple:
     return (Method(check_choice("method", method, METHODS)),
             Recovery(check_choice("recovery", recovery, RECOVERY_MODES)),
             check_finite_number("rest_below", rest_below, low=0.0))
+
+
+@functools.lru_cache(maxsize=32)
+def _cached_integration(method: str, recovery: str, rest_below: float) -> tuple:
+    return _checked_integration(method, recovery, rest_below)
 
 
 def _fatigue(joints: tuple, tau: np.ndarray, s: np.ndarray, dt: float, hold: float, k: np.ndarray,
@@ -611,9 +624,11 @@ def _default_strengths(mannequin: Mannequin, names: tuple, age_years: float) -> 
     return kept[names, age]
 
 
+@functools.lru_cache(maxsize=16)
 def _default_k(names: tuple) -> np.ndarray:
-    """(J,) [1/s]: the default per-joint fatigue rates (:data:`K_FIT_PER_MIN` by region, /60)."""
-    return np.array([K_FIT_PER_MIN[JOINT_REGION[j]] / 60.0 for j in names])
+    """(J,) [1/s]: the default per-joint fatigue rates (:data:`K_FIT_PER_MIN` by region, /60),
+    read-only, built once per tuple of joints."""
+    return frozen_array([K_FIT_PER_MIN[JOINT_REGION[j]] / 60.0 for j in names])
 
 
 def _per_joint(name, value, names) -> np.ndarray:

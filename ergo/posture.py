@@ -48,6 +48,13 @@ END_ON_FROM_LATERAL = math.radians(10.0)
 
 _J = {name: i for i, name in enumerate(JOINT_NAMES)}
 _SHANKS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_HANDS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_SIDES = tuple(Side)
+# The frames of the shoulders, elbows and wrists, (right, left) each, in one gather.
+_ARM_FRAMES = np.array([_J[f"{arm_side.value}_{joint}"] + 1 for joint in ("shoulder_flexion", "elbow_flexion",
+                                                                           "wrist_flexion") for arm_side in _SIDES])
+_SIGN = np.array([[arm_side.sign] for arm_side in _SIDES])                      # (2, 1)
+_TWIST_LIMITS = np.array([joint_limits(f"{arm_side.value}_forearm_pronation") for arm_side in _SIDES])
 
 
 @dataclass(frozen=True, eq=False)
@@ -100,10 +107,6 @@ def _angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.arccos(np.clip(cos, -1.0, 1.0))
 
 
-def _origin(T: np.ndarray, joint: str) -> np.ndarray:
-    return T[:, _J[joint] + 1, :3, 3]
-
-
 def _shank_ends(mannequin: Mannequin) -> tuple:
     """The shanks' frames (2,), their lower ends in them (2, 3) and those ends' heights in the
     rest posture (2,) [m], in Side order; kept per mannequin (weakly), as its rest never changes."""
@@ -114,6 +117,19 @@ def _shank_ends(mannequin: Mannequin) -> tuple:
         ends = np.array([s.p1 for s in shanks])
         got = frames, ends, world_points(mannequin.fk(mannequin.q_home), frames, ends)[0, :, 2]
         _SHANKS[mannequin] = got
+    return got
+
+
+def _hand_ends(mannequin: Mannequin) -> tuple:
+    """The hands' frames (2,) and offsets in them (2, 3), in Side order, then the shanks' lower
+    ends' (2,) and (2, 3): the points of one ``world_points`` call; kept per mannequin (weakly)."""
+    got = _HANDS.get(mannequin)
+    if got is None:
+        hands = [mannequin.effector(f"{arm_side.value}_hand") for arm_side in _SIDES]
+        frames, ends, _ = _shank_ends(mannequin)
+        got = (np.concatenate([[h.frame for h in hands], frames]).astype(np.int64),
+               np.concatenate([np.array([h.offset for h in hands]), ends]))
+        _HANDS[mannequin] = got
     return got
 
 
@@ -149,18 +165,22 @@ def mannequin_posture(mannequin: Mannequin, Q: ArrayLike, *, frames: np.ndarray 
 
     # Both arms at once, (2, F) rows in Side order (right, left): each element the arithmetic of
     # the former loop over the arms (the same ufuncs and einsum reductions), half the calls.
-    sides = tuple(Side)
-    s = np.array([[arm_side.sign] for arm_side in sides])                       # (2, 1)
-
-    def origins(joint: str) -> np.ndarray:
-        return np.stack([_origin(T, f"{arm_side.value}_{joint}") for arm_side in sides])
+    # The joints' origins and the hands' (and shanks') points each in one gather, as (2, F, 3)
+    # C-ordered arrays like the former stacks (the einsums below see the same layouts).
+    sides, s = _SIDES, _SIGN
 
     def q_of(joint: str) -> np.ndarray:
         return Q[:, [_J[f"{arm_side.value}_{joint}"] for arm_side in sides]].T
 
-    shoulder, elbow, wrist = origins("shoulder_flexion"), origins("elbow_flexion"), origins("wrist_flexion")
-    hand = np.stack([mannequin.effector(f"{arm_side.value}_hand").position(T) for arm_side in sides])
-    u = in_trunk(elbow - shoulder)                           # upper arm, trunk coordinates
+    origins = np.ascontiguousarray(T[:, _ARM_FRAMES, :3, 3])   # (6, F, 3): the index and the 3 lead
+    shoulder, elbow, wrist = origins[0:2], origins[2:4], origins[4:6]
+    standing = mannequin.posture != "seated"
+    # Each point's own R @ p + t (world_points rounds as Effector.position), the same bits.
+    points = world_points(T, *_hand_ends(mannequin)) if standing \
+        else world_points(T, *(a[:2] for a in _hand_ends(mannequin)))
+    hand = np.ascontiguousarray(points[:, :2].transpose(1, 0, 2))
+    upper_w, fore_w = elbow - shoulder, wrist - elbow
+    u = in_trunk(upper_w)                                    # upper arm, trunk coordinates
     u = u / np.linalg.norm(u, axis=2, keepdims=True)
     elevation = np.arccos(np.clip(-u[..., 2], -1.0, 1.0))
     # RULA's two upper-arm measures, separated as the worksheet does: flexion (+) or
@@ -174,10 +194,9 @@ def mannequin_posture(mannequin: Mannequin, Q: ArrayLike, *, frames: np.ndarray 
     sagittal = np.hypot(u[..., 0], u[..., 2])
     flex = np.where(sagittal > math.sin(END_ON_FROM_LATERAL), np.arctan2(u[..., 0], -u[..., 2]), 0.0)
     abd = np.arcsin(np.clip(s * u[..., 1], -1.0, 1.0))
-    elbow_angle = _angle(elbow - shoulder, wrist - elbow)
+    elbow_angle = _angle(upper_w, fore_w)
     twist = q_of("forearm_pronation")
-    limits = np.array([joint_limits(f"{arm_side.value}_forearm_pronation") for arm_side in sides])
-    lo, hi = limits[:, :1], limits[:, 1:]
+    lo, hi = _TWIST_LIMITS[:, :1], _TWIST_LIMITS[:, 1:]
     twist_end = (twist >= TWIST_NEAR_END_FRACTION * hi) | (twist <= TWIST_NEAR_END_FRACTION * lo)
     # "beyond 90 deg" with the worksheet's boundary tolerance: an arm at 90 deg through
     # forward kinematics (90 + 1e-14) is at the boundary, not beyond it.
@@ -185,7 +204,7 @@ def mannequin_posture(mannequin: Mannequin, Q: ArrayLike, *, frames: np.ndarray 
     # Where the hand works: across the trunk's midsagittal plane, or out to the side.
     h = in_trunk(hand - T[:, _J["spine_rotation"] + 1, :3, 3])
     across = s * h[..., 1] < 0.0
-    fore = in_trunk(wrist - elbow)
+    fore = in_trunk(fore_w)
     fore = fore / np.linalg.norm(fore, axis=2, keepdims=True)
     outward = s * fore[..., 1]
     out_to_side = ((outward > np.abs(fore[..., 0]) * math.tan(OUT_TO_SIDE_AZIMUTH))
@@ -194,12 +213,12 @@ def mannequin_posture(mannequin: Mannequin, Q: ArrayLike, *, frames: np.ndarray 
             "wdev": q_of("wrist_deviation"), "twist": twist}
     flags = {"raised": raised, "across": across, "side": out_to_side, "twist_end": twist_end}
 
-    if mannequin.posture == "seated":
+    if not standing:
         legs = np.ones(F, dtype=bool)
     else:
         # Both feet on the floor: each shank's lower end within 2 cm of its rest height.
-        frames, ends, z0 = _shank_ends(mannequin)
-        z = world_points(T, frames, ends)[:, :, 2]
+        z0 = _shank_ends(mannequin)[2]
+        z = points[:, 2:, 2]
         legs = np.ones(F, dtype=bool)
         for k in range(len(Side)):
             legs &= np.abs(z[:, k] - z0[k]) < 0.02

@@ -313,7 +313,17 @@ def score(inp: RulaInput) -> RulaResult:
                   table_a=ta, arm_muscle=arm_muscle, arm_force=arm_force, score_c=sc, neck=nk,
                   trunk=tr, legs=lg, table_b=tb, body_muscle=body_muscle, body_force=body_force,
                   score_d=sd)
-    return RulaResult(**{k: frozen_array(v, np.int64) for k, v in fields.items()})
+    return RulaResult(**{k: _frozen_int(v) for k, v in fields.items()})
+
+
+def _frozen_int(v: np.ndarray) -> np.ndarray:
+    """``v`` as a read-only int64 array: frozen in place when ``score`` made it (a fresh int64
+    array owning its memory, seen by no one else), else a frozen copy. The copies of the
+    nineteen fields were a third of ``score``'s time."""
+    if type(v) is np.ndarray and v.dtype == np.int64 and v.base is None and v.flags.writeable:
+        v.setflags(write=False)
+        return v
+    return frozen_array(v, np.int64)
 
 
 @dataclass(frozen=True)

@@ -11,6 +11,7 @@ Units: SI (N.m, kg, m, m/s^2, years for age).
 
 from __future__ import annotations
 
+import struct
 import weakref
 from dataclasses import dataclass
 
@@ -32,6 +33,8 @@ __all__ = [
 G = 9.81  # standard gravity [m/s^2] (rounded; 9.80665 by definition)
 # What joint_torques reads of each mannequin (_items), weakly by mannequin.
 _ITEMS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+# The checked gravity vectors (_gravity), by the bits of g and the direction.
+_GRAVITY: dict = {}
 
 # The joints whose static moment is computed on the mannequin -> the joint of
 # kinematics.model.human.JOINT_NAMES whose frame origin is the joint centre and whose z axis is
@@ -150,6 +153,22 @@ class JointTorques:
 
 
 def _gravity(g: float, direction: ArrayLike) -> np.ndarray:
+    """The gravity vector [m/s^2]; a float g and a tuple of 3 floats (every call's defaults)
+    kept by their bits (a -0.0 is not 0.0), read-only: checked and divided once."""
+    if type(g) is float and type(direction) is tuple and len(direction) == 3 \
+            and all(type(c) is float for c in direction):
+        key = struct.pack("4d", g, *direction)
+        got = _GRAVITY.get(key)
+        if got is None:
+            if len(_GRAVITY) > 64:           # a study varying gravity: keep the cache small
+                _GRAVITY.clear()
+            got = _GRAVITY[key] = _checked_gravity(g, direction)
+            got.setflags(write=False)
+        return got
+    return _checked_gravity(g, direction)
+
+
+def _checked_gravity(g: float, direction: ArrayLike) -> np.ndarray:
     g = check_finite_number("g", g, low=0.0)
     d = check_finite_array("gravity_direction", direction, (3,))
     n = float(np.linalg.norm(d))
