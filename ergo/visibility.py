@@ -29,7 +29,7 @@ from numpy.typing import ArrayLike
 
 from kinematics.errors import check_finite_array, check_finite_number, fail
 from kinematics.model import ArticulatedModel, Box, Capsule
-from kinematics.model.body import world_points, world_points_at
+from kinematics.model.body import world_point_pairs
 from kinematics.scene import Scene
 
 from .raycast import _outside_cone, _pack, _run_cone, _scene_hits, _slab, ray_hits
@@ -155,14 +155,18 @@ def _segment_dist2(px, py, pz, ax, ay, az, bx, by, bz):  # pragma: no cover - co
 
 
 @numba.njit(cache=True, nogil=True)
-def _cone_cull(o, d, start, frame, A, B, radius, culled):  # pragma: no cover - compiled
+def _cone_cull(o, d, start, frame, A, B, radius, culled, posed):  # pragma: no cover - compiled
     """The run of rays from ``start`` sharing its frame and origin (the rays from one eye to an
     object's samples): marks in ``culled`` (K,) the capsules whose bounding sphere lies outside
     the cone of the run's directions (``ergo.raycast._outside_cone``), which none of them can
-    meet, and returns the run's end."""
+    meet, and returns the run's end. A capsule not ``posed`` (F, K) in the frame is culled: its
+    wider sphere lies outside every cone of the frame (``_posed_pairs``), so its own does."""
     end, ax, ay, az, half = _run_cone(o, d, frame, start)
     f = frame[start]
     for k in range(A.shape[1]):
+        if not posed[f, k]:
+            culled[k] = True
+            continue
         bound = math.sqrt((B[f, k, 0] - A[f, k, 0]) ** 2 + (B[f, k, 1] - A[f, k, 1]) ** 2
                           + (B[f, k, 2] - A[f, k, 2]) ** 2) / 2 + radius[k]
         culled[k] = _outside_cone(o[start, 0], o[start, 1], o[start, 2], ax, ay, az, half,
@@ -172,10 +176,12 @@ def _cone_cull(o, d, start, frame, A, B, radius, culled):  # pragma: no cover - 
 
 
 @numba.njit(cache=True, nogil=True)
-def _capsule_hits(o, d, far, frame, A, B, radius, part, skip_part):  # pragma: no cover - compiled
+def _capsule_hits(o, d, far, frame, A, B, radius, part, skip_part, posed):  # pragma: no cover - compiled
     """Smallest entry t > 0 of each ray o + t d (d unit) into the capsules of its frame.
 
-    far (R,): the distance of each ray's target; A, B (F, K, 3) segment ends; radius (K,);
+    far (R,): the distance of each ray's target; A, B (F, K, 3) segment ends, read only where
+    ``posed`` (F, K) (``_posed_pairs``: the others are outside every cone of their frame);
+    radius (K,);
     part (K,) each capsule's body part; skip_part (R, P) bool, parts not to test, updated in
     place: a part with a capsule holding the ray's origin or its target is skipped.
     inf where no capsule is entered.
@@ -192,10 +198,10 @@ def _capsule_hits(o, d, far, frame, A, B, radius, part, skip_part):  # pragma: n
         f = frame[i]
         ox, oy, oz, dx, dy, dz = o[i, 0], o[i, 1], o[i, 2], d[i, 0], d[i, 1], d[i, 2]
         if i == run_end:
-            run_end = _cone_cull(o, d, i, frame, A, B, radius, culled)
+            run_end = _cone_cull(o, d, i, frame, A, B, radius, culled, posed)
             holds_origin[:] = False
-            for k in range(A.shape[1]):
-                if _segment_dist2(ox, oy, oz, A[f, k, 0], A[f, k, 1], A[f, k, 2],
+            for k in range(A.shape[1]):             # (a capsule not posed lies off the origin)
+                if posed[f, k] and _segment_dist2(ox, oy, oz, A[f, k, 0], A[f, k, 1], A[f, k, 2],
                                   B[f, k, 0], B[f, k, 1], B[f, k, 2]) <= radius[k] * radius[k]:
                     holds_origin[part[k]] = True
         qx, qy, qz = ox + far[i] * dx, oy + far[i] * dy, oz + far[i] * dz
@@ -253,9 +259,34 @@ def _body_arrays(body) -> tuple:
         frames = np.array([body.shapes[k].frame for k in caps], dtype=np.int64)
         points = np.array([body.shapes[k].p0 for k in caps] + [body.shapes[k].p1 for k in caps]).reshape(-1, 3)
         radius = np.array([body.shapes[k].radius for k in caps])
-        got = len(parts), part, caps, (np.concatenate([frames, frames]), points), radius
+        # Each capsule's sphere about its frame's origin, holding the sphere about its segment
+        # (centre |(p0 + p1) / 2| away, radius |p1 - p0| / 2 + radius), padded far above rounding.
+        K = len(caps)
+        reach = np.linalg.norm((points[:K] + points[K:]) / 2, axis=1) \
+            + np.linalg.norm(points[K:] - points[:K], axis=1) / 2 + radius + 1e-9
+        got = len(parts), part, caps, (np.concatenate([frames, frames]), points), radius, reach
         _BODIES[body] = got
     return got
+
+
+@numba.njit(cache=True, nogil=True)
+def _posed_pairs(o, d, frame, T, cap_frame, reach):  # pragma: no cover - compiled
+    """(F, K) bool: the (posture, capsule) pairs that some run of rays of ``_capsule_hits`` (the
+    same runs and cones) may meet: the capsule's sphere about its frame's origin (``reach``
+    (K,), holding its own bounding sphere) is not outside the run's cone. Only these are posed:
+    most of the body lies outside the cone from the eyes to an object in every frame."""
+    posed = np.zeros((T.shape[0], cap_frame.shape[0]), dtype=np.bool_)
+    i = 0
+    while i < o.shape[0]:
+        end, ax, ay, az, half = _run_cone(o, d, frame, i)
+        f = frame[i]
+        for k in range(cap_frame.shape[0]):
+            j = cap_frame[k]
+            if not posed[f, k] and not _outside_cone(o[i, 0], o[i, 1], o[i, 2], ax, ay, az, half,
+                                                     T[f, j, 0, 3], T[f, j, 1, 3], T[f, j, 2, 3], reach[k]):
+                posed[f, k] = True
+        i = end
+    return posed
 
 
 def body_ray_hits(model: ArticulatedModel, T: np.ndarray, origins: np.ndarray, directions: np.ndarray,
@@ -273,25 +304,12 @@ def body_ray_hits(model: ArticulatedModel, T: np.ndarray, origins: np.ndarray, d
     d = np.ascontiguousarray(directions, dtype=float)
     far = np.ascontiguousarray(far, dtype=float)
     frame = np.ascontiguousarray(frame, dtype=np.int64)
-    n_parts, part, caps, ends, radius = _body_arrays(model.body)
-    if len(frame) and np.all(frame[1:] >= frame[:-1]):
-        # Sorted (object_visibility's rays, frame by frame): the postures with rays are the
-        # runs' firsts and each ray's rank among them its run's count, without unique's sort.
-        new = np.empty(len(frame), dtype=bool)
-        new[0] = True
-        np.not_equal(frame[1:], frame[:-1], out=new[1:])
-        used, rank = frame[new], np.cumsum(new) - 1
-    else:
-        used = np.unique(frame)
-        rank = None
-    rows = None
-    if len(used) < len(T):                 # the capsules posed only in the postures with rays
-        rows, frame = used, np.searchsorted(used, frame) if rank is None else rank
+    n_parts, part, caps, ends, radius, reach = _body_arrays(model.body)
     skip = np.zeros((len(o), n_parts), dtype=bool)
     boxes = []
     for k, s in enumerate(shapes):
         if isinstance(s, Box):                             # rays in the box's frame
-            P = s.world_pose(T if rows is None else T[rows])[frame]
+            P = s.world_pose(T)[frame]
             R, c = P[:, :3, :3], P[:, :3, 3]
             lo, ld = np.einsum("rji,rj->ri", R, o - c), np.einsum("rji,rj->ri", R, d)
             lq = lo + ld * far[:, None]
@@ -299,10 +317,17 @@ def body_ray_hits(model: ArticulatedModel, T: np.ndarray, origins: np.ndarray, d
             boxes.append((k, lo, ld))
     best = np.full(len(o), np.inf)
     if len(caps):
-        # Both ends of every capsule in one product: each point's own R @ p + t, the same bits.
-        AB = world_points(T, *ends) if rows is None else world_points_at(T, rows, *ends)   # (F, 2K, 3)
-        A, B = np.ascontiguousarray(AB[:, :len(caps)]), np.ascontiguousarray(AB[:, len(caps):])
-        best = _capsule_hits(o, d, far, frame, A, B, radius, part[caps], skip)
+        # The ends of the capsules the rays may meet, in one product: each point's own R @ p + t,
+        # the same bits (the rest are never read).
+        K = len(caps)
+        T = np.ascontiguousarray(T, dtype=float)
+        posed = _posed_pairs(o, d, frame, T, ends[0][:K], reach)
+        f_idx, k_idx = np.nonzero(posed)
+        AB = world_point_pairs(T, np.concatenate([f_idx, f_idx]), ends[0][np.concatenate([k_idx, k_idx + K])],
+                               ends[1][np.concatenate([k_idx, k_idx + K])])
+        A, B = np.zeros((len(T), K, 3)), np.zeros((len(T), K, 3))
+        A[f_idx, k_idx], B[f_idx, k_idx] = AB[:len(f_idx)], AB[len(f_idx):]
+        best = _capsule_hits(o, d, far, frame, A, B, radius, part[caps], skip, posed)
     for k, lo, ld in boxes:
         t = _slab(lo, ld, np.asarray(shapes[k].half_extents))
         best = np.minimum(best, np.where(skip[:, part[k]], np.inf, t))

@@ -36,12 +36,13 @@ def world_points(T: np.ndarray, frames: np.ndarray, local: np.ndarray) -> np.nda
     return (F[:, :, :3, :3] @ local[:, :, None])[..., 0] + F[:, :, :3, 3]
 
 
-def world_points_at(T: np.ndarray, rows: np.ndarray, frames: np.ndarray, local: np.ndarray) -> np.ndarray:
-    """:func:`world_points` in the postures ``rows`` (M,) int of T alone, (M, K, 3) [m]: one
-    gather of each (row, frame)'s transform instead of a copy of ``T[rows]`` and another of its
-    frames; the same gathered transforms and the same product, so the same bits."""
-    F = T[np.asarray(rows)[:, None], frames]
-    return (F[:, :, :3, :3] @ local[:, :, None])[..., 0] + F[:, :, :3, 3]
+def world_point_pairs(T: np.ndarray, rows: np.ndarray, frames: np.ndarray, local: np.ndarray) -> np.ndarray:
+    """P points, each fixed in its own frame of its own posture: point i is ``local[i]`` (3,) in
+    frame ``frames[i]`` of posture ``rows[i]`` of T (N, n+1, 4, 4). Returns (P, 3) [m]: the
+    stacked product rounds as :func:`world_points` (each point's own ``R @ p + t``), the same
+    bits, for the pairs asked for alone."""
+    F = T[rows, frames]
+    return (F[:, :3, :3] @ local[:, :, None])[..., 0] + F[:, :3, 3]
 
 
 @dataclass(frozen=True, eq=False)

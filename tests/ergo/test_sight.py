@@ -10,9 +10,18 @@ from trimesh.ray.ray_triangle import RayMeshIntersector
 
 from ergo import visual_field as vf
 from ergo.sight import ScreenFace, SightTarget, Surface, mesh_target, point_target, rectangle_target
-from ergo.visibility import _cone_cull, body_ray_hits, model_object_visibility, object_visibility, ray_hits
+from ergo.visibility import (
+    _body_arrays,
+    _cone_cull,
+    _posed_pairs,
+    body_ray_hits,
+    model_object_visibility,
+    object_visibility,
+    ray_hits,
+)
 from kinematics import InputError
 from kinematics.model import Anthropometry, mannequin
+from kinematics.model.body import world_points
 from kinematics.model.human import JOINT_NAMES
 from kinematics.scene import Scene
 
@@ -324,8 +333,39 @@ def test_the_cone_cull_leaves_out_only_capsules_off_the_rays():
     B = A + [0.0, 0.0, 0.1]
     d = np.array([[1.0, 0.0, 0.0], [1.0, 0.05, 0.0]])
     culled = np.zeros(3, dtype=bool)
-    end = _cone_cull(np.zeros((2, 3)), d, 0, np.zeros(2, dtype=np.int64), A, B, np.full(3, 0.05), culled)
+    posed = np.ones((1, 3), dtype=bool)
+    end = _cone_cull(np.zeros((2, 3)), d, 0, np.zeros(2, dtype=np.int64), A, B, np.full(3, 0.05), culled, posed)
     assert end == 2 and culled.tolist() == [False, True, False]
+    posed[0, 0] = False                                       # not posed: culled, its ends unread
+    _cone_cull(np.zeros((2, 3)), d, 0, np.zeros(2, dtype=np.int64), A, B, np.full(3, 0.05), culled, posed)
+    assert culled.tolist() == [True, True, False]
+
+
+def test_only_capsules_the_cone_cull_would_leave_out_go_unposed():
+    """body_ray_hits poses (world_point_pairs) only the capsules whose sphere about their
+    frame's origin meets a run's cone: every pair it leaves out, the cull on the posed ends
+    leaves out too, over frames, eyes and runs narrow and wide."""
+    rng = np.random.default_rng(5)
+    Q = np.repeat(M50.q_home[None], 6, axis=0) + rng.normal(0.0, 0.5, (6, len(M50.q_home)))
+    T = M50.fk(Q)
+    eyes, hand = M50.effector("eyes").position(T), M50.effector("right_hand").position(T)
+    _, _, caps, (frames, points), radius, reach = _body_arrays(M50.body)
+    K = len(caps)
+    AB = world_points(T, frames, points)
+    A, B = np.ascontiguousarray(AB[:, :K]), np.ascontiguousarray(AB[:, K:])
+    left_out = 0
+    for spread in (0.05, 0.3, 3.0):
+        frame = np.repeat(np.arange(6), 50)
+        d = (hand - eyes)[frame] + rng.normal(0.0, spread, (300, 3))
+        d /= np.linalg.norm(d, axis=1, keepdims=True)
+        o = eyes[frame].copy()
+        posed = _posed_pairs(o, d, frame, T, frames[:K], reach)
+        for f in range(6):
+            culled = np.zeros(K, dtype=bool)
+            _cone_cull(o, d, 50 * f, frame, A, B, radius, culled, np.ones((6, K), dtype=bool))
+            assert np.all(culled[~posed[f]])
+            left_out += int((~posed[f]).sum())
+    assert left_out > 0
 
 
 def test_frames_sharing_their_eyes_see_the_scene_as_each_frame_alone():
