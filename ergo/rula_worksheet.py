@@ -433,8 +433,14 @@ def _trunk(f_abs, tw, sb, seat):
 
 
 def _force(load, modes):
-    sustained = (modes == "static") | (modes == "repeated")
+    if modes.size and not any(modes.strides) and modes.shape == np.shape(load):
+        # One mode broadcast over every frame (``RulaInput._built``): its string compared once,
+        # not once per element (the string comparisons were most of this function's time).
+        mode = str(modes.flat[0])
+        sustained, shock = mode in ("static", "repeated"), mode == "shock"
+    else:
+        sustained, shock = (modes == "static") | (modes == "repeated"), modes == "shock"
     medium = (load >= 2.0) & (load <= 10.0)
     heavy = load > 10.0
     s = np.where(medium, 1, 0) + np.where(heavy, 2, 0) + (sustained & (medium | heavy))
-    return np.where((modes == "shock") & (load > 0.0), 3, s).astype(np.int64)
+    return np.where(shock & (load > 0.0), 3, s).astype(np.int64)

@@ -282,15 +282,17 @@ def joint_torques(mannequin: Mannequin, Q: ArrayLike, load_kg: float = 0.0, hand
 
 
 def _items(mannequin: Mannequin) -> tuple:
-    """The segments' frames (K,), centres of mass in them (K, 3) [m] and masses (K,) [kg], and
-    the frames of the :data:`STATIC_JOINTS` (J,): kept per mannequin (weakly), as they never
-    change (built for every case of every design otherwise)."""
+    """The frames (K,), centres of mass in them (K, 3) [m] and masses (K,) [kg] of the segments
+    some joint of :data:`STATIC_JOINTS` carries, and those joints' frames (J,): kept per mannequin
+    (weakly), as they never change (built for every case of every design otherwise). The legs,
+    which no static joint carries, would be posed in every frame for no moment (``_moments``
+    skips them: the same sums)."""
     got = _ITEMS.get(mannequin)
     if got is None:
-        held = mannequin.segments
+        joints = np.array([mannequin.tree.index(j) + 1 for j in STATIC_JOINTS.values()], dtype=np.int64)
+        held = [s for s in mannequin.segments if mannequin.tree.ancestors[s.frame][joints - 1].any()]
         got = (np.array([s.frame for s in held], dtype=np.int64), np.array([s.com for s in held]).reshape(-1, 3),
-               np.array([s.mass_kg for s in held], dtype=float),
-               np.array([mannequin.tree.index(j) + 1 for j in STATIC_JOINTS.values()], dtype=np.int64))
+               np.array([s.mass_kg for s in held], dtype=float), joints)
         for a in got:
             a.setflags(write=False)
         _ITEMS[mannequin] = got

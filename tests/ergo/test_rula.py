@@ -625,3 +625,18 @@ def test_score_equals_the_public_worksheet_functions(seed, F):
                        ("neck", nk), ("trunk", tr), ("score_d", sd), ("grand_by_side", by_side),
                        ("grand", by_side.max(axis=0)), ("action_level", ws.action_level(by_side.max(axis=0)))):
         np.testing.assert_array_equal(getattr(got, name), want, err_msg=name)
+
+
+def test_force_of_one_mode_broadcast_is_the_force_mode_by_mode():
+    # RulaInput._built broadcasts one load mode over every frame: _force compares it once.
+    force = rula_worksheet._force
+    load = np.random.default_rng(0).choice([0.0, 1.0, 2.0, 5.0, 10.0, 10.5, 20.0], (2, 50))
+    by_mode = {}
+    for mode in ("static", "repeated", "shock", "intermittent"):
+        once = force(load, np.broadcast_to(np.asarray(mode), (2, 50)))
+        by_mode[mode] = force(load, np.full((2, 50), mode))
+        assert once.dtype == by_mode[mode].dtype == np.int64 and np.array_equal(once, by_mode[mode])
+    shock = np.arange(50) % 2 == 0
+    mixed = force(load, np.where(shock, "shock", "static")[None].repeat(2, axis=0))
+    assert np.array_equal(mixed, np.where(shock, by_mode["shock"], by_mode["static"]))
+    assert len(np.unique(mixed)) >= 3
