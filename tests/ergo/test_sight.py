@@ -406,3 +406,16 @@ def test_a_surface_has_the_bits_of_mesh_target_of_the_obstacles_trimesh():
             want = mesh_target(ob.mesh(), samples=samples, seed=seed, name=ob.name)
             for a, b in ((got.points, want.points), (got.normals, want.normals), (got.weights, want.weights)):
                 assert a.tobytes() == b.tobytes()
+
+
+@pytest.mark.parametrize("cone", [(math.radians(15), math.radians(35)), (0.6, 0.3)], ids=["ramp", "hard"])
+def test_field_weights_at_the_cone_edge_are_the_numpy_weights_bitwise(cone):
+    # The compiled weights skip the arc cosine well outside the cone: at and around its edge
+    # (cosines within 1e-6 of cos(maximum)) they stay the numpy weight, 0.0 or not, bit for bit.
+    edge = math.cos(cone[1])
+    c = edge + np.concatenate([np.linspace(-1e-6, 1e-6, 401), [-1e-9, -1.000001e-9, -0.999999e-9, 0.0]])
+    c = np.concatenate([c, np.nextafter(edge, -2.0) - np.arange(200) * 2.0 ** -52, [-1.0, 1.0]])[None]
+    field = vf._field_weights(c, np.empty((0, 0)), np.zeros_like(c), np.ones_like(c), False, 0.0, *cone)
+    want = vf.eye_rotation_weight(np.arccos(np.clip(c, -1.0, 1.0)), optimum=cone[0], maximum=cone[1])
+    assert np.array_equal(field, want)
+    assert (field == 0.0).any() and (field > 0.0).any()
