@@ -492,6 +492,14 @@ def _cached_integration(method: str, recovery: str, rest_below: float) -> tuple:
     return _checked_integration(method, recovery, rest_below)
 
 
+def _held(a: np.ndarray, rows: int) -> np.ndarray:
+    """A copy of ``a`` (M, J) with its last row repeated up to ``rows`` (M or M + 1) rows."""
+    out = np.empty((rows, a.shape[1]))
+    out[:len(a)] = a
+    out[len(a):] = a[-1]
+    return out
+
+
 def _fatigue(joints: tuple, tau: np.ndarray, s: np.ndarray, dt: float, hold: float, k: np.ndarray,
              R: np.ndarray, method: Method, recovery: Recovery, rest_below: float) -> FatigueResult:
     """:func:`fatigue_from_torques` on checked items: tau (M, J) finite >= 0 [N.m], s (M, J)
@@ -502,11 +510,10 @@ def _fatigue(joints: tuple, tau: np.ndarray, s: np.ndarray, dt: float, hold: flo
     M, J = tau.shape
     # Samples: the M postures, then the end of the hold; a zero-length hold adds no time.
     times = np.arange(M) * dt
-    tau = np.vstack([tau, tau[-1:]])
-    s = np.vstack([s, s[-1:]])
-    times = np.append(times, times[-1] + hold)
-    if hold == 0.0:
-        tau, s, times = tau[:-1], s[:-1], times[:-1]
+    rows = M if hold == 0.0 else M + 1
+    tau, s = _held(tau, rows), _held(s, rows)
+    if hold != 0.0:
+        times = np.append(times, times[-1] + hold)
     frac = tau / s
     if times.size == 1:
         cap = np.ones((1, J))

@@ -400,9 +400,10 @@ def worst_frame(result: RulaResult, side: Side | str | None = None) -> RulaWorst
         severity = (parts[name] - 1) / (PART_MAX[name] - 1)
         return (reduction, severity, -PARTS.index(name))
 
-    driver = max(PARTS, key=rank)
+    ranks = {name: rank(name) for name in PARTS}            # each part regraded once
+    driver = max(PARTS, key=ranks.__getitem__)
     return RulaWorstFrame(
         frame=f, side=SIDES[s], grand=grand, action_level=int(action_level(grand)),
         parts=FrozenMap(parts), driver=driver, driver_score=parts[driver],
-        driver_max=int(PART_MAX[driver]), reduction=rank(driver)[0],
+        driver_max=int(PART_MAX[driver]), reduction=ranks[driver][0],
         load_reduction=grand - regrade(parts, 0, 0))
