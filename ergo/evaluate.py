@@ -314,9 +314,10 @@ def score_case(case: Case, scene: Scene | None,
             vis = (np.where(r.visible, weight, 0.0), r.angle[-1])
     else:
         raise fail("model", type(model).__name__, "expected a Mannequin or a PlanarRobot")
-    scores = rula.score(_rula_input(posture, settings, side, case.load_kg, case.hold_s))
+    scores = rula._score_fields(_rula_input(posture, settings, side, case.load_kg, case.hold_s))
     final = _last_scores(scores)      # RULA reads each frame alone: the final frame's own scores
     worst = rula.worst_frame(final)
+    grand = scores["grand"]
     margin = reach_margin(model, case.effector, case.active, path[0], case.target)
     effector = model.effector(case.effector)
     looking = effector.direction is not None and case.gaze_target is not None \
@@ -327,8 +328,8 @@ def score_case(case: Case, scene: Scene | None,
         label=case.label, task=case.task, status=result.status.value, reached=result.status is PlanStatus.REACHED,
         distance=float(result.distance), n_steps=int(result.n_steps),
         interventions=tuple((e.agent, bool(e.helped)) for e in result.interventions),
-        reach_margin=margin, rula=int(scores.grand[-1]), rula_worst=int(scores.grand.max()),
-        rula_action_level=int(scores.action_level[-1]), rula_arm=str(worst.side), rula_driver=worst.driver,
+        reach_margin=margin, rula=int(grand[-1]), rula_worst=int(grand.max()),
+        rula_action_level=int(scores["action_level"][-1]), rula_arm=str(worst.side), rula_driver=worst.driver,
         rula_load_driven=bool(worst.load_reduction > worst.reduction),
         fatigue=float(fat.fatigue_index), fatigue_joint=fat.most_fatigued,
         exhausted=tuple(j for j, e in zip(fat.joints, fat.exhausted, strict=True) if e),
@@ -370,9 +371,11 @@ def case_visibility(per_frame: np.ndarray, step_time_s: float, hold_s: float) ->
     return float((motion * v.mean() + hold_s * v[-1]) / (motion + hold_s))
 
 
-def _last_scores(r: rula.RulaResult) -> rula.RulaResult:
-    """The final frame of a RULA result, as a one-frame result (every field ends in the frame axis)."""
-    return rula.RulaResult(**{k: getattr(r, k)[..., -1:] for k in r.__dataclass_fields__})
+def _last_scores(fields: dict) -> rula.RulaResult:
+    """The final frame of RULA's fields over a trajectory ({name: (..., F) int64}, from
+    ``rula._score_fields``), as a one-frame result (every field ends in the frame axis): views,
+    read and dropped by ``score_case``, with no read-only copy of every frame's scores."""
+    return rula.RulaResult(**{k: v[..., -1:] for k, v in fields.items()})
 
 
 def _last(p: Posture) -> Posture:

@@ -287,6 +287,12 @@ def score(inp: RulaInput) -> RulaResult:
     """
     if not isinstance(inp, RulaInput):
         raise fail("inp", inp, "expected an ergo.rula.RulaInput")
+    return RulaResult(**{k: _frozen_int(v) for k, v in _score_fields(inp).items()})
+
+
+def _score_fields(inp: RulaInput) -> dict:
+    """:func:`score`'s fields {name: fresh int64 array}, not yet frozen (``ergo.evaluate`` reads
+    the grand scores and the final frame of each, and builds no result of every frame)."""
     # The worksheet's unchecked cores: RulaInput has checked and broadcast every field.
     ua = _upper_arm(inp.upper_arm_flexion_deg, inp.shoulder_raised, inp.upper_arm_abducted, inp.arm_supported)
     la = _lower_arm(inp.lower_arm_flexion_deg, inp.arm_across_midline, inp.arm_out_to_side)
@@ -308,12 +314,11 @@ def score(inp: RulaInput) -> RulaResult:
     by_side = _table_c(sc, sd[None, :])
     arm = np.argmax(by_side, axis=0)                    # the first maximum: right on a tie
     grand = by_side.max(axis=0)
-    fields = dict(grand=grand, action_level=(grand + 1) // 2, arm=arm.astype(np.int64),
-                  grand_by_side=by_side, upper_arm=ua, lower_arm=la, wrist=wr, wrist_twist=wt,
-                  table_a=ta, arm_muscle=arm_muscle, arm_force=arm_force, score_c=sc, neck=nk,
-                  trunk=tr, legs=lg, table_b=tb, body_muscle=body_muscle, body_force=body_force,
-                  score_d=sd)
-    return RulaResult(**{k: _frozen_int(v) for k, v in fields.items()})
+    return dict(grand=grand, action_level=(grand + 1) // 2, arm=arm.astype(np.int64),
+                grand_by_side=by_side, upper_arm=ua, lower_arm=la, wrist=wr, wrist_twist=wt,
+                table_a=ta, arm_muscle=arm_muscle, arm_force=arm_force, score_c=sc, neck=nk,
+                trunk=tr, legs=lg, table_b=tb, body_muscle=body_muscle, body_force=body_force,
+                score_d=sd)
 
 
 def _frozen_int(v: np.ndarray) -> np.ndarray:
