@@ -11,6 +11,7 @@ Units: SI (N.m, kg, m, m/s^2, years for age).
 
 from __future__ import annotations
 
+import struct
 import weakref
 from dataclasses import dataclass
 
@@ -32,6 +33,8 @@ __all__ = [
 G = 9.81  # standard gravity [m/s^2] (rounded; 9.80665 by definition)
 # What joint_torques reads of each mannequin (_items), weakly by mannequin.
 _ITEMS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+# The checked gravity vectors (_gravity), by the bits of g and the direction.
+_GRAVITY: dict = {}
 
 # The joints whose static moment is computed on the mannequin -> the joint of
 # kinematics.model.human.JOINT_NAMES whose frame origin is the joint centre and whose z axis is
@@ -150,6 +153,22 @@ class JointTorques:
 
 
 def _gravity(g: float, direction: ArrayLike) -> np.ndarray:
+    """The gravity vector [m/s^2]; a float g and a tuple of 3 floats (every call's defaults)
+    kept by their bits (a -0.0 is not 0.0), read-only: checked and divided once."""
+    if type(g) is float and type(direction) is tuple and len(direction) == 3 \
+            and all(type(c) is float for c in direction):
+        key = struct.pack("4d", g, *direction)
+        got = _GRAVITY.get(key)
+        if got is None:
+            if len(_GRAVITY) > 64:           # a study varying gravity: keep the cache small
+                _GRAVITY.clear()
+            got = _GRAVITY[key] = _checked_gravity(g, direction)
+            got.setflags(write=False)
+        return got
+    return _checked_gravity(g, direction)
+
+
+def _checked_gravity(g: float, direction: ArrayLike) -> np.ndarray:
     g = check_finite_number("g", g, low=0.0)
     d = check_finite_array("gravity_direction", direction, (3,))
     n = float(np.linalg.norm(d))
@@ -263,15 +282,17 @@ def joint_torques(mannequin: Mannequin, Q: ArrayLike, load_kg: float = 0.0, hand
 
 
 def _items(mannequin: Mannequin) -> tuple:
-    """The segments' frames (K,), centres of mass in them (K, 3) [m] and masses (K,) [kg], and
-    the frames of the :data:`STATIC_JOINTS` (J,): kept per mannequin (weakly), as they never
-    change (built for every case of every design otherwise)."""
+    """The frames (K,), centres of mass in them (K, 3) [m] and masses (K,) [kg] of the segments
+    some joint of :data:`STATIC_JOINTS` carries, and those joints' frames (J,): kept per mannequin
+    (weakly), as they never change (built for every case of every design otherwise). The legs,
+    which no static joint carries, would be posed in every frame for no moment (``_moments``
+    skips them: the same sums)."""
     got = _ITEMS.get(mannequin)
     if got is None:
-        held = mannequin.segments
+        joints = np.array([mannequin.tree.index(j) + 1 for j in STATIC_JOINTS.values()], dtype=np.int64)
+        held = [s for s in mannequin.segments if mannequin.tree.ancestors[s.frame][joints - 1].any()]
         got = (np.array([s.frame for s in held], dtype=np.int64), np.array([s.com for s in held]).reshape(-1, 3),
-               np.array([s.mass_kg for s in held], dtype=float),
-               np.array([mannequin.tree.index(j) + 1 for j in STATIC_JOINTS.values()], dtype=np.int64))
+               np.array([s.mass_kg for s in held], dtype=float), joints)
         for a in got:
             a.setflags(write=False)
         _ITEMS[mannequin] = got

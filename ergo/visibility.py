@@ -29,10 +29,10 @@ from numpy.typing import ArrayLike
 
 from kinematics.errors import check_finite_array, check_finite_number, fail
 from kinematics.model import ArticulatedModel, Box, Capsule
-from kinematics.model.body import world_points
+from kinematics.model.body import world_point_pairs
 from kinematics.scene import Scene
 
-from .raycast import _outside_cone, _run_cone, _slab, ray_hits
+from .raycast import _outside_cone, _pack, _run_cone, _scene_hits, _slab, ray_hits
 from .sight import SAMPLE_TOLERANCE, SightTarget
 from .visual_field import OPTIMUM_EYE_ROTATION_DEG, _field_weights, _rays_to
 
@@ -155,14 +155,18 @@ def _segment_dist2(px, py, pz, ax, ay, az, bx, by, bz):  # pragma: no cover - co
 
 
 @numba.njit(cache=True, nogil=True)
-def _cone_cull(o, d, start, frame, A, B, radius, culled):  # pragma: no cover - compiled
+def _cone_cull(o, d, start, frame, A, B, radius, culled, posed):  # pragma: no cover - compiled
     """The run of rays from ``start`` sharing its frame and origin (the rays from one eye to an
     object's samples): marks in ``culled`` (K,) the capsules whose bounding sphere lies outside
     the cone of the run's directions (``ergo.raycast._outside_cone``), which none of them can
-    meet, and returns the run's end."""
+    meet, and returns the run's end. A capsule not ``posed`` (F, K) in the frame is culled: its
+    wider sphere lies outside every cone of the frame (``_posed_pairs``), so its own does."""
     end, ax, ay, az, half = _run_cone(o, d, frame, start)
     f = frame[start]
     for k in range(A.shape[1]):
+        if not posed[f, k]:
+            culled[k] = True
+            continue
         bound = math.sqrt((B[f, k, 0] - A[f, k, 0]) ** 2 + (B[f, k, 1] - A[f, k, 1]) ** 2
                           + (B[f, k, 2] - A[f, k, 2]) ** 2) / 2 + radius[k]
         culled[k] = _outside_cone(o[start, 0], o[start, 1], o[start, 2], ax, ay, az, half,
@@ -172,10 +176,12 @@ def _cone_cull(o, d, start, frame, A, B, radius, culled):  # pragma: no cover - 
 
 
 @numba.njit(cache=True, nogil=True)
-def _capsule_hits(o, d, far, frame, A, B, radius, part, skip_part):  # pragma: no cover - compiled
+def _capsule_hits(o, d, far, frame, A, B, radius, part, skip_part, posed):  # pragma: no cover - compiled
     """Smallest entry t > 0 of each ray o + t d (d unit) into the capsules of its frame.
 
-    far (R,): the distance of each ray's target; A, B (F, K, 3) segment ends; radius (K,);
+    far (R,): the distance of each ray's target; A, B (F, K, 3) segment ends, read only where
+    ``posed`` (F, K) (``_posed_pairs``: the others are outside every cone of their frame);
+    radius (K,);
     part (K,) each capsule's body part; skip_part (R, P) bool, parts not to test, updated in
     place: a part with a capsule holding the ray's origin or its target is skipped.
     inf where no capsule is entered.
@@ -192,10 +198,10 @@ def _capsule_hits(o, d, far, frame, A, B, radius, part, skip_part):  # pragma: n
         f = frame[i]
         ox, oy, oz, dx, dy, dz = o[i, 0], o[i, 1], o[i, 2], d[i, 0], d[i, 1], d[i, 2]
         if i == run_end:
-            run_end = _cone_cull(o, d, i, frame, A, B, radius, culled)
+            run_end = _cone_cull(o, d, i, frame, A, B, radius, culled, posed)
             holds_origin[:] = False
-            for k in range(A.shape[1]):
-                if _segment_dist2(ox, oy, oz, A[f, k, 0], A[f, k, 1], A[f, k, 2],
+            for k in range(A.shape[1]):             # (a capsule not posed lies off the origin)
+                if posed[f, k] and _segment_dist2(ox, oy, oz, A[f, k, 0], A[f, k, 1], A[f, k, 2],
                                   B[f, k, 0], B[f, k, 1], B[f, k, 2]) <= radius[k] * radius[k]:
                     holds_origin[part[k]] = True
         qx, qy, qz = ox + far[i] * dx, oy + far[i] * dy, oz + far[i] * dz
@@ -253,9 +259,34 @@ def _body_arrays(body) -> tuple:
         frames = np.array([body.shapes[k].frame for k in caps], dtype=np.int64)
         points = np.array([body.shapes[k].p0 for k in caps] + [body.shapes[k].p1 for k in caps]).reshape(-1, 3)
         radius = np.array([body.shapes[k].radius for k in caps])
-        got = len(parts), part, caps, (np.concatenate([frames, frames]), points), radius
+        # Each capsule's sphere about its frame's origin, holding the sphere about its segment
+        # (centre |(p0 + p1) / 2| away, radius |p1 - p0| / 2 + radius), padded far above rounding.
+        K = len(caps)
+        reach = np.linalg.norm((points[:K] + points[K:]) / 2, axis=1) \
+            + np.linalg.norm(points[K:] - points[:K], axis=1) / 2 + radius + 1e-9
+        got = len(parts), part, caps, (np.concatenate([frames, frames]), points), radius, reach
         _BODIES[body] = got
     return got
+
+
+@numba.njit(cache=True, nogil=True)
+def _posed_pairs(o, d, frame, T, cap_frame, reach):  # pragma: no cover - compiled
+    """(F, K) bool: the (posture, capsule) pairs that some run of rays of ``_capsule_hits`` (the
+    same runs and cones) may meet: the capsule's sphere about its frame's origin (``reach``
+    (K,), holding its own bounding sphere) is not outside the run's cone. Only these are posed:
+    most of the body lies outside the cone from the eyes to an object in every frame."""
+    posed = np.zeros((T.shape[0], cap_frame.shape[0]), dtype=np.bool_)
+    i = 0
+    while i < o.shape[0]:
+        end, ax, ay, az, half = _run_cone(o, d, frame, i)
+        f = frame[i]
+        for k in range(cap_frame.shape[0]):
+            j = cap_frame[k]
+            if not posed[f, k] and not _outside_cone(o[i, 0], o[i, 1], o[i, 2], ax, ay, az, half,
+                                                     T[f, j, 0, 3], T[f, j, 1, 3], T[f, j, 2, 3], reach[k]):
+                posed[f, k] = True
+        i = end
+    return posed
 
 
 def body_ray_hits(model: ArticulatedModel, T: np.ndarray, origins: np.ndarray, directions: np.ndarray,
@@ -273,10 +304,7 @@ def body_ray_hits(model: ArticulatedModel, T: np.ndarray, origins: np.ndarray, d
     d = np.ascontiguousarray(directions, dtype=float)
     far = np.ascontiguousarray(far, dtype=float)
     frame = np.ascontiguousarray(frame, dtype=np.int64)
-    n_parts, part, caps, ends, radius = _body_arrays(model.body)
-    used = np.unique(frame)
-    if len(used) < len(T):                 # the capsules posed only in the postures with rays
-        T, frame = T[used], np.searchsorted(used, frame)
+    n_parts, part, caps, ends, radius, reach = _body_arrays(model.body)
     skip = np.zeros((len(o), n_parts), dtype=bool)
     boxes = []
     for k, s in enumerate(shapes):
@@ -289,10 +317,17 @@ def body_ray_hits(model: ArticulatedModel, T: np.ndarray, origins: np.ndarray, d
             boxes.append((k, lo, ld))
     best = np.full(len(o), np.inf)
     if len(caps):
-        # Both ends of every capsule in one product: each point's own R @ p + t, the same bits.
-        AB = world_points(T, *ends)                                            # (F, 2K, 3)
-        A, B = np.ascontiguousarray(AB[:, :len(caps)]), np.ascontiguousarray(AB[:, len(caps):])
-        best = _capsule_hits(o, d, far, frame, A, B, radius, part[caps], skip)
+        # The ends of the capsules the rays may meet, in one product: each point's own R @ p + t,
+        # the same bits (the rest are never read).
+        K = len(caps)
+        T = np.ascontiguousarray(T, dtype=float)
+        posed = _posed_pairs(o, d, frame, T, ends[0][:K], reach)
+        f_idx, k_idx = np.nonzero(posed)
+        AB = world_point_pairs(T, np.concatenate([f_idx, f_idx]), ends[0][np.concatenate([k_idx, k_idx + K])],
+                               ends[1][np.concatenate([k_idx, k_idx + K])])
+        A, B = np.zeros((len(T), K, 3)), np.zeros((len(T), K, 3))
+        A[f_idx, k_idx], B[f_idx, k_idx] = AB[:len(f_idx)], AB[len(f_idx):]
+        best = _capsule_hits(o, d, far, frame, A, B, radius, part[caps], skip, posed)
     for k, lo, ld in boxes:
         t = _slab(lo, ld, np.asarray(shapes[k].half_extents))
         best = np.minimum(best, np.where(skip[:, part[k]], np.inf, t))
@@ -354,7 +389,13 @@ def object_visibility(eyes: ArrayLike, sight: ArrayLike, target: SightTarget, sc
     un = np.linalg.norm(U, axis=1)
     if np.any(un < 1e-12):
         raise fail("sight", "a zero vector", "every frame needs a line of sight")
-    U = U / un[:, None]
+    return _object_visibility(E, U / un[:, None], target, scene, half_angle, optimum_angle, body)
+
+
+def _object_visibility(E: np.ndarray, U: np.ndarray, target: SightTarget, scene: Scene | None, half_angle: float,
+                       optimum_angle: float, body: tuple | None) -> ObjectVisibility:
+    """:func:`object_visibility` on checked items: eyes E (F, 3) finite, unit lines of sight U
+    (F, 3), the angles checked floats."""
     D, dist = _rays_to(E, target.points)                            # (F, S, 3), (F, S) eyes to samples
     # The weights of ergo.visual_field in one compiled pass; the two cosines stay numpy's einsum,
     # whose summation order is its own (the compiled pass gives the numpy weights' bits).
@@ -362,18 +403,16 @@ def object_visibility(eyes: ArrayLike, sight: ArrayLike, target: SightTarget, sc
     field = _field_weights(np.einsum("fsk,fk->fs", D, U), facing, -D[..., 2], dist, target.display,
                           target.character_height or 0.0, optimum_angle, half_angle)
     cast = field > 0
-    f_idx, s_idx = np.nonzero(cast)
     occ_scene = np.zeros(field.shape, dtype=bool)
     occ_body = np.zeros(field.shape, dtype=bool)
-    if len(f_idx):
+    if cast.any():
         if scene is not None and scene.obstacles:
             occ_scene = _scene_occlusion(scene, E, D, dist, cast)
         if body is not None:                 # the rays the scene hides need no body (a third)
             model, T = body
-            f_idx, s_idx = np.nonzero(cast & ~occ_scene) if occ_scene.any() else (f_idx, s_idx)
-            reach = dist[f_idx, s_idx] - SAMPLE_TOLERANCE
-            occ_body[f_idx, s_idx] = body_ray_hits(model, T, E[f_idx], D[f_idx, s_idx], f_idx,
-                                                   dist[f_idx, s_idx]) < reach
+            frame, o, d, far = _body_rays(E, D, dist, cast, occ_scene)
+            occ_body = _body_verdicts(cast, occ_scene, dist, SAMPLE_TOLERANCE,
+                                      body_ray_hits(model, T, o, d, frame, far))
     seen = np.where(occ_scene | occ_body, 0.0, field)
     centre = target.centre
     to_c = centre - E
@@ -383,6 +422,44 @@ def object_visibility(eyes: ArrayLike, sight: ArrayLike, target: SightTarget, sc
     angle = np.where(dc > 1e-12, np.arccos(np.clip(ca, -1.0, 1.0)), 0.0)
     return ObjectVisibility(per_frame=np.clip(seen @ target.weights, 0.0, 1.0), field=field,
                             occluded_scene=occ_scene, occluded_body=occ_body, angle=angle, distance=dc)
+
+
+@numba.njit(cache=True, nogil=True)
+def _body_rays(E, D, dist, cast, hidden):  # pragma: no cover - compiled
+    """The rays cast against the body: each cast (frame, sample) the scene does not hide
+    (``hidden``), in numpy's ``nonzero`` order: their frames (R,), origins (R, 3), directions
+    (R, 3) and targets' distances (R,), copied as they are."""
+    F, S = cast.shape
+    R = 0
+    for f in range(F):
+        for s in range(S):
+            R += cast[f, s] and not hidden[f, s]
+    frame, o, d, far = np.empty(R, dtype=np.int64), np.empty((R, 3)), np.empty((R, 3)), np.empty(R)
+    i = 0
+    for f in range(F):
+        for s in range(S):
+            if cast[f, s] and not hidden[f, s]:
+                frame[i] = f
+                o[i, 0], o[i, 1], o[i, 2] = E[f, 0], E[f, 1], E[f, 2]
+                d[i, 0], d[i, 1], d[i, 2] = D[f, s, 0], D[f, s, 1], D[f, s, 2]
+                far[i] = dist[f, s]
+                i += 1
+    return frame, o, d, far
+
+
+@numba.njit(cache=True, nogil=True)
+def _body_verdicts(cast, hidden, dist, tolerance, hits):  # pragma: no cover - compiled
+    """(F, S) bool: the body hides each ray of ``_body_rays`` whose hit (R,) lies before its
+    sample's distance less ``tolerance``; False elsewhere."""
+    F, S = cast.shape
+    out = np.zeros((F, S), dtype=np.bool_)
+    i = 0
+    for f in range(F):
+        for s in range(S):
+            if cast[f, s] and not hidden[f, s]:
+                out[f, s] = hits[i] < dist[f, s] - tolerance
+                i += 1
+    return out
 
 
 def _scene_occlusion(scene: Scene, E: np.ndarray, D: np.ndarray, dist: np.ndarray, cast: np.ndarray) -> np.ndarray:
@@ -395,20 +472,70 @@ def _scene_occlusion(scene: Scene, E: np.ndarray, D: np.ndarray, dist: np.ndarra
     eyes are the same bits give the same rays, bit for bit, so each such ray is cast once per
     run of frames (for the union of the run's cast samples) and its verdict read in every frame
     of the run that casts it. (Runs, not every repeat: the eyes come back to a position they
-    left in under 1 % of the frames, and runs need no sort.)
+    left in under 1 % of the frames, and runs need no sort.) The rays are gathered and their
+    verdicts spread in compiled passes (``_still_eye_rays``, ``_run_verdicts``): the numpy
+    glue around the cast was a third of this function's time.
     """
     bits = np.ascontiguousarray(E).view(np.int64)           # the bits: a -0.0 is not merged with 0.0
-    new = np.ones(len(E), dtype=bool)
-    new[1:] = np.any(bits[1:] != bits[:-1], axis=1)
-    first = np.flatnonzero(new)                                 # each run's first frame casts its rays
-    inverse = np.cumsum(new) - 1
-    union = np.logical_or.reduceat(cast, first, axis=0)
-    u_idx, s_idx = np.nonzero(union)
-    f_idx = first[u_idx]
-    reach = dist[f_idx, s_idx] - SAMPLE_TOLERANCE
-    hit = np.zeros(union.shape, dtype=bool)
-    hit[u_idx, s_idx] = ray_hits(scene, E[f_idx], D[f_idx, s_idx], max_distance=reach, any_below=True) < reach
-    return hit[inverse] & cast
+    run, ray, o, d, reach = _still_eye_rays(bits, np.ascontiguousarray(E), np.ascontiguousarray(D),
+                                            np.ascontiguousarray(dist), np.ascontiguousarray(cast),
+                                            SAMPLE_TOLERANCE)
+    return _run_verdicts(run, ray, cast, _scene_hits(o, d, reach, True, *_pack(scene)) < reach)
+
+
+@numba.njit(cache=True, nogil=True)
+def _still_eye_rays(bits, E, D, dist, cast, tolerance):  # pragma: no cover - compiled
+    """The rays ``_scene_occlusion`` casts: each frame's run of still eyes run (F,), each (run,
+    sample)'s ray index ray (n_runs, S) (-1: not cast), in the order of numpy's ``nonzero`` of
+    the runs' unions (run, then sample), and those rays: origins o (R, 3) (the run's first
+    eyes), unit directions d (R, 3) (``ergo.raycast.ray_hits``'s norm and division, in numpy's
+    order, so the same bits) and limits reach (R,) (the sample's distance less ``tolerance``).
+    A cast sample lies beyond 1e-12 of the eyes (``_field_weights``), so no direction is 0."""
+    F, S = cast.shape
+    run = np.empty(F, dtype=np.int64)
+    first = np.empty(F, dtype=np.int64)
+    n_runs = 0
+    for f in range(F):
+        if f == 0 or bits[f, 0] != bits[f - 1, 0] or bits[f, 1] != bits[f - 1, 1] or bits[f, 2] != bits[f - 1, 2]:
+            first[n_runs] = f
+            n_runs += 1
+        run[f] = n_runs - 1
+    ray = np.full((n_runs, S), -1, dtype=np.int64)
+    for f in range(F):
+        for s in range(S):
+            if cast[f, s]:
+                ray[run[f], s] = 0
+    R = 0
+    for r in range(n_runs):
+        for s in range(S):
+            if ray[r, s] == 0:
+                ray[r, s] = R
+                R += 1
+    o, d, reach = np.empty((R, 3)), np.empty((R, 3)), np.empty(R)
+    for r in range(n_runs):
+        f = first[r]
+        for s in range(S):
+            i = ray[r, s]
+            if i < 0:
+                continue
+            dx, dy, dz = D[f, s, 0], D[f, s, 1], D[f, s, 2]
+            n = np.sqrt(dx * dx + dy * dy + dz * dz)
+            o[i, 0], o[i, 1], o[i, 2] = E[f, 0], E[f, 1], E[f, 2]
+            d[i, 0], d[i, 1], d[i, 2] = dx / n, dy / n, dz / n
+            reach[i] = dist[f, s] - tolerance
+    return run, ray, o, d, reach
+
+
+@numba.njit(cache=True, nogil=True)
+def _run_verdicts(run, ray, cast, verdict):  # pragma: no cover - compiled
+    """(F, S) bool: each cast (frame, sample)'s verdict (R,), read from its run's ray."""
+    F, S = cast.shape
+    out = np.zeros((F, S), dtype=np.bool_)
+    for f in range(F):
+        for s in range(S):
+            if cast[f, s]:
+                out[f, s] = verdict[ray[run[f], s]]
+    return out
 
 
 def model_object_visibility(model: ArticulatedModel, Q: ArrayLike, target: SightTarget, scene: Scene | None, *,
@@ -425,3 +552,17 @@ def model_object_visibility(model: ArticulatedModel, Q: ArrayLike, target: Sight
     T = model.tree.frames(Q, frames)
     return object_visibility(e.position(T), e.world_direction(T), target, scene, half_angle=half_angle,
                              optimum_angle=optimum_angle, body=(model, T) if self_occlusion else None)
+
+
+def _eyes_visibility(model: ArticulatedModel, T: np.ndarray, target: SightTarget, scene: Scene | None,
+                     half_angle: float, optimum_angle: float, self_occlusion: bool) -> ObjectVisibility:
+    """:func:`model_object_visibility` from the "eyes" on the frames T (F, n+1, 4, 4) of a checked
+    path (``ergo.evaluate.score_case``'s): the eyes and lines of sight of a forward kinematics
+    are finite and unit before their normalisation, which is kept (the same bits)."""
+    e = model.effector("eyes")
+    U = e.world_direction(T)
+    return _object_visibility(
+        e.position(T), U / np.linalg.norm(U, axis=1)[:, None], target, scene,
+        check_finite_number("half_angle", half_angle, low=0.0, high=math.pi, low_open=True),
+        check_finite_number("optimum_angle", optimum_angle, low=0.0, high=math.pi),
+        (model, T) if self_occlusion else None)

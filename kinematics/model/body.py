@@ -36,6 +36,15 @@ def world_points(T: np.ndarray, frames: np.ndarray, local: np.ndarray) -> np.nda
     return (F[:, :, :3, :3] @ local[:, :, None])[..., 0] + F[:, :, :3, 3]
 
 
+def world_point_pairs(T: np.ndarray, rows: np.ndarray, frames: np.ndarray, local: np.ndarray) -> np.ndarray:
+    """P points, each fixed in its own frame of its own posture: point i is ``local[i]`` (3,) in
+    frame ``frames[i]`` of posture ``rows[i]`` of T (N, n+1, 4, 4). Returns (P, 3) [m]: the
+    stacked product rounds as :func:`world_points` (each point's own ``R @ p + t``), the same
+    bits, for the pairs asked for alone."""
+    F = T[rows, frames]
+    return (F[:, :3, :3] @ local[:, :, None])[..., 0] + F[:, :3, 3]
+
+
 @dataclass(frozen=True, eq=False)
 class Capsule:
     """A shape: the points within ``radius`` of the segment p0-p1, fixed in ``frame``.
