@@ -239,7 +239,7 @@ class Proposal:
 def posture_key(q: np.ndarray) -> bytes:
     """A posture's identity on the trajectory: q rounded to 1e-9 rad, so q + dq - dq == q.
 
-    The planner's visited and tabu sets hold these keys.
+    The planner's visited and tabu keys are these (as int64 rows: ``soo._int_key``).
     """
     return (q * 1e9).round().astype(np.int64).tobytes()      # the method: np.round's wrapper costs
 
@@ -276,12 +276,13 @@ class _Services(Protocol):
     checker: Checker
     tree: KinematicTree
     objective: _Objective
-    visited: set[bytes]
     deadline: float | None
     max_nodes: int
     n_checks: int
 
     def free(self, Q: np.ndarray) -> np.ndarray: ...
+
+    def is_visited(self, q: np.ndarray) -> bool: ...
 
     def goal_postures(self) -> np.ndarray: ...
 
@@ -383,7 +384,7 @@ class PlannerState:
 
     def visited(self, q: np.ndarray) -> bool:
         """Whether posture q (n,) already lies on the trajectory."""
-        return posture_key(np.asarray(q, dtype=float)) in self._search.visited
+        return self._search.is_visited(np.asarray(q, dtype=float))
 
 
 class Intervention(Protocol):

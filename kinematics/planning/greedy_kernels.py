@@ -108,6 +108,12 @@ def _visited(vkeys, n_v, qkey, a, key_a) -> bool:  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
+def key_visited(vkeys: np.ndarray, n_v: int, key: np.ndarray) -> bool:  # pragma: no cover - compiled
+    """Whether the key (n,) is among vkeys[:n_v]."""
+    return _visited(vkeys, n_v, key, 0, key[0])
+
+
+@njit(cache=True, nogil=True)
 def _not_tabu(tabu, qkey, a, key_a) -> bool:  # pragma: no cover - compiled
     return not _visited(tabu, tabu.shape[0], qkey, a, key_a)
 

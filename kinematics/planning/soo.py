@@ -59,6 +59,7 @@ from kinematics.planning.greedy_kernels import (
     RUN_STOPPED,
     RUN_VERDICT,
     greedy_run,
+    key_visited,
     shapes_moved,
 )
 from kinematics.planning.kernels import (
@@ -116,7 +117,6 @@ class _Search:
         self.path = [self.q.copy()]
         self._path_rows = np.zeros((0, n))        # np.array(self.path) as of the last state()
         self.dist_path = [float(self.objective.distances(self.T[None])[0])]
-        self.visited = {posture_key(self.q)}
         self._vkeys = np.empty((256, n), dtype=np.int64)      # the visited keys as integers, in order
         self._vkeys[0] = _int_key(self.q)
         self._n_v = 1
@@ -428,18 +428,21 @@ class _Search:
             n = int(pair[np.flatnonzero(hit)[0]])
         return n
 
-    def move(self, q: np.ndarray, T: np.ndarray, D: float, key: bytes | None = None) -> None:
+    def move(self, q: np.ndarray, T: np.ndarray, D: float) -> None:
         self.q, self.T = q, T
         self.path.append(q)
         self.dist_path.append(D)
-        ikey = _int_key(q)
-        self.visited.add(ikey.tobytes() if key is None else key)      # posture_key(q)
         self._reserve_keys(1)
-        self._vkeys[self._n_v] = ikey
+        self._vkeys[self._n_v] = _int_key(q)
         self._n_v += 1
         if D < self.best:
             self.best = D
             self._escaped(D)
+
+    def is_visited(self, q: np.ndarray) -> bool:
+        """Whether posture q (its ``posture_key``) already lies on the trajectory: a compiled
+        look-up in the visited keys (the greedy runs keep them there; no set of bytes beside)."""
+        return bool(key_visited(self._vkeys, self._n_v, _int_key(q)))
 
     def _reserve_keys(self, more: int) -> None:
         while self._n_v + more > len(self._vkeys):
@@ -472,7 +475,6 @@ class _Search:
             D = self._runD[:m].tolist()
             self.path.extend(self._runQ[:m].copy())
             self.dist_path.extend(D)
-            self.visited.update(k.tobytes() for k in self._vkeys[self._n_v:self._n_v + m])
             self._n_v += m
             self.q, self.T = q, T
             self.n_greedy += m
@@ -608,9 +610,8 @@ class SOOPlanner:
                 continue
             if run != RUN_MINIMUM:        # the next step, in Python
                 chosen = s.greedy() if run == RUN_PYTHON else s.handover()
-                key = None if chosen is None else posture_key(chosen[0])
-                if chosen is not None and key not in s.visited:
-                    s.move(*chosen, key=key)
+                if chosen is not None and not s.is_visited(chosen[0]):
+                    s.move(*chosen)
                     s.n_greedy += 1
                     continue
             # A local minimum (paper Fig. 3): the selected posture is already on the trajectory.
