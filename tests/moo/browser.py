@@ -43,17 +43,24 @@ def run_chromium(args: list, *, cwd: Path | None = None, text: bool = True) -> s
     raise AssertionError(f"headless Chromium did not return within {TIMEOUT} s, {TRIES} times: {args[1:]}")
 
 
-def render(url: str, tmp_path: Path, attempts: int = 1, budget_ms: int = 15000) -> tuple[str, np.ndarray]:
+def render(url: str, tmp_path: Path, attempts: int = 1, budget_ms: int = 15000,
+           dom_has: tuple[str, ...] = ()) -> tuple[str, np.ndarray]:
     """(the DOM after the page ran, the screenshot's RGB pixels) of ``url`` in headless Chromium
     (software WebGL, ``budget_ms`` of virtual time, 1000 x 700; each virtual second is rendered in
     software, so a smaller budget is quicker on a busy machine). A screenshot of one colour is taken
     again, up to ``attempts`` times: on a loaded machine Chromium now and then shoots the page
-    before its script has drawn anything (seen as a white page whose DOM run was complete)."""
+    before its script has drawn anything (seen as a white page whose DOM run was complete). So is
+    a DOM missing one of the texts ``dom_has``: the panel arrives over the websocket in real
+    time, and on a loaded machine the virtual-time budget can run out before it does (seen once
+    in a CI run beside other test processes)."""
     from PIL import Image
 
     flags = ["--headless=new", "--no-sandbox", "--use-gl=swiftshader", "--enable-unsafe-swiftshader",
              f"--virtual-time-budget={budget_ms}", "--window-size=1000,700", f"--user-data-dir={tmp_path / 'profile'}"]
-    dom = run_chromium([CHROMIUM, *flags, "--dump-dom", url])
+    for _ in range(attempts):
+        dom = run_chromium([CHROMIUM, *flags, "--dump-dom", url])
+        if all(text in dom.stdout for text in dom_has):
+            break
     shot = tmp_path / "page.png"
     for _ in range(attempts):
         run_chromium([CHROMIUM, *flags, f"--screenshot={shot}", url], cwd=tmp_path, text=False)
@@ -66,7 +73,7 @@ def render(url: str, tmp_path: Path, attempts: int = 1, budget_ms: int = 15000) 
 def assert_renders_in_chromium(url: str, folder: Path, budget_ms: int = 15000) -> None:
     """The page at ``url`` renders in headless Chromium: a three.js canvas in its DOM, and a
     screenshot that is not blank (``folder`` holds the browser's profile and the screenshot)."""
-    dom, pixels = render(url, folder, attempts=3, budget_ms=budget_ms)
+    dom, pixels = render(url, folder, attempts=3, budget_ms=budget_ms, dom_has=('data-engine="three.js',))
     assert re.search(r'<canvas [^>]*data-engine="three\.js', dom), dom[-2000:]
     assert len(np.unique(pixels.reshape(-1, 3), axis=0)) > 50        # a rendered scene and panel, not blank
 
