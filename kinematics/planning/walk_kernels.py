@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numba import njit
 
+from kinematics.planning.greedy_kernels import key_visited
 from kinematics.planning.prefix_kernels import motion_steps, scan_postures
 from kinematics.scene.collision_kernels import NON_FINITE, PROVEN_HIT
 
@@ -81,19 +82,10 @@ def walk(u: np.ndarray, q: np.ndarray, act: np.ndarray, alo: np.ndarray, ahi: np
 @njit(cache=True, nogil=True)
 def _on_trajectory(x: np.ndarray, vkeys: np.ndarray, n_v: int) -> bool:  # pragma: no cover - compiled
     """Whether posture x's key (``posture_key``: round(x * 1e9) half to even) is in vkeys[:n_v]."""
-    n = x.shape[0]
-    key = np.empty(n, dtype=np.int64)
-    for c in range(n):
+    key = np.empty(x.shape[0], dtype=np.int64)
+    for c in range(x.shape[0]):
         key[c] = np.int64(np.rint(x[c] * 1e9))
-    for r in range(n_v):
-        same = True
-        for c in range(n):
-            if vkeys[r, c] != key[c]:
-                same = False
-                break
-        if same:
-            return True
-    return False
+    return key_visited(vkeys, n_v, key)
 
 
 @njit(cache=True, nogil=True)
