@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numba import njit
 
-from kinematics.planning.greedy_kernels import key_visited
+from kinematics.planning.greedy_kernels import _key, key_visited
 from kinematics.planning.prefix_kernels import motion_steps, scan_postures
 from kinematics.scene.collision_kernels import NON_FINITE, PROVEN_HIT
 
@@ -84,7 +84,7 @@ def _on_trajectory(x: np.ndarray, vkeys: np.ndarray, n_v: int) -> bool:  # pragm
     """Whether posture x's key (``posture_key``: round(x * 1e9) half to even) is in vkeys[:n_v]."""
     key = np.empty(x.shape[0], dtype=np.int64)
     for c in range(x.shape[0]):
-        key[c] = np.int64(np.rint(x[c] * 1e9))
+        key[c] = _key(x[c])
     return key_visited(vkeys, n_v, key)
 
 
