@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from kinematics.errors import check_finite_array, check_finite_number, fail, frozen_array
+from kinematics.frozen import DerivedCache
 from kinematics.model.mdh import KinematicTree
 
 
@@ -161,7 +162,7 @@ class Segment:
 
 
 @dataclass(frozen=True, eq=False)
-class Body:
+class Body(DerivedCache):
     """The geometry of a model: its shapes, grouped into body parts, and which parts touch.
 
     shapes : sequence of Capsule or Box, names unique
@@ -210,7 +211,7 @@ class Body:
 
 
 @dataclass(frozen=True, eq=False)
-class ArticulatedModel:
+class ArticulatedModel(DerivedCache):
     """A kinematic tree with its body, end effectors and named joint groups.
 
     Attributes

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from kinematics.errors import check_choice, check_finite_array, check_finite_number, fail, frozen_array, is_int
+from kinematics.frozen import DerivedCache
 from kinematics.model.fk_kernels import fk_batch, fk_candidates
 
 
@@ -193,7 +194,7 @@ def _check_transform(field_name: str, M) -> np.ndarray:
 
 
 @dataclass(frozen=True, eq=False)
-class KinematicTree:
+class KinematicTree(DerivedCache):
     """A tree of MDH joints on a fixed base, with batched forward kinematics and Jacobians.
 
     Parameters

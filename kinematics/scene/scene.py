@@ -36,7 +36,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from kinematics.errors import check_finite_array, check_finite_number, fail, frozen_array
-from kinematics.frozen import FrozenMap
+from kinematics.frozen import DerivedCache, FrozenMap
 from kinematics.scene.meshes import mesh_arrays, read_mesh_file
 from kinematics.scene.polygon import clean_polygon, convex_pieces, convex_prism_faces, ear_clip, extrude, prism_mesh
 
@@ -133,7 +133,7 @@ class Target:
 
 
 @dataclass(frozen=True, eq=False)
-class Obstacle:
+class Obstacle(DerivedCache):
     """One obstacle: plain numpy data, picklable.
 
     Attributes
@@ -283,7 +283,7 @@ def _primitive_aabb(kind: ObstacleKind, geometry: Mapping, pose: np.ndarray) -> 
 
 
 # --------------------------------------------------------------------------- the scene
-class Scene:
+class Scene(DerivedCache):
     """Obstacles and named targets in the world frame (x forward, y left, z up; metres).
 
     Every ``add_*`` method validates its input, raises :class:`InputError` naming the bad field,
@@ -307,7 +307,7 @@ class Scene:
 
     # ----------------------------------------------------------------- pickling
     def __getstate__(self) -> dict:
-        state = self.__dict__.copy()
+        state = super().__getstate__()
         state["_fcl"] = None                       # python-fcl objects do not pickle
         return state
 
