@@ -9,7 +9,6 @@ target lies beyond that person's reach altogether.
 
 from __future__ import annotations
 
-import weakref
 from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -22,7 +21,6 @@ from kinematics.model import ArticulatedModel
 from kinematics.planning import PlanResult, PlanStatus, reach_radius
 
 # Each model's reach envelopes (_envelope), weakly by model, at most this many per model.
-_ENVELOPES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 _KEPT_PER_MODEL = 64
 
 
@@ -72,10 +70,10 @@ def reach_margin(model: ArticulatedModel, effector: str, active: Sequence[int], 
 
 
 def _envelope(model: ArticulatedModel, effector: str, active: tuple, q: np.ndarray) -> tuple | None:
-    """``reach_radius``, kept per model (weakly) by effector, active joints and the posture's
+    """``reach_radius``, kept by the model by effector, active joints and the posture's
     bits: a study's cases start from a few home postures, so the same envelope was measured for
     every case of every design."""
-    kept = _ENVELOPES.setdefault(model, {})
+    kept = model.derived("ergo.accessibility.envelopes", dict)
     key = (effector, active, q.tobytes())
     if key not in kept:
         if len(kept) >= _KEPT_PER_MODEL:        # many postures (a caller's sweep): start afresh

@@ -53,7 +53,7 @@ from .objectives import spec
 from .posture import Posture, mannequin_posture, planar_arm_posture
 from .sight import SightTarget, point_target
 from .solutions import path_clearance
-from .visibility import DEFAULT_HALF_ANGLE, DEFAULT_OPTIMUM_ANGLE, _eyes_visibility, fixed_eye_visibility
+from .visibility import DEFAULT_HALF_ANGLE, DEFAULT_OPTIMUM_ANGLE, eyes_visibility, fixed_eye_visibility
 from .visual_field import eye_rotation_weight
 
 AGGREGATES = ("mean", "worst")
@@ -260,7 +260,7 @@ def _rula_input(p: Posture, s: EvaluationSettings, side: Side, load_kg: float, h
     muscle = np.zeros((2, F), dtype=bool)
     muscle[rula.side_index(side)] = static
     # Built from a Posture (checked arrays of the right shapes): RulaInput's own checks skipped.
-    return rula.RulaInput._built(
+    return rula.RulaInput.unchecked(
         upper_arm_flexion_deg=np.degrees(p.upper_arm_flexion),
         lower_arm_flexion_deg=np.degrees(p.lower_arm_flexion),
         wrist_flexion_deg=np.degrees(p.wrist_flexion),
@@ -298,7 +298,7 @@ def score_case(case: Case, scene: Scene | None,
             else point_target(case.gaze_target, "gaze")
         vis = None
         if sight is not None:
-            ov = _eyes_visibility(model, T, sight, scene, settings.half_angle, settings.optimum_angle,
+            ov = eyes_visibility(model, T, sight, scene, settings.half_angle, settings.optimum_angle,
                                   settings.self_occlusion)
             vis = (ov.per_frame, ov.angle[-1])
     elif isinstance(model, PlanarRobot):
@@ -314,7 +314,7 @@ def score_case(case: Case, scene: Scene | None,
             vis = (np.where(r.visible, weight, 0.0), r.angle[-1])
     else:
         raise fail("model", type(model).__name__, "expected a Mannequin or a PlanarRobot")
-    scores = rula._score_fields(_rula_input(posture, settings, side, case.load_kg, case.hold_s))
+    scores = rula.score_fields(_rula_input(posture, settings, side, case.load_kg, case.hold_s))
     final = _last_scores(scores)      # RULA reads each frame alone: the final frame's own scores
     worst = rula.worst_frame(final)
     grand = scores["grand"]
@@ -373,7 +373,7 @@ def case_visibility(per_frame: np.ndarray, step_time_s: float, hold_s: float) ->
 
 def _last_scores(fields: dict) -> rula.RulaResult:
     """The final frame of RULA's fields over a trajectory ({name: (..., F) int64}, from
-    ``rula._score_fields``), as a one-frame result (every field ends in the frame axis): views,
+    ``rula.score_fields``), as a one-frame result (every field ends in the frame axis): views,
     read and dropped by ``score_case``, with no read-only copy of every frame's scores."""
     return rula.RulaResult(**{k: v[..., -1:] for k, v in fields.items()})
 

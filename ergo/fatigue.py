@@ -37,7 +37,6 @@ from __future__ import annotations
 
 import enum
 import functools
-import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -385,7 +384,6 @@ JOINT_REGION = FrozenMap({
 })
 
 # The default strengths of each mannequin (_default_strengths), weakly by mannequin.
-_STRENGTHS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 # A joint rests when its load is at most this fraction of its strength: a hanging limb's moment is
 # zero only to rounding (~1e-15 N.m), and 1e-6 of MVC is far below any muscular effort.
@@ -620,10 +618,10 @@ def planar_fatigue_over_trajectory(robot: PlanarRobot, path: ArrayLike, dt_per_s
 
 def _default_strengths(mannequin: Mannequin, names: tuple, age_years: float) -> tuple:
     """(flex, ext) (J,) [N.m]: ``ergo.statics.joint_strength`` of each joint for the mannequin,
-    kept per mannequin (weakly) and age, as its anthropometry never changes (computed for every
+    kept by the mannequin, by age, as its anthropometry never changes (computed for every
     case of every design otherwise)."""
     age = check_finite_number("age_years", age_years)
-    kept = _STRENGTHS.setdefault(mannequin, {})
+    kept = mannequin.derived("ergo.fatigue.strengths", dict)
     if (names, age) not in kept:
         strengths = [joint_strength(j, mannequin.anthropometry, age_years=age) for j in names]
         kept[names, age] = tuple(frozen_array([getattr(st, side) for st in strengths], float)

@@ -14,7 +14,6 @@ arms are (2, F): row 0 the right arm, row 1 the left.
 from __future__ import annotations
 
 import math
-import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,8 +46,6 @@ SHOULDER_RAISED_ELEVATION = math.radians(90.0)
 END_ON_FROM_LATERAL = math.radians(10.0)
 
 _J = {name: i for i, name in enumerate(JOINT_NAMES)}
-_SHANKS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-_HANDS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 _SIDES = tuple(Side)
 # The frames of the shoulders, elbows and wrists, (right, left) each, in one gather.
 _ARM_FRAMES = np.array([_J[f"{arm_side.value}_{joint}"] + 1 for joint in ("shoulder_flexion", "elbow_flexion",
@@ -109,28 +106,24 @@ def _angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def _shank_ends(mannequin: Mannequin) -> tuple:
     """The shanks' frames (2,), their lower ends in them (2, 3) and those ends' heights in the
-    rest posture (2,) [m], in Side order; kept per mannequin (weakly), as its rest never changes."""
-    got = _SHANKS.get(mannequin)
-    if got is None:
+    rest posture (2,) [m], in Side order; kept by the mannequin, as its rest never changes."""
+    def build() -> tuple:
         shanks = [mannequin.body.shape(f"{side.value}_shank") for side in Side]
         frames = np.array([s.frame for s in shanks], dtype=np.int64)
         ends = np.array([s.p1 for s in shanks])
-        got = frames, ends, world_points(mannequin.fk(mannequin.q_home), frames, ends)[0, :, 2]
-        _SHANKS[mannequin] = got
-    return got
+        return frames, ends, world_points(mannequin.fk(mannequin.q_home), frames, ends)[0, :, 2]
+    return mannequin.derived("ergo.posture.shank_ends", build)
 
 
 def _hand_ends(mannequin: Mannequin) -> tuple:
     """The hands' frames (2,) and offsets in them (2, 3), in Side order, then the shanks' lower
-    ends' (2,) and (2, 3): the points of one ``world_points`` call; kept per mannequin (weakly)."""
-    got = _HANDS.get(mannequin)
-    if got is None:
+    ends' (2,) and (2, 3): the points of one ``world_points`` call; kept by the mannequin."""
+    def build() -> tuple:
         hands = [mannequin.effector(f"{arm_side.value}_hand") for arm_side in _SIDES]
         frames, ends, _ = _shank_ends(mannequin)
-        got = (np.concatenate([[h.frame for h in hands], frames]).astype(np.int64),
-               np.concatenate([np.array([h.offset for h in hands]), ends]))
-        _HANDS[mannequin] = got
-    return got
+        return (np.concatenate([[h.frame for h in hands], frames]).astype(np.int64),
+                np.concatenate([np.array([h.offset for h in hands]), ends]))
+    return mannequin.derived("ergo.posture.hand_ends", build)
 
 
 def mannequin_posture(mannequin: Mannequin, Q: ArrayLike, *, frames: np.ndarray | None = None) -> Posture:

@@ -1,7 +1,7 @@
 """Rays against a scene: the distance to the first obstacle along each ray.
 
 :func:`ray_hits` casts every ray against every obstacle of the scene in one compiled pass
-(:func:`_scene_hits`): the visibility of a case asks it for thousands of rays (frames x
+(:func:`scene_hits`): the visibility of a case asks it for thousands of rays (frames x
 surface samples), and a pass per obstacle in numpy spent more time in Python than in
 arithmetic. :func:`reference_ray_hits` is the same computation obstacle by obstacle in numpy,
 kept as the plain form the tests compare the compiled pass with.
@@ -15,7 +15,6 @@ triangle by triangle (Moller & Trumbore 1997), a mesh's triangles in spatial chu
 from __future__ import annotations
 
 import math
-import weakref
 
 import numba
 import numpy as np
@@ -25,13 +24,11 @@ from kinematics.errors import check_finite_array, fail
 from kinematics.scene import Scene
 from kinematics.scene.derived import mesh_world_chunks
 
-# The obstacle kinds of the compiled pass (_scene_hits).
+# The obstacle kinds of the compiled pass (scene_hits).
 _BOX, _SPHERE, _CYLINDER, _CAPSULE, _MESH = 0, 1, 2, 3, 4
-# The packed obstacles of each scene rays were cast in (_pack), by scene, weakly.
-_PACKS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
-def _slab(o: np.ndarray, d: np.ndarray, half: np.ndarray) -> np.ndarray:
+def slab_entry(o: np.ndarray, d: np.ndarray, half: np.ndarray) -> np.ndarray:
     """Entry distance of rays into an axis-aligned box centred at 0 (inf if missed)."""
     with np.errstate(divide="ignore", invalid="ignore"):
         inv = 1.0 / d
@@ -82,7 +79,7 @@ def _box_slab(lx, ly, lz, dx, dy, dz, R, hx, hy, hz):  # pragma: no cover - comp
 
 @numba.njit(cache=True, nogil=True)
 def _box_hits(o, d, R, p, half):  # pragma: no cover - compiled
-    """The slab test of :func:`_slab` for world rays o + t d against one box posed (R, p)
+    """The slab test of :func:`slab_entry` for world rays o + t d against one box posed (R, p)
     (:func:`_box_hit` ray by ray): the entry distance, the exit for a ray starting inside, inf on
     a miss."""
     out = np.full(o.shape[0], np.inf)
@@ -228,7 +225,7 @@ def _aabb_hit(o, d, aabb) -> np.ndarray:
     """Where the rays enter a mesh's bounding box: 0 for a ray that starts inside it (its
     triangles may lie anywhere ahead), inf on a miss."""
     centre, half = (aabb[0] + aabb[1]) / 2, (aabb[1] - aabb[0]) / 2 + 1e-9
-    return np.where(_inside(o - centre, half), 0.0, _slab(o - centre, d, half))
+    return np.where(_inside(o - centre, half), 0.0, slab_entry(o - centre, d, half))
 
 
 def _inside(o: np.ndarray, half: np.ndarray) -> np.ndarray:
@@ -288,7 +285,7 @@ def _capsule_hit(ox, oy, oz, dx, dy, dz, r, length):  # pragma: no cover - compi
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
 def _aabb_entry(ox, oy, oz, dx, dy, dz, centre, half):  # pragma: no cover - compiled
-    """:func:`_aabb_hit` of one ray: ``_slab`` with its NaN rules (a NaN bound, 0 x inf on
+    """:func:`_aabb_hit` of one ray: ``slab_entry`` with its NaN rules (a NaN bound, 0 x inf on
     an axis the ray runs along a face of, is left out of the max and min as nanmax and nanmin
     leave it; all three NaN: no hit)."""
     o = (ox - centre[0], oy - centre[1], oz - centre[2])
@@ -313,7 +310,7 @@ CONE_MARGIN = 1e-6
 
 
 @numba.njit(cache=True, nogil=True)
-def _run_cone(o, d, key, start):  # pragma: no cover - compiled
+def run_cone(o: np.ndarray, d: np.ndarray, key: np.ndarray, start: int) -> tuple:  # pragma: no cover - compiled
     """The run of rays from ``start`` that share its origin and its ``key`` (R,) (a frame): its
     end, the unit axis of its directions and the cone's half-angle about it [rad] (pi when the
     directions cancel: no cone)."""
@@ -336,7 +333,8 @@ def _run_cone(o, d, key, start):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True)
-def _outside_cone(ox, oy, oz, ax, ay, az, half, cx, cy, cz, radius):  # pragma: no cover - compiled
+def outside_cone(ox: float, oy: float, oz: float, ax: float, ay: float, az: float, half: float,
+                 cx: float, cy: float, cz: float, radius: float) -> bool:  # pragma: no cover - compiled
     """Whether the sphere (centre c, radius) lies outside the cone from o about the unit axis a
     with half-angle ``half`` by more than CONE_MARGIN: no ray of the cone can meet it. A sphere
     holding the apex is never outside."""
@@ -361,7 +359,9 @@ def _sphere_out(ox, oy, oz, dx, dy, dz, bound, limit):  # pragma: no cover - com
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
-def _scene_hits(o, d, limit, stop_below, kind, R, p, g, tri, chunks, bound):  # pragma: no cover - compiled
+def scene_hits(o: np.ndarray, d: np.ndarray, limit: np.ndarray, stop_below: bool, kind: np.ndarray,
+               R: np.ndarray, p: np.ndarray, g: np.ndarray, tri: np.ndarray, chunks: np.ndarray,
+               bound: np.ndarray) -> np.ndarray:  # pragma: no cover - compiled
     """The first hit of each ray (R, 3), d unit, on K obstacles, (R,) [m], inf on none.
 
     kind (K,) int: _BOX, _SPHERE, _CYLINDER, _CAPSULE or _MESH; R (K, 3, 3), p (K, 3) each
@@ -386,9 +386,9 @@ def _scene_hits(o, d, limit, stop_below, kind, R, p, g, tri, chunks, bound):  # 
     for i in range(o.shape[0]):
         ox, oy, oz, dx, dy, dz = o[i, 0], o[i, 1], o[i, 2], d[i, 0], d[i, 1], d[i, 2]
         if i == run_end:
-            run_end, ax, ay, az, half = _run_cone(o, d, same, i)
+            run_end, ax, ay, az, half = run_cone(o, d, same, i)
             for k in range(K):
-                culled[k] = _outside_cone(ox, oy, oz, ax, ay, az, half, bound[k, 0], bound[k, 1], bound[k, 2],
+                culled[k] = outside_cone(ox, oy, oz, ax, ay, az, half, bound[k, 0], bound[k, 1], bound[k, 2],
                                          bound[k, 3])
                 if kind[k] == _BOX:                      # the same products as each ray's own
                     local[k, 0], local[k, 1], local[k, 2] = _box_origin(ox, oy, oz, R[k], p[k])
@@ -425,19 +425,13 @@ def _scene_hits(o, d, limit, stop_below, kind, R, p, g, tri, chunks, bound):  # 
     return out
 
 
-def _pack(scene: Scene) -> tuple:
-    """The scene's obstacles as :func:`_scene_hits` reads them (meshes and prisms as triangles),
+def scene_pack(scene: Scene) -> tuple:
+    """The scene's obstacles as :func:`scene_hits` reads them (meshes and prisms as triangles),
     packed once per scene: kept while the scene holds the same obstacles (a design's cases all
     look into one scene; an obstacle added later makes a new pack)."""
     obstacles = scene.obstacles
-    got = _PACKS.get(scene)
-    same = got is not None and len(got[0]) == len(obstacles) \
-        and all(a is b for a, b in zip(got[0], obstacles, strict=True))
-    if same:
-        return got[1]
-    packed = _packed(obstacles)
-    _PACKS[scene] = (obstacles, packed)
-    return packed
+    # A scene only ever gains obstacles (names are unique, none is removed): their count names them.
+    return scene.derived(("ergo.raycast.scene_pack", len(obstacles)), lambda: _packed(obstacles))
 
 
 def _packed(obstacles: tuple) -> tuple:
@@ -500,8 +494,8 @@ def ray_hits(scene: Scene, origins: ArrayLike, directions: ArrayLike, *,
     o, d, limit = _rays(origins, directions, max_distance)
     if not scene.obstacles:
         return np.full(len(o), np.inf)
-    return _scene_hits(o, d, np.ascontiguousarray(np.broadcast_to(limit, len(o)), dtype=float),
-                       bool(any_below) and max_distance is not None, *_pack(scene))
+    return scene_hits(o, d, np.ascontiguousarray(np.broadcast_to(limit, len(o)), dtype=float),
+                       bool(any_below) and max_distance is not None, *scene_pack(scene))
 
 
 def _rays(origins: ArrayLike, directions: ArrayLike, max_distance: ArrayLike | None) -> tuple:

@@ -36,29 +36,29 @@ from .rula_worksheet import (
     TABLE_A,
     TABLE_B,
     TABLE_C,
-    _check_bool,
-    _check_load,
-    _check_modes,
-    _force,
-    _lower_arm,
-    _neck,
-    _table_a,
-    _table_b,
-    _table_c,
-    _trunk,
-    _upper_arm,
-    _wrist,
     action_level,
+    check_flags,
+    check_load,
+    check_modes,
+    force_core,
     force_score,
     legs_score,
+    lower_arm_core,
     lower_arm_score,
     muscle_use_score,
+    neck_core,
     neck_score,
     table_a,
+    table_a_core,
     table_b,
+    table_b_core,
     table_c,
+    table_c_core,
+    trunk_core,
     trunk_score,
+    upper_arm_core,
     upper_arm_score,
+    wrist_core,
     wrist_score,
     wrist_twist_score,
 )
@@ -166,39 +166,39 @@ class RulaInput:
             put(name, check_finite_array(name, getattr(self, name), body))
         for name in ("shoulder_raised", "upper_arm_abducted", "arm_supported", "arm_across_midline",
                      "arm_out_to_side", "wrist_deviated", "wrist_twist_near_end", "arm_muscle_use"):
-            put(name, shaped(name, _check_bool(name, getattr(self, name)), arm))
+            put(name, shaped(name, check_flags(name, getattr(self, name)), arm))
         for name in ("neck_twisted", "neck_side_bent", "trunk_twisted", "trunk_side_bent",
                      "trunk_supported_seated", "legs_supported"):
-            put(name, shaped(name, _check_bool(name, getattr(self, name)), body))
-        put("arm_load_kg", shaped("arm_load_kg", _check_load("arm_load_kg", self.arm_load_kg), arm))
+            put(name, shaped(name, check_flags(name, getattr(self, name)), body))
+        put("arm_load_kg", shaped("arm_load_kg", check_load("arm_load_kg", self.arm_load_kg), arm))
         put("arm_load_mode",
-            shaped("arm_load_mode", _check_modes("arm_load_mode", self.arm_load_mode), arm))
+            shaped("arm_load_mode", check_modes("arm_load_mode", self.arm_load_mode), arm))
 
         # Group B's muscle use and load default to the arms': the trunk carries what the hands hold.
         if self.body_muscle_use is None:
             put("body_muscle_use", self.arm_muscle_use.any(axis=0))
         else:
             put("body_muscle_use",
-                shaped("body_muscle_use", _check_bool("body_muscle_use", self.body_muscle_use), body))
+                shaped("body_muscle_use", check_flags("body_muscle_use", self.body_muscle_use), body))
         if self.body_load_kg is None:
             put("body_load_kg", self.arm_load_kg.sum(axis=0))
         else:
             put("body_load_kg",
-                shaped("body_load_kg", _check_load("body_load_kg", self.body_load_kg), body))
+                shaped("body_load_kg", check_load("body_load_kg", self.body_load_kg), body))
         if self.body_load_mode is None:
             m = self.arm_load_mode
             rank = np.select([m == "shock", (m == "static") | (m == "repeated")], [2, 1], default=0)
             put("body_load_mode", m[np.argmax(rank, axis=0), np.arange(F)])
         else:
             put("body_load_mode",
-                shaped("body_load_mode", _check_modes("body_load_mode", self.body_load_mode), body))
+                shaped("body_load_mode", check_modes("body_load_mode", self.body_load_mode), body))
 
     @property
     def n_frames(self) -> int:
         return int(self.upper_arm_flexion_deg.shape[1])
 
     @classmethod
-    def _built(cls, arm_load_mode: str, **fields: np.ndarray) -> RulaInput:
+    def unchecked(cls, arm_load_mode: str, **fields: np.ndarray) -> RulaInput:
         """A RulaInput from items its caller built to their shapes and types, without
         ``__post_init__``'s checks and read-only copies (``ergo.evaluate`` builds one per case
         from a Posture: those were most of its RULA time). Every field but ``arm_supported``
@@ -287,31 +287,31 @@ def score(inp: RulaInput) -> RulaResult:
     """
     if not isinstance(inp, RulaInput):
         raise fail("inp", inp, "expected an ergo.rula.RulaInput")
-    return RulaResult(**{k: _frozen_int(v) for k, v in _score_fields(inp).items()})
+    return RulaResult(**{k: _frozen_int(v) for k, v in score_fields(inp).items()})
 
 
-def _score_fields(inp: RulaInput) -> dict:
+def score_fields(inp: RulaInput) -> dict:
     """:func:`score`'s fields {name: fresh int64 array}, not yet frozen (``ergo.evaluate`` reads
     the grand scores and the final frame of each, and builds no result of every frame)."""
     # The worksheet's unchecked cores: RulaInput has checked and broadcast every field.
-    ua = _upper_arm(inp.upper_arm_flexion_deg, inp.shoulder_raised, inp.upper_arm_abducted, inp.arm_supported)
-    la = _lower_arm(inp.lower_arm_flexion_deg, inp.arm_across_midline, inp.arm_out_to_side)
-    wr = _wrist(np.abs(inp.wrist_flexion_deg), inp.wrist_deviated)
+    ua = upper_arm_core(inp.upper_arm_flexion_deg, inp.shoulder_raised, inp.upper_arm_abducted, inp.arm_supported)
+    la = lower_arm_core(inp.lower_arm_flexion_deg, inp.arm_across_midline, inp.arm_out_to_side)
+    wr = wrist_core(np.abs(inp.wrist_flexion_deg), inp.wrist_deviated)
     wt = (1 + inp.wrist_twist_near_end).astype(np.int64)
-    ta = _table_a(ua, la, wr, wt)
+    ta = table_a_core(ua, la, wr, wt)
     arm_muscle = inp.arm_muscle_use.astype(np.int64)
-    arm_force = _force(inp.arm_load_kg, inp.arm_load_mode)
+    arm_force = force_core(inp.arm_load_kg, inp.arm_load_mode)
     sc = ta + arm_muscle + arm_force
 
-    nk = _neck(inp.neck_flexion_deg, inp.neck_twisted, inp.neck_side_bent)
-    tr = _trunk(np.abs(inp.trunk_flexion_deg), inp.trunk_twisted, inp.trunk_side_bent, inp.trunk_supported_seated)
+    nk = neck_core(inp.neck_flexion_deg, inp.neck_twisted, inp.neck_side_bent)
+    tr = trunk_core(np.abs(inp.trunk_flexion_deg), inp.trunk_twisted, inp.trunk_side_bent, inp.trunk_supported_seated)
     lg = (2 - inp.legs_supported).astype(np.int64)
-    tb = _table_b(nk, tr, lg)
+    tb = table_b_core(nk, tr, lg)
     body_muscle = inp.body_muscle_use.astype(np.int64)
-    body_force = _force(inp.body_load_kg, inp.body_load_mode)
+    body_force = force_core(inp.body_load_kg, inp.body_load_mode)
     sd = tb + body_muscle + body_force
 
-    by_side = _table_c(sc, sd[None, :])
+    by_side = table_c_core(sc, sd[None, :])
     arm = np.argmax(by_side, axis=0)                    # the first maximum: right on a tie
     grand = by_side.max(axis=0)
     return dict(grand=grand, action_level=(grand + 1) // 2, arm=arm.astype(np.int64),

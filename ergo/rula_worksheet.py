@@ -136,7 +136,7 @@ def _check_scores(field: str, value: Any, low: int, high: int | None) -> np.ndar
     return arr
 
 
-def _check_bool(field: str, value: Any) -> np.ndarray:
+def check_flags(field: str, value: Any) -> np.ndarray:
     arr = np.asarray(value)
     if arr.dtype == np.bool_:
         return arr
@@ -150,14 +150,14 @@ def _check_angle(field: str, value: Any) -> np.ndarray:
     return check_finite_array(field, value)
 
 
-def _check_load(field: str, value: Any) -> np.ndarray:
+def check_load(field: str, value: Any) -> np.ndarray:
     arr = check_finite_array(field, value)
     if (arr < 0).any():
         raise fail(field, float(arr[arr < 0].flat[0]), "loads must be >= 0 kg")
     return arr
 
 
-def _check_modes(field: str, value: Any) -> np.ndarray:
+def check_modes(field: str, value: Any) -> np.ndarray:
     if isinstance(value, str):
         check_choice(field, value, LOAD_MODES)
         return np.asarray(value)
@@ -196,7 +196,7 @@ def table_a(upper_arm: ArrayLike, lower_arm: ArrayLike, wrist: ArrayLike, wrist_
     la = _check_scores("lower_arm", lower_arm, 1, 3)
     wr = _check_scores("wrist", wrist, 1, 4)
     wt = _check_scores("wrist_twist", wrist_twist, 1, 2)
-    return _table_a(*_broadcast("table_a", ua, la, wr, wt))
+    return table_a_core(*_broadcast("table_a", ua, la, wr, wt))
 
 
 def table_b(neck: ArrayLike, trunk: ArrayLike, legs: ArrayLike) -> np.ndarray:
@@ -215,7 +215,7 @@ def table_b(neck: ArrayLike, trunk: ArrayLike, legs: ArrayLike) -> np.ndarray:
     nk = _check_scores("neck", neck, 1, 6)
     tr = _check_scores("trunk", trunk, 1, 6)
     lg = _check_scores("legs", legs, 1, 2)
-    return _table_b(*_broadcast("table_b", nk, tr, lg))
+    return table_b_core(*_broadcast("table_b", nk, tr, lg))
 
 
 def table_c(score_c: ArrayLike, score_d: ArrayLike) -> np.ndarray:
@@ -234,7 +234,7 @@ def table_c(score_c: ArrayLike, score_d: ArrayLike) -> np.ndarray:
     """
     c = _check_scores("score_c", score_c, 1, None)
     d = _check_scores("score_d", score_d, 1, None)
-    return _table_c(*_broadcast("table_c", c, d))
+    return table_c_core(*_broadcast("table_c", c, d))
 
 
 def action_level(grand: ArrayLike) -> np.ndarray:
@@ -269,10 +269,10 @@ def upper_arm_score(flexion_deg: ArrayLike, shoulder_raised: ArrayLike = False, 
     All arguments broadcast together; angles must be finite.
     """
     f = _check_angle("upper_arm_flexion_deg", flexion_deg)
-    raised = _check_bool("shoulder_raised", shoulder_raised)
-    abd = _check_bool("upper_arm_abducted", abducted)
-    sup = _check_bool("arm_supported", supported)
-    return _upper_arm(*_broadcast("upper_arm_score", f, raised, abd, sup))
+    raised = check_flags("shoulder_raised", shoulder_raised)
+    abd = check_flags("upper_arm_abducted", abducted)
+    sup = check_flags("arm_supported", supported)
+    return upper_arm_core(*_broadcast("upper_arm_score", f, raised, abd, sup))
 
 
 def lower_arm_score(flexion_deg: ArrayLike, across_midline: ArrayLike = False,
@@ -285,9 +285,9 @@ def lower_arm_score(flexion_deg: ArrayLike, across_midline: ArrayLike = False,
     says "across the midline ... or out to the side").
     """
     f = _check_angle("lower_arm_flexion_deg", flexion_deg)
-    across = _check_bool("arm_across_midline", across_midline)
-    out = _check_bool("arm_out_to_side", out_to_side)
-    return _lower_arm(*_broadcast("lower_arm_score", f, across, out))
+    across = check_flags("arm_across_midline", across_midline)
+    out = check_flags("arm_out_to_side", out_to_side)
+    return lower_arm_core(*_broadcast("lower_arm_score", f, across, out))
 
 
 def wrist_score(flexion_deg: ArrayLike, deviated: ArrayLike = False) -> np.ndarray:
@@ -298,13 +298,13 @@ def wrist_score(flexion_deg: ArrayLike, deviated: ArrayLike = False) -> np.ndarr
     3). +1 if the wrist is deviated (bent from the midline, radial or ulnar).
     """
     f = np.abs(_check_angle("wrist_flexion_deg", flexion_deg))
-    dev = _check_bool("wrist_deviated", deviated)
-    return _wrist(*_broadcast("wrist_score", f, dev))
+    dev = check_flags("wrist_deviated", deviated)
+    return wrist_core(*_broadcast("wrist_score", f, dev))
 
 
 def wrist_twist_score(near_end: ArrayLike) -> np.ndarray:
     """Wrist-twist score: 1 when twisted in the mid-range, 2 at or near the end of the range."""
-    return (1 + _check_bool("wrist_twist_near_end", near_end)).astype(np.int64)
+    return (1 + check_flags("wrist_twist_near_end", near_end)).astype(np.int64)
 
 
 def neck_score(flexion_deg: ArrayLike, twisted: ArrayLike = False, side_bent: ArrayLike = False) -> np.ndarray:
@@ -316,9 +316,9 @@ def neck_score(flexion_deg: ArrayLike, twisted: ArrayLike = False, side_bent: Ar
     Adjustments: +1 if twisted, +1 if side-bending.
     """
     f = _check_angle("neck_flexion_deg", flexion_deg)
-    tw = _check_bool("neck_twisted", twisted)
-    sb = _check_bool("neck_side_bent", side_bent)
-    return _neck(*_broadcast("neck_score", f, tw, sb))
+    tw = check_flags("neck_twisted", twisted)
+    sb = check_flags("neck_side_bent", side_bent)
+    return neck_core(*_broadcast("neck_score", f, tw, sb))
 
 
 def trunk_score(flexion_deg: ArrayLike, twisted: ArrayLike = False, side_bent: ArrayLike = False,
@@ -333,15 +333,15 @@ def trunk_score(flexion_deg: ArrayLike, twisted: ArrayLike = False, side_bent: A
     magnitude like flexion. Adjustments: +1 if twisted, +1 if side-bending.
     """
     f = np.abs(_check_angle("trunk_flexion_deg", flexion_deg))
-    tw = _check_bool("trunk_twisted", twisted)
-    sb = _check_bool("trunk_side_bent", side_bent)
-    seat = _check_bool("trunk_supported_seated", supported_seated)
-    return _trunk(*_broadcast("trunk_score", f, tw, sb, seat))
+    tw = check_flags("trunk_twisted", twisted)
+    sb = check_flags("trunk_side_bent", side_bent)
+    seat = check_flags("trunk_supported_seated", supported_seated)
+    return trunk_core(*_broadcast("trunk_score", f, tw, sb, seat))
 
 
 def legs_score(supported: ArrayLike) -> np.ndarray:
     """Legs score: 1 if the legs and feet are supported and the weight is balanced, else 2."""
-    return (2 - _check_bool("legs_supported", supported)).astype(np.int64)
+    return (2 - check_flags("legs_supported", supported)).astype(np.int64)
 
 
 def muscle_use_score(hold_s: ArrayLike, repetitions_per_min: ArrayLike) -> np.ndarray:
@@ -351,8 +351,8 @@ def muscle_use_score(hold_s: ArrayLike, repetitions_per_min: ArrayLike) -> np.nd
     Thresholds as in McAtamney & Corlett (1993) (the ErgoPlus and Cornell worksheets word them
     differently). Arguments broadcast; both must be finite and >= 0.
     """
-    h = _check_load("hold_s", hold_s)
-    r = _check_load("repetitions_per_min", repetitions_per_min)
+    h = check_load("hold_s", hold_s)
+    r = check_load("repetitions_per_min", repetitions_per_min)
     h, r = _broadcast("muscle_use_score", h, r)
     return ((h > 60.0) | (r > 4.0)).astype(np.int64)
 
@@ -385,56 +385,56 @@ def force_score(load_kg: ArrayLike, mode: ArrayLike) -> np.ndarray:
     -------
     int64 array of the broadcast shape
     """
-    load = _check_load("load_kg", load_kg)
-    modes = _check_modes("load_mode", mode)
-    return _force(*_broadcast("force_score", load, modes))
+    load = check_load("load_kg", load_kg)
+    modes = check_modes("load_mode", mode)
+    return force_core(*_broadcast("force_score", load, modes))
 
 # ---------------------------------------------------------------------------------------------
 # The unchecked cores of the worksheet's functions: their arguments already checked (the
 # public functions' checks, or ``ergo.rula.RulaInput``'s) and broadcast together. ``rula.score``
 # calls them directly: the checks were most of its time, and the arithmetic is the same.
-def _table_a(ua, la, wr, wt):
+def table_a_core(ua: np.ndarray, la: np.ndarray, wr: np.ndarray, wt: np.ndarray) -> np.ndarray:
     return TABLE_A[ua - 1, la - 1, wr - 1, wt - 1]
 
 
-def _table_b(nk, tr, lg):
+def table_b_core(nk: np.ndarray, tr: np.ndarray, lg: np.ndarray) -> np.ndarray:
     return TABLE_B[nk - 1, tr - 1, lg - 1]
 
 
-def _table_c(c, d):
+def table_c_core(c: np.ndarray, d: np.ndarray) -> np.ndarray:
     return TABLE_C[np.minimum(c, 8) - 1, np.minimum(d, 7) - 1]
 
 
-def _upper_arm(f, raised, abd, sup):
+def upper_arm_core(f: np.ndarray, raised: np.ndarray, abd: np.ndarray, sup: np.ndarray) -> np.ndarray:
     # The bands as counts of the bounds passed (the worksheet's 2, 1, 2, 3, 4): the same integers
     # as np.select on finite angles (the cores' inputs are checked), at a fifth of its time.
     base = np.where(f < -20.0, 2, 1) + (f > 20.0) + (f > 45.0) + (f > 90.0)
     return np.maximum(base + raised + abd - sup.astype(np.int64), 1).astype(np.int64)
 
 
-def _lower_arm(f, across, out):
+def lower_arm_core(f: np.ndarray, across: np.ndarray, out: np.ndarray) -> np.ndarray:
     base = np.where((f >= 60.0) & (f <= 100.0), 1, 2)
     return (base + (across | out)).astype(np.int64)
 
 
-def _wrist(f_abs, dev):
+def wrist_core(f_abs: np.ndarray, dev: np.ndarray) -> np.ndarray:
     base = np.where(f_abs > NEUTRAL_TOL_DEG, 2, 1) + (f_abs > 15.0)
     return (base + dev).astype(np.int64)
 
 
-def _neck(f, tw, sb):
+def neck_core(f: np.ndarray, tw: np.ndarray, sb: np.ndarray) -> np.ndarray:
     base = np.where(f < -NEUTRAL_TOL_DEG, 4, np.where(f > 10.0, 2, 1) + (f > 20.0))
     return (base + tw + sb).astype(np.int64)
 
 
-def _trunk(f_abs, tw, sb, seat):
+def trunk_core(f_abs: np.ndarray, tw: np.ndarray, sb: np.ndarray, seat: np.ndarray) -> np.ndarray:
     base = np.where(seat, 1, np.where(f_abs > NEUTRAL_TOL_DEG, 2, 1) + (f_abs > 20.0) + (f_abs > 60.0))
     return (base + tw + sb).astype(np.int64)
 
 
-def _force(load, modes):
+def force_core(load: np.ndarray, modes: np.ndarray) -> np.ndarray:
     if modes.size and not any(modes.strides) and modes.shape == np.shape(load):
-        # One mode broadcast over every frame (``RulaInput._built``): its string compared once,
+        # One mode broadcast over every frame (``RulaInput.unchecked``): its string compared once,
         # not once per element (the string comparisons were most of this function's time).
         mode = str(modes.flat[0])
         sustained, shock = mode in ("static", "repeated"), mode == "shock"

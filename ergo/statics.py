@@ -12,7 +12,6 @@ Units: SI (N.m, kg, m, m/s^2, years for age).
 from __future__ import annotations
 
 import struct
-import weakref
 from dataclasses import dataclass
 
 import numba
@@ -32,7 +31,6 @@ __all__ = [
 
 G = 9.81  # standard gravity [m/s^2] (rounded; 9.80665 by definition)
 # What joint_torques reads of each mannequin (_items), weakly by mannequin.
-_ITEMS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 # The checked gravity vectors (_gravity), by the bits of g and the direction.
 _GRAVITY: dict = {}
 
@@ -283,20 +281,19 @@ def joint_torques(mannequin: Mannequin, Q: ArrayLike, load_kg: float = 0.0, hand
 
 def _items(mannequin: Mannequin) -> tuple:
     """The frames (K,), centres of mass in them (K, 3) [m] and masses (K,) [kg] of the segments
-    some joint of :data:`STATIC_JOINTS` carries, and those joints' frames (J,): kept per mannequin
-    (weakly), as they never change (built for every case of every design otherwise). The legs,
+    some joint of :data:`STATIC_JOINTS` carries, and those joints' frames (J,): kept by the mannequin,
+    as they never change (built for every case of every design otherwise). The legs,
     which no static joint carries, would be posed in every frame for no moment (``_moments``
     skips them: the same sums)."""
-    got = _ITEMS.get(mannequin)
-    if got is None:
+    def build() -> tuple:
         joints = np.array([mannequin.tree.index(j) + 1 for j in STATIC_JOINTS.values()], dtype=np.int64)
         held = [s for s in mannequin.segments if mannequin.tree.ancestors[s.frame][joints - 1].any()]
         got = (np.array([s.frame for s in held], dtype=np.int64), np.array([s.com for s in held]).reshape(-1, 3),
                np.array([s.mass_kg for s in held], dtype=float), joints)
         for a in got:
             a.setflags(write=False)
-        _ITEMS[mannequin] = got
-    return got
+        return got
+    return mannequin.derived("ergo.statics.items", build)
 
 
 def planar_joint_torques(robot: PlanarRobot, Q: ArrayLike, link_mass_kg: ArrayLike, *,

@@ -20,7 +20,6 @@ face) is seen. The scene's obstacles are met in one compiled pass over the rays
 from __future__ import annotations
 
 import math
-import weakref
 from dataclasses import dataclass
 
 import numba
@@ -32,9 +31,9 @@ from kinematics.model import ArticulatedModel, Box, Capsule
 from kinematics.model.body import world_point_pairs
 from kinematics.scene import Scene
 
-from .raycast import _outside_cone, _pack, _run_cone, _scene_hits, _slab, ray_hits
+from .raycast import outside_cone, ray_hits, run_cone, scene_hits, scene_pack, slab_entry
 from .sight import SAMPLE_TOLERANCE, SightTarget
-from .visual_field import OPTIMUM_EYE_ROTATION_DEG, _field_weights, _rays_to
+from .visual_field import OPTIMUM_EYE_ROTATION_DEG, field_weights, rays_to
 
 # Default half-angle of the view cone: 35 deg, the largest eye rotation from the normal line of
 # sight without turning the head (MIL-STD-1472, visual fields: optimum 15 deg, maximum 35 deg).
@@ -43,7 +42,6 @@ DEFAULT_HALF_ANGLE = math.radians(35.0)
 # optimum 15 deg; ergo.visual_field).
 DEFAULT_OPTIMUM_ANGLE = math.radians(OPTIMUM_EYE_ROTATION_DEG)
 # What body_ray_hits reads of each body (_body_arrays), weakly by body.
-_BODIES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 # A target closer than this to the first hit still counts as seen (it lies on that surface).
 SURFACE_TOLERANCE = 1e-6
 
@@ -158,10 +156,10 @@ def _segment_dist2(px, py, pz, ax, ay, az, bx, by, bz):  # pragma: no cover - co
 def _cone_cull(o, d, start, frame, A, B, radius, culled, posed):  # pragma: no cover - compiled
     """The run of rays from ``start`` sharing its frame and origin (the rays from one eye to an
     object's samples): marks in ``culled`` (K,) the capsules whose bounding sphere lies outside
-    the cone of the run's directions (``ergo.raycast._outside_cone``), which none of them can
+    the cone of the run's directions (``ergo.raycast.outside_cone``), which none of them can
     meet, and returns the run's end. A capsule not ``posed`` (F, K) in the frame is culled: its
     wider sphere lies outside every cone of the frame (``_posed_pairs``), so its own does."""
-    end, ax, ay, az, half = _run_cone(o, d, frame, start)
+    end, ax, ay, az, half = run_cone(o, d, frame, start)
     f = frame[start]
     for k in range(A.shape[1]):
         if not posed[f, k]:
@@ -169,7 +167,7 @@ def _cone_cull(o, d, start, frame, A, B, radius, culled, posed):  # pragma: no c
             continue
         bound = math.sqrt((B[f, k, 0] - A[f, k, 0]) ** 2 + (B[f, k, 1] - A[f, k, 1]) ** 2
                           + (B[f, k, 2] - A[f, k, 2]) ** 2) / 2 + radius[k]
-        culled[k] = _outside_cone(o[start, 0], o[start, 1], o[start, 2], ax, ay, az, half,
+        culled[k] = outside_cone(o[start, 0], o[start, 1], o[start, 2], ax, ay, az, half,
                                  (A[f, k, 0] + B[f, k, 0]) / 2, (A[f, k, 1] + B[f, k, 1]) / 2,
                                  (A[f, k, 2] + B[f, k, 2]) / 2, bound)
     return end
@@ -247,12 +245,11 @@ def _capsule_hits(o, d, far, frame, A, B, radius, part, skip_part, posed):  # pr
 
 
 def _body_arrays(body) -> tuple:
-    """What :func:`body_ray_hits` reads of a body, kept per body (weakly; a body never changes):
+    """What :func:`body_ray_hits` reads of a body, kept by the body (a body never changes):
     the number of parts, each shape's part (S,), the capsules' shape indices (K,), their ends'
     frames and points as ``world_points`` takes them ((2K,), (2K, 3): every p0, then every p1)
     and their radii (K,)."""
-    got = _BODIES.get(body)
-    if got is None:
+    def build() -> tuple:
         parts = list(body.parts)
         part = np.array([parts.index(s.part) for s in body.shapes], dtype=np.int64)
         caps = np.array([k for k, s in enumerate(body.shapes) if isinstance(s, Capsule)], dtype=np.int64)
@@ -264,9 +261,8 @@ def _body_arrays(body) -> tuple:
         K = len(caps)
         reach = np.linalg.norm((points[:K] + points[K:]) / 2, axis=1) \
             + np.linalg.norm(points[K:] - points[:K], axis=1) / 2 + radius + 1e-9
-        got = len(parts), part, caps, (np.concatenate([frames, frames]), points), radius, reach
-        _BODIES[body] = got
-    return got
+        return len(parts), part, caps, (np.concatenate([frames, frames]), points), radius, reach
+    return body.derived("ergo.visibility.body_arrays", build)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -278,11 +274,11 @@ def _posed_pairs(o, d, frame, T, cap_frame, reach):  # pragma: no cover - compil
     posed = np.zeros((T.shape[0], cap_frame.shape[0]), dtype=np.bool_)
     i = 0
     while i < o.shape[0]:
-        end, ax, ay, az, half = _run_cone(o, d, frame, i)
+        end, ax, ay, az, half = run_cone(o, d, frame, i)
         f = frame[i]
         for k in range(cap_frame.shape[0]):
             j = cap_frame[k]
-            if not posed[f, k] and not _outside_cone(o[i, 0], o[i, 1], o[i, 2], ax, ay, az, half,
+            if not posed[f, k] and not outside_cone(o[i, 0], o[i, 1], o[i, 2], ax, ay, az, half,
                                                      T[f, j, 0, 3], T[f, j, 1, 3], T[f, j, 2, 3], reach[k]):
                 posed[f, k] = True
         i = end
@@ -329,7 +325,7 @@ def body_ray_hits(model: ArticulatedModel, T: np.ndarray, origins: np.ndarray, d
         A[f_idx, k_idx], B[f_idx, k_idx] = AB[:len(f_idx)], AB[len(f_idx):]
         best = _capsule_hits(o, d, far, frame, A, B, radius, part[caps], skip, posed)
     for k, lo, ld in boxes:
-        t = _slab(lo, ld, np.asarray(shapes[k].half_extents))
+        t = slab_entry(lo, ld, np.asarray(shapes[k].half_extents))
         best = np.minimum(best, np.where(skip[:, part[k]], np.inf, t))
     return best
 
@@ -396,11 +392,11 @@ def _object_visibility(E: np.ndarray, U: np.ndarray, target: SightTarget, scene:
                        optimum_angle: float, body: tuple | None) -> ObjectVisibility:
     """:func:`object_visibility` on checked items: eyes E (F, 3) finite, unit lines of sight U
     (F, 3), the angles checked floats."""
-    D, dist = _rays_to(E, target.points)                            # (F, S, 3), (F, S) eyes to samples
+    D, dist = rays_to(E, target.points)                            # (F, S, 3), (F, S) eyes to samples
     # The weights of ergo.visual_field in one compiled pass; the two cosines stay numpy's einsum,
     # whose summation order is its own (the compiled pass gives the numpy weights' bits).
     facing = np.empty((0, 0)) if target.normals is None else -np.einsum("fsk,sk->fs", D, target.normals)
-    field = _field_weights(np.einsum("fsk,fk->fs", D, U), facing, -D[..., 2], dist, target.display,
+    field = field_weights(np.einsum("fsk,fk->fs", D, U), facing, -D[..., 2], dist, target.display,
                           target.character_height or 0.0, optimum_angle, half_angle)
     cast = field > 0
     occ_scene = np.zeros(field.shape, dtype=bool)
@@ -480,7 +476,7 @@ def _scene_occlusion(scene: Scene, E: np.ndarray, D: np.ndarray, dist: np.ndarra
     run, ray, o, d, reach = _still_eye_rays(bits, np.ascontiguousarray(E), np.ascontiguousarray(D),
                                             np.ascontiguousarray(dist), np.ascontiguousarray(cast),
                                             SAMPLE_TOLERANCE)
-    return _run_verdicts(run, ray, cast, _scene_hits(o, d, reach, True, *_pack(scene)) < reach)
+    return _run_verdicts(run, ray, cast, scene_hits(o, d, reach, True, *scene_pack(scene)) < reach)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -490,7 +486,7 @@ def _still_eye_rays(bits, E, D, dist, cast, tolerance):  # pragma: no cover - co
     the runs' unions (run, then sample), and those rays: origins o (R, 3) (the run's first
     eyes), unit directions d (R, 3) (``ergo.raycast.ray_hits``'s norm and division, in numpy's
     order, so the same bits) and limits reach (R,) (the sample's distance less ``tolerance``).
-    A cast sample lies beyond 1e-12 of the eyes (``_field_weights``), so no direction is 0."""
+    A cast sample lies beyond 1e-12 of the eyes (``field_weights``), so no direction is 0."""
     F, S = cast.shape
     run = np.empty(F, dtype=np.int64)
     first = np.empty(F, dtype=np.int64)
@@ -554,7 +550,7 @@ def model_object_visibility(model: ArticulatedModel, Q: ArrayLike, target: Sight
                              optimum_angle=optimum_angle, body=(model, T) if self_occlusion else None)
 
 
-def _eyes_visibility(model: ArticulatedModel, T: np.ndarray, target: SightTarget, scene: Scene | None,
+def eyes_visibility(model: ArticulatedModel, T: np.ndarray, target: SightTarget, scene: Scene | None,
                      half_angle: float, optimum_angle: float, self_occlusion: bool) -> ObjectVisibility:
     """:func:`model_object_visibility` from the "eyes" on the frames T (F, n+1, 4, 4) of a checked
     path (``ergo.evaluate.score_case``'s): the eyes and lines of sight of a forward kinematics

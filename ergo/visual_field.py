@@ -121,7 +121,7 @@ def _acos_deg(c):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True)
-def _rays_to(E, P):  # pragma: no cover - compiled
+def rays_to(E: np.ndarray, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:  # pragma: no cover - compiled
     """The unit rays D (F, S, 3) and distances dist (F, S) [m] from each eye E (F, 3) to each
     sample P (S, 3): the numpy ``norm`` and division in the same order, so the same bits. A
     sample at the eye gets its offset over 1e-12 as its ray (0 in practice)."""
@@ -139,8 +139,8 @@ def _rays_to(E, P):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, nogil=True)
-def _field_weights(cos_eye, cos_face, down, dist, display, character_height, optimum,  # pragma: no cover - compiled
-                  maximum):
+def field_weights(cos_eye: np.ndarray, cos_face: np.ndarray, down: np.ndarray, dist: np.ndarray,  # pragma: no cover
+                  display: bool, character_height: float, optimum: float, maximum: float) -> np.ndarray:
     """Each sample's field weight from each eye, in one pass: the product of the numpy weights
     above in the same order (eye rotation, facing, zone, distance), each computed with the same
     operations, so the same bits (``tests/ergo/test_sight.py`` compares them).

@@ -194,7 +194,7 @@ def test_final_rula_sliced_from_the_trajectory_equals_scoring_the_final_posture(
         posture = mannequin_posture(man, path)
         whole = rula.score(_rula_input(posture, s, Side.RIGHT, load_kg, hold_s))
         plain = rula.score(_rula_input(_last(posture), s, Side.RIGHT, load_kg, hold_s))
-        sliced = _last_scores(rula._score_fields(_rula_input(posture, s, Side.RIGHT, load_kg, hold_s)))
+        sliced = _last_scores(rula.score_fields(_rula_input(posture, s, Side.RIGHT, load_kg, hold_s)))
         for k in plain.__dataclass_fields__:
             assert np.array_equal(getattr(sliced, k), getattr(plain, k)), k
             assert np.array_equal(getattr(sliced, k)[..., 0], getattr(whole, k)[..., -1]), k

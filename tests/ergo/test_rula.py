@@ -628,8 +628,8 @@ def test_score_equals_the_public_worksheet_functions(seed, F):
 
 
 def test_force_of_one_mode_broadcast_is_the_force_mode_by_mode():
-    # RulaInput._built broadcasts one load mode over every frame: _force compares it once.
-    force = rula_worksheet._force
+    # RulaInput.unchecked broadcasts one load mode over every frame: force_core compares it once.
+    force = rula_worksheet.force_core
     load = np.random.default_rng(0).choice([0.0, 1.0, 2.0, 5.0, 10.0, 10.5, 20.0], (2, 50))
     by_mode = {}
     for mode in ("static", "repeated", "shock", "intermittent"):

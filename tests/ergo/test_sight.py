@@ -273,9 +273,9 @@ def test_compiled_field_weights_are_the_numpy_weights_bitwise(cone):
         U = LOS + rng.normal(0.0, 0.4, (60, 3))
         U /= np.linalg.norm(U, axis=1, keepdims=True)
         D0, dist0, field0 = _numpy_field(E, U, target, *cone)
-        D, dist = vf._rays_to(E, target.points)
+        D, dist = vf.rays_to(E, target.points)
         facing = np.empty((0, 0)) if target.normals is None else -np.einsum("fsk,sk->fs", D, target.normals)
-        field = vf._field_weights(np.einsum("fsk,fk->fs", D, U), facing, -D[..., 2], dist, target.display,
+        field = vf.field_weights(np.einsum("fsk,fk->fs", D, U), facing, -D[..., 2], dist, target.display,
                                  target.character_height or 0.0, *cone)
         assert np.array_equal(D, D0) and np.array_equal(dist, dist0) and np.array_equal(field, field0)
         assert 0 < np.count_nonzero(field) < field.size              # both sides of the ramps were met
@@ -415,7 +415,7 @@ def test_field_weights_at_the_cone_edge_are_the_numpy_weights_bitwise(cone):
     edge = math.cos(cone[1])
     c = edge + np.concatenate([np.linspace(-1e-6, 1e-6, 401), [-1e-9, -1.000001e-9, -0.999999e-9, 0.0]])
     c = np.concatenate([c, np.nextafter(edge, -2.0) - np.arange(200) * 2.0 ** -52, [-1.0, 1.0]])[None]
-    field = vf._field_weights(c, np.empty((0, 0)), np.zeros_like(c), np.ones_like(c), False, 0.0, *cone)
+    field = vf.field_weights(c, np.empty((0, 0)), np.zeros_like(c), np.ones_like(c), False, 0.0, *cone)
     want = vf.eye_rotation_weight(np.arccos(np.clip(c, -1.0, 1.0)), optimum=cone[0], maximum=cone[1])
     assert np.array_equal(field, want)
     assert (field == 0.0).any() and (field > 0.0).any()
