@@ -67,7 +67,7 @@ def test_the_compiled_pass_is_the_numpy_one(seed):
         alone._obstacles[ob.name] = ob
         t = ray_hits(alone, o, d)
         assert np.isfinite(t).sum() > 20, ob.name
-        _same(t, reference_ray_hits(alone, o, d), exact=ob.kind in ("box", "mesh", "prism"))
+        _same(t, reference_ray_hits(alone, o, d), exact=False)     # kernel vs reference: 1e-12 m
     limit = rng.uniform(0.0, 2.0, len(o))        # a mesh beyond what a ray looks at is skipped
     _same(ray_hits(scene, o, d, max_distance=limit), reference_ray_hits(scene, o, d, max_distance=limit),
           exact=False)

@@ -263,7 +263,8 @@ def _numpy_field(E, U, target, optimum, maximum):
 
 
 @pytest.mark.parametrize("cone", [(math.radians(15), math.radians(35)), (0.6, 0.3)], ids=["ramp", "hard"])
-def test_compiled_field_weights_are_the_numpy_weights_bitwise(cone):
+def test_compiled_field_weights_are_the_numpy_weights(cone):
+    # The kernel against its numpy reference at 1e-12 (unit rays, metres, weights in [0, 1]).
     rng = np.random.default_rng(11)
     targets = [screen(), screen(distance=0.25, turn_deg=50), point_target([0.5, 0.1, -0.2]),
                mesh_target(trimesh.creation.box((0.2, 0.3, 0.1)), samples=40, seed=2)]
@@ -277,7 +278,8 @@ def test_compiled_field_weights_are_the_numpy_weights_bitwise(cone):
         facing = np.empty((0, 0)) if target.normals is None else -np.einsum("fsk,sk->fs", D, target.normals)
         field = vf.field_weights(np.einsum("fsk,fk->fs", D, U), facing, -D[..., 2], dist, target.display,
                                  target.character_height or 0.0, *cone)
-        assert np.array_equal(D, D0) and np.array_equal(dist, dist0) and np.array_equal(field, field0)
+        for got, want in ((D, D0), (dist, dist0), (field, field0)):
+            np.testing.assert_allclose(got, want, rtol=0.0, atol=1e-12)
         assert 0 < np.count_nonzero(field) < field.size              # both sides of the ramps were met
 
 
@@ -409,13 +411,13 @@ def test_a_surface_has_the_bits_of_mesh_target_of_the_obstacles_trimesh():
 
 
 @pytest.mark.parametrize("cone", [(math.radians(15), math.radians(35)), (0.6, 0.3)], ids=["ramp", "hard"])
-def test_field_weights_at_the_cone_edge_are_the_numpy_weights_bitwise(cone):
+def test_field_weights_at_the_cone_edge_are_the_numpy_weights(cone):
     # The compiled weights skip the arc cosine well outside the cone: at and around its edge
-    # (cosines within 1e-6 of cos(maximum)) they stay the numpy weight, 0.0 or not, bit for bit.
+    # (cosines within 1e-6 of cos(maximum)) they stay the numpy weight, within 1e-12.
     edge = math.cos(cone[1])
     c = edge + np.concatenate([np.linspace(-1e-6, 1e-6, 401), [-1e-9, -1.000001e-9, -0.999999e-9, 0.0]])
     c = np.concatenate([c, np.nextafter(edge, -2.0) - np.arange(200) * 2.0 ** -52, [-1.0, 1.0]])[None]
     field = vf.field_weights(c, np.empty((0, 0)), np.zeros_like(c), np.ones_like(c), False, 0.0, *cone)
     want = vf.eye_rotation_weight(np.arccos(np.clip(c, -1.0, 1.0)), optimum=cone[0], maximum=cone[1])
-    assert np.array_equal(field, want)
+    np.testing.assert_allclose(field, want, rtol=0.0, atol=1e-12)
     assert (field == 0.0).any() and (field > 0.0).any()

@@ -173,18 +173,21 @@ def _numpy_torques(model, Q, load_kg, hand):
 
 
 @pytest.mark.parametrize("load_kg, hand", [(0.0, "right"), (2.5, "right"), (1.0, "left")])
-def test_compiled_moments_are_the_numpy_loops_bitwise(man, woman, load_kg, hand):
+def test_compiled_moments_are_the_numpy_loops(man, woman, load_kg, hand):
+    # A kernel against its numpy reference: within 1e-12 N.m (moments of ~1-100 N.m summed in
+    # another order may round differently on another CPU), never bitwise.
     rng = np.random.default_rng(7)
     for model in (man, woman):
         lo, hi = model.tree.qlim.T
         Q = lo + rng.random((150, model.tree.n)) * (hi - lo)
         M, axial = _numpy_torques(model, Q, load_kg, hand)
         tq = joint_torques(model, Q, load_kg=load_kg, hand=hand)
-        assert np.array_equal(tq.moment, M) and np.array_equal(tq.axial, axial)
-        assert np.array_equal(tq.magnitude, np.linalg.norm(M, axis=-1))
+        np.testing.assert_allclose(tq.moment, M, rtol=0.0, atol=1e-12)
+        np.testing.assert_allclose(tq.axial, axial, rtol=0.0, atol=1e-12)
+        np.testing.assert_allclose(tq.magnitude, np.linalg.norm(M, axis=-1), rtol=0.0, atol=1e-12)
         # the frames handed in by a caller that has them give the same moments
         same = joint_torques(model, Q, load_kg=load_kg, hand=hand, frames=model.fk(Q))
-        assert np.array_equal(same.moment, M)
+        assert np.array_equal(same.moment, tq.moment)      # the same kernel twice: bitwise
 
 
 def test_frames_of_another_shape_are_refused(man):
