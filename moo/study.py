@@ -10,9 +10,10 @@ the order of evaluation.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -159,7 +160,7 @@ def _point(scene: Scene, ref, what: str) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Study:
-    """A design question: run it with ``moo.run.run_study``.
+    """A design question: run it with ``moo.search.run.run_study``.
 
     Parameters
     ----------
@@ -484,7 +485,29 @@ def plan_design(study: Study, x: np.ndarray | Sequence[float], seed: int, *, mem
     return scene, cases
 
 
-def evaluate_design(study: Study, x: np.ndarray | Sequence[float] | Mapping[str, Any], seed: int) -> DesignResult:
+def case_indices(study: Study) -> list[tuple[int, int]]:
+    """The (member index, task index) of every case of a design, in the study's order (member,
+    then task): the order ``design_result`` aggregates in."""
+    return [(mi, ti) for mi in range(len(study.members)) for ti in range(len(study.tasks))]
+
+
+def evaluate_case(study: Study, x: np.ndarray, seed: int, mi: int, ti: int, scene: Scene | None = None,
+                  checkers: dict | None = None, sights: dict | None = None) -> tuple[Case, CaseScore]:
+    """Plan and score one (member mi, task ti) case of design x (canonical): the unit of
+    :func:`evaluate_design`, which a caller may run on workers (``map_cases``). ``scene`` is the
+    design's (built here when None); ``checkers`` and ``sights`` are kept across a design's
+    cases as in :func:`plan_case`."""
+    if scene is None:
+        scene = build_scene(study, study.space.decode(x))
+    case = plan_case(study, scene, study.members[mi], mi, study.tasks[ti], ti, x, seed, checkers, sights=sights)
+    return case, score_case(case, scene, study.evaluation)
+
+
+CaseMap = Callable[[Callable[..., tuple[Case, CaseScore]], list[tuple[int, int]]], Iterable[tuple[Case, CaseScore]]]
+
+
+def evaluate_design(study: Study, x: np.ndarray | Sequence[float] | Mapping[str, Any], seed: int, *,
+                    map_cases: CaseMap | None = None) -> DesignResult:
     """Evaluate one design: plan every (mannequin, task) and score the plans.
 
     Parameters
@@ -493,6 +516,11 @@ def evaluate_design(study: Study, x: np.ndarray | Sequence[float] | Mapping[str,
     x : (n_var,) design vector, or the designer's values by variable name (every variable,
         no other name: ``{"desk_height": 0.72, ...}``), encoded by the study's design space
     seed : the study seed
+    map_cases : how the cases run, ``map_cases(job, indices)`` giving ``job(mi, ti)`` (a
+        picklable :func:`evaluate_case` of this design) for each of ``case_indices(study)``,
+        in that order: e.g. on a pool of workers (``cedo design``). None: here, one after the
+        other in one scene, the collision checkers kept across cases. The result is the same
+        either way: a case depends only on (study, x, seed, mi, ti).
 
     Returns
     -------
@@ -502,8 +530,12 @@ def evaluate_design(study: Study, x: np.ndarray | Sequence[float] | Mapping[str,
     if isinstance(x, Mapping):
         x = study.space.encode(x)
     x = study.space.canonical(x)
-    scene, cases = plan_design(study, x, seed)
-    scores = [score_case(case, scene, study.evaluation) for case in cases]
+    if map_cases is None:
+        scene, cases = plan_design(study, x, seed)
+        scores = [score_case(case, scene, study.evaluation) for case in cases]
+    else:
+        scores = [score for _, score in map_cases(functools.partial(evaluate_case, study, x, seed),
+                                                  case_indices(study))]
     return design_result(study, x, scores, time.perf_counter() - start)
 
 
