@@ -6,13 +6,13 @@ Run from the repository root:
 For each study and seed, two searches of the study's design space get the same number of
 evaluations:
 
-- NSGA-II exactly as ``cedo run`` runs it: ``moo.run.run_study`` (pymoo's NSGA-II, LHS start,
+- NSGA-II exactly as ``cedo run`` runs it: ``moo.search.run.run_study`` (pymoo's NSGA-II, LHS start,
   duplicates eliminated, 2 workers), with the study's own ``pop_size`` and ``n_gen``, writing its
   archive to a temporary folder (no plots, no report). Its designs are every design it evaluated
   (the archive), not only its last population.
 - Random search: as many distinct designs as NSGA-II evaluated, drawn uniformly in the design
   space from ``numpy.random.default_rng([seed, RANDOM_STREAM])`` and evaluated by
-  ``moo.problem.Evaluator`` (``moo.study.evaluate_design``, the same study seed, 2 workers).
+  ``moo.search.problem.Evaluator`` (``moo.study.evaluate_design``, the same study seed, 2 workers).
 
 ``--evaluations E`` caps both, equally: when E is below the study's ``pop_size * n_gen``,
 NSGA-II runs with ``pop_size' = min(pop_size, E)`` and ``n_gen' = E // pop_size'`` generations,
@@ -25,7 +25,7 @@ met, G <= 0, as NSGA-II's constraint handling and ``cedo``'s front define them; 
 failed in the study's code is infeasible; no feasible design: 0). Both searches share one
 normalisation and one reference point, fixed in advance and independent of either archive: each
 minimised objective scaled to [0, 1] by its natural range in ``ergo.objectives`` (accessibility
-by the number of cases, RULA 1-7, ...), the reference point ``moo.indicators.HV_REFERENCE`` (1.1)
+by the number of cases, RULA 1-7, ...), the reference point ``moo.search.indicators.HV_REFERENCE`` (1.1)
 on every axis, as ``cedo``'s own hypervolume plot has it, computed by pymoo's HV. The figure is
 divided by the reference box's volume (1.1 ** n_obj), so it lies in [0, 1].
 
@@ -47,11 +47,11 @@ from pathlib import Path
 import numpy as np
 
 from kinematics.errors import InputError
-from moo.archive import ARCHIVE, Archive
-from moo.indicators import HV_REFERENCE, hypervolume, minimised, non_dominated
-from moo.loader import load_study
-from moo.problem import Evaluator
-from moo.run import run_study
+from moo.search.archive import ARCHIVE, Archive
+from moo.search.indicators import HV_REFERENCE, hypervolume, minimised, non_dominated
+from moo.search.loader import load_study
+from moo.search.problem import Evaluator
+from moo.search.run import run_study
 from moo.study import Study
 
 STUDIES = ("rrr_layout", "workstation")     # the paper's robots and the main job (cedo run)
@@ -86,7 +86,7 @@ def nsga2(study: Study, seed: int, pop_size: int, n_gen: int, n_jobs: int) -> tu
     number of designs it evaluated (failed ones included)."""
     with tempfile.TemporaryDirectory(prefix="front_quality_") as tmp:
         out = Path(tmp) / study.name
-        result = run_study(study, seed=seed, pop_size=pop_size, n_gen=n_gen, n_jobs=n_jobs, out=out, report=False)
+        result = run_study(study, seed=seed, pop_size=pop_size, n_gen=n_gen, n_jobs=n_jobs, out=out)
         with Archive(out / ARCHIVE) as archive:
             n_failed = len(archive.failures())
     return minimised(study, result.F), result.G, len(result.X) + n_failed

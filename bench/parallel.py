@@ -3,7 +3,7 @@
 Run from the repository root:  python bench/parallel.py [--study NAME] [--n-designs N] [--repeats R]
 
 A batch of distinct designs (a seeded uniform sample of the study's space) is evaluated with
-``moo.problem.Evaluator(study, seed, archive=None, n_jobs=1)`` and with ``n_jobs=2`` (loky), a
+``moo.search.problem.Evaluator(study, seed, archive=None, n_jobs=1)`` and with ``n_jobs=2`` (loky), a
 fresh evaluator each time so nothing is cached, the two interleaved in one run and their order
 alternated between repeats. The loky workers and numba are warmed up first on a small batch
 of other designs, so neither process start-up nor compilation is measured. Both must give the
@@ -23,8 +23,8 @@ import time
 
 import numpy as np
 
-from moo.loader import load_study
-from moo.problem import Evaluator
+from moo.search.loader import load_study
+from moo.search.problem import Evaluator
 
 PREFERRED = ("office", "maintenance", "rrr_layout")    # heaviest per design first
 SEED = 1

@@ -3,7 +3,7 @@
 :func:`draw_plan` is the one routine that draws a model at a posture with its trajectory, its
 targets and its scene: planar robots in their plane (a 2-D axis), anything else in 3-D.
 Built on it: :func:`plan_picture` (one plan), :func:`plan_state_picture` (the planner at a
-local minimum, for an operator) and, in ``moo.plots``, the pictures of designs.
+local minimum, for an operator) and, in ``moo.report.plots``, the pictures of designs.
 :func:`show` draws the mannequins (standing and seated) and the paper's RRR robots.
 
 Figures are ``matplotlib.figure.Figure`` objects saved with ``savefig``: no pyplot, no global

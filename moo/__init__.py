@@ -1,5 +1,14 @@
-"""Multi-objective optimisation of layouts: design space, studies, NSGA-II, archive, reports."""
+"""Multi-objective optimisation of layouts, in rooms: the shared core at the top (``space``: the
+design space; ``study``: ``Study``, ``Task`` and ``evaluate_design``, the one evaluation path;
+``attempts``, ``definition``, ``summary``, ``geometry``), ``search`` (pymoo, the run, the
+archive), ``report`` (report, plots, decision aids), ``view`` (the browser tools) and ``cli``
+(the ``cedo`` command: the search, then the report). Arrows point down: the core imports no
+room, the search neither the report nor the viewers, the report not the viewers."""
 
 from kinematics.errors import InputError
 
-__all__ = ["InputError"]
+from .space import DesignSpace, Variable, VariableKind
+from .study import DesignResult, Study, Task, evaluate_design, plan_design
+
+__all__ = ["DesignResult", "DesignSpace", "InputError", "Study", "Task", "Variable", "VariableKind",
+           "evaluate_design", "plan_design"]

@@ -3,8 +3,8 @@
 ``cedo run [STUDY]`` searches a study's design space with NSGA-II and writes the results folder
 (archive, front.csv, study.json, plots, report.html); ``cedo resume DIR [--study S]`` finishes a
 killed run; ``cedo report DIR [--study S]`` rebuilds the plots and the report from the archive
-alone (a results folder is data: neither imports the study it names, see ``moo.loader``; a run
-and a resume hold the folder's lock, ``moo.lock``); ``cedo list`` lists the
+alone (a results folder is data: neither imports the study it names, see ``moo.search.loader``; a run
+and a resume hold the folder's lock, ``moo.search.lock``); ``cedo list`` lists the
 built-in studies; ``cedo plan STUDY`` plans one design and draws every case, optionally with a
 human operator at the local minima (``--interactive``) or the replay of one's log
 (``--replay``); ``cedo view DIR [--study S]`` serves a 3-D viewer of the front on 127.0.0.1
@@ -44,9 +44,11 @@ from kinematics.errors import InputError, check_int, fail
 from kinematics.planning import ReplayOperator, TerminalOperator, default_policy
 from kinematics.scene import Scene
 
-from .archive import ARCHIVE, Archive
-from .decision import span_lines
-from .faults import (
+from .report.decision import span_lines
+from .report.outputs import write_plots_and_report
+from .report.report import REPORT, report_from_folder
+from .search.archive import ARCHIVE, Archive
+from .search.faults import (
     MAX_LISTED,
     Interrupted,
     RunStopped,
@@ -55,11 +57,17 @@ from .faults import (
     raise_interrupted,
     read_incidents,
 )
-from .loader import STUDIES_PACKAGE, builtin_studies, resolve_study, study_for_folder, study_reference
-from .lock import LOCK, FolderLock
-from .report import REPORT, report_from_folder
-from .results import StudyResult, accommodation_line, reach_rule
-from .run import resume, run_study
+from .search.loader import (
+    UNREGISTERED,
+    builtin_references,
+    load_study,
+    resolve_study,
+    study_for_folder,
+    study_reference,
+)
+from .search.lock import LOCK, FolderLock
+from .search.results import StudyResult, accommodation_line, reach_rule
+from .search.run import resume, run_study
 from .space import VariableKind
 from .study import Study, plan_design
 from .view import Viewer
@@ -157,7 +165,7 @@ def _progress(args: argparse.Namespace) -> bool:
 @contextmanager
 def _backend(args: argparse.Namespace) -> Iterator[str | None]:
     """The joblib backend to name to a run; for dask, "dask" while a client of the scheduler is
-    open (``moo.problem.Evaluator`` runs it through ``joblib.parallel_config``)."""
+    open (``moo.search.problem.Evaluator`` runs it through ``joblib.parallel_config``)."""
     if args.backend != "dask":
         if args.scheduler is not None:
             raise fail("scheduler", args.scheduler, "is for --backend dask")
@@ -192,7 +200,7 @@ def _fresh_out(out: Path) -> None:
 
 
 def _report_path(result: StudyResult) -> Path:
-    """``out/report.html``, which run_study wrote with the plots (``moo.outputs``)."""
+    """``out/report.html``, which the command wrote with the plots (``moo.report.outputs``)."""
     return Path(result.out) / REPORT
 
 
@@ -244,6 +252,7 @@ def _run_study(args: argparse.Namespace, study: Study, ref: str | None) -> int:
             result = run_study(study, seed=args.seed, pop_size=pop_size, n_gen=n_gen, n_jobs=args.n_jobs,
                                out=out, backend=backend, progress=_progress(args), study_ref=ref,
                                max_worker_restarts=args.max_worker_restarts, fail_fast=args.fail_fast)
+            write_plots_and_report(result)      # the search, then the report (the search knows nothing of it)
     except BaseException:
         if not existed:
             _drop_empty_folder(out)
@@ -274,7 +283,8 @@ def _resume(args: argparse.Namespace) -> int:
     with _backend(args) as backend:
         result = resume(Path(args.dir), study=args.study, n_jobs=args.n_jobs, backend=backend,
                         progress=_progress(args), max_worker_restarts=args.max_worker_restarts,
-                        fail_fast=args.fail_fast, retry_failed=args.retry_failed, report=True)
+                        fail_fast=args.fail_fast, retry_failed=args.retry_failed)
+        write_plots_and_report(result)
     _summary(result, _report_path(result))
     _incidents(Path(args.dir), args.debug)
     return 0
@@ -300,10 +310,14 @@ def _hold(out: Path, *, create: bool = True) -> None:
 
 
 def _list(args: argparse.Namespace) -> int:
-    studies = builtin_studies()
-    width = max((len(n) for n in studies), default=0)
-    for name, study in studies.items():
-        description = study.description or (sys.modules[f"{STUDIES_PACKAGE}.{name}"].__doc__ or "").strip()
+    """The built-in studies of the registry (``moo.search.loader.GROUP``), one a line."""
+    references = builtin_references()
+    if not references:
+        raise InputError(UNREGISTERED)
+    width = max(len(n) for n in references)
+    for name, ref in references.items():
+        study = load_study(ref)
+        description = study.description or (sys.modules[ref.split(":")[0]].__doc__ or "").strip()
         print(f"{name:{width}s}  {description.splitlines()[0] if description else ''}".rstrip())
     return 0
 
@@ -569,7 +583,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 @contextmanager
 def _signals() -> Iterator[None]:
-    """SIGTERM stops a command as Ctrl-C does (``moo.faults.Interrupted``), while it runs; the
+    """SIGTERM stops a command as Ctrl-C does (``moo.search.faults.Interrupted``), while it runs; the
     handlers are put back after (signal handlers belong to the main thread only)."""
     if threading.current_thread() is not threading.main_thread():
         yield
@@ -584,7 +598,7 @@ def _signals() -> Iterator[None]:
 
 def _print_traceback(exc: InputError) -> None:
     """With --debug, where an error came from, on stderr: the traceback of the study code's own
-    exception when loading converted it (``moo.loader``), else the InputError's, through the
+    exception when loading converted it (``moo.search.loader``), else the InputError's, through the
     user's scene code if it was raised there."""
     trace = getattr(exc, "traceback", None) or "".join(traceback.format_exception(type(exc), exc, exc.__traceback__))
     print(trace.rstrip(), file=sys.stderr)

@@ -6,7 +6,7 @@ reach constraint setting, the
 population (labels and a line describing each member), the tasks, the evaluation settings the
 plots read (aggregate, the RRR eye) and the number of cases. A run stores it in its archive's
 meta (``study_record``); :func:`summary_from_record` rebuilds a read-only
-:class:`StudySummary` from it. ``moo.report`` and ``moo.plots`` accept a StudySummary where a
+:class:`StudySummary` from it. ``moo.report`` and ``moo.report.plots`` accept a StudySummary where a
 Study is only read, so ``cedo report FOLDER`` needs no code from the folder: it never imports
 the study. Only re-planning a design's pictures needs the Study itself.
 """

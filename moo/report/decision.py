@@ -9,6 +9,22 @@ that everyone reaches have in common.
 * :func:`everyone_reaches`, :func:`front_spans`, :func:`span_lines`: the range each design
   variable spans over the front designs where every (person, task) case reached, in the
   variable's unit, for the report and the command line.
+* :func:`select_designs`, :func:`ideal_distance`, :func:`labels_by_design`: the designs worth a
+  picture (the knee and the extremes), which the report, the plots and the viewers show.
+
+Selected designs (``select_designs``), all taken from the front:
+
+* ``best_<objective>``: the front design best on that objective; ties are broken by the
+  distance to the ideal point (below), then by the lower design index;
+* ``knee``: among the front designs with the front's best accessibility, the one nearest the
+  ideal point in the normalised objective space. Each objective is scaled over the front so
+  that the best front value is 0 and the worst is 1 (an objective constant over the front is
+  0 for every design); the knee minimises the Euclidean norm of that vector (ties: the lower
+  design index). It is the best compromise when every objective's span over the front counts
+  as much as any other's, but never one where fewer people reach than could: a trade of reach
+  for posture is the designer's call, shown by the extremes, not a default. Accessibility is
+  the objective when the study has it, else the number of reached cases in the breakdowns
+  (``moo.search.results.reach_counts``).
 
 Ranks are averaged over ties (as ``scipy.stats.rankdata``'s default), and a correlation is
 the Pearson correlation of the ranks; it is NaN where an objective is constant over the rows
@@ -23,13 +39,13 @@ import numpy as np
 
 from ergo.objectives import signs
 
-from .faults import FAILED_VIOLATION
-from .indicators import n_cases
-from .results import StudyResult, reach_counts
-from .space import Variable, VariableKind
-from .study import Study
+from ..search.faults import FAILED_VIOLATION
+from ..search.indicators import minimised, n_cases
+from ..search.results import StudyResult, reach_counts
+from ..space import Variable, VariableKind
+from ..study import Study
+from ..summary import StudySummary
 from .style import format_value
-from .summary import StudySummary
 
 MIN_ROWS = 3            # below this a rank correlation says nothing (two points are always +-1)
 
@@ -141,7 +157,7 @@ def conflict_sentence(corr: ObjectiveCorrelations) -> str:
 # --------------------------------------------------------------------------- spans that fit everyone
 def everyone_reaches(result: StudyResult) -> np.ndarray | None:
     """(E,) bool: the designs where every (person, task) case reached (the constraint
-    ``EVERYONE_REACHES``); None when reach is unknown (``moo.results.reach_counts``)."""
+    ``EVERYONE_REACHES``); None when reach is unknown (``moo.search.results.reach_counts``)."""
     reached = reach_counts(result)
     if reached is None:
         return None
@@ -210,3 +226,46 @@ def span_lines(result: StudyResult) -> list[str]:
     lines = [f"{len(mine)} of {len(front)} front designs let everyone ({who}) reach every task; across them:"]
     lines += [f"{s.text} works for everyone on the front ({who})" for s in front_spans(result)]
     return lines
+
+
+# --------------------------------------------------------------------------- selection
+def ideal_distance(result: StudyResult) -> np.ndarray:
+    """(len(front),) distance of each front design to the ideal point, objectives scaled over
+    the front to 0 (best) .. 1 (worst); see the module docstring."""
+    front = np.asarray(result.front, dtype=int)
+    if len(front) == 0:
+        return np.zeros(0)
+    Fm = minimised(result.study, result.F[front])
+    lo, hi = Fm.min(axis=0), Fm.max(axis=0)
+    span = np.where(hi > lo, hi - lo, 1.0)
+    return np.linalg.norm((Fm - lo) / span, axis=1)
+
+
+def select_designs(result: StudyResult) -> dict[str, int]:
+    """The designs worth a picture: {"knee": index, "best_<objective>": index, ...}.
+
+    Indices are rows of ``result.X``, all on the front; several labels may name one design.
+    The knee (taken among the front designs with the front's best accessibility) comes first,
+    then the extremes in the study's objective order.
+    """
+    front = np.asarray(result.front, dtype=int)
+    if len(front) == 0:
+        return {}
+    d = ideal_distance(result)
+    reach = reach_counts(result)
+    eligible = np.ones(len(front), dtype=bool) if reach is None else reach[front] == reach[front].max()
+    knee = np.flatnonzero(eligible)[int(np.argmin(d[eligible]))]
+    out = {"knee": int(front[knee])}
+    Fm = minimised(result.study, result.F[front])
+    for k, o in enumerate(result.study.objectives):
+        order = np.lexsort((front, d, Fm[:, k]))       # best on o, then nearest the ideal, then lowest index
+        out[f"best_{o}"] = int(front[order[0]])
+    return out
+
+
+def labels_by_design(selected: dict) -> dict:
+    """{design index: [labels]} from ``select_designs``' {label: index}, labels in their order."""
+    out: dict = {}
+    for label, index in selected.items():
+        out.setdefault(index, []).append(label)
+    return out

@@ -1,4 +1,4 @@
-"""The report's "Decision aids" section (``moo.decision`` and ``moo.drivers`` on the page):
+"""The report's "Decision aids" section (``moo.report.decision`` and ``moo.report.drivers`` on the page):
 which objectives conflict, what the front designs everyone reaches span, and how each
 variable drives each objective."""
 
@@ -9,10 +9,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ..search.results import StudyResult
 from .decision import conflict_sentence, objective_correlations, rho_text, span_lines
 from .drivers import DRIVER
 from .page import esc, img, table
-from .results import StudyResult
 
 
 def _rho_cell(rho: float) -> str:

@@ -4,9 +4,9 @@
 the variable on the x axis (its unit; a choice variable's choices as ticks), one panel per
 objective (natural sense, its label saying max or min), every evaluated design that did not fail in grey,
 the front highlighted, the front designs that everyone reaches ringed, and the span those
-designs take shaded (``moo.decision.front_spans``). Each panel's title gives the Spearman rank
+designs take shaded (``moo.report.decision.front_spans``). Each panel's title gives the Spearman rank
 correlation over the evaluated designs between the variable and the objective, "better with
-better" (``moo.decision``): positive when a larger value goes with a better objective.
+better" (``moo.report.decision``): positive when a larger value goes with a better objective.
 """
 
 from __future__ import annotations
@@ -18,9 +18,9 @@ import numpy as np
 from kinematics import draw
 from kinematics.errors import fail
 
+from ..search.results import StudyResult
+from ..space import VariableKind
 from .decision import better_up, everyone_reaches, front_spans, rho_text, spearman_matrix, valid_rows
-from .results import StudyResult
-from .space import VariableKind
 from .style import ALL_COLOUR, DPI, FRONT_COLOUR, objective_label, variable_label
 
 DRIVER = "driver_{name}.png"

@@ -1,6 +1,6 @@
 """The HTML pieces of the report's page: escaped text, tables of escaped cells, and PNG
-pictures embedded as data URIs (:func:`moo.embed.page_png`), shared by :mod:`moo.report` and
-the sections it draws from other modules (:mod:`moo.decision_page`)."""
+pictures embedded as data URIs (:func:`moo.report.embed.page_png`), shared by :mod:`moo.report` and
+the sections it draws from other modules (:mod:`moo.report.decision_page`)."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """Pictures of a study's results, as PNG files (matplotlib, no display needed).
 
-``make_plots(result, folder)`` writes, for a :class:`moo.results.StudyResult`:
+``make_plots(result, folder)`` writes, for a :class:`moo.search.results.StudyResult`:
 
 * ``objectives.png``: scatter matrix of the objectives, every evaluated design faint, the
   Pareto front highlighted, the selected designs marked;
@@ -9,9 +9,9 @@
   design, drawn with *better upward*), each axis's end values printed;
 * ``front_<a>_<b>.png``: the 2-D view of each chosen pair of objectives (default: every pair),
   with the pair's own non-dominated staircase;
-* ``hypervolume.png``: hypervolume of the front by generation (``moo.indicators.hypervolume``);
-* ``driver_<variable>.png``: each design variable against every objective (``moo.drivers``);
-* ``design_<label>.png``: each selected design (``select_designs``) re-planned with
+* ``hypervolume.png``: hypervolume of the front by generation (``moo.search.indicators.hypervolume``);
+* ``driver_<variable>.png``: each design variable against every objective (``moo.report.drivers``);
+* ``design_<label>.png``: each selected design (``moo.report.decision.select_designs``) re-planned with
   ``moo.study.plan_design`` (deterministic given the study seed) and drawn with every robot's
   or mannequin's trajectory (``kinematics.draw.draw_plan``): planar robots in the robots' plane
   (each robot in its own colour, postures along the way, the tip trace, the interventions),
@@ -20,19 +20,7 @@
 Objectives are always in their natural sense (``result.F``); their sense, units and wording
 come from ``ergo.objectives``, and every label says the sense ("rula (min)").
 
-Selected designs (``select_designs``), all taken from the front:
-
-* ``best_<objective>``: the front design best on that objective; ties are broken by the
-  distance to the ideal point (below), then by the lower design index;
-* ``knee``: among the front designs with the front's best accessibility, the one nearest the
-  ideal point in the normalised objective space. Each objective is scaled over the front so
-  that the best front value is 0 and the worst is 1 (an objective constant over the front is
-  0 for every design); the knee minimises the Euclidean norm of that vector (ties: the lower
-  design index). It is the best compromise when every objective's span over the front counts
-  as much as any other's, but never one where fewer people reach than could: a trade of reach
-  for posture is the designer's call, shown by the extremes, not a default. Accessibility is
-  the objective when the study has it, else the number of reached cases in the breakdowns
-  (``moo.results.reach_counts``).
+Selected designs: ``moo.report.decision.select_designs`` (the knee rule lives there).
 
 A design is named by its index in ``result.X`` ("design #7"), the same in every plot and in
 the report.
@@ -51,11 +39,12 @@ from kinematics import draw
 from kinematics.errors import check_choice, fail
 from kinematics.scene import Scene
 
+from ..search.indicators import HV_REFERENCE, non_dominated
+from ..search.results import StudyResult
+from ..space import VariableKind
+from ..study import Study, plan_design
+from .decision import ideal_distance, labels_by_design, select_designs
 from .drivers import plot_drivers
-from .indicators import HV_REFERENCE, minimised, non_dominated
-from .results import StudyResult, reach_counts
-from .space import VariableKind
-from .study import Study, plan_design
 from .style import (
     ALL_COLOUR,
     COLOURS,
@@ -81,49 +70,6 @@ def _design_text(result, index: int) -> tuple[str, str]:
     objectives = ", ".join(f"{o} ({sense(o)}) = {format_value(float(f))}"
                            for o, f in zip(study.objectives, result.F[index], strict=True))
     return variables, objectives
-
-
-# --------------------------------------------------------------------------- selection
-def ideal_distance(result: StudyResult) -> np.ndarray:
-    """(len(front),) distance of each front design to the ideal point, objectives scaled over
-    the front to 0 (best) .. 1 (worst); see the module docstring."""
-    front = np.asarray(result.front, dtype=int)
-    if len(front) == 0:
-        return np.zeros(0)
-    Fm = minimised(result.study, result.F[front])
-    lo, hi = Fm.min(axis=0), Fm.max(axis=0)
-    span = np.where(hi > lo, hi - lo, 1.0)
-    return np.linalg.norm((Fm - lo) / span, axis=1)
-
-
-def select_designs(result: StudyResult) -> dict[str, int]:
-    """The designs worth a picture: {"knee": index, "best_<objective>": index, ...}.
-
-    Indices are rows of ``result.X``, all on the front; several labels may name one design.
-    The knee (taken among the front designs with the front's best accessibility) comes first,
-    then the extremes in the study's objective order.
-    """
-    front = np.asarray(result.front, dtype=int)
-    if len(front) == 0:
-        return {}
-    d = ideal_distance(result)
-    reach = reach_counts(result)
-    eligible = np.ones(len(front), dtype=bool) if reach is None else reach[front] == reach[front].max()
-    knee = np.flatnonzero(eligible)[int(np.argmin(d[eligible]))]
-    out = {"knee": int(front[knee])}
-    Fm = minimised(result.study, result.F[front])
-    for k, o in enumerate(result.study.objectives):
-        order = np.lexsort((front, d, Fm[:, k]))       # best on o, then nearest the ideal, then lowest index
-        out[f"best_{o}"] = int(front[order[0]])
-    return out
-
-
-def labels_by_design(selected: dict) -> dict:
-    """{design index: [labels]} from ``select_designs``' {label: index}, labels in their order."""
-    out: dict = {}
-    for label, index in selected.items():
-        out.setdefault(index, []).append(label)
-    return out
 
 
 def _pairs(result, pairs) -> list:
@@ -595,7 +541,7 @@ def make_plots(result: StudyResult, folder: str | Path | None = None, *,
 
     Parameters
     ----------
-    result : moo.results.StudyResult
+    result : moo.search.results.StudyResult
     folder : the directory that receives the files (created if missing); default
         ``result.out / "plots"``
     pairs : objective pairs for the 2-D fronts, e.g. [("accessibility", "rula")]; default
@@ -607,7 +553,7 @@ def make_plots(result: StudyResult, folder: str | Path | None = None, *,
     Returns
     -------
     list of Path: objectives.png, parallel.png, front_<a>_<b>.png..., hypervolume.png,
-    driver_<variable>.png for each design variable (``moo.drivers``), then design_<label>.png
+    driver_<variable>.png for each design variable (``moo.report.drivers``), then design_<label>.png
     for each label of ``select_designs`` (labels naming one design share one planning; each
     label still gets its file).
     """

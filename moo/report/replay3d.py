@@ -7,7 +7,7 @@ base64 (``blobs``), each distinct array stored once and referred to by ``{"blob"
 "shape"}`` (:func:`decode`): a shape that two people or two tasks share, or two identical
 trajectories, are one blob.
 
-* geometries: triangle meshes from :mod:`moo.view.geometry` (a scene's obstacles in the world,
+* geometries: triangle meshes from :mod:`moo.geometry` (a scene's obstacles in the world,
   a model's shapes in their own frames); vertices as uint16 over the mesh's own box, faces as
   uint16 (uint32 beyond 65,535 vertices). A scene mesh above ``MAX_MESH_FACES`` triangles is
   thinned by vertex clustering (:func:`bounded_mesh`).
@@ -42,10 +42,11 @@ from kinematics import draw
 from kinematics.model import PlanarRobot
 from kinematics.scene import Scene
 
-from .plots import COLOURS, select_designs
-from .results import StudyResult
-from .study import Study, plan_design
-from .view.geometry import Mesh, effector_trace, eye_point, scene_meshes, shape_mesh, shape_poses, wxyz
+from ..geometry import Mesh, effector_trace, eye_point, scene_meshes, shape_mesh, shape_poses, wxyz
+from ..search.results import StudyResult
+from ..study import Study, plan_design
+from .decision import select_designs
+from .plots import COLOURS
 
 FORMAT = "cedo-replay/1"
 REPLAY = "replay_knee.json"

@@ -1,10 +1,10 @@
 """One self-contained HTML page that tells a designer what a run found.
 
 ``write_report(result)`` writes ``out/report.html``: it loads nothing from anywhere. The PNG
-plots of :mod:`moo.plots` are embedded as base64 data URIs (in 256 colours when that is
-smaller, :func:`moo.embed.page_png`), the interactive front is made with plotly and carries the
-whole of plotly.js inline (no CDN; each design's hover text once, :func:`moo.embed.front_html`),
-the knee's 3-D replay carries its small WebGL viewer inline (:mod:`moo.replay3d`), and the
+plots of :mod:`moo.report.plots` are embedded as base64 data URIs (in 256 colours when that is
+smaller, :func:`moo.report.embed.page_png`), the interactive front is made with plotly and carries the
+whole of plotly.js inline (no CDN; each design's hover text once, :func:`moo.report.embed.front_html`),
+the knee's 3-D replay carries its small WebGL viewer inline (:mod:`moo.report.replay3d`), and the
 style sheet is inline. Nothing is embedded twice. The page holds
 
 * a summary: study, description, seed, population, tasks, objectives (with their sense),
@@ -12,10 +12,10 @@ style sheet is inline. Nothing is embedded twice. The page holds
 * the interactive front: every evaluated design and the front, each pair of objectives, the
   hover giving a design's variables and objectives;
 * the plots: scatter matrix, parallel coordinates, 2-D fronts, hypervolume by generation;
-* the decision aids (:mod:`moo.decision_page`): which objectives conflict (rank correlations,
+* the decision aids (:mod:`moo.report.decision_page`): which objectives conflict (rank correlations,
   better with better), the span of each variable over the front designs everyone reaches, and
   one plot per variable of how it drives each objective;
-* the selected designs (the knee and the extremes, ``moo.plots.select_designs``) with their
+* the selected designs (the knee and the extremes, ``moo.report.decision.select_designs``) with their
   pictures, re-planned with the study seed;
 * the 3-D replay of the knee design: its scene and its people playing their planned
   trajectories (timeline, play/pause, one person or all, one task or all, orbit and zoom);
@@ -28,7 +28,7 @@ counts script errors and records the count on ``<body data-cedo-errors="N">`` wh
 loaded, so a headless browser can tell that the page rendered cleanly.
 
 ``report_from_folder(out)`` rebuilds the result of a run from its archive alone
-(``moo.results.result_from_archive``; the study described by the record the run stored, a
+(``moo.search.results.result_from_archive``; the study described by the record the run stored, a
 ``moo.summary.StudySummary``) and writes its report, embedding the design pictures the run
 drew; given the study (``report_from_folder(out, study)``), it re-plans them.
 """
@@ -50,18 +50,19 @@ from ergo.rula import ACTION_LEVEL_TEXT
 from kinematics.errors import fail
 from kinematics.planning.contracts import BUDGETS as BUDGET_FIELDS
 
+from ..search.indicators import HV_REFERENCE, hypervolume, minimised
+from ..search.results import StudyResult, accommodation, accommodation_line, reach_rule, result_from_archive, versions
+from ..space import VariableKind
+from ..study import Study
+from ..summary import StudySummary, member_text
+from .decision import ideal_distance, labels_by_design, select_designs
 from .decision_page import decision_section
 from .embed import front_html
-from .faults import incidents_html
-from .indicators import HV_REFERENCE, hypervolume, minimised
+from .incidents import incidents_html
 from .page import esc, img, table
-from .plots import ideal_distance, labels_by_design, make_plots, select_designs
+from .plots import make_plots
 from .replay3d import make_replay, replay_html
-from .results import StudyResult, accommodation, accommodation_line, reach_rule, result_from_archive, versions
-from .space import VariableKind
-from .study import Study
 from .style import design_label, format_value, objective_label, objective_unit, sense, variable_label
-from .summary import StudySummary, member_text
 
 if TYPE_CHECKING:
     import plotly.graph_objects as go
@@ -601,8 +602,8 @@ def _front_section(result) -> str:
 
 # --------------------------------------------------------------------------- the page
 def render_html(result: StudyResult, plots: Sequence[Path], replay: Path | None = None) -> str:
-    """The report page for a result, its PNG plots (files named as ``moo.plots.make_plots``
-    names them) and the knee's replay file (``moo.replay3d.make_replay``), if any."""
+    """The report page for a result, its PNG plots (files named as ``moo.report.plots.make_plots``
+    names them) and the knee's replay file (``moo.report.replay3d.make_replay``), if any."""
     import plotly
 
     study = result.study
@@ -649,13 +650,13 @@ def write_report(result: StudyResult, path: str | Path | None = None, *, plots: 
 
     Parameters
     ----------
-    result : moo.results.StudyResult
+    result : moo.search.results.StudyResult
     path : the HTML file; default ``result.out / "report.html"``
-    plots : the PNG files of ``moo.plots.make_plots`` if already made; by default they are made
+    plots : the PNG files of ``moo.report.plots.make_plots`` if already made; by default they are made
         into ``plots/`` beside the report
     pairs : objective pairs for the 2-D fronts (see ``make_plots``), when the plots are made here
 
-    The knee's replay (``moo.replay3d.make_replay``) is written into ``plots/`` beside the
+    The knee's replay (``moo.report.replay3d.make_replay``) is written into ``plots/`` beside the
     report, or kept from there when the result has no study code.
     """
     if path is None:
@@ -675,7 +676,7 @@ def write_report(result: StudyResult, path: str | Path | None = None, *, plots: 
 
 def report_from_folder(out: str | Path, study: Study | None = None, *, path: str | Path | None = None,
                        plots: Sequence[Path] | None = None, pairs: Sequence[tuple[str, str]] | None = None) -> Path:
-    """Rebuild a run's result from its folder (``moo.results.result_from_archive``) and write its
+    """Rebuild a run's result from its folder (``moo.search.results.result_from_archive``) and write its
     report, by default ``out/report.html``; ``plots`` and ``pairs`` as for :func:`write_report`.
 
     With no ``study`` the report comes from the archive alone (nothing is imported) and the

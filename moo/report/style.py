@@ -1,5 +1,5 @@
 """How results are named, written and coloured: the objective and variable labels, the number
-format and the colours that every plot (:mod:`moo.plots`, :mod:`moo.drivers`) and the report share.
+format and the colours that every plot (:mod:`moo.report.plots`, :mod:`moo.report.drivers`) and the report share.
 
 Every objective label says its sense ("rula (min)"); senses, units and wording come from
 ``ergo.objectives``.
@@ -11,10 +11,10 @@ import numpy as np
 
 from ergo.objectives import spec
 
-from .indicators import accessibility_range, attempts, n_cases
-from .space import Variable
-from .study import Study
-from .summary import StudySummary
+from ..search.indicators import accessibility_range, attempts, n_cases
+from ..space import Variable
+from ..study import Study
+from ..summary import StudySummary
 
 COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2",
            "#7f7f7f", "#bcbd22")

@@ -8,7 +8,7 @@
   per (mannequin, task) as JSON, seconds, the generation that first asked for it, a time stamp;
 * ``generations``: the population after each generation (X, F) and its wall time;
 * ``failures``: one row per design whose evaluation raised in the study's code: its key, x, the
-  decoded design, the message and the traceback (:mod:`moo.faults`);
+  decoded design, the message and the traceback (:mod:`moo.search.faults`);
 * ``events``: what happened to the run itself: a worker that died, an interrupt.
 
 Each row is committed on its own, so a killed run loses at most the evaluations in flight.
@@ -38,8 +38,8 @@ import numpy as np
 from kinematics.errors import InputError, fail
 
 if TYPE_CHECKING:
+    from ..study import DesignResult
     from .faults import DesignFailure
-    from .study import DesignResult
 
 ARCHIVE = "evaluations.sqlite"   # the archive's file name in a results folder
 FORMAT = "cedo-archive/1"        # meta["format"]: the schema this module reads and writes

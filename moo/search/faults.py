@@ -11,12 +11,11 @@
 
 A run that stops for one of these raises :class:`RunStopped` (the command line: one line, exit 2)
 or :class:`Interrupted` (exit 128 + the signal), each naming the command that continues it.
-:func:`incident_lines` and :func:`incidents_html` tell the user what happened.
+:func:`incident_lines` tells the user what happened (``moo.report.incidents`` puts it in the report).
 """
 
 from __future__ import annotations
 
-import html
 import json
 import re
 import signal
@@ -28,9 +27,9 @@ import numpy as np
 
 from ergo import objectives as registry
 
+from ..study import Study
 from .archive import ARCHIVE, read_snapshot
 from .indicators import accessibility_range
-from .study import Study
 
 FAILED_VIOLATION = 1.0e6   # a failed design's constraint values: worse than any real violation
 MAX_LISTED = 20            # failed designs listed in the command line's summary
@@ -83,7 +82,7 @@ def describe_design(design: dict) -> str:
 
 # --------------------------------------------------------------------------- stopping a run
 class WorkerDeaths(Exception):
-    """Workers died more often than the run allows (raised by ``moo.problem.Evaluator``)."""
+    """Workers died more often than the run allows (raised by ``moo.search.problem.Evaluator``)."""
 
     def __init__(self, n_deaths: int, limit: int, detail: str) -> None:
         super().__init__(f"a worker died {n_deaths} times ({detail}), more than max_worker_restarts={limit} allows")
@@ -202,35 +201,3 @@ def add_to_study_json(out: Path) -> None:
     doc["failures"] = [{"design": f["design"], "generation": f["generation"], "message": f["message"]}
                        for f in failures]
     path.write_text(json.dumps(doc, indent=1))
-
-
-def incidents_html(out: Path | None) -> str:
-    """The report's section on failed designs and run events; "" when there were none."""
-    if out is None:
-        return ""
-    events, failures = read_incidents(out)
-    lines = incident_lines(events, failures)
-    if not lines:
-        return ""
-    esc = html.escape
-    parts = ['<section id="incidents"><h2>Failed designs and run events</h2>',
-             "<ul>" + "".join(f"<li>{esc(line)}</li>" for line in lines) + "</ul>"]
-    if failures:
-        names = list(failures[0]["design"])
-        head = "".join(f"<th>{esc(n)}</th>" for n in ["generation", *names, "message"])
-        rows = []
-        for f in failures:
-            cells = [str(f["generation"])] + [esc(describe_design({n: f["design"].get(n)}).split("=", 1)[1])
-                                              for n in names] + [esc(f["message"])]
-            rows.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
-        parts.append('<p class="note">These designs raised in the study\'s code; NSGA-II counted them as '
-                     "infeasible. <code>cedo run --debug</code> prints the first one's traceback; "
-                     "<code>cedo resume --retry-failed</code> evaluates them again.</p>")
-        parts.append(f'<table class="failures"><thead><tr>{head}</tr></thead><tbody>{"".join(rows)}</tbody></table>')
-    if events:
-        rows = "".join(f"<tr><td>{e['generation']}</td><td>{esc(e['kind'])}</td><td>{esc(e['detail'])}</td>"
-                       f"<td>{e['n_designs']}</td></tr>" for e in events)
-        parts.append("<table><thead><tr><th>generation</th><th>event</th><th>detail</th>"
-                     f"<th>designs re-evaluated</th></tr></thead><tbody>{rows}</tbody></table>")
-    parts.append("</section>")
-    return "".join(parts)

@@ -11,7 +11,7 @@ import numpy as np
 
 from ergo import objectives
 
-from .study import Study
+from ..study import Study
 
 HV_REFERENCE = 1.1   # the hypervolume's reference point in normalised space, on every axis
 

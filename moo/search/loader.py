@@ -1,15 +1,17 @@
-"""Finding studies: by name through :mod:`importlib`, from a user's file, or for the results
-folder of a run.
+"""Finding studies: by name in the registry, from a user's file, or for the results folder of
+a run.
 
 A study's *reference* is ``"module:ATTRIBUTE"`` or ``"/path/to/file.py:ATTRIBUTE"``; a run
-records it in its archive. The built-in studies are the modules ``studies.NAME`` that define
-``STUDY``; moo never imports them by name in its source, it finds them at run time.
+records it in its archive. The built-in studies are a registry: the entry-point group
+:data:`GROUP` (``cedo.studies``), where cedo's ``pyproject.toml`` declares its own
+(``workstation = "studies.workstation:STUDY"``, ...) and any installed package may add more.
+moo never imports the ``studies`` package by name: the registry's references say what to load.
 
 A results folder is data: the reference it records is a hint, never code to run, because a
 folder may come from anyone. :func:`study_for_folder` loads the study a command names
-(``--study``), or else a built-in study the archive names (cedo's own code, found in the
-installed ``studies`` package and not inside the folder); any other reference is only quoted
-in the message that asks for ``--study``.
+(``--study``), or else a built-in study the archive names (a reference of the registry, whose
+module is installed code and not inside the folder); any other reference is only quoted in
+the message that asks for ``--study``.
 """
 
 from __future__ import annotations
@@ -17,18 +19,20 @@ from __future__ import annotations
 import dataclasses
 import importlib
 import importlib.util
-import pkgutil
 import sys
 import traceback
+from importlib import metadata
 from pathlib import Path
 
 from kinematics.errors import InputError, fail
 
+from ..definition import check_same_definition
+from ..study import Study
 from .archive import ARCHIVE, read_snapshot
-from .definition import check_same_definition
-from .study import Study
 
-STUDIES_PACKAGE = "studies"
+GROUP = "cedo.studies"     # the entry-point group of the built-in studies (pyproject.toml)
+UNREGISTERED = (f"no study is registered in the entry-point group {GROUP!r}: install cedo (pip install -e .) "
+                "so that its built-in studies are found")
 
 
 # --------------------------------------------------------------------------- the study's address
@@ -129,25 +133,23 @@ def _portable(study: Study) -> Study:
 
 
 # --------------------------------------------------------------------------- by name
+def builtin_references() -> dict[str, str]:
+    """The registry: {name: reference "module:ATTR"} of every entry point in :data:`GROUP`,
+    sorted by name (nothing is imported)."""
+    found = {ep.name: ep.value for ep in metadata.entry_points(group=GROUP)}
+    return dict(sorted(found.items()))
+
+
 def builtin_studies() -> dict[str, Study]:
-    """The built-in studies: {module name: Study} for every ``studies.NAME`` defining ``STUDY``."""
-    package = importlib.import_module(STUDIES_PACKAGE)
-    found = {}
-    for info in sorted(pkgutil.iter_modules(package.__path__), key=lambda i: i.name):
-        if info.ispkg or info.name.startswith("_"):
-            continue
-        module = importlib.import_module(f"{STUDIES_PACKAGE}.{info.name}")
-        study = getattr(module, "STUDY", None)
-        if isinstance(study, Study):
-            found[info.name] = study
-    return found
+    """The built-in studies: {name: Study} of every reference of the registry."""
+    return {name: load_study(ref) for name, ref in builtin_references().items()}
 
 
 def resolve_study(spec: str) -> tuple[Study, str]:
     """The Study named on the command line and the reference that loads it again.
 
-    ``spec`` is a built-in study's name (``studies.NAME``), the path of a Python file defining
-    ``STUDY`` (``file.py`` or ``file.py:ATTRIBUTE``), or ``module:ATTRIBUTE``.
+    ``spec`` is a built-in study's name (a name of the registry, :data:`GROUP`), the path of a
+    Python file defining ``STUDY`` (``file.py`` or ``file.py:ATTRIBUTE``), or ``module:ATTRIBUTE``.
 
     Returns
     -------
@@ -160,18 +162,14 @@ def resolve_study(spec: str) -> tuple[Study, str]:
             raise fail("study file", file_part, "no such file")
         ref = f"{path.resolve()}:{attr or 'STUDY'}"
         return load_study(ref), ref
-    if spec.isidentifier():
-        try:
-            found = importlib.util.find_spec(f"{STUDIES_PACKAGE}.{spec}") is not None
-        except ModuleNotFoundError:      # no studies package at all
-            found = False
-        if found:
-            ref = f"{STUDIES_PACKAGE}.{spec}:STUDY"
-            return load_study(ref), ref
-    elif ":" in spec:
+    registry = builtin_references()
+    if spec.isidentifier() and spec in registry:
+        return load_study(registry[spec]), registry[spec]
+    if ":" in spec:
         return load_study(spec), spec
-    names = ", ".join(builtin_studies()) or "none"
-    raise fail("study", spec, f"not a built-in study (one of: {names}; see 'cedo list') nor a .py file")
+    if not registry:
+        raise fail("study", spec, UNREGISTERED)
+    raise fail("study", spec, f"not a built-in study (one of: {', '.join(registry)}; see 'cedo list') nor a .py file")
 
 
 # --------------------------------------------------------------------------- for a results folder
@@ -189,29 +187,35 @@ def folder_meta(out: str | Path) -> dict:
     return meta
 
 
-def builtin_reference(ref: object, folder: Path) -> bool:
-    """Whether a recorded reference names a built-in study: ``studies.NAME:ATTR`` with NAME a
-    module file of the installed studies package, which does not lie inside ``folder``.
-
-    Checked without importing anything (``find_spec`` of a top-level package runs no code)."""
-    if not isinstance(ref, str) or ref.count(":") != 1:
-        return False
-    module, attr = ref.split(":")
-    package, _, name = module.partition(".")
-    if package != STUDIES_PACKAGE or not name.isidentifier() or not attr.isidentifier():
-        return False
+def module_file(module: str) -> Path | None:
+    """The file of a module, found without running any of its code (``find_spec`` of a
+    top-level name runs none; the sub-modules are looked for in its folders); None if absent."""
+    top, *rest = module.split(".")
     try:
-        spec = importlib.util.find_spec(STUDIES_PACKAGE)
+        spec = importlib.util.find_spec(top)
     except (ImportError, ValueError):
+        return None
+    if spec is None:
+        return None
+    if not rest:
+        return Path(spec.origin).resolve() if spec.origin and Path(spec.origin).is_file() else None
+    for location in spec.submodule_search_locations or ():
+        where = Path(location).joinpath(*rest[:-1])
+        for candidate in (where / f"{rest[-1]}.py", where / rest[-1] / "__init__.py"):
+            if candidate.is_file():
+                return candidate.resolve()
+    return None
+
+
+def builtin_reference(ref: object, folder: Path) -> bool:
+    """Whether a recorded reference names a built-in study: a reference of the registry
+    (:data:`GROUP`) whose module is a file that does not lie inside ``folder``.
+
+    Checked without importing anything."""
+    if not isinstance(ref, str) or ref.count(":") != 1 or ref not in builtin_references().values():
         return False
-    if spec is None or not spec.submodule_search_locations:
-        return False
-    inside = folder.resolve()
-    for location in spec.submodule_search_locations:
-        where = Path(location).resolve()
-        if (where / f"{name}.py").is_file() and inside not in (where, *where.parents):
-            return True
-    return False
+    where = module_file(ref.split(":")[0])
+    return where is not None and folder.resolve() not in where.parents
 
 
 def _hint(ref: object) -> str:

@@ -1,6 +1,6 @@
 """One writer per results folder: an exclusive OS lock held by a run or a resume.
 
-A writer (``moo.run.run_study`` with a folder, ``moo.run.resume``, ``cedo run``, ``cedo resume``)
+A writer (``moo.search.run.run_study`` with a folder, ``moo.search.run.resume``, ``cedo run``, ``cedo resume``)
 holds ``fcntl.flock(LOCK_EX | LOCK_NB)`` on ``out/.cedo.lock`` for its whole life and writes its
 PID, host, command and start time into the file. The operating system releases a flock when the
 process dies, however it dies, so a SIGKILLed run leaves no stale lock: the file may still

@@ -6,7 +6,7 @@ read back, the others run in parallel through joblib (2 workers by default, ``lo
 enclosing ``joblib.parallel_config`` is respected when n_jobs and backend are left None;
 ``dask`` for a Dask cluster) and each is archived as soon as it completes.
 
-Faults (:mod:`moo.faults`): a design whose evaluation raises in the study's code is archived as
+Faults (:mod:`moo.search.faults`): a design whose evaluation raises in the study's code is archived as
 a failure and penalised (infeasible, worst objectives); a study without constraints (none of
 its own and ``reach_constraint="none"``) then gets one internal constraint "evaluation
 succeeded" (0 when it did, so runs without failures are unchanged). A loky worker that dies
@@ -24,9 +24,9 @@ from pymoo.core.problem import Problem
 
 from kinematics.errors import fail, is_int
 
+from ..study import Study, evaluate_design
 from .archive import Archive, x_key
 from .faults import DesignFailed, DesignFailure, WorkerDeaths, design_failure, penalty, worker_death_detail
-from .study import Study, evaluate_design
 
 BACKENDS = ("loky", "dask", "threading", "multiprocessing")
 DEFAULT_N_JOBS = 2
@@ -74,7 +74,7 @@ class Evaluator:
     on_result : callback(result) after each completed evaluation (progress bars); a failed
         design's DesignFailure too
     max_worker_restarts : how many times in a run a dead worker's designs go to a fresh pool
-    fail_fast : raise ``moo.faults.DesignFailed`` at the first failed design (it is archived first)
+    fail_fast : raise ``moo.search.faults.DesignFailed`` at the first failed design (it is archived first)
     retry_failed : evaluate designs archived as failed again (once each), instead of re-using the failure
     """
 
@@ -105,7 +105,7 @@ class Evaluator:
 
     def __call__(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(F, G) of the designs X (P, n_var): minimised objectives and the study's constraints;
-        a failed design has ``moo.faults.penalty``'s."""
+        a failed design has ``moo.search.faults.penalty``'s."""
         F, G, _ = self.evaluate(X)
         return F, G
 

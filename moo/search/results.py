@@ -1,6 +1,6 @@
 """What a run found, and its results folder.
 
-A results folder holds ``evaluations.sqlite`` (the archive, :mod:`moo.archive`), ``front.csv``
+A results folder holds ``evaluations.sqlite`` (the archive, :mod:`moo.search.archive`), ``front.csv``
 (one row per non-dominated design: variable names, then the objectives in their natural
 sense) and ``study.json`` (configuration, seed, versions, timings, history).
 :func:`save` writes the last two; :func:`result_from_archive` reads a result back, from the
@@ -22,10 +22,10 @@ import numpy as np
 
 from kinematics.errors import fail
 
+from ..study import EVERYONE_REACHES, SHARE_ACCOMMODATED, Study
+from ..summary import StudySummary, summary_from_record
 from .archive import ARCHIVE, read_snapshot
 from .indicators import attempts, hypervolume, natural, non_dominated
-from .study import EVERYONE_REACHES, SHARE_ACCOMMODATED, Study
-from .summary import StudySummary, summary_from_record
 
 PACKAGES = ("cedo", "numpy", "pymoo", "python-fcl", "trimesh", "casadi", "joblib", "numba")
 

@@ -6,9 +6,9 @@ function of (study, seed, pop_size, n_gen): NSGA-II draws from its own seeded Ge
 each design's evaluation from its own SeedSequence, so the front is the same on any number
 of workers or backend. ``resume(out)`` replays the run from its archive: archived designs are
 read back, not recomputed, and the replay reaches the same final front as an uninterrupted run.
-The results folder is described in :mod:`moo.results`.
+The results folder is described in :mod:`moo.search.results`.
 
-A run or a resume with a folder holds the folder's lock (:mod:`moo.lock`) for its whole life, so
+A run or a resume with a folder holds the folder's lock (:mod:`moo.search.lock`) for its whole life, so
 one folder has one writer. At the start a run stores in the archive's meta the study's record
 (``moo.summary``: what the report reads) and its definition's fingerprint (``moo.definition``);
 a resume refuses a study whose definition changed since, naming what changed.
@@ -16,8 +16,8 @@ a resume refuses a study whose definition changed since, naming what changed.
 A design that fails in the study's code is archived and counted as infeasible, and the run goes
 on (``fail_fast=True`` stops it); a dead worker's designs are evaluated again on a fresh pool,
 up to ``max_worker_restarts`` times; an interrupt stops the run with everything completed
-committed. A run that stops raises ``moo.faults.RunStopped`` or ``moo.faults.Interrupted``,
-whose message names the command that continues it (:mod:`moo.faults`).
+committed. A run that stops raises ``moo.search.faults.RunStopped`` or ``moo.search.faults.Interrupted``,
+whose message names the command that continues it (:mod:`moo.search.faults`).
 """
 
 from __future__ import annotations
@@ -35,8 +35,10 @@ import numpy as np
 
 from kinematics.errors import InputError, check_int, fail
 
+from ..definition import check_same_definition, fingerprint
+from ..study import DesignResult, Study
+from ..summary import study_record
 from .archive import ARCHIVE, Archive, x_key
-from .definition import check_same_definition, fingerprint
 from .faults import (
     DesignFailed,
     Interrupted,
@@ -50,11 +52,8 @@ from .faults import (
 from .indicators import hypervolume, natural, non_dominated
 from .loader import study_for_folder, study_reference
 from .lock import LOCK, FolderLock
-from .outputs import write_plots_and_report
 from .problem import Evaluator, LayoutProblem
 from .results import StudyResult, result_from_archive, save, versions
-from .study import DesignResult, Study
-from .summary import study_record
 
 
 def _one_writer(func: Callable) -> Callable:
@@ -114,7 +113,7 @@ def discard_empty_run(out: Path, before: tuple[bool, bool] | None) -> None:
 def run_study(study: Study, seed: int = 1, pop_size: int = 20, n_gen: int = 10, n_jobs: int | None = None,
               out: str | Path | None = None, *, backend: str | None = None, progress: bool = False,
               study_ref: str | None = None, max_worker_restarts: int = 3, fail_fast: bool = False,
-              retry_failed: bool = False, report: bool = True, _resume: bool = False) -> StudyResult:
+              retry_failed: bool = False, _resume: bool = False) -> StudyResult:
     """Search the study's design space with NSGA-II (Deb et al. 2002, as pymoo implements it).
 
     Parameters
@@ -128,12 +127,14 @@ def run_study(study: Study, seed: int = 1, pop_size: int = 20, n_gen: int = 10, 
     progress : print progress bars on stderr
     study_ref : how to load the study again ("module:STUDY" or "file.py:STUDY"), for resume
     max_worker_restarts : how many times a dead worker's designs are evaluated again on a fresh
-        pool before the run stops (``moo.faults.RunStopped``)
+        pool before the run stops (``moo.search.faults.RunStopped``)
     fail_fast : stop at the first design that fails in the study's code (``RunStopped``) instead
         of archiving it as infeasible and going on
     retry_failed : evaluate designs the archive holds as failed again (for resume)
-    report : with ``out``, also write ``out/plots/`` and ``out/report.html`` at the end, as
-        ``cedo run`` does (False leaves them to ``cedo report``)
+
+    The search writes the archive, ``front.csv`` and ``study.json`` only; the plots and
+    ``report.html`` are the report's (``moo.report.outputs``: ``cedo run`` writes them after
+    the search, and ``run_and_report`` does both for Python users).
 
     A run that stops before it archived anything (no evaluation, no failure) removes the empty
     archive, and the folder if the run made it; a folder that held anything before is kept.
@@ -205,7 +206,7 @@ def run_study(study: Study, seed: int = 1, pop_size: int = 20, n_gen: int = 10, 
                 archive.checkpoint(generation, algorithm.pop.get("X"), Fpop, entry["n_evaluations"], entry["seconds"])
             if bars is not None:
                 bars.generation(entry)
-    except KeyboardInterrupt as exc:        # SIGINT, or SIGTERM as moo.faults.Interrupted
+    except KeyboardInterrupt as exc:        # SIGINT, or SIGTERM as moo.search.faults.Interrupted
         _stop_workers()
         raise _interrupted(exc, archive, out_path, evaluator.generation) from None
     except (WorkerDeaths, DesignFailed) as exc:
@@ -225,8 +226,6 @@ def run_study(study: Study, seed: int = 1, pop_size: int = 20, n_gen: int = 10, 
                                 "versions": versions(), "config": config, "seed": seed})
         save(result)
         add_to_study_json(out_path)
-        if report:
-            write_plots_and_report(result)
         return result
     X = algorithm.pop.get("X")
     Fmin = algorithm.pop.get("F")
@@ -255,7 +254,7 @@ def _stop_workers() -> None:
 def _interrupted(exc: KeyboardInterrupt, archive: Archive | None, out: Path | None,
                  generation: int) -> Interrupted:
     """Record the interrupt, close the archive (everything completed is committed), and the
-    ``moo.faults.Interrupted`` that names the resume command."""
+    ``moo.search.faults.Interrupted`` that names the resume command."""
     n = 0
     if archive is not None:
         archive.add_event(generation, "interrupted", interrupted(exc, None, 0).signal_name, 0)
@@ -277,7 +276,7 @@ def _nothing_succeeded(archive: Archive, out: Path) -> None:
 
 def resume(out: str | Path, *, study: Study | str | None = None, n_jobs: int | None = None,
            backend: str | None = None, progress: bool = False, max_worker_restarts: int = 3,
-           fail_fast: bool = False, retry_failed: bool = False, report: bool = False) -> StudyResult:
+           fail_fast: bool = False, retry_failed: bool = False) -> StudyResult:
     """Continue a killed run to the same final front, re-using every archived evaluation; archived
     failures are re-used too unless ``retry_failed``.
 
@@ -286,13 +285,13 @@ def resume(out: str | Path, *, study: Study | str | None = None, n_jobs: int | N
     out : the run's results folder (locked while it resumes)
     study : the study's code: a Study, or a spec as ``cedo run`` takes (a built-in name,
         ``file.py``, ``module:ATTR``); None only for a built-in study the archive names, since a
-        results folder's own reference is never imported (``moo.loader.study_for_folder``).
+        results folder's own reference is never imported (``moo.search.loader.study_for_folder``).
         Its definition must be the one the run recorded.
     n_jobs, backend, progress, max_worker_restarts, fail_fast : as for :func:`run_study`
         (n_jobs and backend default to the run's)
     retry_failed : evaluate the archived failed designs again
-    report : also write ``out/plots/`` and ``out/report.html``, as ``cedo resume`` does (off by
-        default: they re-plan designs, running the study's code again)
+
+    Writes no report (``moo.report.outputs.resume_and_report`` does, as ``cedo resume``).
     """
     with FolderLock(out, command="cedo resume", create=False):
         study, ref, meta = study_for_folder(out, study, purpose="resume")
@@ -301,7 +300,7 @@ def resume(out: str | Path, *, study: Study | str | None = None, n_jobs: int | N
                          n_gen=int(config["n_gen"]), n_jobs=n_jobs if n_jobs is not None else config.get("n_jobs"),
                          backend=backend if backend is not None else config.get("backend"), out=Path(out),
                          progress=progress, study_ref=ref, max_worker_restarts=max_worker_restarts,
-                         fail_fast=fail_fast, retry_failed=retry_failed, report=report, _resume=True)
+                         fail_fast=fail_fast, retry_failed=retry_failed, _resume=True)
 
 
 class _Progress:

@@ -20,8 +20,8 @@ import numpy as np
 from ergo.evaluate import Case, score_case
 from kinematics.errors import InputError, fail
 
-from ..plots import select_designs
-from ..results import StudyResult, accommodation, accommodation_line, reach_rule, result_from_archive
+from ..report.decision import select_designs
+from ..search.results import StudyResult, accommodation, accommodation_line, reach_rule, result_from_archive
 from ..study import Study, plan_design
 from .operator import OperatorSession, log_path
 from .stage import ALL, FPS, GAZE_COLOUR, INSTALL, TARGET_RADIUS, Stage, fmt, free_port
@@ -35,7 +35,7 @@ class Viewer(Stage):
     Parameters
     ----------
     out : the results folder
-    study : the study's code (``moo.loader.study_for_folder`` loads it, trusted); it re-plans
+    study : the study's code (``moo.search.loader.study_for_folder`` loads it, trusted); it re-plans
         the chosen design
     """
 
@@ -62,7 +62,7 @@ class Viewer(Stage):
 
     def front_labels(self) -> list[str]:
         """The dropdown's text of each front design: its number, objectives, and "knee" on the
-        knee point (``moo.plots.select_designs``)."""
+        knee point (``moo.report.decision.select_designs``)."""
         knee = select_designs(self.result).get("knee")
         return [f"#{k + 1}: " + ", ".join(f"{o} {fmt(row[o])}" for o in self.study.objectives)
                 + (" (knee)" if i == knee else "") for k, (i, row) in enumerate(zip(self.front, self.front_rows(),
@@ -70,7 +70,7 @@ class Viewer(Stage):
 
     def front_markdown(self) -> str:
         """The front as a table, after the lines on how reach limits it and on the people
-        accommodated (``moo.results.reach_rule``, ``accommodation_line``); its last column is
+        accommodated (``moo.search.results.reach_rule``, ``accommodation_line``); its last column is
         the people accommodated by each design."""
         names = list(self.study.space.names) + list(self.study.objectives)
         fitted, people = accommodation(self.result), len(self.study.members)

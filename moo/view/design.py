@@ -8,13 +8,12 @@ breakdown of ``cedo view``) with a design panel. Its callbacks are plain methods
 (:meth:`DesignSession.set_value`, :meth:`DesignSession.wait`, :meth:`DesignSession.store`)
 that the GUI's handles call and that tests call directly.
 
-How a design is evaluated: as a run does (``moo.study``), with the session's seed. The
-(person, task) cases are planned and scored in parallel on joblib's reusable loky pool, the
-one ``cedo run`` evaluates on, made at the first request; each worker job is ``moo.study.plan_case``
-in the scene ``moo.study.build_scene`` builds, with the case's own random generator
-(``moo.study.case_rng``), so a case does not depend on which worker plans it. The scores are
-aggregated in the study's order as ``moo.study.evaluate_design`` does, and the objectives and
-constraints are the ones a run archives for that design and seed (the tests compare them).
+How a design is evaluated: by ``moo.study.evaluate_design``, the one evaluation path of a
+run, with the session's seed. Its (person, task) cases (``moo.study.evaluate_case``) run in
+parallel on joblib's reusable loky pool, the one ``cedo run`` evaluates on, made at the first
+request (``evaluate_design(..., map_cases=...)``); each case has its own random generator
+(``moo.study.case_rng``), so it does not depend on which worker plans it, and the objectives
+and constraints are the ones a run archives for that design and seed (the tests compare them).
 
 Requests: every change of a control is a request, numbered. One evaluation runs at a time;
 a newer request supersedes an older one still running (its queued cases are cancelled, its
@@ -36,20 +35,20 @@ from typing import Any
 import numpy as np
 from joblib.executor import get_memmapping_executor
 
-from ergo.evaluate import Case, CaseScore, accommodated, score_case
+from ergo.evaluate import accommodated
 from kinematics.errors import InputError, check_int, fail
 from kinematics.scene import Scene
 
-from ..archive import ARCHIVE, Archive, read_snapshot, x_key
 from ..definition import check_same_definition, fingerprint
-from ..faults import add_to_study_json, describe_design
-from ..loader import study_reference
-from ..lock import FolderLock
-from ..plots import select_designs
-from ..problem import DEFAULT_N_JOBS
-from ..results import result_from_archive, save, versions
+from ..report.decision import select_designs
+from ..search.archive import ARCHIVE, Archive, read_snapshot, x_key
+from ..search.faults import add_to_study_json, describe_design
+from ..search.loader import study_reference
+from ..search.lock import FolderLock
+from ..search.problem import DEFAULT_N_JOBS
+from ..search.results import result_from_archive, save, versions
 from ..space import Variable, VariableKind
-from ..study import DesignResult, Study, build_scene, design_result, plan_case
+from ..study import DesignResult, Study, build_scene, evaluate_design
 from ..summary import study_record
 from .stage import Stage, fmt
 
@@ -65,20 +64,8 @@ SLIDER_STEPS = 100             # a real variable's slider: at least this many st
 PENDING, RUNNING, SHOWN, FAILED, SUPERSEDED = "pending", "running", "shown", "failed", "superseded"
 
 
-# --------------------------------------------------------------------------- on the workers
-_scene_of_worker: dict = {}    # one worker's last scene: its cases of one design share it
-
-
-def plan_and_score(study: Study, x: np.ndarray, seed: int, mi: int, ti: int) -> tuple[Case, CaseScore]:
-    """One (member mi, task ti) case of design x (canonical), planned and scored in the
-    design's scene, as ``moo.study.evaluate_design`` plans and scores it (a worker's job)."""
-    key = (study.name, x_key(x))
-    scene = _scene_of_worker.get(key)
-    if scene is None:
-        _scene_of_worker.clear()
-        scene = _scene_of_worker[key] = build_scene(study, study.space.decode(x))
-    case = plan_case(study, scene, study.members[mi], mi, study.tasks[ti], ti, x, seed)
-    return case, score_case(case, scene, study.evaluation)
+class _Superseded(Exception):
+    """A newer request came while the cases of this one ran on the workers."""
 
 
 # --------------------------------------------------------------------------- what a request gave
@@ -227,7 +214,7 @@ class DesignSession(Stage):
         rewrite its front.csv and study.json. Waits for the newest request first.
 
         Refused (InputError): without a folder; a folder a run is writing into
-        (``moo.lock.FolderInUse``); a folder of another study definition or seed; a design
+        (``moo.search.lock.FolderInUse``); a folder of another study definition or seed; a design
         whose evaluation failed."""
         if self.out is None:
             raise InputError("store needs a results folder: start the session with --out RESULTS")
@@ -320,30 +307,37 @@ class DesignSession(Stage):
         return get_memmapping_executor(self.workers, timeout=IDLE_S)
 
     def _evaluate(self, request: int, values: dict) -> Evaluated | None:
-        """Plan and score every case of the design on the workers; None once superseded."""
+        """Evaluate the design through ``moo.study.evaluate_design``, its cases on the workers;
+        None once superseded."""
         start = time.perf_counter()
         study = self.study
         x = study.space.canonical(study.space.encode(values))
-        scene, cases, scores, result, error = None, [], [], None, None
-        try:
+        scene, planned, result, error = None, [], None, None
+
+        def on_workers(job: Any, indices: list) -> list:
+            nonlocal scene
             pool = self.pool()
-            futures = [pool.submit(plan_and_score, study, x, self.seed, mi, ti)
-                       for mi in range(len(study.members)) for ti in range(len(study.tasks))]
+            futures = [pool.submit(job, mi, ti) for mi, ti in indices]
             scene = build_scene(study, study.space.decode(x))       # to draw, while the workers plan
             waiting = set(futures)
             while waiting:
                 if self._superseded(request):
                     for f in futures:
                         f.cancel()
-                    return None
+                    raise _Superseded
                 _, waiting = concurrent.futures.wait(waiting, timeout=POLL)
-            planned = [f.result() for f in futures]
-            cases, scores = [c for c, _ in planned], [s for _, s in planned]
-            result = design_result(study, x, scores, time.perf_counter() - start)
+            planned.extend(f.result() for f in futures)
+            return planned
+
+        try:
+            result = evaluate_design(study, x, self.seed, map_cases=on_workers)
+        except _Superseded:
+            return None
         except concurrent.futures.BrokenExecutor as exc:      # a worker died: loky makes a fresh pool next time
             error = f"a worker died ({type(exc).__name__}); move a control to evaluate again"
         except Exception as exc:   # the study's code failed for this design: shown, not a crash
             error = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
+        cases, scores = [c for c, _ in planned], [s for _, s in planned]
         return Evaluated(request, values, x, result, scene, cases, scores, error, time.perf_counter() - start)
 
     def _display(self, evaluated: Evaluated) -> None:

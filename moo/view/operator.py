@@ -43,8 +43,8 @@ from kinematics.planning import (
 from kinematics.planning.motion import interpolate
 from kinematics.planning.operators import parse_decision, posture_decision
 
+from ..geometry import shape_mesh, shape_poses, wxyz
 from ..study import Study, plan_design
-from .geometry import shape_mesh, shape_poses, wxyz
 
 STUCK_RGB = (220, 20, 60)       # the posture at the minimum (crimson, translucent)
 PREVIEW_RGB = (46, 139, 87)     # the posture the person is making (sea green)

@@ -25,8 +25,8 @@ from kinematics.errors import InputError, fail
 from kinematics.model import PlanarRobot
 from kinematics.scene import Scene
 
+from ..geometry import effector_trace, eye_point, scene_meshes, shape_mesh, shape_poses, wxyz
 from ..study import Study
-from .geometry import effector_trace, eye_point, scene_meshes, shape_mesh, shape_poses, wxyz
 
 ALL = "all"
 FPS = 20.0                     # playback: frames (planner steps) per second

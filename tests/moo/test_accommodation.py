@@ -14,13 +14,13 @@ from kinematics.model import Population
 from kinematics.planning import PlannerSettings
 from kinematics.scene import Scene
 from moo.definition import changed_parts, fingerprint
-from moo.faults import penalty
-from moo.indicators import non_dominated
-from moo.loader import load_study
-from moo.problem import Evaluator, LayoutProblem
 from moo.report import write_report
-from moo.results import StudyResult, accommodation, accommodation_line, reach_rule
-from moo.run import run_study
+from moo.search.faults import penalty
+from moo.search.indicators import non_dominated
+from moo.search.loader import load_study
+from moo.search.problem import Evaluator, LayoutProblem
+from moo.search.results import StudyResult, accommodation, accommodation_line, reach_rule
+from moo.search.run import run_study
 from moo.space import DesignSpace, Variable
 from moo.study import EVERYONE_REACHES, SHARE_ACCOMMODATED, Study, Task, design_result, evaluate_design
 from moo.summary import study_record, summary_from_record

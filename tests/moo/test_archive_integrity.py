@@ -10,8 +10,8 @@ import sqlite3
 import pytest
 
 from kinematics.errors import InputError
-from moo.archive import ARCHIVE, FORMAT, Archive, read_snapshot
 from moo.cli import main
+from moo.search.archive import ARCHIVE, FORMAT, Archive, read_snapshot
 from tests.moo.trust_files import one_line_error, study_file
 
 

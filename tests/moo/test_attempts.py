@@ -10,11 +10,11 @@ from ergo.evaluate import Case, EvaluationSettings, score_case
 from kinematics import InputError, planar_robot
 from kinematics.planning import PlannerSettings, Reach, plan
 from kinematics.scene import CollisionChecker, Scene
-from moo.archive import ARCHIVE, Archive
 from moo.attempts import seeded_start
 from moo.definition import changed_parts, fingerprint
 from moo.report import breakdown_html
-from moo.run import run_study
+from moo.search.archive import ARCHIVE, Archive
+from moo.search.run import run_study
 from moo.study import build_scene, case_rng, evaluate_design
 
 from .small_study import BEHIND_POST, STUDY

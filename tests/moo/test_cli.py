@@ -10,9 +10,10 @@ from pathlib import Path
 
 import pytest
 
-from moo.cli import DEFAULT_STUDY, builtin_studies, main, version
-from moo.decision import span_lines
-from moo.results import result_from_archive
+from moo.cli import DEFAULT_STUDY, main, version
+from moo.report.decision import span_lines
+from moo.search.loader import builtin_studies
+from moo.search.results import result_from_archive
 from tests.moo.trust_files import study_file
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -9,7 +9,8 @@ import pytest
 from scipy.stats import spearmanr
 
 from kinematics import InputError
-from moo.decision import (
+from moo.report import render_html
+from moo.report.decision import (
     VariableSpan,
     conflict_sentence,
     everyone_reaches,
@@ -18,12 +19,11 @@ from moo.decision import (
     span_lines,
     spearman_matrix,
 )
-from moo.drivers import plot_driver, plot_drivers
-from moo.page import esc
-from moo.report import render_html
-from moo.run import run_study
+from moo.report.drivers import plot_driver, plot_drivers
+from moo.report.page import esc
+from moo.report.style import format_value
+from moo.search.run import run_study
 from moo.space import Variable
-from moo.style import format_value
 from tests.moo.small_study import STUDY
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"

@@ -17,13 +17,13 @@ import numpy as np
 import pytest
 
 from kinematics.errors import InputError
-from moo.archive import ARCHIVE, read_snapshot, x_key
 from moo.cli import main
 from moo.definition import fingerprint
-from moo.lock import FolderInUse
-from moo.problem import Evaluator
-from moo.results import result_from_archive
-from moo.run import resume, run_study
+from moo.search.archive import ARCHIVE, read_snapshot, x_key
+from moo.search.lock import FolderInUse
+from moo.search.problem import Evaluator
+from moo.search.results import result_from_archive
+from moo.search.run import resume, run_study
 from moo.study import evaluate_design, plan_design
 from moo.view.design import DESIGNED, DESIGNED_GENERATION, DesignSession
 from tests.moo import small_study
@@ -37,7 +37,7 @@ STUDY_REF = "tests.moo.small_study:STUDY"
 def run_folder(tmp_path_factory):
     """A quick run of the small study (seed 1), made once; tests copy it before writing."""
     out = tmp_path_factory.mktemp("design") / "run"
-    run_study(small_study.STUDY, seed=1, pop_size=4, n_gen=2, n_jobs=1, out=out, report=False)
+    run_study(small_study.STUDY, seed=1, pop_size=4, n_gen=2, n_jobs=1, out=out)
     return out
 
 
@@ -173,7 +173,7 @@ def test_store_makes_the_folder_and_report_and_resume_read_it(tmp_path, capsys):
     resume(out, study=small_study.STUDY, n_jobs=1)
     alone = tmp_path / "alone"
     run_study(small_study.STUDY, seed=1, pop_size=small_study.STUDY.pop_size, n_gen=small_study.STUDY.n_gen,
-              n_jobs=1, out=alone, report=False)
+              n_jobs=1, out=alone)
     resumed = {r["x_key"]: r["F"] for r in read_snapshot(out / ARCHIVE).evaluations if r["generation"]}
     assert resumed == {r["x_key"]: r["F"] for r in read_snapshot(alone / ARCHIVE).evaluations}
     assert read_snapshot(out / ARCHIVE).evaluations[0] == row

@@ -11,10 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
-from moo.archive import ARCHIVE, Archive
-from moo.faults import FAILED_VIOLATION
-from moo.problem import Evaluator
-from moo.run import resume, run_study
+from moo.search.archive import ARCHIVE, Archive
+from moo.search.faults import FAILED_VIOLATION
+from moo.search.problem import Evaluator
+from moo.search.run import resume, run_study
 from tests.moo import fault_studies
 from tests.moo.fault_studies import FAILING, X_LIMIT, Y_LIMIT
 

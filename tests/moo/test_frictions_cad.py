@@ -1,7 +1,7 @@
 """The frictions a new user met (issue 12, item 6): mesh paths beside the study file, ``pose``
-importable as the README uses it, ``evaluate_design`` with a dict, ``run_study(out=...)``
-writing the CLI's plots and report, ``--debug`` showing the study code's traceback, and a
-failed run leaving no empty archive behind."""
+importable as the README uses it, ``evaluate_design`` with a dict, ``run_and_report(out=...)``
+writing the CLI's plots and report (the search's ``run_study`` writes none), ``--debug``
+showing the study code's traceback, and a failed run leaving no empty archive behind."""
 
 from __future__ import annotations
 
@@ -21,9 +21,10 @@ import pytest
 import trimesh
 
 from kinematics.errors import InputError
-from moo.archive import ARCHIVE
-from moo.loader import load_study
-from moo.run import run_study
+from moo.report.outputs import run_and_report
+from moo.search.archive import ARCHIVE
+from moo.search.loader import load_study
+from moo.search.run import run_study
 from moo.study import build_scene, evaluate_design
 from tests.moo.small_study import STUDY
 
@@ -162,16 +163,19 @@ def test_evaluate_design_takes_the_variables_by_name():
         evaluate_design(STUDY, {"part_x": 0.2}, seed=4)
 
 
-# --------------------------------------------------------------------------- run_study(out=...)
-def test_run_study_with_a_folder_writes_the_plots_and_report_of_the_cli(tmp_path):
+# --------------------------------------------------------------------------- run_and_report(out=...)
+def test_run_and_report_with_a_folder_writes_the_plots_and_report_of_the_cli(tmp_path):
     out = tmp_path / "run"
-    run_study(STUDY, seed=1, pop_size=4, n_gen=1, n_jobs=1, out=out)
+    run_and_report(STUDY, seed=1, pop_size=4, n_gen=1, n_jobs=1, out=out)
     assert (out / "report.html").is_file() and (out / "front.csv").is_file()
     pngs = sorted(p.name for p in (out / "plots").glob("*.png"))
     assert "objectives.png" in pngs and "hypervolume.png" in pngs and any(p.startswith("design_") for p in pngs)
     quiet = tmp_path / "quiet"
-    run_study(STUDY, seed=1, pop_size=4, n_gen=1, n_jobs=1, out=quiet, report=False)
+    run_and_report(STUDY, seed=1, pop_size=4, n_gen=1, n_jobs=1, out=quiet, report=False)
     assert not (quiet / "report.html").exists() and not (quiet / "plots").exists()
+    search = tmp_path / "search"          # the search alone knows nothing of the report
+    run_study(STUDY, seed=1, pop_size=4, n_gen=1, n_jobs=1, out=search)
+    assert (search / "front.csv").is_file() and not (search / "report.html").exists()
 
 
 # --------------------------------------------------------------------------- --debug

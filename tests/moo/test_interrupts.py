@@ -13,8 +13,8 @@ from pathlib import Path
 import pytest
 
 from kinematics.errors import InputError
-from moo.archive import ARCHIVE, Archive, read_snapshot
-from moo.run import run_study
+from moo.search.archive import ARCHIVE, Archive, read_snapshot
+from moo.search.run import run_study
 from tests.moo.fault_studies import SLOW
 
 ROOT = Path(__file__).resolve().parents[2]

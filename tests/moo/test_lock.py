@@ -12,8 +12,8 @@ import time
 import pytest
 
 from kinematics.errors import InputError
-from moo.archive import ARCHIVE, Archive, read_snapshot
-from moo.lock import LOCK, FolderInUse, FolderLock
+from moo.search.archive import ARCHIVE, Archive, read_snapshot
+from moo.search.lock import LOCK, FolderInUse, FolderLock
 from tests.moo.trust_files import cli, env, one_line_error, start, study_file
 
 
@@ -94,7 +94,7 @@ def test_the_lock_in_one_process(tmp_path):
         with FolderLock(out, "nested"):              # re-entrant in its own process
             pass
         assert lock._key is not None
-    code = ("import sys; from moo.lock import FolderLock\n"
+    code = ("import sys; from moo.search.lock import FolderLock\n"
             f"FolderLock({str(out)!r}, 'other').acquire(); print('locked'); sys.stdout.flush(); sys.stdin.read()")
     other = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
                              env=env())

@@ -15,10 +15,12 @@ from kinematics import InputError
 from kinematics.model import Anthropometry, mannequin
 from kinematics.planning import PlannerSettings
 from kinematics.scene import Scene
-from moo.plots import ideal_distance, make_plots, plot_design, select_designs
-from moo.report import format_value, interactive_front, render_html, report_from_folder, write_report
-from moo.results import StudyResult
-from moo.run import run_study
+from moo.report.decision import ideal_distance, select_designs
+from moo.report.plots import make_plots, plot_design
+from moo.report.report import interactive_front, render_html, report_from_folder, write_report
+from moo.report.style import format_value
+from moo.search.results import StudyResult
+from moo.search.run import run_study
 from moo.space import DesignSpace, Variable
 from moo.study import Study, Task, plan_design
 from tests.moo.browser import run_chromium

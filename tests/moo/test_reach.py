@@ -9,11 +9,11 @@ import pytest
 from ergo.evaluate import UNREACHED, CaseScore
 from kinematics import InputError
 from moo.definition import changed_parts, fingerprint
-from moo.faults import penalty
-from moo.indicators import non_dominated
-from moo.plots import ideal_distance, select_designs
-from moo.problem import Evaluator, LayoutProblem
-from moo.results import StudyResult, reach_rule
+from moo.report.decision import ideal_distance, select_designs
+from moo.search.faults import penalty
+from moo.search.indicators import non_dominated
+from moo.search.problem import Evaluator, LayoutProblem
+from moo.search.results import StudyResult, reach_rule
 from moo.study import EVERYONE_REACHES, design_result, evaluate_design
 from moo.summary import study_record, summary_from_record
 from tests.moo.small_study import LAYOUT, STUDY

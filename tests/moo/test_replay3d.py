@@ -16,10 +16,12 @@ import numpy as np
 import pytest
 import trimesh
 
-from moo import replay3d
-from moo.embed import page_png
-from moo.plots import select_designs
-from moo.replay3d import (
+from moo.geometry import Mesh, scene_meshes, shape_mesh, shape_poses
+from moo.report import interactive_front, replay3d, write_report
+from moo.report.decision import select_designs
+from moo.report.embed import page_png
+from moo.report.outputs import run_and_report
+from moo.report.replay3d import (
     MAX_FRAMES,
     REPLAY,
     bounded_mesh,
@@ -31,11 +33,8 @@ from moo.replay3d import (
     replay_payload,
     unquantise,
 )
-from moo.report import interactive_front, write_report
-from moo.results import result_from_archive
-from moo.run import run_study
+from moo.search.results import result_from_archive
 from moo.study import plan_design
-from moo.view.geometry import Mesh, scene_meshes, shape_mesh, shape_poses
 from tests.moo.small_study import LAYOUT
 from tests.moo.test_plots_report import CHROMIUM, SHELF, _distinct_colours, _need_chromium
 
@@ -50,7 +49,7 @@ def planned():
 def shelf_run(tmp_path_factory):
     """A small run of the shelf study with its results folder, plots, replay and report."""
     out = tmp_path_factory.mktemp("shelf") / "run"
-    result = run_study(SHELF, seed=2, pop_size=4, n_gen=1, n_jobs=1, out=out)
+    result = run_and_report(SHELF, seed=2, pop_size=4, n_gen=1, n_jobs=1, out=out)
     return result, out / "report.html"
 
 

@@ -15,11 +15,11 @@ import pytest
 from ergo.evaluate import EvaluationSettings
 from kinematics import InputError
 from kinematics.model import Population
-from moo.archive import ARCHIVE, Archive
-from moo.indicators import hypervolume, non_dominated
-from moo.loader import load_study
-from moo.problem import Evaluator
-from moo.run import resume, run_study
+from moo.search.archive import ARCHIVE, Archive
+from moo.search.indicators import hypervolume, non_dominated
+from moo.search.loader import load_study
+from moo.search.problem import Evaluator
+from moo.search.run import resume, run_study
 from moo.space import Variable
 from moo.study import Study, Task, evaluate_design
 from tests.moo.small_study import BROKEN, STUDY
@@ -84,7 +84,7 @@ def test_resume_after_sigkill_gives_the_same_front_and_loses_nothing(tmp_path):
     run_study(STUDY, n_jobs=1, out=whole, **settings)
 
     killed = tmp_path / "killed"
-    code = ("from moo.run import run_study; from tests.moo.small_study import STUDY; "
+    code = ("from moo.search.run import run_study; from tests.moo.small_study import STUDY; "
             f"run_study(STUDY, n_jobs=1, out={str(killed)!r}, seed=7, pop_size=6, n_gen=5)")
     proc = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT)
     target = settings["pop_size"] + 2           # two designs into the second generation

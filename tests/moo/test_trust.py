@@ -9,11 +9,11 @@ import sqlite3
 
 import pytest
 
-from moo.archive import ARCHIVE, read_snapshot
 from moo.cli import main
 from moo.definition import PARTS, fingerprint
-from moo.embed import page_png
-from moo.loader import load_study
+from moo.report.embed import page_png
+from moo.search.archive import ARCHIVE, read_snapshot
+from moo.search.loader import load_study
 from tests.moo.trust_files import cli, one_line_error, study_file
 
 PAYLOAD = '''

@@ -16,8 +16,8 @@ import trimesh
 from kinematics.model import Population, planar_robot
 from kinematics.scene import Scene
 from moo.cli import main
-from moo.plots import select_designs
-from moo.results import reach_rule
+from moo.report.decision import select_designs
+from moo.search.results import reach_rule
 from moo.study import plan_design
 from moo.view import Viewer, body_meshes, scene_meshes, shape_mesh, shape_poses
 from moo.view.app import INSTALL

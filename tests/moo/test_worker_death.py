@@ -8,9 +8,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-from moo.archive import ARCHIVE, Archive
-from moo.loader import load_study
-from moo.run import run_study
+from moo.search.archive import ARCHIVE, Archive
+from moo.search.loader import load_study
+from moo.search.run import run_study
 from tests.moo.fault_studies import MARKER, write_killing_study
 from tests.moo.small_study import STUDY
 
