@@ -22,7 +22,7 @@ from kinematics.mocap.bvh import CHANNEL_NAMES, Motion, read_bvh
 from kinematics.mocap.c3d import MarkerSet, read_c3d
 from kinematics.mocap.capture import Capture
 from kinematics.mocap.demonstration import Demonstration
-from kinematics.mocap.files import UNITS
+from kinematics.mocap.files import UNITS, PathLike
 from kinematics.mocap.landmarks import (
     ARM_LANDMARKS,
     FRAME_LANDMARKS,
@@ -35,9 +35,11 @@ from kinematics.mocap.landmarks import (
 )
 from kinematics.mocap.planar import retarget_planar, sagittal_arm
 from kinematics.mocap.retarget import RetargetedArm, arm_angles, retarget_arm, scale_arm
+from kinematics.model.human import Side
 
-__all__ = ["ARM_LANDMARKS", "BODY_FRAMES", "BodyFrame", "CHANNEL_NAMES", "Capture", "Demonstration",
-           "FRAME_LANDMARKS", "LANDMARKS", "MarkerSet", "Motion", "OPTIONAL_ARM_LANDMARKS", "PLUG_IN_GAIT",
-           "RetargetedArm", "TRUNK_LANDMARKS", "UNITS", "arm_angles", "body_frame", "read_bvh", "read_c3d",
-           "require_landmarks", "retarget_arm", "retarget_planar", "sagittal_arm", "scale_arm",
-           "skeleton_landmarks"]
+SIDES = tuple(s.value for s in Side)    # 0.1's kinematics.mocap.SIDES (deprecated: use kinematics.model.Side)
+
+__all__ = ["ARM_LANDMARKS", "BODY_FRAMES", "BodyFrame", "CHANNEL_NAMES", "Capture", "Demonstration", "FRAME_LANDMARKS",
+           "LANDMARKS", "MarkerSet", "Motion", "OPTIONAL_ARM_LANDMARKS", "PLUG_IN_GAIT", "PathLike", "RetargetedArm",
+           "SIDES", "TRUNK_LANDMARKS", "UNITS", "arm_angles", "body_frame", "read_bvh", "read_c3d",
+           "require_landmarks", "retarget_arm", "retarget_planar", "sagittal_arm", "scale_arm", "skeleton_landmarks"]

@@ -11,17 +11,21 @@ acts) and ``reference`` (a plain planner, the oracle of the tests and benchmarks
 
 from kinematics.planning.connect import ConnectEscape
 from kinematics.planning.contracts import (
+    Checker,
     Gaze,
+    Intervention,
     InterventionEvent,
     PlannerSettings,
     PlannerState,
     PlanningProblem,
     PlanResult,
     PlanStatus,
+    Policy,
     Proposal,
     Reach,
 )
 from kinematics.planning.guidance import MotionCaptureGuidance
+from kinematics.planning.objective import Objective
 from kinematics.planning.operators import Operator, OperatorView, ReplayOperator, TerminalOperator
 from kinematics.planning.policy import CooperationPolicy, default_policy
 from kinematics.planning.posture import Backtrack, PosturePerturbation
@@ -30,8 +34,8 @@ from kinematics.planning.sampling import SamplingEscape
 from kinematics.planning.soo import SOOPlanner, plan
 from kinematics.planning.step import StepEscalation
 
-__all__ = ["Backtrack", "ConnectEscape", "CooperationPolicy", "Gaze", "InterventionEvent", "MotionCaptureGuidance",
-           "Operator",
-           "OperatorView", "PlanResult", "PlanStatus", "PlannerSettings", "PlannerState", "PlanningProblem",
-           "PosturePerturbation", "Proposal", "Reach", "ReplayOperator", "SOOPlanner", "SamplingEscape",
-           "StepEscalation", "TerminalOperator", "default_policy", "plan", "reach_radius"]
+__all__ = ["Backtrack", "Checker", "ConnectEscape", "CooperationPolicy", "Gaze", "Intervention", "InterventionEvent",
+           "MotionCaptureGuidance", "Objective", "Operator", "OperatorView", "PlanResult", "PlanStatus",
+           "PlannerSettings", "PlannerState", "PlanningProblem", "Policy", "PosturePerturbation", "Proposal", "Reach",
+           "ReplayOperator", "SOOPlanner", "SamplingEscape", "StepEscalation", "TerminalOperator", "default_policy",
+           "plan", "reach_radius"]

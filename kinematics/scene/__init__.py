@@ -3,8 +3,11 @@ the one place where a body meets a scene, the :class:`CollisionChecker`. Knows n
 planners."""
 
 from kinematics.scene.collision import CollisionChecker, CollisionReport, reference_in_collision
+from kinematics.scene.polygon import clean_polygon, convex_pieces
 from kinematics.scene.poses import pose
-from kinematics.scene.scene import Obstacle, ObstacleKind, Scene, Target
+from kinematics.scene.scene import POSE_TOLERANCE, Obstacle, ObstacleKind, Scene, Target
 
-__all__ = ["CollisionChecker", "CollisionReport", "Obstacle", "ObstacleKind", "Scene", "Target",
-           "pose", "reference_in_collision"]
+KINDS = tuple(k.value for k in ObstacleKind)    # 0.1's kinematics.scene.KINDS (deprecated: use ObstacleKind)
+
+__all__ = ["CollisionChecker", "CollisionReport", "KINDS", "Obstacle", "ObstacleKind", "POSE_TOLERANCE", "Scene",
+           "Target", "clean_polygon", "convex_pieces", "pose", "reference_in_collision"]
