@@ -1,0 +1,69 @@
+"""The public API (``docs/api.md``): every name of every public ``__all__`` is importable, and a
+study script written against 0.1's layout (``tests/data/old_layout_study.py``: the modules
+before the sub-packages and moo's rooms) still runs, with only DeprecationWarnings, each naming
+the new import."""
+
+from __future__ import annotations
+
+import importlib
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PUBLIC = ["kinematics", "kinematics.model", "kinematics.scene", "kinematics.planning", "kinematics.mocap", "ergo",
+          "moo", "moo.search", "moo.report", "moo.view"]
+OLD_LAYOUT = ROOT / "tests" / "data" / "old_layout_study.py"
+WARNING = re.compile(r"^(?P<old>[\w.]+) is (?P<new>[\w., ]+?) since 0\.2; import from there")
+
+
+@pytest.mark.parametrize("package", PUBLIC)
+def test_every_public_name_is_importable(package):
+    module = importlib.import_module(package)
+    names = module.__all__
+    assert names and len(names) == len(set(names)), f"{package}.__all__ is empty or repeats a name"
+    missing = [n for n in names if not hasattr(module, n)]
+    assert not missing, f"{package}.__all__ names what it does not hold: {missing}"
+    namespace: dict = {}
+    exec(f"from {package} import *", namespace)          # noqa: S102 (the star import is what is tested)
+    assert set(names) <= set(namespace)
+
+
+def test_the_api_document_names_every_public_package():
+    text = (ROOT / "docs" / "api.md").read_text(encoding="utf-8")
+    assert all(f"`{p}`" in text for p in PUBLIC)
+
+
+RUNNER = """
+import json, runpy, sys, warnings
+with warnings.catch_warnings(record=True) as caught:
+    warnings.simplefilter("always")
+    runpy.run_path(sys.argv[1], run_name="__main__")
+print(json.dumps([[w.category.__name__, str(w.message), w.filename] for w in caught]))
+"""
+
+
+@pytest.mark.slow
+def test_a_study_script_of_the_previous_layout_runs_with_only_deprecation_warnings():
+    done = subprocess.run([sys.executable, "-c", RUNNER, str(OLD_LAYOUT)], cwd=ROOT, capture_output=True, text=True,
+                          timeout=600)
+    assert done.returncode == 0, done.stderr
+    lines = done.stdout.strip().splitlines()
+    assert "old layout: ok" in lines
+    caught = json.loads(lines[-1])
+    assert caught, "the old paths warned nothing"
+    assert {category for category, _, _ in caught} == {"DeprecationWarning"}, caught
+    for _, text, filename in caught:
+        m = WARNING.match(text)
+        assert m, f"a warning that does not name the new import: {text!r}"
+        for new in re.split(r", | and ", m["new"]):
+            importlib.import_module(new)                     # the new home exists
+        assert Path(filename) == OLD_LAYOUT, f"{text!r} points at {filename}, not at the script's import"
+    old = {WARNING.match(t)["old"] for _, t, _ in caught}
+    assert {"kinematics.anthropometry", "kinematics.mdh", "kinematics.robots", "kinematics.collision",
+            "kinematics.interventions", "kinematics.human", "moo.run", "moo.plots", "moo.results"} <= old
+    assert len(old) == len(caught), "each old path warns once"
