@@ -169,7 +169,8 @@ def resolve_study(spec: str) -> tuple[Study, str]:
         return load_study(spec), spec
     if not registry:
         raise fail("study", spec, UNREGISTERED)
-    raise fail("study", spec, f"not a built-in study (one of: {', '.join(registry)}; see 'cedo list') nor a .py file")
+    raise fail("study", spec, f"not a built-in study (a registered STUDY, one of: {', '.join(registry)}; see "
+                              "'cedo list') nor a .py file")
 
 
 # --------------------------------------------------------------------------- for a results folder
