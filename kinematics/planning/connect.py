@@ -335,7 +335,7 @@ class _Compiled:
         x, seg_a, seg_b = np.empty(m), np.empty(m), np.empty(m)
         order = np.empty(math.ceil(step / self.res) + 1, dtype=np.int64)     # an extension's check order
         every = max(1, int(step / self.res))
-        code, timed_out = RUN_SAMPLES, False
+        code, timed_out, saved = RUN_SAMPLES, False, None
         while True:
             if code == RUN_SAMPLES:
                 if state.out_of_time():
@@ -357,8 +357,9 @@ class _Compiled:
                                step, self.res, every, budget, self.q, self.act, self.lo, self.hi, self.T, *self.fk,
                                *self.inputs)
             start.n, goal.n = int(st[N_START]), int(st[N_GOAL])
-        rng.bit_generator.state = saved            # give back the draws not used: one per extension
-        rng.uniform(lo, hi, size=(int(st[IT]), m))
+        if saved is not None:                      # give back the draws not used: one per extension
+            rng.bit_generator.state = saved
+            rng.uniform(lo, hi, size=(int(st[IT]), m))
         state.count_checks(int(st[CHECKS]))
         if code == RUN_JOINED:
             return (int(st[JOIN_START]), int(st[JOIN_GOAL])), False
