@@ -107,6 +107,64 @@ def _spaced(trail: np.ndarray, gap: float) -> np.ndarray:
     return np.union1d(keep, [len(trail) - 1])
 
 
+_CHOICE_FLOYD = 10_000    # Generator.choice draws a sample without replacement by Floyd's
+                          # algorithm up to this population (a tail shuffle above it)
+_WORD = 0xFFFFFFFF
+
+
+class ShortcutPairs:
+    """``np.sort(rng.choice(n, 2, replace=False))`` for n <= _CHOICE_FLOYD, from 32-bit words
+    drawn in batches: the same pairs and, after :meth:`close`, the same Generator state.
+
+    numpy's Generator.choice (replace=False, shuffle=True, no p) below its tail-shuffle size
+    draws by Floyd's algorithm a = U[0, n-2], b = U[0, n-1] (n - 1 when b == a), then shuffles
+    the two with one U[0, 1]; each U[0, r] is Lemire's bounded draw from one next_uint32 (more
+    on a rejection), as ``rng.integers(0, 2**32, dtype=np.uint32)`` draws one word each. The
+    words not used are given back at :meth:`close` (the state restored and as many words drawn
+    as were used), as :class:`_Compiled` gives back its samples. Checked against numpy's own
+    draws in tests/kinematics (test_connect_pairs)."""
+
+    BATCH = 192      # 3 words per attempt, the default 60 attempts + rejections
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self.rng, self.saved = rng, rng.bit_generator.state
+        self.words: list[int] = []
+        self.used = 0
+
+    def _word(self) -> int:
+        if self.used == len(self.words):
+            self.words += self.rng.integers(0, 2**32, size=self.BATCH, dtype=np.uint32).tolist()
+        w = self.words[self.used]
+        self.used += 1
+        return w
+
+    def _bounded(self, r: int) -> int:
+        """U[0, r], 0 < r < 2**32 - 1: numpy's buffered_bounded_lemire_uint32."""
+        ex = r + 1
+        m = self._word() * ex
+        left = m & _WORD
+        if left < ex:
+            threshold = (_WORD - r) % ex
+            while left < threshold:
+                m = self._word() * ex
+                left = m & _WORD
+        return m >> 32
+
+    def sorted_pair(self, n: int) -> tuple[int, int]:
+        a = self._bounded(n - 2) if n > 2 else 0
+        b = self._bounded(n - 1)
+        if b == a:
+            b = n - 1
+        self._bounded(1)                  # the shuffle of the two: the sort undoes it
+        return (a, b) if a < b else (b, a)
+
+    def close(self) -> None:
+        """Give back the words not used: the Generator moves on as by the draws made."""
+        self.rng.bit_generator.state = self.saved
+        if self.used:
+            self.rng.integers(0, 2**32, size=self.used, dtype=np.uint32)
+
+
 class ConnectEscape:
     """RRT-Connect from the stuck posture to the collision-free IK goal postures.
 
@@ -201,13 +259,29 @@ class ConnectEscape:
 
     def _shortcut(self, path: np.ndarray, leads_free: Callable[[np.ndarray, np.ndarray], bool],
                   rng: np.random.Generator) -> np.ndarray:
-        """Seeded random shortcutting: join two random waypoints when the segment is free."""
+        """Seeded random shortcutting: join two random waypoints when the segment is free.
+
+        The pair of each attempt is ``np.sort(rng.choice(n, 2, replace=False))``; below
+        _CHOICE_FLOYD waypoints it is drawn by :class:`ShortcutPairs`, the same values and Generator
+        state at a tenth of the cost (most attempts are skipped, so the draws dominated)."""
         blocked: set[tuple[int, int]] = set()     # pairs found blocked on the current path
+        pairs = ShortcutPairs(rng) if len(path) <= _CHOICE_FLOYD else None
+        try:
+            return self._shortcut_with(path, leads_free, rng, pairs, blocked)
+        finally:
+            if pairs is not None:
+                pairs.close()
+
+    def _shortcut_with(self, path: np.ndarray, leads_free: Callable[[np.ndarray, np.ndarray], bool],
+                       rng: np.random.Generator, pairs: ShortcutPairs | None, blocked: set) -> np.ndarray:
         for _ in range(self.shortcuts):
             n = len(path)
             if n < 3 or len(blocked) == (n - 1) * (n - 2) // 2:     # nothing left to try
                 break
-            i, j = (int(x) for x in np.sort(rng.choice(n, 2, replace=False)))
+            if pairs is not None:
+                i, j = pairs.sorted_pair(n)
+            else:
+                i, j = (int(x) for x in np.sort(rng.choice(n, 2, replace=False)))
             if j - i < 2 or (i, j) in blocked:
                 continue
             if leads_free(path[i], path[j]):

@@ -260,3 +260,23 @@ def test_the_last_intervention_is_reserved_for_the_final_agent():
         agents = [e.agent for e in r.interventions]
         assert len(agents) <= budget and agents[-1] == "rrt_connect", (budget, agents)
         assert agents.count("rrt_connect") == 1
+
+
+@pytest.mark.parametrize("batch", [1, 8, 192])
+def test_connect_pairs(batch, monkeypatch):
+    """ShortcutPairs draws the shortcut's pairs as np.sort(rng.choice(n, 2, replace=False)) does, and
+    leaves the Generator where numpy's draws leave it (a buffered 32-bit half included)."""
+    from kinematics.planning.connect import ShortcutPairs
+    monkeypatch.setattr(ShortcutPairs, "BATCH", batch)
+    for trial in range(300):
+        sizes = np.random.default_rng(trial).integers(3, 8 if trial % 3 == 0 else 5000, size=40)
+        ours, theirs = np.random.default_rng(trial), np.random.default_rng(trial)
+        if trial % 2:
+            ours.integers(0, 5)             # a 32-bit draw: half a word left in the buffer
+            theirs.integers(0, 5)
+        pairs = ShortcutPairs(ours)
+        got = [pairs.sorted_pair(int(n)) for n in sizes]
+        pairs.close()
+        want = [tuple(int(x) for x in np.sort(theirs.choice(int(n), 2, replace=False))) for n in sizes]
+        assert got == want
+        assert ours.bit_generator.state == theirs.bit_generator.state
