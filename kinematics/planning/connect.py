@@ -101,10 +101,14 @@ class _Tree:
 def _spaced(trail: np.ndarray, gap: float) -> np.ndarray:
     """Indices of the trail's postures at least ``gap`` apart along it (infinity norm of the
     joint steps added up), the first and the last always."""
-    step = np.r_[0.0, np.abs(np.diff(trail, axis=0)).max(axis=1)]
+    step = np.zeros(len(trail))
+    if len(trail) > 1:
+        step[1:] = np.abs(np.diff(trail, axis=0)).max(axis=1)
     along = np.cumsum(step)
-    keep = np.unique(np.searchsorted(along, np.arange(0.0, along[-1], gap)))
-    return np.union1d(keep, [len(trail) - 1])
+    at = np.searchsorted(along, np.arange(0.0, along[-1], gap))    # sorted, each < len(trail)
+    keep = at[np.r_[True, at[1:] != at[:-1]]] if len(at) else at       # np.unique of a sorted array
+    last = len(trail) - 1
+    return keep if len(keep) and keep[-1] == last else np.append(keep, np.int64(last))
 
 
 _CHOICE_FLOYD = 10_000    # Generator.choice draws a sample without replacement by Floyd's
