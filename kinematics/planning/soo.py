@@ -536,10 +536,24 @@ class _Search:
                 Q = Q[: self.free_motion_prefix(Q)]
             if len(Q):
                 T = self.tree.fk(Q)
-                D = self.objective.distances(T)
-                for q, Tq, d in zip(Q, T, D, strict=True):     # the agent's work: not greedy steps
-                    self.move(q.copy(), Tq, float(d))
+                self._move_along(Q, T, self.objective.distances(T))     # the agent's work: not greedy steps
         return True
+
+    def _move_along(self, Q: np.ndarray, T: np.ndarray, D: np.ndarray) -> None:
+        """:meth:`move` to each posture of Q (frames T, D) in turn, the keys in one pass: the
+        same trajectory, visited keys, best distance and events."""
+        m = len(Q)
+        self._reserve_keys(m)
+        self._vkeys[self._n_v:self._n_v + m] = _int_key(Q)
+        self._n_v += m
+        self.path.extend(q.copy() for q in Q)
+        Ds = D.tolist()
+        self.dist_path.extend(Ds)
+        self.q, self.T = self.path[-1], T[-1]
+        for d in Ds:
+            if d < self.best:
+                self.best = d
+                self._escaped(d)
 
 
 class SOOPlanner:
