@@ -51,10 +51,13 @@ A stricter check, asked of neither planner, is reported too (column ``fine``: se
 path that collide somewhere when densified to 0.01 rad, infinity norm). OMPL checks each motion
 at its resolution (0.08 rad, L2 norm), which can miss a corner.
 
-Targets (issue 10): on every seed the SOO solves at least as many scenes as RRT-Connect, and
-its pooled median time on the scenes both solved is at most twice RRT-Connect's (the ratio of
-the medians). Prints one row per scene and a summary per seed, a table per seed and pooled,
-then exactly one JSON line (per seed, pooled, the targets as booleans).
+Targets (issue 22; issue 10 asked for a ratio of at most 2): on every seed the SOO solves at
+least as many scenes as RRT-Connect, and its pooled median time on the scenes both solved is at
+most RRT-Connect's: the ratio (SOO median / RRT-Connect median on the scenes both solved) is
+at most RATIO_TARGET = 1.0. Prints one row per scene and a summary per seed with its ratio, a
+table per seed and pooled, the ratio per seed and pooled against the target, then exactly one
+JSON line (per seed, pooled, the targets as booleans). The machine's load moves the ratio:
+compare two trees side by side, in runs at the same time.
 """
 
 from __future__ import annotations
@@ -84,6 +87,7 @@ MAX_GOAL_STATES = 32
 MIN_GOAL_STATES = 4
 BANK = 40_000               # random postures for the reachability check of a destination
 FINE = 0.01                 # the stricter, informational densification [rad]
+RATIO_TARGET = 1.0          # the SOO's pooled median on the scenes both solved / RRT-Connect's, at most
 
 
 # --------------------------------------------------------------------------- scenes
@@ -370,7 +374,8 @@ def run_seed(ob: ModuleType, og: ModuleType, seed: int, n_scenes: int, oracle_s:
     })
     print(f"\nseed {seed}: SOO solved {figures['soo_solved']}, RRT-Connect {figures['rrt_solved']} of {n}; "
           f"only SOO {figures['only_soo']}, only RRT-Connect {figures['only_rrt']}; medians on the "
-          f"{figures['both_solved']} both solved: {figures['soo_median_both_s']} s vs {figures['rrt_median_both_s']} s")
+          f"{figures['both_solved']} both solved: {figures['soo_median_both_s']} s vs "
+          f"{figures['rrt_median_both_s']} s, ratio {_ratio(figures['ratio_of_medians'])}")
     print(f"failures  SOO: {soo_fail}   RRT-Connect: {rrt_fail}")
     if oracle_solved is not None:
         print(f"neither solved: {len(neither)}; RRT-Connect with {oracle_s:g} s solved {oracle_solved} of them")
@@ -380,6 +385,10 @@ def run_seed(ob: ModuleType, og: ModuleType, seed: int, n_scenes: int, oracle_s:
                   f"RRT-Connect: {r.status}")
     return {"figures": figures, "soo": [(s.solved, s.seconds) for _, s, _, _, _ in rows],
             "rrt": [(r.solved, r.seconds) for _, _, r, _, _ in rows]}
+
+
+def _ratio(r: float | None) -> str:
+    return "-" if r is None else f"{r:.2f}"
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -421,8 +430,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(comparison_table(table))
     every_seed = all(r["figures"]["soo_solved"] >= r["figures"]["rrt_solved"] for r in per_seed)
     ratio = pooled["ratio_of_medians"]
+    print("ratio (SOO median / RRT-Connect median, scenes both solved): "
+          + ", ".join(f"seed {r['figures']['seed']} {_ratio(r['figures']['ratio_of_medians'])}" for r in per_seed)
+          + f"; pooled {_ratio(ratio)}")
+    fast = ratio is not None and ratio <= RATIO_TARGET
+    print(f"target: pooled ratio <= {RATIO_TARGET:g}: {'met' if fast else 'NOT met'} ({_ratio(ratio)}); "
+          f"SOO solves >= RRT-Connect on every seed: {'met' if every_seed else 'NOT met'}")
     targets = {"soo_solves_at_least_rrt_every_seed": every_seed,
-               "pooled_median_both_at_most_2x_rrt": ratio is not None and ratio <= 2.0}
+               "pooled_median_both_at_most_rrt": fast}
     print(f"targets: {targets}   ({time.perf_counter() - t_run:.0f} s)")
     keep = ("n", "soo_solved", "rrt_solved", "both_solved", "only_soo", "only_rrt", "neither",
             "soo_median_both_s", "rrt_median_both_s", "ratio_of_medians", "median_ratio",
