@@ -21,7 +21,7 @@ from kinematics.errors import fail
 from ..search.results import StudyResult
 from ..space import VariableKind
 from .decision import better_up, everyone_reaches, front_spans, rho_text, spearman_matrix, valid_rows
-from .style import ALL_COLOUR, DPI, FRONT_COLOUR, objective_label, variable_label
+from .style import ALL_COLOUR, DPI, FRONT_COLOUR, objective_label, save_figure, variable_label
 
 DRIVER = "driver_{name}.png"
 SPAN_COLOUR = "#2ca02c"
@@ -87,7 +87,7 @@ def plot_driver(result: StudyResult, name: str, path: str | Path) -> Path:
     fig.legend(handles=handles, loc="lower center", ncol=2, fontsize=8, frameon=False)
     fig.suptitle(f"{study.name}: how {name} drives each objective", fontsize=10)
     fig.tight_layout(rect=(0, 0.7 / fig.get_figheight(), 1, 1 - 0.35 / fig.get_figheight()))
-    return draw.save(fig, path, DPI)
+    return save_figure(fig, path)
 
 
 def plot_drivers(result: StudyResult, folder: str | Path) -> list[Path]:

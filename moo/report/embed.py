@@ -16,14 +16,32 @@ if TYPE_CHECKING:
 def page_png(path: str | Path) -> bytes:
     """A PNG as the page embeds it: an opaque picture in 256 colours when that is smaller (a
     plot has few colours; the file in ``plots/`` keeps all of them), else the file as it is."""
+    import warnings
+
     from PIL import Image
 
+    from kinematics.errors import InputError
+
+    from ..folder import check_entry
+    from ..text import terminal_text
+
+    check_entry(Path(path))
     data = Path(path).read_bytes()
-    with Image.open(io.BytesIO(data)) as image:
-        if image.mode not in ("RGB", "RGBA") or (image.mode == "RGBA" and image.getextrema()[3][0] < 255):
-            return data
-        small = io.BytesIO()
-        image.convert("RGB").quantize(256, method=Image.Quantize.FASTOCTREE).save(small, "PNG", optimize=True)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", Image.DecompressionBombWarning)
+            with Image.open(io.BytesIO(data)) as image:
+                if image.format != "PNG":
+                    raise ValueError(f"a {image.format} picture")
+                if image.mode not in ("RGB", "RGBA") or (image.mode == "RGBA" and image.getextrema()[3][0] < 255):
+                    image.verify()
+                    return data
+                small = io.BytesIO()
+                image.convert("RGB").quantize(256, method=Image.Quantize.FASTOCTREE).save(small, "PNG", optimize=True)
+    except (OSError, ValueError, SyntaxError, Image.DecompressionBombWarning, Image.DecompressionBombError) as exc:
+        raise InputError(f"picture={terminal_text(repr(str(path)))}: is not a PNG cedo can embed "
+                         f"({terminal_text(type(exc).__name__)}); delete it, or redraw it with 'cedo report --study'") \
+            from None
     return small.getvalue() if small.tell() < len(data) else data
 
 

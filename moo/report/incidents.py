@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import html
 from pathlib import Path
 
 from ..search.faults import describe_design, incident_lines, read_incidents
+from ..text import html_text
 
 
 def incidents_html(out: Path | None) -> str:
@@ -16,7 +16,7 @@ def incidents_html(out: Path | None) -> str:
     lines = incident_lines(events, failures)
     if not lines:
         return ""
-    esc = html.escape
+    esc = html_text
     parts = ['<section id="incidents"><h2>Failed designs and run events</h2>',
              "<ul>" + "".join(f"<li>{esc(line)}</li>" for line in lines) + "</ul>"]
     if failures:
@@ -24,7 +24,7 @@ def incidents_html(out: Path | None) -> str:
         head = "".join(f"<th>{esc(n)}</th>" for n in ["generation", *names, "message"])
         rows = []
         for f in failures:
-            cells = [str(f["generation"])] + [esc(describe_design({n: f["design"].get(n)}).split("=", 1)[1])
+            cells = [esc(f["generation"])] + [esc(describe_design({n: f["design"].get(n)}).split("=", 1)[1])
                                               for n in names] + [esc(f["message"])]
             rows.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
         parts.append('<p class="note">These designs raised in the study\'s code; NSGA-II counted them as '
@@ -32,8 +32,8 @@ def incidents_html(out: Path | None) -> str:
                      "<code>cedo resume --retry-failed</code> evaluates them again.</p>")
         parts.append(f'<table class="failures"><thead><tr>{head}</tr></thead><tbody>{"".join(rows)}</tbody></table>')
     if events:
-        rows = "".join(f"<tr><td>{e['generation']}</td><td>{esc(e['kind'])}</td><td>{esc(e['detail'])}</td>"
-                       f"<td>{e['n_designs']}</td></tr>" for e in events)
+        rows = "".join(f"<tr><td>{esc(e['generation'])}</td><td>{esc(e['kind'])}</td><td>{esc(e['detail'])}</td>"
+                       f"<td>{esc(e['n_designs'])}</td></tr>" for e in events)
         parts.append("<table><thead><tr><th>generation</th><th>event</th><th>detail</th>"
                      f"<th>designs re-evaluated</th></tr></thead><tbody>{rows}</tbody></table>")
     parts.append("</section>")

@@ -5,16 +5,16 @@ the sections it draws from other modules (:mod:`moo.report.decision_page`)."""
 from __future__ import annotations
 
 import base64
-import html
 from collections.abc import Sequence
 from pathlib import Path
 
+from ..text import html_text
 from .embed import page_png
 
 
 def esc(value: object) -> str:
-    """HTML-escaped text of any value."""
-    return html.escape(str(value), quote=True)
+    """HTML-escaped text of any value (``moo.text.html_text``: the one helper for HTML)."""
+    return html_text(value)
 
 
 def img(path: Path, alt: str) -> str:

@@ -39,6 +39,7 @@ from kinematics import draw
 from kinematics.errors import check_choice, fail
 from kinematics.scene import Scene
 
+from ..folder import make_dir, write_file
 from ..search.indicators import HV_REFERENCE, non_dominated
 from ..search.results import StudyResult
 from ..space import VariableKind
@@ -53,6 +54,7 @@ from .style import (
     design_label,
     format_value,
     objective_label,
+    save_figure,
     sense,
     variable_label,
 )
@@ -96,7 +98,7 @@ def _figure(width: float, height: float) -> Figure:
 
 
 def _save(fig: Figure, path: str | Path) -> Path:
-    return draw.save(fig, path, DPI)
+    return save_figure(fig, path)
 
 
 def _limits(values: np.ndarray) -> tuple[float, float]:
@@ -562,9 +564,12 @@ def make_plots(result: StudyResult, folder: str | Path | None = None, *,
             raise fail("folder", None, "this result has no results folder: say where the plots go")
         folder = Path(result.out) / "plots"
     folder = Path(folder)
-    if folder.exists() and not folder.is_dir():
+    if folder.exists() and not folder.is_dir() and not folder.is_symlink():
         raise fail("folder", str(folder), "expected a directory (it exists and is a file)")
-    folder.mkdir(parents=True, exist_ok=True)
+    if result.out is not None and folder.parent.resolve() == Path(result.out).resolve():
+        folder = make_dir(result.out, folder.name)      # refuses a plots/ that is a link
+    else:
+        folder = make_dir(folder.parent, folder.name)
     chosen = _pairs(result, pairs)
     paths = [plot_objectives(result, folder / "objectives.png"), plot_parallel(result, folder / "parallel.png")]
     for a, b in chosen:
@@ -579,7 +584,7 @@ def make_plots(result: StudyResult, folder: str | Path | None = None, *,
             paths.append(first)
             for label in labels[1:]:
                 copy = folder / f"design_{label}.png"
-                copy.write_bytes(first.read_bytes())
+                write_file(folder, copy.name, first.read_bytes())
                 paths.append(copy)
     return paths
 

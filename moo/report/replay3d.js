@@ -31,7 +31,7 @@
   }
 
   function rgb(hex) {
-    var h = hex.replace("#", "");
+    var h = /^#[0-9a-fA-F]{6}$/.test(String(hex)) ? hex.slice(1) : "808080";
     return [parseInt(h.slice(0, 2), 16) / 255, parseInt(h.slice(2, 4), 16) / 255, parseInt(h.slice(4, 6), 16) / 255];
   }
 
@@ -308,8 +308,9 @@
     el.textContent = "";
     items.forEach(function (it) {
       var span = document.createElement("span"), dot = document.createElement("i");
-      dot.style.cssText = "display:inline-block;width:10px;height:10px;border-radius:2px;margin:0 4px 0 10px;" +
-        "background:" + it[0];
+      dot.style.cssText = "display:inline-block;width:10px;height:10px;border-radius:2px;margin:0 4px 0 10px;";
+      if (/^#[0-9a-fA-F]{6}$/.test(String(it[0]))) { dot.style.backgroundColor = it[0]; }   // a colour, never CSS
+      
       span.appendChild(dot);
       span.appendChild(document.createTextNode(it[1]));
       el.appendChild(span);

@@ -26,25 +26,27 @@ it keeps the file the run wrote, as the report keeps the run's pictures.
 from __future__ import annotations
 
 import base64
-import html
 import json
 import math
+import re
 from collections.abc import Sequence
 from importlib import resources
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import trimesh
 
 from ergo.evaluate import Case
 from kinematics import draw
+from kinematics.errors import InputError
 from kinematics.model import PlanarRobot
 from kinematics.scene import Scene
 
+from ..folder import check_entry, make_dir, write_file
 from ..geometry import Mesh, effector_trace, eye_point, scene_meshes, shape_mesh, shape_poses, wxyz
 from ..search.results import StudyResult
 from ..study import Study, plan_design
+from ..text import css_colour, html_text, terminal_text
 from .decision import select_designs
 from .plots import COLOURS
 
@@ -279,10 +281,163 @@ def make_replay(result: StudyResult, folder: str | Path) -> Path | None:
     labels = [name for name, i in selected.items() if i == index]
     scene, cases = plan_design(result.study, result.X[index], result.seed)
     payload = replay_payload(scene, cases, title=f"design #{index} ({', '.join(labels)})")
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / REPLAY
-    path.write_text(json.dumps(payload, separators=(",", ":")), encoding="utf-8")
-    return path
+    folder = make_dir(folder.parent, folder.name)
+    return write_file(folder, REPLAY, json.dumps(payload, separators=(",", ":")))
+
+
+MAX_REPLAY_BYTES = 200_000_000      # a replay file beyond this is not one cedo wrote
+_DTYPES = {"uint8": 1, "uint16": 2, "int16": 2, "uint32": 4, "float32": 4}
+_B64 = re.compile(r"[A-Za-z0-9+/]*={0,2}")
+
+
+class _BadReplay(Exception):
+    """What is wrong with a replay file (turned into one InputError naming it)."""
+
+
+def _need(ok: bool, what: str) -> None:
+    if not ok:
+        raise _BadReplay(what)
+
+
+def _str(value: object, what: str, limit: int = 10_000) -> str:
+    _need(isinstance(value, str) and len(value) <= limit, f"{what} is not text")
+    return value
+
+
+def _int(value: object, what: str, low: int, high: int) -> int:
+    _need(isinstance(value, int) and not isinstance(value, bool) and low <= value <= high,
+          f"{what} is not an integer {low}..{high}")
+    return value
+
+
+def _finite(value: object, what: str, n: int | None = None) -> list:
+    values = value if n is not None else [value]
+    _need(isinstance(values, list) and (n is None or len(values) == n)
+          and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in values),
+          f"{what} is not {'a finite number' if n is None else f'{n} finite numbers'}")
+    return value
+
+
+def _list(value: object, what: str, limit: int = 100_000) -> list:
+    _need(isinstance(value, list) and len(value) <= limit, f"{what} is not a list (of at most {limit})")
+    return value
+
+
+def _dict(value: object, what: str) -> dict:
+    _need(isinstance(value, dict), f"{what} is not an object")
+    return value
+
+
+def _colour_of(value: object, what: str) -> str:
+    try:
+        return css_colour(value, what)
+    except InputError as exc:
+        raise _BadReplay(str(exc)) from None
+
+
+def check_replay(payload: object) -> dict:
+    """A replay payload checked against its schema (types, finite numbers, indices in range,
+    arrays whose bytes match their shape) with every colour parsed and written as ``#rrggbb``:
+    the payload as the page may embed it. A ``_BadReplay`` names what is wrong."""
+    p = _dict(payload, "the payload")
+    _need(p.get("format") == FORMAT, f"its format is not {FORMAT!r}")
+    _str(p.get("title", ""), "title")
+    _finite(p.get("fps"), "fps")
+    _need(p["fps"] > 0, "fps is not positive")
+    _int(p.get("stride"), "stride", 1, 10**9)
+    _int(p.get("n_frames"), "n_frames", 1, 10**6)
+    _need(isinstance(p.get("box"), list) and len(p["box"]) == 2, "box is not two corners")
+    for k in (0, 1):
+        _finite(p["box"][k], f"box[{k}]", 3)
+    _finite(p.get("floor"), "floor")
+    blobs = _list(p.get("blobs"), "blobs")
+    sizes = []
+    for k, b in enumerate(blobs):
+        _need(isinstance(b, str) and len(b) % 4 == 0 and _B64.fullmatch(b) is not None, f"blobs[{k}] is not base64")
+        sizes.append(len(b) // 4 * 3 - len(b) + len(b.rstrip("=")))
+
+    def ref(value: object, what: str, width: int | None = None) -> None:
+        r = _dict(value, what)
+        _need(r.get("dtype") in _DTYPES, f"{what}.dtype is not one of {', '.join(_DTYPES)}")
+        _int(r.get("blob"), f"{what}.blob", 0, len(blobs) - 1)
+        shape = _list(r.get("shape"), f"{what}.shape", 8)
+        _need(all(isinstance(n, int) and not isinstance(n, bool) and 0 <= n <= 10**9 for n in shape),
+              f"{what}.shape is not a list of sizes")
+        _need(math.prod(shape) * _DTYPES[r["dtype"]] == sizes[r["blob"]], f"{what}: its blob does not hold its shape")
+        _need(width is None or (len(shape) >= 1 and shape[-1] == width), f"{what}: its last axis is not {width}")
+
+    geometries = _list(p.get("geometries"), "geometries")
+    for k, g in enumerate(geometries):
+        _dict(g, f"geometries[{k}]")
+        ref(g.get("vertices"), f"geometries[{k}].vertices", 3)
+        ref(g.get("faces"), f"geometries[{k}].faces", 3)
+        _need(isinstance(g.get("box"), list) and len(g["box"]) == 2, f"geometries[{k}].box is not two corners")
+        for j in (0, 1):
+            _finite(g["box"][j], f"geometries[{k}].box[{j}]", 3)
+    n_geometries = len(geometries)
+    _int(p.get("marker"), "marker", 0, max(n_geometries - 1, 0))
+    for k, item in enumerate(_list(p.get("scene"), "scene")):
+        _dict(item, f"scene[{k}]")
+        _str(item.get("name"), f"scene[{k}].name")
+        _int(item.get("geometry"), f"scene[{k}].geometry", 0, n_geometries - 1)
+        item["colour"] = _colour_of(item.get("colour"), f"scene[{k}].colour")
+    for k, m in enumerate(_list(p.get("markers"), "markers")):
+        _dict(m, f"markers[{k}]")
+        _str(m.get("name"), f"markers[{k}].name")
+        _str(m.get("kind"), f"markers[{k}].kind")
+        _finite(m.get("position"), f"markers[{k}].position", 3)
+        m["colour"] = _colour_of(m.get("colour"), f"markers[{k}].colour")
+    for key in ("people", "tasks"):
+        for k, v in enumerate(_list(p.get(key), key)):
+            _str(v, f"{key}[{k}]")
+    p["trace_colour"] = _colour_of(p.get("trace_colour"), "trace_colour")
+    p["gaze_colour"] = _colour_of(p.get("gaze_colour"), "gaze_colour")
+    for k, c in enumerate(_list(p.get("cases"), "cases")):
+        what = f"cases[{k}]"
+        _dict(c, what)
+        for key in ("label", "task", "status", "text"):
+            _str(c.get(key), f"{what}.{key}")
+        _int(c.get("person"), f"{what}.person", 0, max(len(p["people"]) - 1, 0))
+        _need(isinstance(c.get("robot"), bool) and isinstance(c.get("reached"), bool), f"{what}: robot, reached")
+        _int(c.get("n_steps"), f"{what}.n_steps", 0, 10**9)
+        ref(c.get("steps"), f"{what}.steps")
+        ref(c.get("positions"), f"{what}.positions", 3)
+        ref(c.get("rotations"), f"{what}.rotations", 4)
+        ref(c.get("trace"), f"{what}.trace", 3)
+        if c.get("eyes") is not None:
+            ref(c["eyes"], f"{what}.eyes", 3)
+        for key in ("gaze", "target"):
+            if c.get(key) is not None:
+                _finite(c[key], f"{what}.{key}", 3)
+        for j, shape in enumerate(_list(c.get("shapes"), f"{what}.shapes")):
+            _dict(shape, f"{what}.shapes[{j}]")
+            _str(shape.get("name"), f"{what}.shapes[{j}].name")
+            _int(shape.get("geometry"), f"{what}.shapes[{j}].geometry", 0, n_geometries - 1)
+            shape["colour"] = _colour_of(shape.get("colour"), f"{what}.shapes[{j}].colour")
+    legend = _list(p.get("legend"), "legend")
+    for k, item in enumerate(legend):
+        _need(isinstance(item, list) and len(item) == 2, f"legend[{k}] is not [colour, text]")
+        legend[k] = [_colour_of(item[0], f"legend[{k}] colour"), _str(item[1], f"legend[{k}] text")]
+    return p
+
+
+def read_replay(path: str | Path) -> dict:
+    """A replay file read and checked (:func:`check_replay`); an InputError naming it otherwise."""
+    path = Path(path)
+    check_entry(path)
+    try:
+        if path.stat().st_size > MAX_REPLAY_BYTES:
+            raise _BadReplay(f"it is larger than {MAX_REPLAY_BYTES} bytes")
+        payload = json.loads(path.read_bytes().decode("utf-8"), parse_constant=_not_json)
+        return check_replay(payload)
+    except (_BadReplay, ValueError, RecursionError) as exc:
+        why = str(exc) if isinstance(exc, _BadReplay) else f"it is not JSON ({type(exc).__name__})"
+        raise InputError(f"replay file={terminal_text(repr(str(path)))}: {terminal_text(why)}; it is not a replay "
+                         "cedo wrote (delete it, or redraw it with 'cedo report --study')") from None
+
+
+def _not_json(name: str) -> None:
+    raise ValueError(f"{name} is not JSON")
 
 
 def viewer_script() -> str:
@@ -292,8 +447,8 @@ def viewer_script() -> str:
 
 def _options(values: Sequence[str], first: str | None, selected: int | None = None) -> str:
     """Options "" (``first``: every one) then 0, 1, ... for the values; ``selected`` chosen."""
-    items = [f'<option value="">{html.escape(first)}</option>'] if first else []
-    items += [f'<option value="{k}"{" selected" if k == selected else ""}>{html.escape(str(v))}</option>'
+    items = [f'<option value="">{html_text(first)}</option>'] if first else []
+    items += [f'<option value="{k}"{" selected" if k == selected else ""}>{html_text(v)}</option>'
               for k, v in enumerate(values)]
     return "".join(items)
 
@@ -301,9 +456,9 @@ def _options(values: Sequence[str], first: str | None, selected: int | None = No
 def replay_html(path: str | Path, *, script: bool = True) -> str:
     """The page fragment of a replay file: canvas, controls, the payload (JSON in a script
     element of its own type, never run) and, with ``script``, the viewer."""
-    text = Path(path).read_text(encoding="utf-8")
-    payload: dict[str, Any] = json.loads(text)
-    safe = text.replace("<", "\\u003c")                # the JSON cannot close its script element
+    payload = read_replay(path)
+    # the checked payload, its colours parsed: JSON that cannot close its script element
+    safe = json.dumps(payload, separators=(",", ":")).replace("<", "\\u003c")
     tasks = payload.get("tasks", [])
     return (
         '<div class="cedo-replay">'

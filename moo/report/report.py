@@ -50,6 +50,7 @@ from ergo.rula import ACTION_LEVEL_TEXT
 from kinematics.errors import fail
 from kinematics.planning.contracts import BUDGETS as BUDGET_FIELDS
 
+from ..folder import check_folder, write_file
 from ..search.indicators import HV_REFERENCE, hypervolume, minimised
 from ..search.results import StudyResult, accommodation, accommodation_line, reach_rule, result_from_archive, versions
 from ..space import VariableKind
@@ -666,11 +667,13 @@ def write_report(result: StudyResult, path: str | Path | None = None, *, plots: 
     path = Path(path)
     if path.exists() and path.is_dir():
         raise fail("path", str(path), "expected a file name (it is a directory)")
-    path.parent.mkdir(parents=True, exist_ok=True)
+    if result.out is not None:
+        check_folder(result.out)                  # no link where cedo writes its own files
+    check_folder(path.parent)
     if plots is None:
         plots = make_plots(result, path.parent / "plots", pairs=pairs)
     replay = make_replay(result, path.parent / "plots")
-    path.write_text(render_html(result, plots, replay), encoding="utf-8")
+    write_file(path.parent, path.name, render_html(result, plots, replay))
     return path
 
 

@@ -7,14 +7,21 @@ Every objective label says its sense ("rula (min)"); senses, units and wording c
 
 from __future__ import annotations
 
+from pathlib import Path
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ergo.objectives import spec
 
+from ..folder import open_for_write
 from ..search.indicators import accessibility_range, attempts, n_cases
 from ..space import Variable
 from ..study import Study
 from ..summary import StudySummary
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 COLOURS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2",
            "#7f7f7f", "#bcbd22")
@@ -70,3 +77,12 @@ def format_value(v: object) -> str:
     if isinstance(v, (float, np.floating)):
         return f"{float(v):.4g}"
     return str(v)
+
+
+def save_figure(fig: Figure, path: str | Path, dpi: float = DPI) -> Path:
+    """Write a figure as PNG through ``moo.folder.open_for_write`` (no link followed, a temporary
+    file renamed into place); return the path."""
+    path = Path(path)
+    with open_for_write(path.parent, path.name) as fh:
+        fig.savefig(fh, format="png", dpi=dpi)
+    return path

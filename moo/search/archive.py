@@ -37,6 +37,8 @@ import numpy as np
 
 from kinematics.errors import InputError, fail
 
+from ..folder import check_entry, make_dir
+
 if TYPE_CHECKING:
     from ..study import DesignResult
     from .faults import DesignFailure
@@ -113,7 +115,9 @@ class Archive:
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
+        if not self.path.parent.is_dir():
+            make_dir(self.path.parent.parent, self.path.parent.name)
+        check_files(self.path)                # never a link, never a device: sqlite would follow it
         fresh = not self.path.exists() or self.path.stat().st_size == 0 or _no_tables(self.path)
         if not fresh:
             check_archive(self.path)          # read-only: a damaged archive is never opened for writing
@@ -145,7 +149,7 @@ class Archive:
                                  [(k, json.dumps(v)) for k, v in values.items()])
 
     def meta(self) -> dict:
-        return {k: json.loads(v) for k, v in self._db.execute("SELECT key, value FROM meta")}
+        return {str(k): _json(v, "meta", "value") for k, v in self._db.execute("SELECT key, value FROM meta")}
 
     # ---------------------------------------------------------------- evaluations
     def put(self, generation: int, result: DesignResult) -> None:
@@ -168,7 +172,10 @@ class Archive:
             rows = self._db.execute(
                 f"SELECT x_key, F, G FROM evaluations WHERE x_key IN ({','.join('?' * len(chunk))})", chunk)
             for k, F, G in rows:
-                out[k] = (np.array(json.loads(F), dtype=float), np.array(json.loads(G), dtype=float))
+                try:
+                    out[k] = (_floats(_json(F, "evaluations", "F")), _floats(_json(G, "evaluations", "G")))
+                except _NotJson as exc:
+                    raise damaged(self.path, str(exc)) from None
         return out
 
     def evaluations(self) -> list[dict]:
@@ -179,7 +186,7 @@ class Archive:
         for row in rows:
             d = dict(zip(cols, row, strict=True))
             for key in ("x", "design", "objectives", "F", "G", "breakdown"):
-                d[key] = json.loads(d[key])
+                d[key] = _json(d[key], "evaluations", key)
             out.append(d)
         return out
 
@@ -197,7 +204,8 @@ class Archive:
 
     def generations(self) -> list[dict]:
         rows = self._db.execute("SELECT generation, X, F, n_evaluations, seconds FROM generations ORDER BY generation")
-        return [{"generation": g, "X": json.loads(X), "F": json.loads(F), "n_evaluations": n, "seconds": s}
+        return [{"generation": g, "X": _json(X, "generations", "X"), "F": _json(F, "generations", "F"),
+                 "n_evaluations": n, "seconds": s}
                 for g, X, F, n, s in rows]
 
     # ---------------------------------------------------------------- failures and events
@@ -233,7 +241,7 @@ class Archive:
         out = []
         for row in rows:
             d = dict(zip(cols, row, strict=True))
-            d["x"], d["design"] = json.loads(d["x"]), json.loads(d["design"])
+            d["x"], d["design"] = _json(d["x"], "failures", "x"), _json(d["design"], "failures", "design")
             out.append(d)
         return out
 
@@ -251,6 +259,38 @@ class Archive:
         return [dict(zip(cols, row, strict=True)) for row in rows]
 
 # --------------------------------------------------------------------------- checking and reading
+def check_files(path: Path) -> None:
+    """Refuse an archive whose file (or its -wal, -shm, -journal) is a symlink or not a regular
+    file (``moo.folder.check_entry``): SQLite would open the link's target."""
+    for suffix in ("", "-wal", "-shm", "-journal"):
+        check_entry(Path(str(path) + suffix))
+
+
+def _json(value: object, table: str, column: str) -> object:
+    """A JSON column's value; a value that is not JSON text is damage, said in one line."""
+    if not isinstance(value, str):
+        raise _NotJson(f"its table {table!r} holds a {type(value).__name__} in the JSON column {column!r}")
+    try:
+        return json.loads(value)
+    except (ValueError, RecursionError):
+        raise _NotJson(f"its table {table!r} holds text that is not JSON in the column {column!r}") from None
+
+
+def _floats(value: object) -> np.ndarray:
+    """A JSON vector of finite numbers as float64 (else :class:`_NotJson`)."""
+    if not isinstance(value, list) or len(value) > 10_000 or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+        raise _NotJson("its table 'evaluations' holds an F or G that is not a list of numbers")
+    out = np.array(value, dtype=float)
+    if not np.all(np.isfinite(out)):
+        raise _NotJson("its table 'evaluations' holds an F or G that is not finite (NaN or infinite)")
+    return out
+
+
+class _NotJson(Exception):
+    """A JSON column of the archive that does not hold JSON (turned into the damage InputError)."""
+
+
 def _connect_read_only(path: Path) -> sqlite3.Connection:
     """A read-only connection (``mode=ro``); ``immutable=1`` where the folder cannot be written
     (a received folder on read-only media: no -shm file can be made there)."""
@@ -378,6 +418,7 @@ def read_snapshot(path: str | Path, *, rows: bool = True) -> Snapshot:
     ``rows=False`` reads the meta only. A damaged archive raises the damage InputError.
     """
     path = Path(path)
+    check_files(path)
     try:
         db = _connect_read_only(path)
     except sqlite3.DatabaseError as exc:
@@ -396,6 +437,8 @@ def read_snapshot(path: str | Path, *, rows: bool = True) -> Snapshot:
         db.execute("COMMIT")
     except sqlite3.DatabaseError as exc:
         raise damaged(path, f"SQLite cannot read it ({exc})") from None
+    except _NotJson as exc:
+        raise damaged(path, str(exc)) from None
     finally:
         db.close()
     return snapshot

@@ -27,9 +27,11 @@ import numpy as np
 
 from ergo import objectives as registry
 
+from ..folder import write_file
 from ..study import Study
 from .archive import ARCHIVE, read_snapshot
 from .indicators import accessibility_range
+from .schema import check_incidents
 
 FAILED_VIOLATION = 1.0e6   # a failed design's constraint values: worse than any real violation
 MAX_LISTED = 20            # failed designs listed in the command line's summary
@@ -187,6 +189,7 @@ def read_incidents(out: Path) -> tuple[list[dict], list[dict]]:
     if not (Path(out) / ARCHIVE).is_file():
         return [], []
     snapshot = read_snapshot(Path(out) / ARCHIVE)
+    check_incidents(snapshot.failures, snapshot.events, out)
     return snapshot.events, snapshot.failures
 
 
@@ -195,9 +198,9 @@ def add_to_study_json(out: Path) -> None:
     and "failures" (each failed design's variables, generation and message)."""
     path = Path(out) / "study.json"
     events, failures = read_incidents(out)
-    doc = json.loads(path.read_text())
+    doc = json.loads(path.read_text())          # the run's own, just written (moo.search.results.save)
     doc["incidents"] = incident_lines(events, failures)
     doc["events"] = events
     doc["failures"] = [{"design": f["design"], "generation": f["generation"], "message": f["message"]}
                        for f in failures]
-    path.write_text(json.dumps(doc, indent=1))
+    write_file(out, "study.json", json.dumps(doc, indent=1))

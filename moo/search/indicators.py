@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ergo import objectives
+from kinematics.errors import InputError
 
 from ..study import Study
 
@@ -53,9 +54,12 @@ def hypervolume(study: Study, F: np.ndarray) -> float:
     ``HV_REFERENCE`` per axis; 0 for no point."""
     from pymoo.indicators.hv import HV
 
-    F = np.atleast_2d(F)
+    F = np.atleast_2d(np.asarray(F, dtype=float))
     if len(F) == 0:
         return 0.0
+    if not np.all(np.isfinite(F)):         # pymoo's HV loops forever on NaN
+        raise InputError(f"hypervolume: {int(np.sum(~np.isfinite(F)))} objective values are not finite "
+                         "(NaN or infinite): the archive holds values no evaluation gives")
     return float(HV(ref_point=np.full(F.shape[1], HV_REFERENCE))(normalised(study, F)))
 
 
@@ -64,7 +68,9 @@ def non_dominated(F: np.ndarray, G: np.ndarray | None = None) -> np.ndarray:
     G (N, n_constr) feasible when <= 0; all rows are candidates if none is feasible."""
     from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
-    F = np.atleast_2d(F)
+    F = np.atleast_2d(np.asarray(F, dtype=float))
+    if not np.all(np.isfinite(F)):
+        raise InputError("the front: some objective values are not finite (NaN or infinite)")
     idx = np.arange(len(F))
     if G is not None and np.size(G):
         feasible = np.all(np.atleast_2d(G) <= 0, axis=1)

@@ -27,8 +27,10 @@ from pathlib import Path
 from kinematics.errors import InputError, fail
 
 from ..definition import check_same_definition
+from ..folder import check_folder
 from ..study import Study
 from .archive import ARCHIVE, read_snapshot
+from .schema import check_meta
 
 GROUP = "cedo.studies"     # the entry-point group of the built-in studies (pyproject.toml)
 UNREGISTERED = (f"no study is registered in the entry-point group {GROUP!r}: install cedo (pip install -e .) "
@@ -77,6 +79,10 @@ def load_study(reference: str) -> Study:
         raise
     except ImportError as exc:
         raise fail("study", reference, f"cannot be imported ({exc})") from None
+    except SystemExit as exc:          # sys.exit() in the study's code: not a study, and not the end of cedo
+        raise fail("study", reference, f"called sys.exit({exc.code!r}) while loading: a study file defines "
+                                       "STUDY and runs nothing on import (put a script under "
+                                       "if __name__ == '__main__':)") from None
     except Exception as exc:
         raise _loading_error(reference, target, exc) from None
     study = getattr(module, attr, None)
@@ -181,7 +187,8 @@ def folder_meta(out: str | Path) -> dict:
         raise fail("results folder", str(out), "no such folder")
     if not (out / ARCHIVE).is_file():
         raise fail("results folder", str(out), f"holds no {ARCHIVE} (not a cedo run)")
-    meta = read_snapshot(out / ARCHIVE, rows=False).meta
+    check_folder(out)
+    meta = check_meta(read_snapshot(out / ARCHIVE, rows=False).meta, out)
     config = meta.get("config") or {}
     if "seed" not in meta or "pop_size" not in config or "n_gen" not in config:
         raise fail("results folder", str(out), "its archive does not say which study it ran, and how")

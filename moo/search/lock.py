@@ -26,6 +26,8 @@ from pathlib import Path
 
 from kinematics.errors import InputError, fail
 
+from ..folder import check_folder, open_lock
+
 LOCK = ".cedo.lock"        # the lock file's name in a results folder
 
 _held: dict[Path, list] = {}       # resolved folder -> [fd, depth], the locks this process holds
@@ -44,8 +46,13 @@ def _holder(path: Path) -> dict:
     """What the holder wrote into the lock file; it writes right after it locks, so wait a moment."""
     for _ in range(20):
         try:
-            info = json.loads(path.read_text() or "null")
-        except (OSError, ValueError):
+            fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK)
+            try:
+                raw = os.read(fd, 65536)
+            finally:
+                os.close(fd)
+            info = json.loads(raw.decode("utf-8", "replace") or "null")
+        except (OSError, ValueError, RecursionError):
             info = None
         if isinstance(info, dict) and "pid" in info:
             return info
@@ -86,15 +93,17 @@ class FolderLock:
                 self._key = key
                 return self
             path = key / LOCK
-            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)     # not inherited by workers (PEP 446)
+            check_folder(key)                         # no link where cedo writes its own files
+            fd = open_lock(path)                      # O_NOFOLLOW; not inherited by workers (PEP 446)
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:
                 os.close(fd)
                 info = _holder(path)
-                pid = info.get("pid")
-                who = (f"process {pid}" + (f" on {info['host']}" if info.get("host") else "")
-                       + (f" ({info['command']!r}, since {info['started']})" if info.get("command") else "")
+                pid = info.get("pid") if isinstance(info.get("pid"), int) else None
+                who = (f"process {pid}" + (f" on {str(info['host'])[:100]}" if info.get("host") else "")
+                       + (f" ({str(info['command'])[:200]!r}, since {str(info.get('started'))[:40]})"
+                          if info.get("command") else "")
                        if pid is not None else "another process")
                 raise FolderInUse(f"results folder={str(folder)!r}: is being written by {who}: wait for it to "
                                   "end, or choose another folder with --out", pid) from None

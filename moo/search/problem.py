@@ -116,6 +116,7 @@ class Evaluator:
         X = np.array([space.canonical(x) for x in X])
         keys = [x_key(x) for x in X]
         known = self.archive.lookup(keys) if self.archive is not None else {}
+        self._check_known(known)
         failed = (self.archive.failed(k for k in keys if k not in known) if self.archive is not None else set())
         failed |= {k for k in keys if k in self.failures and k not in known}
         todo = {}
@@ -134,6 +135,15 @@ class Evaluator:
         F = np.array([bad_F if k in failed else known[k][0] for k in keys])
         G = np.array([bad_G if k in failed else known[k][1] for k in keys]).reshape(len(keys), -1)
         return F, G, np.array([k in failed for k in keys], dtype=bool)
+
+    def _check_known(self, known: dict) -> None:
+        """Archived (F, G) read back must have the study's lengths (``lookup`` checked they are finite)."""
+        n_obj, n_con = len(self.study.objectives), len(self.study.constraint_names)
+        for F, G in known.values():
+            if F.shape != (n_obj,) or G.shape != (n_con,):
+                raise fail("archive", str(self.archive.path), f"holds an evaluation with {F.size} objectives and "
+                           f"{G.size} constraints, where the study has {n_obj} and {n_con}: it is not this "
+                           "study's archive, or it was altered")
 
     def _evaluate_all(self, todo: dict, known: dict, failed: set) -> None:
         """Evaluate ``todo`` {key: x}; after a worker died, the designs not yet back again on a

@@ -22,10 +22,12 @@ import numpy as np
 
 from kinematics.errors import fail
 
+from ..folder import check_folder, open_for_write, write_file
 from ..study import EVERYONE_REACHES, SHARE_ACCOMMODATED, Study
 from ..summary import StudySummary, summary_from_record
 from .archive import ARCHIVE, read_snapshot
 from .indicators import attempts, hypervolume, natural, non_dominated
+from .schema import check_snapshot, read_study_json
 
 PACKAGES = ("cedo", "numpy", "pymoo", "python-fcl", "trimesh", "casadi", "joblib", "numba")
 
@@ -173,10 +175,10 @@ def reach_rule(result: StudyResult) -> str:
     return f"{rule}; {front}; {posture}"
 
 
-def _write_front_csv(result: StudyResult, path: Path) -> None:
+def _write_front_csv(result: StudyResult, out: Path) -> None:
     names = list(result.study.space.names) + list(result.study.objectives)
     rows = sorted(result.front_table(), key=lambda r: [r[n] for n in names])
-    with open(path, "w", newline="") as fh:
+    with open_for_write(out, "front.csv", text=True, newline="") as fh:
         w = csv.writer(fh)
         w.writerow(names)
         for r in rows:
@@ -192,7 +194,8 @@ def _fmt(v) -> str:
 def save(result: StudyResult) -> None:
     """Write front.csv and study.json into the result's folder."""
     out = result.out
-    _write_front_csv(result, out / "front.csv")
+    check_folder(out)
+    _write_front_csv(result, out)
     doc = {
         "study": result.study.name, "description": result.study.description, "seed": result.seed,
         "config": result.config, "versions": result.versions, "seconds": result.seconds,
@@ -204,7 +207,7 @@ def save(result: StudyResult) -> None:
         "hypervolume": result.history[-1]["hypervolume"] if result.history else None,
         "history": result.history,
     }
-    (out / "study.json").write_text(json.dumps(doc, indent=1))
+    write_file(out, "study.json", json.dumps(doc, indent=1))
 
 
 def _history(study: Study | StudySummary, generations: list) -> list:
@@ -230,21 +233,21 @@ def result_from_archive(study: Study | StudySummary | None, out: Path) -> StudyR
     out = Path(out)
     if not out.is_dir():
         raise fail("results folder", str(out), "no such folder")
+    check_folder(out)
     if not (out / ARCHIVE).is_file():
         raise fail("results folder", str(out), f"holds no {ARCHIVE} (not a cedo run)")
     snapshot = read_snapshot(out / ARCHIVE)
     meta, rows = snapshot.meta, snapshot.evaluations
     if study is None:
         study = summary_from_record(meta.get("study_record"), out)
+    check_snapshot(snapshot, study, out)          # types, finiteness, the study's lengths, bounded sizes
     if not rows:
         raise fail("results folder", str(out), "its archive holds no evaluation")
-    X = np.array([r["x"] for r in rows])
-    Fmin = np.array([r["F"] for r in rows])
-    G = np.array([r["G"] for r in rows]).reshape(len(rows), -1)
-    try:
-        doc = json.loads((out / "study.json").read_text()) if (out / "study.json").exists() else {}
-    except ValueError:
-        doc = {}
+    n_var, n_obj = len(study.space.names), len(study.objectives)
+    X = np.array([r["x"] for r in rows], dtype=float).reshape(len(rows), n_var)
+    Fmin = np.array([r["F"] for r in rows], dtype=float).reshape(len(rows), n_obj)
+    G = np.array([r["G"] for r in rows], dtype=float).reshape(len(rows), -1)
+    doc = read_study_json(out)
     history = doc.get("history") or _history(study, snapshot.generations)
     return StudyResult(study=study, seed=int(meta.get("seed", 0)), X=X, F=natural(study, Fmin), G=G,
                        front=non_dominated(Fmin, G), designs=[r["design"] for r in rows],

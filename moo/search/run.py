@@ -36,6 +36,7 @@ import numpy as np
 from kinematics.errors import InputError, check_int, fail
 
 from ..definition import check_same_definition, fingerprint
+from ..folder import check_folder
 from ..study import DesignResult, Study
 from ..summary import study_record
 from .archive import ARCHIVE, Archive, x_key
@@ -161,6 +162,7 @@ def run_study(study: Study, seed: int = 1, pop_size: int = 20, n_gen: int = 10, 
         if out_path.exists() and not out_path.is_dir():
             raise fail("out", str(out_path), "expected a directory (it exists and is a file)")
         out_path.mkdir(parents=True, exist_ok=True)
+        check_folder(out_path)
         archive = Archive(out_path / ARCHIVE)
         meta = archive.meta()
         if meta and not _resume and archive.count():
