@@ -27,6 +27,7 @@ import contextlib
 import dataclasses
 import functools
 import json
+import os
 import re
 import signal
 import sys
@@ -44,6 +45,7 @@ from kinematics.errors import InputError, check_int, fail
 from kinematics.planning import ReplayOperator, TerminalOperator, default_policy
 from kinematics.scene import Scene
 
+from .folder import check_folder, check_out
 from .report.decision import span_lines
 from .report.outputs import write_plots_and_report
 from .report.report import REPORT, report_from_folder
@@ -68,8 +70,10 @@ from .search.loader import (
 from .search.lock import LOCK, FolderLock
 from .search.results import StudyResult, accommodation_line, reach_rule
 from .search.run import resume, run_study
+from .search.schema import read_study_json
 from .space import VariableKind
 from .study import Study, plan_design
+from .text import terminal_text
 from .view import Viewer
 from .view.design import DesignSession
 
@@ -112,6 +116,34 @@ def _n_jobs(text: str) -> int:
     if value == 0 or value < -1:
         raise argparse.ArgumentTypeError(f"expected a positive number of workers or -1 (all cores), got {text!r}")
     return value
+
+
+def _say(*parts: object, file: Any = None, flush: bool = False) -> None:
+    """print, with every control character shown as an escape (``moo.text.terminal_text``): what a
+    results folder recorded (a study_ref, a failure's message) may hold terminal escape codes."""
+    print(*(terminal_text(p) for p in parts), file=file if file is not None else sys.stdout, flush=flush)
+
+
+def cpu_count() -> int:
+    """The CPUs this process may run on."""
+    try:
+        return max(len(os.sched_getaffinity(0)), 1)
+    except (AttributeError, OSError):
+        return max(os.cpu_count() or 1, 1)
+
+
+def _capped_jobs(n_jobs: int | None, backend: str | None) -> int | None:
+    """``--n-jobs`` at most the CPU count (a warning on stderr when it was more); a dask cluster's
+    workers are its own."""
+    if n_jobs is None or backend == "dask":
+        return n_jobs
+    cpus = cpu_count()
+    if n_jobs == -1:
+        return cpus
+    if n_jobs > cpus:
+        print(f"warning: --n-jobs {n_jobs} is more than the {cpus} CPUs here: using {cpus} workers", file=sys.stderr)
+        return cpus
+    return n_jobs
 
 
 # --------------------------------------------------------------------------- run, resume, report
@@ -179,9 +211,11 @@ def _backend(args: argparse.Namespace) -> Iterator[str | None]:
         if exc.name not in ("dask", "distributed"):
             raise
         raise InputError('backend=\'dask\': dask is not installed: pip install "cedo[dask]"') from None
+    if not re.fullmatch(r"(tcp|tls|inproc|ucx|ws|wss)://[^\s/]+(:\d+)?/?|[A-Za-z0-9._-]+:\d+", args.scheduler):
+        raise fail("scheduler", args.scheduler, "expected a scheduler's address, e.g. tcp://scheduler:8786")
     try:
-        client = distributed.Client(args.scheduler)
-    except OSError as exc:          # no scheduler there (distributed raises OSError / TimeoutError)
+        client = distributed.Client(args.scheduler, timeout="10s")
+    except (OSError, ValueError, TypeError) as exc:     # no scheduler there (OSError / TimeoutError), a bad address
         raise fail("scheduler", args.scheduler, f"cannot connect: {exc}") from None
     with client:
         yield "dask"
@@ -206,18 +240,18 @@ def _report_path(result: StudyResult) -> Path:
 
 def _summary(result: StudyResult, report: Path) -> None:
     out = result.out
-    print(f"results in {out}/")
-    print(f"  front:  {out / 'front.csv'}")
-    print(f"  report: {report}")
+    _say(f"results in {out}/")
+    _say(f"  front:  {out / 'front.csv'}")
+    _say(f"  report: {report}")
     hv = result.history[-1]["hypervolume"] if result.history else float("nan")
-    print(f"front: {len(result.front)} designs of {len(result.X)} evaluated, hypervolume {hv:.4f}, "
-          f"{result.seconds:.1f} s")
-    print(f"reach: {reach_rule(result)}")
-    print(f"accommodation: {accommodation_line(result)}")
+    _say(f"front: {len(result.front)} designs of {len(result.X)} evaluated, hypervolume {hv:.4f}, "
+         f"{result.seconds:.1f} s")
+    _say(f"reach: {reach_rule(result)}")
+    _say(f"accommodation: {accommodation_line(result)}")
     lines = span_lines(result)
-    print(f"for everyone: {lines[0]}")
+    _say(f"for everyone: {lines[0]}")
     for line in lines[1:]:
-        print(f"  {line}")
+        _say(f"  {line}")
 
 
 def _incidents(out: Path, debug: bool) -> None:
@@ -226,15 +260,15 @@ def _incidents(out: Path, debug: bool) -> None:
     events, failures = read_incidents(out)
     from_faults = incident_lines(events, failures)
     for line in from_faults:
-        print(line)
+        _say(line)
     for f in failures[:MAX_LISTED]:
-        print(f"  failed: {describe_design(f['design'])}: {' '.join(f['message'].split())}")
+        _say(f"  failed: {describe_design(f['design'])}: {' '.join(f['message'].split())}")
     if len(failures) > MAX_LISTED:
         print(f"  ... and {len(failures) - MAX_LISTED} more (see the report)")
     if failures:
         if debug:
-            print(f"traceback of the first failed design ({describe_design(failures[0]['design'])}):\n"
-                  + failures[0]["traceback"].rstrip(), file=sys.stderr)
+            _say(f"traceback of the first failed design ({describe_design(failures[0]['design'])}):\n"
+                 + failures[0]["traceback"].rstrip(), file=sys.stderr)
         else:
             print("  (--debug prints the traceback of the first)")
 
@@ -244,12 +278,15 @@ def _run_study(args: argparse.Namespace, study: Study, ref: str | None) -> int:
     pop_size = args.pop_size if args.pop_size is not None else pop_size
     n_gen = args.n_gen if args.n_gen is not None else n_gen
     out = Path(args.out) if args.out is not None else Path("results") / study.name
+    check_out(out)                  # a new folder or one of cedo's: never /, ~, a system path, a user's folder
+    check_folder(out)
     existed = out.exists()
     _hold(out)
     try:
         _fresh_out(out)
         with _backend(args) as backend:
-            result = run_study(study, seed=args.seed, pop_size=pop_size, n_gen=n_gen, n_jobs=args.n_jobs,
+            n_jobs = _capped_jobs(args.n_jobs, backend)
+            result = run_study(study, seed=args.seed, pop_size=pop_size, n_gen=n_gen, n_jobs=n_jobs,
                                out=out, backend=backend, progress=_progress(args), study_ref=ref,
                                max_worker_restarts=args.max_worker_restarts, fail_fast=args.fail_fast)
             write_plots_and_report(result)      # the search, then the report (the search knows nothing of it)
@@ -279,9 +316,11 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _resume(args: argparse.Namespace) -> int:
+    check_folder(Path(args.dir))
     _hold(Path(args.dir), create=False)
+    read_study_json(Path(args.dir))         # a damaged study.json: refused now, not after the run
     with _backend(args) as backend:
-        result = resume(Path(args.dir), study=args.study, n_jobs=args.n_jobs, backend=backend,
+        result = resume(Path(args.dir), study=args.study, n_jobs=_capped_jobs(args.n_jobs, backend), backend=backend,
                         progress=_progress(args), max_worker_restarts=args.max_worker_restarts,
                         fail_fast=args.fail_fast, retry_failed=args.retry_failed)
         write_plots_and_report(result)
@@ -293,10 +332,11 @@ def _resume(args: argparse.Namespace) -> int:
 def _report(args: argparse.Namespace) -> int:
     """The report from the archive alone (no lock, no import); --study re-plans the pictures."""
     out = Path(args.dir)
+    check_folder(out)
     study = None
     if args.study is not None:
         study, _, _ = study_for_folder(out, args.study, purpose="redrawing the design pictures")
-    print(report_from_folder(out, study))
+    _say(report_from_folder(out, study))
     return 0
 
 
@@ -449,8 +489,8 @@ def _port(text: str) -> int:
         value = int(text)
     except ValueError:
         value = -1
-    if not 1 <= value <= 65535:
-        raise argparse.ArgumentTypeError(f"expected a TCP port 1..65535, got {text!r}")
+    if not 0 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f"expected a TCP port 1..65535 (0: any free one), got {text!r}")
     return value
 
 
@@ -462,7 +502,7 @@ def _serve(tool: Any, port: int | None, banner: list[str], ended: str) -> int:
         except OSError as exc:       # the port is taken, or not ours to bind
             raise fail("port", port, f"cannot serve on 127.0.0.1 ({exc.strerror or exc})") from None
         for line in banner:
-            print(line.replace("{url}", tool.url), flush=True)
+            _say(line.replace("{url}", tool.url), flush=True)
         threading.Event().wait()
     except KeyboardInterrupt:        # Ctrl-C or SIGTERM: the normal end of a browser tool
         print(ended, file=sys.stderr)
@@ -473,6 +513,7 @@ def _serve(tool: Any, port: int | None, banner: list[str], ended: str) -> int:
 
 def _view(args: argparse.Namespace) -> int:
     """Serve the 3-D viewer of a results folder until Ctrl-C (re-planning needs the study's code)."""
+    check_folder(Path(args.dir))
     study, _, _ = study_for_folder(Path(args.dir), args.study, purpose="view (re-planning the designs)")
     viewer = Viewer(args.dir, study)
     return _serve(viewer, args.port, [f"viewer of {args.dir}: " "{url} (Ctrl-C stops it)"], "viewer stopped")
@@ -482,6 +523,8 @@ def _design(args: argparse.Namespace) -> int:
     """Serve a live design session of a study until Ctrl-C; it stores into --out."""
     study, ref = resolve_study(args.study)
     out = Path(args.out) if args.out is not None else Path("results") / study.name
+    check_out(out)
+    check_folder(out)
     session = DesignSession(study, out, seed=args.seed, workers=args.workers, study_ref=ref)
     banner = [f"design session of {study.name}: " "{url} (Ctrl-C stops it)",
               f"  starts from {session.origin}, seed {session.seed}; 'Store in archive' stores into {out}/"]
@@ -611,12 +654,20 @@ def _call(func: Callable[[argparse.Namespace], int | None], args: argparse.Names
         except InputError as exc:   # a FolderInUse too: it names the process that holds the folder
             if getattr(args, "debug", False):
                 _print_traceback(exc)
-            print(f"error: {' '.join(str(exc).split())}", file=sys.stderr)
+            _say(f"error: {' '.join(str(exc).split())}", file=sys.stderr)
             return 2
         except RunStopped as exc:
             if exc.traceback and getattr(args, "debug", False):
-                print(exc.traceback.rstrip(), file=sys.stderr)
-            print(f"error: {' '.join(str(exc).split())}", file=sys.stderr)
+                _say(exc.traceback.rstrip(), file=sys.stderr)
+            _say(f"error: {' '.join(str(exc).split())}", file=sys.stderr)
+            return 2
+        except OSError as exc:      # the user's paths: a file in the way, a read-only mount, /proc, no space
+            if getattr(args, "debug", False):
+                traceback.print_exc()
+            where = exc.filename if exc.filename is not None else ""
+            what = exc.strerror or type(exc).__name__
+            _say(f"error: {where!s}: {what}" if where else f"error: {what}: {' '.join(str(exc).split())}",
+                 file=sys.stderr)
             return 2
         except KeyboardInterrupt as exc:    # from a run it names the folder; a bare Ctrl-C elsewhere does not
             if threading.current_thread() is threading.main_thread():

@@ -86,9 +86,12 @@ def describe_design(design: dict) -> str:
 class WorkerDeaths(Exception):
     """Workers died more often than the run allows (raised by ``moo.search.problem.Evaluator``)."""
 
-    def __init__(self, n_deaths: int, limit: int, detail: str) -> None:
-        super().__init__(f"a worker died {n_deaths} times ({detail}), more than max_worker_restarts={limit} allows")
-        self.n_deaths, self.limit, self.detail = n_deaths, limit, detail
+    def __init__(self, n_deaths: int, limit: int, detail: str, set_aside: int = 0) -> None:
+        aside = (f"; {set_aside} design(s) that killed a worker of their own archived as failed (a resume moves "
+                 "past them; --retry-failed tries them again)" if set_aside else "")
+        super().__init__(f"a worker died {n_deaths} times ({detail}), more than max_worker_restarts={limit} allows"
+                         + aside)
+        self.n_deaths, self.limit, self.detail, self.set_aside = n_deaths, limit, detail, set_aside
 
 
 class DesignFailed(Exception):

@@ -62,6 +62,13 @@ def _task(study: Study, x: np.ndarray, seed: int) -> object:
         return design_failure(study, x, exc, time.perf_counter() - start)
 
 
+def _decoded(study: Study, x: np.ndarray) -> dict:
+    try:
+        return study.space.decode(x)
+    except Exception:              # the design cannot even be decoded: keep the raw vector
+        return {name: float(v) for name, v in zip(study.space.names, x, strict=False)}
+
+
 class Evaluator:
     """Evaluate batches of designs, in parallel, through the archive.
 
@@ -160,7 +167,34 @@ class Evaluator:
                 if self.archive is not None:
                     self.archive.add_event(self.generation, "worker_died", detail, 0 if over else len(todo))
                 if over:
-                    raise WorkerDeaths(self.n_worker_deaths, self.max_worker_restarts, detail) from None
+                    set_aside = self._isolate(todo, known, failed, detail)
+                    raise WorkerDeaths(self.n_worker_deaths, self.max_worker_restarts, detail, set_aside) from None
+
+    def _isolate(self, todo: dict, known: dict, failed: set, detail: str) -> int:
+        """Past the retry limit: evaluate each design still in flight alone, in a worker of its own,
+        so that a design that kills its worker is archived as failed (a resume moves past it)
+        and the others are archived as usual. Returns how many were set aside (none on dask,
+        whose workers are the cluster's)."""
+        if self.backend == "dask" or self.archive is None:
+            return 0
+        from joblib.externals.loky import get_reusable_executor
+        from joblib.externals.loky.process_executor import TerminatedWorkerError
+
+        set_aside = 0
+        for x in list(todo.values()):
+            start = time.perf_counter()
+            try:
+                result = get_reusable_executor(max_workers=1).submit(_task, self.study, x, self.seed).result()
+            except TerminatedWorkerError as exc:
+                why = worker_death_detail(exc)
+                result = DesignFailure(
+                    x=np.asarray(x, dtype=float), design=_decoded(self.study, x),
+                    message=f"WorkerDied: its worker process died while evaluating it, alone ({why}; the run's "
+                            f"workers had died {self.n_worker_deaths} times: {detail})",
+                    traceback="", seconds=time.perf_counter() - start)
+                set_aside += 1
+            self._collect([result], todo, known, failed, fail_fast=False)
+        return set_aside
 
     def _parallel(self, todo: dict, known: dict, failed: set) -> None:
         from contextlib import nullcontext
@@ -178,7 +212,7 @@ class Evaluator:
                                     return_as="generator_unordered")
                 self._collect(parallel(jobs), todo, known, failed)
 
-    def _collect(self, results, todo: dict, known: dict, failed: set) -> None:
+    def _collect(self, results, todo: dict, known: dict, failed: set, *, fail_fast: bool | None = None) -> None:
         """Archive each result (or failure) as it completes; it leaves ``todo``."""
         for result in results:
             k = x_key(result.x)
@@ -198,5 +232,5 @@ class Evaluator:
             self.n_computed += 1
             if self.on_result is not None:
                 self.on_result(result)
-            if self.fail_fast and isinstance(result, DesignFailure):
+            if (self.fail_fast if fail_fast is None else fail_fast) and isinstance(result, DesignFailure):
                 raise DesignFailed(result)

@@ -23,6 +23,7 @@ from kinematics.errors import InputError, fail
 from ..report.decision import select_designs
 from ..search.results import StudyResult, accommodation, accommodation_line, reach_rule, result_from_archive
 from ..study import Study, plan_design
+from ..text import markdown_text
 from .operator import OperatorSession, log_path
 from .stage import ALL, FPS, GAZE_COLOUR, INSTALL, TARGET_RADIUS, Stage, fmt, free_port
 
@@ -74,11 +75,12 @@ class Viewer(Stage):
         the people accommodated by each design."""
         names = list(self.study.space.names) + list(self.study.objectives)
         fitted, people = accommodation(self.result), len(self.study.members)
-        lines = [reach_rule(self.result), "", accommodation_line(self.result), "",
-                 "| # | " + " | ".join(names) + " | accommodated |", "|" + "---|" * (len(names) + 2)]
+        md = markdown_text          # every cell is text (a design's value comes from the archive), never markup
+        lines = [md(reach_rule(self.result)), "", md(accommodation_line(self.result)), "",
+                 "| # | " + " | ".join(md(n) for n in names) + " | accommodated |", "|" + "---|" * (len(names) + 2)]
         for k, (i, row) in enumerate(zip(self.front, self.front_rows(), strict=True)):
             share = f"{fitted[i] * people:.0f} / {people}" if np.isfinite(fitted[i]) else "-"
-            lines.append(f"| {k + 1} | " + " | ".join(fmt(row[n]) for n in names) + f" | {share} |")
+            lines.append(f"| {k + 1} | " + " | ".join(md(fmt(row[n])) for n in names) + f" | {share} |")
         return "\n".join(lines)
 
     # ----------------------------------------------------------------- callbacks

@@ -50,6 +50,7 @@ from ..search.results import result_from_archive, save, versions
 from ..space import Variable, VariableKind
 from ..study import DesignResult, Study, build_scene, evaluate_design
 from ..summary import study_record
+from ..text import markdown_text
 from .stage import Stage, fmt
 
 # The archive's "generation" of a design a session stored: 0, a generation no NSGA-II run has
@@ -382,18 +383,18 @@ class DesignSession(Stage):
         if state in (PENDING, RUNNING):
             lines.append(f"*evaluating request {newest} on {self.workers} workers...*")
         if latest is not None and latest.result is None:
-            lines.append(f"**request {latest.request} failed:** {latest.error}")
+            lines.append(f"**request {latest.request} failed:** {markdown_text(latest.error)}")
         elif latest is not None:
             r = latest.result
             lines.append(f"request {latest.request}, seed {self.seed}: {latest.seconds:.2f} s")
             lines += ["", "| objective | value |", "|---|---|"]
-            lines += [f"| {o} | {fmt(v)} |" for o, v in self.objectives.items()]
-            lines += [f"| constraint {name} (<= 0) | {fmt(float(g))} |"
+            lines += [f"| {markdown_text(o)} | {fmt(v)} |" for o, v in self.objectives.items()]
+            lines += [f"| constraint {markdown_text(name)} (&lt;= 0) | {fmt(float(g))} |"
                       for name, g in zip(self.study.constraint_names, r.G, strict=True)]
             fitted, people = accommodated(r.evaluation.cases)
             lines.append(f"| people accommodated (every task reached) | {fitted} / {people} |")
         if self.message:
-            lines += ["", self.message]
+            lines += ["", markdown_text(self.message)]
         return "\n".join(lines)
 
     def _build_gui(self) -> None:

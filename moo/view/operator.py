@@ -45,6 +45,7 @@ from kinematics.planning.operators import parse_decision, posture_decision
 
 from ..geometry import shape_mesh, shape_poses, wxyz
 from ..study import Study, plan_design
+from ..text import markdown_text
 
 STUCK_RGB = (220, 20, 60)       # the posture at the minimum (crimson, translucent)
 PREVIEW_RGB = (46, 139, 87)     # the posture the person is making (sea green)
@@ -336,7 +337,7 @@ class OperatorPanel:
         self.message = text
         handle = self._gui.get("message")
         if handle is not None:
-            handle.content = text
+            handle.content = markdown_text(text)      # a message may quote any value: shown as text
 
     def _preview(self, note: str | None = None) -> None:
         D = self.distance()
@@ -353,7 +354,7 @@ class OperatorPanel:
             folder = gui.add_folder("Operator")
             self._gui["folder"] = folder
             with folder:
-                self._gui["message"] = gui.add_markdown(self.message)
+                self._gui["message"] = gui.add_markdown(markdown_text(self.message))
                 self._gui["step"] = gui.add_number("Step dq [rad]", 0.05, min=1e-4, max=1.0, step=1e-3)
                 self._gui["apply_step"] = gui.add_button("Apply step")
                 with gui.add_folder("Posture (deg)"):

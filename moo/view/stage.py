@@ -27,6 +27,8 @@ from kinematics.scene import Scene
 
 from ..geometry import effector_trace, eye_point, scene_meshes, shape_mesh, shape_poses, wxyz
 from ..study import Study
+from ..text import markdown_text
+from .guard import TOKEN, guarded, new_token
 
 ALL = "all"
 FPS = 20.0                     # playback: frames (planner steps) per second
@@ -98,8 +100,9 @@ class Stage:
         """The shown design's breakdown per (person, task): status, reached, RULA, fatigue."""
         lines = ["| person | task | status | reached | RULA | fatigue |", "|---|---|---|---|---|---|"]
         for s in self.scores:
-            lines.append(f"| {s.label} | {s.task} | {s.status} | {'yes' if s.reached else 'no'} | {s.rula} | "
-                         f"{s.fatigue:.3g} |")
+            md = markdown_text
+            lines.append(f"| {md(s.label)} | {md(s.task)} | {md(s.status)} | {'yes' if s.reached else 'no'} | "
+                         f"{md(s.rula)} | {s.fatigue:.3g} |")
         return "\n".join(lines)
 
     def show(self, scene: Scene, cases: list[Case], scores: list[CaseScore]) -> None:
@@ -192,8 +195,15 @@ class Stage:
             if exc.name != "viser":
                 raise
             raise InputError(INSTALL) from None
-        self.server = viser.ViserServer(host="127.0.0.1", port=free_port() if port is None else int(port),
-                                        label=label, verbose=False)
+        wanted = free_port() if not port else int(port)
+        self.token = new_token()
+        with guarded(self.token):               # same-origin WebSockets with the session's token only
+            self.server = viser.ViserServer(host="127.0.0.1", port=wanted, label=label, verbose=False)
+        self.server.cedo_token = self.token
+        if port and self.server.get_port() != wanted:   # viser moved on to the next port: not what was asked
+            self.server.stop()
+            self.server = None
+            raise fail("port", port, "is taken on 127.0.0.1: choose another, or --port 0 for any free one")
         self.server.scene.add_grid("/grid", 4.0, 4.0, cell_size=0.1, section_size=0.5)
 
     def _start_playback(self) -> None:
@@ -202,7 +212,7 @@ class Stage:
 
     @property
     def url(self) -> str:
-        return f"http://127.0.0.1:{self.server.get_port()}/"
+        return f"http://127.0.0.1:{self.server.get_port()}/?{TOKEN}={self.token}"
 
     def stop(self) -> None:
         """Stop playback and the server."""
