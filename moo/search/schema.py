@@ -97,6 +97,17 @@ def design(value: object, what: str, names: Sequence[str] | None) -> dict:
     return value
 
 
+def _kinds(values: dict, study: Any) -> None:
+    """A design's values of the kinds of the study's variables: a choice among its choices, a number else."""
+    for variable in study.space.variables:
+        v = values[variable.name]
+        if getattr(variable.kind, "value", variable.kind) == "choice":
+            if v not in tuple(variable.choices):
+                raise _Bad(f"design[{_shown(variable.name)}] is {_shown(v)}, not one of its choices")
+        elif isinstance(v, (str, bool)):
+            raise _Bad(f"design[{_shown(variable.name)}] is {_shown(v)}, expected a number")
+
+
 def _breakdown(value: object, what: str, n_cases: int | None) -> list:
     if not isinstance(value, list) or len(value) > (n_cases if n_cases is not None else MAX_VARIABLES):
         raise _Bad(f"{what} is {_shown(value)}, expected a list of at most "
@@ -157,7 +168,7 @@ def check_rows(rows: list, study: Any, folder: object) -> None:
         try:
             integer(r.get("generation"), "generation", 0, MAX_N_GEN)
             vector(r.get("x"), "x", len(names))
-            design(r.get("design"), "design", names)
+            _kinds(design(r.get("design"), "design", names), study)
             vector(r.get("F"), "F", n_obj)
             vector(r.get("G"), "G", n_con)
             if not isinstance(r.get("objectives"), dict):

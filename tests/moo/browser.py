@@ -88,8 +88,9 @@ class WireClient:
         from websockets.sync.client import connect
 
         before = len(server.get_clients())
-        self.ws = connect(f"ws://127.0.0.1:{server.get_port()}", subprotocols=[f"viser-v{viser.__version__}"],
-                          max_size=None)
+        token = getattr(server, "cedo_token", None)           # cedo's servers want the session's token
+        self.ws = connect(f"ws://127.0.0.1:{server.get_port()}/" + (f"?cedo_token={token}" if token else ""),
+                          subprotocols=[f"viser-v{viser.__version__}"], max_size=None)
         self._reader = threading.Thread(target=self._drain, daemon=True)
         self._reader.start()
         # viser counts a client as connected (and runs its GUI callbacks) from its first camera message

@@ -24,6 +24,7 @@ from moo.search.run import run_study
 from moo.space import DesignSpace, Variable
 from moo.study import EVERYONE_REACHES, SHARE_ACCOMMODATED, Study, Task, design_result, evaluate_design
 from moo.summary import study_record, summary_from_record
+from moo.text import markdown_text
 from moo.view.app import Viewer
 from tests.moo.small_study import LAYOUT
 
@@ -155,7 +156,7 @@ def esc_line(text: str) -> str:
 def test_cedo_view_lists_the_people_accommodated(shelf_run):
     app = Viewer(shelf_run.out, SHELF)
     table = app.front_markdown()
-    assert accommodation_line(shelf_run) in table and "| accommodated |" in table
+    assert markdown_text(accommodation_line(shelf_run)) in table and "| accommodated |" in table
     rows = [line for line in table.splitlines() if line.startswith("| ") and not line.startswith("| #")]
     assert len(rows) == len(shelf_run.front)
     assert all(line.rstrip(" |").endswith("/ 6") for line in rows)

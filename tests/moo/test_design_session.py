@@ -63,7 +63,7 @@ def _same_evaluation(mine, theirs) -> None:
 # --------------------------------------------------------------------------- the server and its controls
 def test_the_server_serves_on_the_loopback_on_a_free_port_and_builds_the_scene(kinds):
     assert kinds.server.get_host() == "127.0.0.1"
-    assert kinds.url == f"http://127.0.0.1:{kinds.server.get_port()}/"
+    assert kinds.url == f"http://127.0.0.1:{kinds.server.get_port()}/?cedo_token={kinds.token}"
     with urllib.request.urlopen(kinds.url, timeout=10) as page:
         assert page.status == 200 and b"<html" in page.read().lower()
     # the middle of the space, its scene drawn (two posts, the part) and its robot

@@ -19,6 +19,7 @@ from moo.cli import main
 from moo.report.decision import select_designs
 from moo.search.results import reach_rule
 from moo.study import plan_design
+from moo.text import markdown_text
 from moo.view import Viewer, body_meshes, scene_meshes, shape_mesh, shape_poses
 from moo.view.app import INSTALL
 from tests.moo import small_study
@@ -109,7 +110,7 @@ def test_a_planar_robot_is_its_boxes():
 def test_the_server_serves_the_page_on_the_loopback_on_a_free_port(viewer):
     port = viewer.server.get_port()
     assert viewer.server.get_host() == "127.0.0.1"
-    assert viewer.url == f"http://127.0.0.1:{port}/"
+    assert viewer.url == f"http://127.0.0.1:{port}/?cedo_token={viewer.token}"
     with urllib.request.urlopen(viewer.url, timeout=10) as page:
         assert page.status == 200 and b"<html" in page.read().lower()
     # the first front design is drawn: its obstacles, its target and its robot
@@ -135,7 +136,7 @@ def test_choosing_a_design_replans_it_as_the_run_did(viewer, folder):
         assert [(s.label, s.task, s.status, s.reached, s.rula) for s in viewer.scores] == \
                [(c["label"], c["task"], c["status"], c["reached"], c["rula"]) for c in archived]
         assert viewer._gui["breakdown"].content == viewer.breakdown_markdown()
-        assert viewer.scores[0].status in viewer.breakdown_markdown()
+        assert markdown_text(viewer.scores[0].status) in viewer.breakdown_markdown()
     viewer._gui["design"].value = viewer.front_labels()[0]          # the dropdown, as a browser sets it
     assert viewer.design == 0
     with pytest.raises(Exception, match="front design"):
@@ -144,8 +145,9 @@ def test_choosing_a_design_replans_it_as_the_run_did(viewer, folder):
 
 def test_the_front_panel_says_the_reach_rule_and_marks_the_knee(folder):
     v = Viewer(folder, small_study.STUDY)                  # no server needed to read the panel's text
-    assert v.front_markdown().splitlines()[0] == reach_rule(v.result)
+    assert v.front_markdown().splitlines()[0] == markdown_text(reach_rule(v.result))
     assert "constraint: everyone reaches" in v.front_markdown()
+    assert "reach\\_constraint" in v.front_markdown()                 # text, never markup
     knee = select_designs(v.result)["knee"]
     assert [label.endswith(" (knee)") for label in v.front_labels()] == [i == knee for i in v.front]
 
@@ -217,7 +219,7 @@ def test_cedo_view_serves_until_interrupted(folder):
     try:
         found = None
         for line in proc.stdout:                 # viser prints its banner first, then cedo its line
-            found = re.search(r"viewer of .*: (http://127\.0\.0\.1:\d+/)", line)
+            found = re.search(r"viewer of .*: (http://127\.0\.0\.1:\d+/\?cedo_token=[\w-]+)", line)
             if found:
                 break
         assert found, "cedo view printed no address"
