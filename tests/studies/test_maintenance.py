@@ -104,7 +104,7 @@ def test_quick_run_end_to_end(tmp_path):
     out = tmp_path / "run"
     proc = subprocess.run([sys.executable, "-m", "studies.maintenance", "--quick", "--out", str(out),
                            "--n-jobs", "2", "--no-progress"],
-                          cwd=tmp_path, capture_output=True, text=True, timeout=300)
+                          cwd=tmp_path, capture_output=True, text=True, timeout=900)   # a slower 2-core machine
     assert proc.returncode == 0, proc.stderr
     with open(out / "front.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))

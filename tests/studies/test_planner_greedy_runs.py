@@ -1,7 +1,9 @@
 """The compiled runs of greedy steps (kinematics.planning.greedy_kernels) against the Python step.
 
-A plan whose greedy steps are taken in compiled runs must be bitwise the plan whose every step
-is taken by ``_Search.greedy``: the same trajectory, D, interventions and counts of checks. The
+A plan whose greedy steps are taken in compiled runs must be the plan whose every step is taken
+by ``_Search.greedy``: the same statuses, interventions and counts of checks, and the same
+trajectory and D to ``ATOL`` (a compiled kernel and numpy may differ in the last bits on another
+CPU; bitwise checks are kept for the same code run twice, issue 26). The
 cases are the maintenance study's, whose bay (meshes, a pipe, a bracket, a panel) makes the
 runs end in every way: local minima, steps handed over to FCL, tabu sets after backtracking.
 """
@@ -27,6 +29,7 @@ from moo.study import plan_design
 from studies.maintenance import STUDY
 
 DESIGNS = 3
+ATOL = 1e-9        # [rad], [m]: two implementations of one step agree to this, not bitwise
 
 
 def _designs() -> np.ndarray:
@@ -44,7 +47,7 @@ def _plans(monkeypatch=None) -> list:
     return out
 
 
-def test_compiled_runs_plan_bitwise_as_the_python_step(monkeypatch):
+def test_compiled_runs_plan_as_the_python_step(monkeypatch):
     codes: Counter = Counter()
     tabu = Counter()
     descend = soo._Search.descend
@@ -62,7 +65,8 @@ def test_compiled_runs_plan_bitwise_as_the_python_step(monkeypatch):
     assert len(compiled) == len(python) == DESIGNS * 4
     for a, b in zip(compiled, python, strict=True):
         assert a.status is b.status and a.budget == b.budget
-        assert np.array_equal(a.path, b.path) and np.array_equal(a.distances, b.distances)
+        assert a.path.shape == b.path.shape and np.allclose(a.path, b.path, rtol=0, atol=ATOL)
+        assert np.allclose(a.distances, b.distances, rtol=0, atol=ATOL)
         assert a.n_collision_checks == b.n_collision_checks
         assert [(e.agent, e.step, e.helped, e.detail) for e in a.interventions] == \
                [(e.agent, e.step, e.helped, e.detail) for e in b.interventions]
