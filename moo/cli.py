@@ -27,7 +27,6 @@ import contextlib
 import dataclasses
 import functools
 import json
-import os
 import re
 import signal
 import sys
@@ -68,6 +67,7 @@ from .search.loader import (
     study_reference,
 )
 from .search.lock import LOCK, FolderLock
+from .search.problem import capped_n_jobs
 from .search.results import StudyResult, accommodation_line, reach_rule
 from .search.run import resume, run_study
 from .search.schema import read_study_json
@@ -122,28 +122,6 @@ def _say(*parts: object, file: Any = None, flush: bool = False) -> None:
     """print, with every control character shown as an escape (``moo.text.terminal_text``): what a
     results folder recorded (a study_ref, a failure's message) may hold terminal escape codes."""
     print(*(terminal_text(p) for p in parts), file=file if file is not None else sys.stdout, flush=flush)
-
-
-def cpu_count() -> int:
-    """The CPUs this process may run on."""
-    try:
-        return max(len(os.sched_getaffinity(0)), 1)
-    except (AttributeError, OSError):
-        return max(os.cpu_count() or 1, 1)
-
-
-def _capped_jobs(n_jobs: int | None, backend: str | None) -> int | None:
-    """``--n-jobs`` at most the CPU count (a warning on stderr when it was more); a dask cluster's
-    workers are its own."""
-    if n_jobs is None or backend == "dask":
-        return n_jobs
-    cpus = cpu_count()
-    if n_jobs == -1:
-        return cpus
-    if n_jobs > cpus:
-        print(f"warning: --n-jobs {n_jobs} is more than the {cpus} CPUs here: using {cpus} workers", file=sys.stderr)
-        return cpus
-    return n_jobs
 
 
 # --------------------------------------------------------------------------- run, resume, report
@@ -285,7 +263,7 @@ def _run_study(args: argparse.Namespace, study: Study, ref: str | None) -> int:
     try:
         _fresh_out(out)
         with _backend(args) as backend:
-            n_jobs = _capped_jobs(args.n_jobs, backend)
+            n_jobs = capped_n_jobs(args.n_jobs, backend)
             result = run_study(study, seed=args.seed, pop_size=pop_size, n_gen=n_gen, n_jobs=n_jobs,
                                out=out, backend=backend, progress=_progress(args), study_ref=ref,
                                max_worker_restarts=args.max_worker_restarts, fail_fast=args.fail_fast)
@@ -320,7 +298,7 @@ def _resume(args: argparse.Namespace) -> int:
     _hold(Path(args.dir), create=False)
     read_study_json(Path(args.dir))         # a damaged study.json: refused now, not after the run
     with _backend(args) as backend:
-        result = resume(Path(args.dir), study=args.study, n_jobs=_capped_jobs(args.n_jobs, backend), backend=backend,
+        result = resume(Path(args.dir), study=args.study, n_jobs=capped_n_jobs(args.n_jobs, backend), backend=backend,
                         progress=_progress(args), max_worker_restarts=args.max_worker_restarts,
                         fail_fast=args.fail_fast, retry_failed=args.retry_failed)
         write_plots_and_report(result)

@@ -104,6 +104,8 @@ def check_folder(folder: str | Path) -> None:
 def _directory(folder: Path, parts: list[str], *, create: bool) -> Iterator[int]:
     """A descriptor of ``folder/parts...``, each component opened without following a link
     (made, with ``create``, when missing)."""
+    if create:
+        folder.mkdir(parents=True, exist_ok=True)     # the results folder itself: where the user said
     fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY | os.O_CLOEXEC)
     try:
         for k, name in enumerate(parts):

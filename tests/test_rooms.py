@@ -19,7 +19,9 @@ FORBIDDEN = {"search": {"report", "view"}, "report": {"view"}, "view": set()}
 # the old paths of 0.1 (deprecation shims, kept for one release) may import any room
 SHIMS = {"run", "problem", "archive", "lock", "faults", "indicators", "results", "loader", "plots", "decision",
          "decision_page", "drivers", "page", "style", "embed", "replay3d", "outputs"}
-CORE = {"space", "study", "attempts", "definition", "summary", "geometry"}
+# folder (writing into a results folder) and text (escaping per context): the search, the report
+# and the view all need them, so they sit where every room may import them (issue 26)
+CORE = {"space", "study", "attempts", "definition", "summary", "geometry", "folder", "text"}
 
 
 def _moo_imports(path: Path) -> list[tuple[int, str]]:

@@ -6,8 +6,14 @@ from __future__ import annotations
 
 import io
 import json
+import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING
+
+from kinematics.errors import InputError
+
+from ..folder import check_entry
+from ..text import terminal_text
 
 if TYPE_CHECKING:
     import plotly.graph_objects as go
@@ -16,14 +22,7 @@ if TYPE_CHECKING:
 def page_png(path: str | Path) -> bytes:
     """A PNG as the page embeds it: an opaque picture in 256 colours when that is smaller (a
     plot has few colours; the file in ``plots/`` keeps all of them), else the file as it is."""
-    import warnings
-
     from PIL import Image
-
-    from kinematics.errors import InputError
-
-    from ..folder import check_entry
-    from ..text import terminal_text
 
     check_entry(Path(path))
     data = Path(path).read_bytes()

@@ -37,7 +37,7 @@ import numpy as np
 
 from kinematics.errors import InputError, fail
 
-from ..folder import check_entry, make_dir
+from ..folder import check_entry
 
 if TYPE_CHECKING:
     from ..study import DesignResult
@@ -115,8 +115,7 @@ class Archive:
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
-        if not self.path.parent.is_dir():
-            make_dir(self.path.parent.parent, self.path.parent.name)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
         check_files(self.path)                # never a link, never a device: sqlite would follow it
         fresh = not self.path.exists() or self.path.stat().st_size == 0 or _no_tables(self.path)
         if not fresh:

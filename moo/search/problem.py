@@ -16,6 +16,8 @@ costs only the designs not yet archived: they are evaluated again on a fresh poo
 
 from __future__ import annotations
 
+import os
+import sys
 import time
 from collections.abc import Callable
 
@@ -60,6 +62,28 @@ def _task(study: Study, x: np.ndarray, seed: int) -> object:
         return evaluate_design(study, x, seed)
     except Exception as exc:   # the study's code failed for this design: a result to archive, not a crash
         return design_failure(study, x, exc, time.perf_counter() - start)
+
+
+def cpu_count() -> int:
+    """The CPUs this process may run on."""
+    try:
+        return max(len(os.sched_getaffinity(0)), 1)
+    except (AttributeError, OSError):
+        return max(os.cpu_count() or 1, 1)
+
+
+def capped_n_jobs(n_jobs: int | None, backend: str | None) -> int | None:
+    """``--n-jobs`` at most the CPU count (a warning on stderr when it was more); a dask cluster's
+    workers are its own."""
+    if n_jobs is None or backend == "dask":
+        return n_jobs
+    cpus = cpu_count()
+    if n_jobs == -1:
+        return cpus
+    if n_jobs > cpus:
+        print(f"warning: --n-jobs {n_jobs} is more than the {cpus} CPUs here: using {cpus} workers", file=sys.stderr)
+        return cpus
+    return n_jobs
 
 
 def _decoded(study: Study, x: np.ndarray) -> dict:

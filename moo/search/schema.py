@@ -11,6 +11,7 @@ and a population or a number of generations is at most ``MAX_POP_SIZE`` / ``MAX_
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -18,6 +19,7 @@ from typing import Any
 
 from kinematics.errors import InputError
 
+from ..folder import check_entry
 from ..text import terminal_text
 
 MAX_POP_SIZE = 100_000           # a recorded pop_size beyond this is not a run cedo made
@@ -259,13 +261,9 @@ def check_study_json(doc: object, folder: object) -> dict:
 
 def read_study_json(out: Path) -> dict:
     """``out/study.json`` checked (:func:`check_study_json`); {} when there is none."""
-    import json
-
     path = Path(out) / "study.json"
     if not path.exists() and not path.is_symlink():
         return {}
-    from ..folder import check_entry
-
     check_entry(path)
     try:
         raw = path.read_bytes()

@@ -21,7 +21,7 @@ import hmac
 import http
 import secrets
 import threading
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from http.cookies import SimpleCookie
 from urllib.parse import parse_qs, urlsplit
 
@@ -37,7 +37,7 @@ def _same(a: str | None, b: str) -> bool:
     return a is not None and hmac.compare_digest(a.encode(), b.encode())
 
 
-def refusal(headers, path: str, port: int, token: str) -> tuple[int, str] | None:
+def refusal(headers: Mapping[str, str], path: str, port: int, token: str) -> tuple[int, str] | None:
     """(status, reason) for a request that may not reach the server, else None."""
     hosts = {f"127.0.0.1:{port}", f"localhost:{port}"}
     if headers.get("Host") not in hosts:

@@ -13,13 +13,14 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from kinematics.errors import InputError
-from moo.cli import _capped_jobs, cpu_count, main
+from moo.cli import main
 from moo.folder import UnsafePath, check_out, open_lock, write_file
 from moo.report.incidents import incidents_html
 from moo.report.replay3d import check_replay, read_replay
 from moo.search.archive import ARCHIVE, FORMAT, SCHEMA
 from moo.search.faults import read_incidents
 from moo.search.indicators import hypervolume
+from moo.search.problem import capped_n_jobs, cpu_count
 from moo.search.results import result_from_archive
 from moo.search.schema import read_study_json
 from moo.text import css_colour, markdown_text, terminal_text
@@ -152,7 +153,8 @@ def test_the_viewer_takes_only_same_origin_websockets_with_the_token(viewer):
 
 
 def test_the_front_table_is_text(viewer):
-    viewer.result.designs[viewer.front[0]][small_study.STUDY.space.names[0]] = '<iframe srcdoc="<script>parent.x=1</script>">'
+    name = small_study.STUDY.space.names[0]
+    viewer.result.designs[viewer.front[0]][name] = '<iframe srcdoc="<script>parent.x=1</script>">'
     table = viewer.front_markdown()
     assert "<iframe" not in table and "&lt;iframe" in table
 
@@ -209,9 +211,9 @@ def test_nan_objectives_do_not_hang_the_hypervolume():
 
 
 def test_n_jobs_is_capped_at_the_cpu_count(capsys):
-    assert _capped_jobs(cpu_count() + 38, "loky") == cpu_count()
+    assert capped_n_jobs(cpu_count() + 38, "loky") == cpu_count()
     assert "warning: --n-jobs" in capsys.readouterr().err
-    assert _capped_jobs(1, "loky") == 1 and _capped_jobs(40, "dask") == 40
+    assert capped_n_jobs(1, "loky") == 1 and capped_n_jobs(40, "dask") == 40
 
 
 def test_a_study_that_exits_while_loading_is_an_error(tmp_path):

@@ -203,11 +203,13 @@ CASES = {
     "study record variables wrong": (meta("study_record", lambda r: {**r, "variables": [{"name": 1}]}), ERROR),
     # generations and failures
     "generation X ragged": (sql("UPDATE generations SET X = '[[0.1], [0.2, 0.3]]' WHERE generation = 1"), ERROR),
-    "generation F NaN": (sql("UPDATE generations SET F = '[[NaN, 1.0]]' WHERE generation = 1"), ERROR),
+    "generation objectives NaN": (sql("UPDATE generations SET F = '[[NaN, 1.0]]' WHERE generation = 1"), ERROR),
     "generation count text": (sql("UPDATE generations SET n_evaluations = 'x' WHERE generation = 1"), ERROR),
     "failure x not JSON": (sql("INSERT INTO failures VALUES ('k', 1, '[0.1', '{}', 'm', 'tb', 0.5, 1.0)"), ERROR),
     "failure message an integer": (sql("INSERT INTO failures VALUES ('k', 1, '[0.1]', '{}', 5, 'tb', 0.5, 1.0)"),
-                                   ERROR),
+                                   EITHER),            # a TEXT column: SQLite stores the 5 as '5'
+    "failure traceback a blob": (sql("INSERT INTO failures VALUES ('k', 1, '[0.1]', '{}', 'm', ?, 0.5, 1.0)",
+                                     b"\x00\xff"), ERROR),
     # study.json
     "study.json not JSON": (study_json(lambda d: "{not json"), ERROR),
     "study.json a list": (study_json(lambda d: [1, 2]), ERROR),
@@ -241,7 +243,8 @@ CASES = {
 
 # what resume must refuse too (it reads these, and rewrites none of them before)
 RESUME_REFUSES = ("link", "a folder", "a fifo", "plots a file", "F ", "x ", "G ", "pop_size", "n_gen", "seed",
-                  "study.json", "generation", "failure x", "event")
+                  "study.json", "generation text", "failure generation", "failure x", "event generation",
+                  "event n_designs", "event created")
 
 
 def _outside_state(outside: Path) -> dict:
