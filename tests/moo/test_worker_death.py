@@ -55,10 +55,14 @@ def test_past_the_limit_the_run_stops_with_the_resume_command(tmp_path):
     assert len(lines) == 1, proc.stderr
     assert lines[0].startswith("error: a worker died 2 times (SIGKILL), more than max_worker_restarts=1 allows")
     assert lines[0].endswith(f"run 'cedo resume {out}' to continue")
+    assert "that killed a worker of their own archived as failed" in lines[0]
     with Archive(out / ARCHIVE) as a:
         events = a.events()
+        failures = a.failures()
         assert a.count() == 0
     assert [(e["kind"], e["detail"]) for e in events] == [("worker_died", "SIGKILL")] * 2
+    # each design that killed its worker alone is set aside as failed: a resume moves past it (issue 26)
+    assert failures and all(f["message"].startswith("WorkerDied: ") for f in failures)
     assert [e["n_designs"] for e in events][1] == 0           # the last death: nothing was retried
 
 
