@@ -6,8 +6,14 @@ from __future__ import annotations
 
 import io
 import json
+import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING
+
+from kinematics.errors import InputError
+
+from ..folder import check_entry
+from ..text import terminal_text
 
 if TYPE_CHECKING:
     import plotly.graph_objects as go
@@ -18,12 +24,23 @@ def page_png(path: str | Path) -> bytes:
     plot has few colours; the file in ``plots/`` keeps all of them), else the file as it is."""
     from PIL import Image
 
+    check_entry(Path(path))
     data = Path(path).read_bytes()
-    with Image.open(io.BytesIO(data)) as image:
-        if image.mode not in ("RGB", "RGBA") or (image.mode == "RGBA" and image.getextrema()[3][0] < 255):
-            return data
-        small = io.BytesIO()
-        image.convert("RGB").quantize(256, method=Image.Quantize.FASTOCTREE).save(small, "PNG", optimize=True)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", Image.DecompressionBombWarning)
+            with Image.open(io.BytesIO(data)) as image:
+                if image.format != "PNG":
+                    raise ValueError(f"a {image.format} picture")
+                if image.mode not in ("RGB", "RGBA") or (image.mode == "RGBA" and image.getextrema()[3][0] < 255):
+                    image.verify()
+                    return data
+                small = io.BytesIO()
+                image.convert("RGB").quantize(256, method=Image.Quantize.FASTOCTREE).save(small, "PNG", optimize=True)
+    except (OSError, ValueError, SyntaxError, Image.DecompressionBombWarning, Image.DecompressionBombError) as exc:
+        raise InputError(f"picture={terminal_text(repr(str(path)))}: is not a PNG cedo can embed "
+                         f"({terminal_text(type(exc).__name__)}); delete it, or redraw it with 'cedo report --study'") \
+            from None
     return small.getvalue() if small.tell() < len(data) else data
 
 

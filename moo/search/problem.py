@@ -16,6 +16,8 @@ costs only the designs not yet archived: they are evaluated again on a fresh poo
 
 from __future__ import annotations
 
+import os
+import sys
 import time
 from collections.abc import Callable
 
@@ -60,6 +62,35 @@ def _task(study: Study, x: np.ndarray, seed: int) -> object:
         return evaluate_design(study, x, seed)
     except Exception as exc:   # the study's code failed for this design: a result to archive, not a crash
         return design_failure(study, x, exc, time.perf_counter() - start)
+
+
+def cpu_count() -> int:
+    """The CPUs this process may run on."""
+    try:
+        return max(len(os.sched_getaffinity(0)), 1)
+    except (AttributeError, OSError):
+        return max(os.cpu_count() or 1, 1)
+
+
+def capped_n_jobs(n_jobs: int | None, backend: str | None) -> int | None:
+    """``--n-jobs`` at most the CPU count (a warning on stderr when it was more); a dask cluster's
+    workers are its own."""
+    if n_jobs is None or backend == "dask":
+        return n_jobs
+    cpus = cpu_count()
+    if n_jobs == -1:
+        return cpus
+    if n_jobs > cpus:
+        print(f"warning: --n-jobs {n_jobs} is more than the {cpus} CPUs here: using {cpus} workers", file=sys.stderr)
+        return cpus
+    return n_jobs
+
+
+def _decoded(study: Study, x: np.ndarray) -> dict:
+    try:
+        return study.space.decode(x)
+    except Exception:              # the design cannot even be decoded: keep the raw vector
+        return {name: float(v) for name, v in zip(study.space.names, x, strict=False)}
 
 
 class Evaluator:
@@ -116,6 +147,7 @@ class Evaluator:
         X = np.array([space.canonical(x) for x in X])
         keys = [x_key(x) for x in X]
         known = self.archive.lookup(keys) if self.archive is not None else {}
+        self._check_known(known)
         failed = (self.archive.failed(k for k in keys if k not in known) if self.archive is not None else set())
         failed |= {k for k in keys if k in self.failures and k not in known}
         todo = {}
@@ -135,6 +167,15 @@ class Evaluator:
         G = np.array([bad_G if k in failed else known[k][1] for k in keys]).reshape(len(keys), -1)
         return F, G, np.array([k in failed for k in keys], dtype=bool)
 
+    def _check_known(self, known: dict) -> None:
+        """Archived (F, G) read back must have the study's lengths (``lookup`` checked they are finite)."""
+        n_obj, n_con = len(self.study.objectives), len(self.study.constraint_names)
+        for F, G in known.values():
+            if F.shape != (n_obj,) or G.shape != (n_con,):
+                raise fail("archive", str(self.archive.path), f"holds an evaluation with {F.size} objectives and "
+                           f"{G.size} constraints, where the study has {n_obj} and {n_con}: it is not this "
+                           "study's archive, or it was altered")
+
     def _evaluate_all(self, todo: dict, known: dict, failed: set) -> None:
         """Evaluate ``todo`` {key: x}; after a worker died, the designs not yet back again on a
         fresh pool (loky makes one), until ``max_worker_restarts`` is spent."""
@@ -150,7 +191,34 @@ class Evaluator:
                 if self.archive is not None:
                     self.archive.add_event(self.generation, "worker_died", detail, 0 if over else len(todo))
                 if over:
-                    raise WorkerDeaths(self.n_worker_deaths, self.max_worker_restarts, detail) from None
+                    set_aside = self._isolate(todo, known, failed, detail)
+                    raise WorkerDeaths(self.n_worker_deaths, self.max_worker_restarts, detail, set_aside) from None
+
+    def _isolate(self, todo: dict, known: dict, failed: set, detail: str) -> int:
+        """Past the retry limit: evaluate each design still in flight alone, in a worker of its own,
+        so that a design that kills its worker is archived as failed (a resume moves past it)
+        and the others are archived as usual. Returns how many were set aside (none on dask,
+        whose workers are the cluster's)."""
+        if self.backend == "dask" or self.archive is None:
+            return 0
+        from joblib.externals.loky import get_reusable_executor
+        from joblib.externals.loky.process_executor import TerminatedWorkerError
+
+        set_aside = 0
+        for x in list(todo.values()):
+            start = time.perf_counter()
+            try:
+                result = get_reusable_executor(max_workers=1).submit(_task, self.study, x, self.seed).result()
+            except TerminatedWorkerError as exc:
+                why = worker_death_detail(exc)
+                result = DesignFailure(
+                    x=np.asarray(x, dtype=float), design=_decoded(self.study, x),
+                    message=f"WorkerDied: its worker process died while evaluating it, alone ({why}; the run's "
+                            f"workers had died {self.n_worker_deaths} times: {detail})",
+                    traceback="", seconds=time.perf_counter() - start)
+                set_aside += 1
+            self._collect([result], todo, known, failed, fail_fast=False)
+        return set_aside
 
     def _parallel(self, todo: dict, known: dict, failed: set) -> None:
         from contextlib import nullcontext
@@ -168,7 +236,7 @@ class Evaluator:
                                     return_as="generator_unordered")
                 self._collect(parallel(jobs), todo, known, failed)
 
-    def _collect(self, results, todo: dict, known: dict, failed: set) -> None:
+    def _collect(self, results, todo: dict, known: dict, failed: set, *, fail_fast: bool | None = None) -> None:
         """Archive each result (or failure) as it completes; it leaves ``todo``."""
         for result in results:
             k = x_key(result.x)
@@ -188,5 +256,5 @@ class Evaluator:
             self.n_computed += 1
             if self.on_result is not None:
                 self.on_result(result)
-            if self.fail_fast and isinstance(result, DesignFailure):
+            if (self.fail_fast if fail_fast is None else fail_fast) and isinstance(result, DesignFailure):
                 raise DesignFailed(result)
