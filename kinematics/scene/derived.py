@@ -7,21 +7,16 @@ per case: building them once per obstacle instead of once per user saves a desig
 BVH builds and the chunk sorts (with the mesh-file and body caches, the maintenance bay's scene
 and four checkers went from about 37 ms to 9 ms a design on the 2-core development machine).
 
-The caches are keyed by the obstacle object itself (weakly: an entry goes with its obstacle,
-so nothing outlives the design) and live in this process only (FCL objects do not pickle).
+The obstacle keeps them (``DerivedCache.derived``: an entry goes with its obstacle, so nothing
+outlives the design) in this process only (never pickled: FCL objects do not pickle).
 """
 
 from __future__ import annotations
-
-import weakref
 
 import numpy as np
 
 from kinematics.scene.collision_kernels import mesh_chunks, mesh_triangles
 from kinematics.scene.scene import Obstacle
-
-_CHUNKS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-_FCL: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def mesh_world_chunks(obstacle: Obstacle) -> tuple[np.ndarray, np.ndarray]:
@@ -31,18 +26,11 @@ def mesh_world_chunks(obstacle: Obstacle) -> tuple[np.ndarray, np.ndarray]:
     counts from 0 (``kinematics.scene.collision_kernels.mesh_chunks``). Shared: never write to
     them (they stay writable because numba compiles a kernel again for read-only arrays).
     """
-    got = _CHUNKS.get(obstacle)
-    if got is None:
-        tri, chunks = mesh_chunks(mesh_triangles(obstacle))
-        got = _CHUNKS[obstacle] = (tri, chunks)
-    return got
+    return obstacle.derived(("derived.mesh_world_chunks",), lambda: mesh_chunks(mesh_triangles(obstacle)))
 
 
 def obstacle_fcl_parts(obstacle: Obstacle) -> tuple:
     """The obstacle's ``fcl.CollisionObject`` s (``Obstacle.fcl_objects``), built once per
     obstacle and process. They stay in the obstacle's world pose: a checker only reads them,
     so the checkers of one scene share them."""
-    got = _FCL.get(obstacle)
-    if got is None:
-        got = _FCL[obstacle] = tuple(obstacle.fcl_objects())
-    return got
+    return obstacle.derived(("derived.fcl_parts",), lambda: tuple(obstacle.fcl_objects()))
