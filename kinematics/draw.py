@@ -26,7 +26,7 @@ import numpy as np
 from kinematics.errors import InputError, fail
 from kinematics.model import PAPER_LENGTHS, ArticulatedModel, Box, Capsule, PlanarRobot, Population, planar_robot
 from kinematics.planning import PlannerState, PlanResult
-from kinematics.scene import Scene
+from kinematics.scene import CollisionChecker, Scene
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -308,7 +308,7 @@ def plan_picture(model: ArticulatedModel, result: PlanResult, path: str | Path, 
 def plan_state_picture(state: PlannerState, folder: str | Path) -> Path:
     """A PNG of the planner at a local minimum: the model at ``state.q``, the trace of the first
     term's effector along ``state.path``, the targets of ``state.terms`` and the scene of
-    ``state.checker`` (if it has one); ``folder/local_minimum_step{step:05d}.png``."""
+    ``state.checker`` (a CollisionChecker's); ``folder/local_minimum_step{step:05d}.png``."""
     folder = Path(folder)
     model = state.model
     T = model.tree.fk(state.path)
@@ -317,7 +317,8 @@ def plan_state_picture(state: PlannerState, folder: str | Path) -> Path:
     planar = is_planar(model)
     fig = figure(*((5, 5) if planar else (6, 6)))
     ax = plan_axes(fig, model)
-    draw_plan(ax, model, state.q, scene=getattr(state.checker, "scene", None), alpha=1.0 if planar else 0.6,
+    scene = state.checker.scene if isinstance(state.checker, CollisionChecker) else None
+    draw_plan(ax, model, state.q, scene=scene, alpha=1.0 if planar else 0.6,
               trace=trace, trace_width=1.0, targets=targets)
     if planar:
         ax.set_aspect("equal")

@@ -21,7 +21,7 @@ def _vec3(name: str, value) -> np.ndarray:
     return frozen_array(check_finite_array(name, value, (3,)))
 
 
-def _to_world(T: np.ndarray, frame: int, p: np.ndarray) -> np.ndarray:
+def to_world(T: np.ndarray, frame: int, p: np.ndarray) -> np.ndarray:
     F = T[:, frame]
     return F[:, :3, :3] @ p + F[:, :3, 3]
 
@@ -31,7 +31,7 @@ def world_points(T: np.ndarray, frames: np.ndarray, local: np.ndarray) -> np.nda
 
     T : (N, n+1, 4, 4) frames; frames : (K,) int, the frame of each point; local : (K, 3) the
     points in their frames [m]. Returns (N, K, 3) [m]: the stacked matrix product rounds as
-    each point's own ``R @ p + t`` (``_to_world``), so the same bits, in one call.
+    each point's own ``R @ p + t`` (``to_world``), so the same bits, in one call.
     """
     F = T[:, frames]
     return (F[:, :, :3, :3] @ local[:, :, None])[..., 0] + F[:, :, :3, 3]
@@ -70,7 +70,7 @@ class Capsule:
 
     def world_segment(self, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """End points in the world; T (N, n+1, 4, 4) -> two (N, 3) arrays [m]."""
-        return _to_world(T, self.frame, self.p0), _to_world(T, self.frame, self.p1)
+        return to_world(T, self.frame, self.p0), to_world(T, self.frame, self.p1)
 
 
 @dataclass(frozen=True, eq=False)
@@ -127,7 +127,7 @@ class Effector:
 
     def position(self, T: np.ndarray) -> np.ndarray:
         """World position; T (N, n+1, 4, 4) -> (N, 3) [m]."""
-        return _to_world(T, self.frame, self.offset)
+        return to_world(T, self.frame, self.offset)
 
     def world_direction(self, T: np.ndarray) -> np.ndarray:
         """World direction (unit); T (N, n+1, 4, 4) -> (N, 3). Needs ``direction``."""
@@ -158,7 +158,7 @@ class Segment:
 
     def world_com(self, T: np.ndarray) -> np.ndarray:
         """World centre of mass; T (N, n+1, 4, 4) -> (N, 3) [m]."""
-        return _to_world(T, self.frame, self.com)
+        return to_world(T, self.frame, self.com)
 
 
 @dataclass(frozen=True, eq=False)

@@ -70,7 +70,7 @@ SymbolicQ = ca.SX | ca.MX | ca.DM | Sequence
 def _local_sym(tree: KinematicTree, j: int, qj):
     """``C_j Rz(theta_j) Tz(d_j)`` as a casadi 4x4, ``qj`` symbolic (SX or MX) or numeric."""
     joint = tree.joints[j]
-    C = ca.DM(tree._const[j])
+    C = ca.DM(tree.arrays.const[j])
     if joint.kind is JointKind.REVOLUTE:
         th, d = joint.theta + qj, joint.d
     else:

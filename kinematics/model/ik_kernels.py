@@ -8,31 +8,55 @@ test can stop at the first start that reaches.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-from kinematics.model.fk_kernels import _joint_frame
+from kinematics.model.fk_kernels import TreeArrays, joint_frame
+
+
+class IKChain(NamedTuple):
+    """What the IK moves and reaches with: act (m,) int64 the active joints, alo, ahi (m,) their
+    limits, moves_frame (n,) bool the joints that move the effector's frame, chain those joints
+    (parents first, int64), frame the effector's frame, offset (3,) its point in that frame."""
+
+    act: np.ndarray
+    alo: np.ndarray
+    ahi: np.ndarray
+    moves_frame: np.ndarray
+    chain: np.ndarray
+    frame: int
+    offset: np.ndarray
+
+
+class DLSParams(NamedTuple):
+    """The damped least squares' iterations per start, damping bias, step cap (infinity norm),
+    and the step and error below which a start stops."""
+
+    iterations: int
+    bias: float
+    max_step: float
+    still: float
+    done: float
 
 
 @njit(cache=True, nogil=True)
-def _chain_point(T, q, chain, base, C, theta, d, revolute, parents, frame, offset, p):
+def _chain_point(T, q, chain, tree, frame, offset, p):
     """The frames of ``chain`` (the joints that move ``frame``, parents first) for posture q into
     T (1, n+1, 4, 4), and the world point ``offset`` of ``frame`` into p (3,)."""
-    T[0, 0] = base
+    C, theta, d, revolute, parents = tree.const, tree.theta, tree.d, tree.revolute, tree.parents
+    T[0, 0] = tree.base
     for j in chain:
-        _joint_frame(T, 0, parents[j] + 1, j + 1, C[j], theta[j], d[j], q[j], revolute[j])
+        joint_frame(T, 0, parents[j] + 1, j + 1, C[j], theta[j], d[j], q[j], revolute[j])
     F = T[0, frame]
     for r in range(3):
         p[r] = F[r, 0] * offset[0] + F[r, 1] * offset[1] + F[r, 2] * offset[2] + F[r, 3]
 
 
 @njit(cache=True, nogil=True)
-def dls_ik(Q: np.ndarray, aims: np.ndarray, target: np.ndarray, tol: float, first: bool, act: np.ndarray,
-           moves_frame: np.ndarray, chain: np.ndarray, lo: np.ndarray, hi: np.ndarray, base: np.ndarray,
-           C: np.ndarray, theta: np.ndarray, d: np.ndarray, revolute: np.ndarray, parents: np.ndarray,
-           frame: int, offset: np.ndarray, iterations: int, bias: float, max_step: float, still: float,
-           done: float) -> int:  # pragma: no cover - compiled
+def dls_ik(Q: np.ndarray, aims: np.ndarray, target: np.ndarray, tol: float, first: bool, ch: IKChain,
+           tree: TreeArrays, prm: DLSParams) -> int:  # pragma: no cover - compiled
     """Damped least-squares IK of every row of Q (K, n) toward aims (K, 3), in place.
 
     Each iteration moves the active joints ``act`` (limits lo, hi) by
@@ -43,8 +67,14 @@ def dls_ik(Q: np.ndarray, aims: np.ndarray, target: np.ndarray, tol: float, firs
     after the iteration whose step was below ``still`` or whose error was below ``done``.
 
     ``first``: stop after the first start whose result lies within tol of ``target`` and return
-    its index; otherwise (or when none does) solve every start and return K.
+    its index; otherwise (or when none does) solve every start and return K. ``ch``: the active
+    joints (lo, hi: ``ch.alo``, ``ch.ahi``), ``moves_frame``, the chain and the effector;
+    ``prm``: iterations, bias, max_step, still and done.
     """
+    act, lo, hi, moves_frame, chain = ch.act, ch.alo, ch.ahi, ch.moves_frame, ch.chain
+    frame, offset = ch.frame, ch.offset
+    iterations, bias, max_step, still, done = prm.iterations, prm.bias, prm.max_step, prm.still, prm.done
+    revolute = tree.revolute
     K, n = Q.shape
     a = act.shape[0]
     T = np.empty((1, n + 1, 4, 4))
@@ -55,7 +85,7 @@ def dls_ik(Q: np.ndarray, aims: np.ndarray, target: np.ndarray, tol: float, firs
         for j in range(n):
             q[j] = Q[k, j]
         for _ in range(iterations):
-            _chain_point(T, q, chain, base, C, theta, d, revolute, parents, frame, offset, p)
+            _chain_point(T, q, chain, tree, frame, offset, p)
             e0, e1, e2 = aims[k, 0] - p[0], aims[k, 1] - p[1], aims[k, 2] - p[2]
             en2 = e0 * e0 + e1 * e1 + e2 * e2
             for c in range(a):
@@ -105,7 +135,7 @@ def dls_ik(Q: np.ndarray, aims: np.ndarray, target: np.ndarray, tol: float, firs
         for j in range(n):
             Q[k, j] = q[j]
         if first:
-            _chain_point(T, q, chain, base, C, theta, d, revolute, parents, frame, offset, p)
+            _chain_point(T, q, chain, tree, frame, offset, p)
             r0, r1, r2 = p[0] - target[0], p[1] - target[1], p[2] - target[2]
             if math.sqrt(r0 * r0 + r1 * r1 + r2 * r2) <= tol:
                 return k
@@ -113,18 +143,19 @@ def dls_ik(Q: np.ndarray, aims: np.ndarray, target: np.ndarray, tol: float, firs
 
 
 @njit(cache=True, nogil=True)
-def perturbed_in_limits(Q: np.ndarray, per: int, scale: np.ndarray, Z: np.ndarray, act: np.ndarray,
-                        lo: np.ndarray, hi: np.ndarray, T0: np.ndarray, C: np.ndarray, theta: np.ndarray,
-                        d: np.ndarray, revolute: np.ndarray, parents: np.ndarray, build: np.ndarray, frame: int,
-                        P: np.ndarray, out: np.ndarray) -> int:  # pragma: no cover - compiled
+def perturbed_in_limits(Q: np.ndarray, per: int, scale: np.ndarray, Z: np.ndarray, act: np.ndarray, tree: TreeArrays,
+                        T0: np.ndarray, build: np.ndarray, frame: int, P: np.ndarray,
+                        out: np.ndarray) -> int:  # pragma: no cover - compiled
     """The rows of ``np.repeat(Q, per, axis=0)`` with their active joints moved by ``scale * Z``
-    that lie within the limits lo, hi (all joints), written in order into P, with frame
+    that lie within the tree's limits (all joints), written in order into P, with frame
     ``frame`` of each (as :func:`kinematics.model.fk_kernels.frame_over`: the joints ``build``
     built over T0 in one scratch set) into out; returns how many. The same arithmetic, so the
     same bits, as the numpy repeat, ``P[:, act] += scale[:, None] * Z`` and limits test.
 
     Q (k, n); scale (k * per,); Z (k * per, len(act)); P (k * per, n); out (k * per, 4, 4).
     """
+    lo, hi, C, theta, d = tree.lo, tree.hi, tree.const, tree.theta, tree.d
+    revolute, parents = tree.revolute, tree.parents
     K, n = Q.shape
     S = np.empty((1, n + 1, 4, 4))
     S[0] = T0
@@ -146,7 +177,7 @@ def perturbed_in_limits(Q: np.ndarray, per: int, scale: np.ndarray, Z: np.ndarra
         for j in range(n):
             P[kept, j] = row[j]
             if build[j]:
-                _joint_frame(S, 0, parents[j] + 1, j + 1, C[j], theta[j], d[j], row[j], revolute[j])
+                joint_frame(S, 0, parents[j] + 1, j + 1, C[j], theta[j], d[j], row[j], revolute[j])
         out[kept] = S[0, frame]
         kept += 1
     return kept

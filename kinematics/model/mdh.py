@@ -24,7 +24,7 @@ import numpy as np
 
 from kinematics.errors import check_choice, check_finite_array, check_finite_number, fail, frozen_array, is_int
 from kinematics.frozen import DerivedCache
-from kinematics.model.fk_kernels import fk_batch, fk_candidates
+from kinematics.model.fk_kernels import TreeArrays, fk_batch, fk_candidates
 
 
 class JointKind(str, enum.Enum):
@@ -213,6 +213,8 @@ class KinematicTree(DerivedCache):
     qlim : (n, 2) float
         Joint limits [rad or m].
     names : tuple of str
+    arrays : TreeArrays
+        The MDH constants as the compiled kernels read them (read-only, built once).
     """
 
     joints: tuple[MDHJoint, ...]
@@ -253,12 +255,13 @@ class KinematicTree(DerivedCache):
         object.__setattr__(self, "qlim", frozen_array(np.array([jt.qlim for jt in joints], dtype=float)))
         object.__setattr__(self, "ancestors", frozen_array(ancestors))
         # moves[a, j]: joint a carries the frame of joint j (a is j or one of its ancestors).
-        object.__setattr__(self, "_moves", frozen_array(np.ascontiguousarray(ancestors[1:].T)))
-        object.__setattr__(self, "_const", frozen_array(np.stack([jt.constant_transform() for jt in joints])))
-        object.__setattr__(self, "_theta", frozen_array(np.array([jt.theta for jt in joints])))
-        object.__setattr__(self, "_d", frozen_array(np.array([jt.d for jt in joints])))
-        object.__setattr__(self, "_revolute",
-                           frozen_array(np.array([jt.kind is JointKind.REVOLUTE for jt in joints])))
+        object.__setattr__(self, "arrays", TreeArrays(
+            base=self.base, const=frozen_array(np.stack([jt.constant_transform() for jt in joints])),
+            theta=frozen_array(np.array([jt.theta for jt in joints])),
+            d=frozen_array(np.array([jt.d for jt in joints])),
+            revolute=frozen_array(np.array([jt.kind is JointKind.REVOLUTE for jt in joints])), parents=self.parents,
+            moves=frozen_array(np.ascontiguousarray(ancestors[1:].T)), lo=frozen_array(self.qlim[:, 0]),
+            hi=frozen_array(self.qlim[:, 1])))
 
     # ------------------------------------------------------------------ queries
     def index(self, name: str) -> int:
@@ -270,7 +273,8 @@ class KinematicTree(DerivedCache):
 
     def content_key(self) -> bytes:
         """The tree's geometry and limits as bytes: equal for trees that move alike (a cache key)."""
-        parts = (self.base, self._const, self._theta, self._d, self._revolute, self.parents, self.qlim)
+        a = self.arrays
+        parts = (self.base, a.const, a.theta, a.d, a.revolute, self.parents, self.qlim)
         return b"".join(np.ascontiguousarray(p).tobytes() for p in parts)
 
     def with_base(self, base: np.ndarray) -> KinematicTree:
@@ -305,11 +309,11 @@ class KinematicTree(DerivedCache):
         return self._local(Q)
 
     def _local(self, Q: np.ndarray) -> np.ndarray:
-        rev = self._revolute
-        th = self._theta + np.where(rev, Q, 0.0)
-        dd = self._d + np.where(rev, 0.0, Q)
+        rev = self.arrays.revolute
+        th = self.arrays.theta + np.where(rev, Q, 0.0)
+        dd = self.arrays.d + np.where(rev, 0.0, Q)
         c, s = np.cos(th)[..., None], np.sin(th)[..., None]
-        C = self._const
+        C = self.arrays.const
         # C @ Rz(th) Tz(dd), written out: only two columns of C mix.
         L = np.empty(Q.shape + (4, 4))
         L[..., 0] = C[..., 0] * c + C[..., 1] * s
@@ -331,7 +335,7 @@ class KinematicTree(DerivedCache):
             ``T[:, 0]`` is the base, ``T[:, j + 1]`` the frame of joint j.
         """
         Q = self.check_q(Q)
-        return fk_batch(self.base, self._const, self._theta, self._d, self._revolute, self.parents, Q)
+        return fk_batch(self.arrays, Q)
 
     def frames(self, Q: np.ndarray, T: np.ndarray | None = None) -> np.ndarray:
         """The frames of postures Q: ``T`` when the caller already has them, else :meth:`fk`.
@@ -374,8 +378,7 @@ class KinematicTree(DerivedCache):
         -----
         The planner's hot path: inputs are trusted (no validation).
         """
-        return fk_candidates(T0, q, joints, deltas, self._const, self._theta, self._d, self._revolute,
-                             self.parents, self._moves)
+        return fk_candidates(T0, q, joints, deltas, self.arrays)
 
     def points(self, T: np.ndarray, frame: int, point: Sequence[float] = (0.0, 0.0, 0.0)) -> np.ndarray:
         """World position of a point fixed in a frame.
@@ -423,7 +426,7 @@ class KinematicTree(DerivedCache):
         p = self.points(T, frame, point)                 # (N, 3)
         z = T[:, 1:, :3, 2]                              # (N, n, 3) joint axes
         o = T[:, 1:, :3, 3]                              # (N, n, 3) joint origins
-        cols = np.where(self._revolute[None, :, None], np.cross(z, p[:, None, :] - o), z)
+        cols = np.where(self.arrays.revolute[None, :, None], np.cross(z, p[:, None, :] - o), z)
         cols *= self.ancestors[frame][None, :, None]
         return np.ascontiguousarray(cols.transpose(0, 2, 1))
 

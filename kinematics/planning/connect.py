@@ -9,18 +9,19 @@ kinematics goal postures (the goal tree has one root per posture, ``PlannerState
 The path found is shortened by seeded random shortcutting and handed back to the greedy planner,
 which makes the final approach itself.
 
-With the checker's compiled screening (``CollisionChecker.screen_inputs``) the extensions run
+With the checker's compiled screening (``ScreeningChecker.screen_arrays``) the extensions run
 in one compiled call (:func:`kinematics.planning.connect_kernels.connect_run`: nearest
 neighbour, steering, the segment's postures, their FK and their screening), which comes back
 only for the postures the screening cannot decide, which the checker's FCL judges, for more
 samples, or when the trees join; the samples are drawn from the plan's Generator in batches,
 and the draws a run did not use are given back, so the Generator moves on exactly as one draw
-per extension would. The result is bitwise that of the plain loop below (used with checkers
-without the screening), which checks each segment's postures in a few calls of doubling size
-(a run toward a far node is usually blocked early, so most of its postures need no check). An
-extension's edge, and a shortcut, where only whether the whole edge is free matters, are
-checked coarse to fine (its end, its middle, its quarters, ...: ``check_order``), so a blocked
-one is found in few postures; a connection, which keeps the free part of its run, in turn.
+per extension would. The collision checks are counted as a plain loop would count them that
+checks each segment's postures in a few calls of doubling size (a run toward a far node is
+usually blocked early, so most of its postures need no check; ``counted_checks``). The plain
+loop itself is the tests' reference (``tests/kinematics/plain_reference.py``). An extension's
+edge, and a shortcut, where only whether the whole edge is free matters, are checked coarse to
+fine (its end, its middle, its quarters, ...: ``check_order``), so a blocked one is found in
+few postures; a connection, which keeps the free part of its run, in turn.
 The budget is counted in work (tree extensions), never in time, and every random draw comes
 from the plan's Generator.
 """
@@ -35,7 +36,6 @@ import numpy as np
 from kinematics.errors import check_finite_number, check_int
 from kinematics.planning.connect_kernels import (
     CHECKS,
-    FIRST_CHUNK,
     IT,
     JOIN_GOAL,
     JOIN_START,
@@ -49,7 +49,11 @@ from kinematics.planning.connect_kernels import (
     RUN_SAMPLES,
     VERDICT,
     WORK,
+    ConnectLimits,
+    ConnectTrees,
+    ConnectWork,
     K,
+    SegmentArrays,
     check_order,
     connect_run,
     counted_checks,
@@ -74,15 +78,6 @@ class _Tree:
         self.q[:len(roots)] = roots
         self.parent = np.full(len(self.q), -1)
         self.n = len(roots)
-
-    def nearest(self, x: np.ndarray) -> int:
-        return int(np.argmin(((self.q[:self.n] - x) ** 2).sum(axis=1)))
-
-    def add(self, q: np.ndarray, parent: int) -> int:
-        self.reserve(1)
-        self.q[self.n], self.parent[self.n] = q, parent
-        self.n += 1
-        return self.n - 1
 
     def reserve(self, more: int) -> None:
         """Room for ``more`` nodes after the n there are (the arrays double as needed)."""
@@ -166,10 +161,7 @@ class ConnectEscape:
         trail = state.path[::-1, act]
         start, goal = _Tree(trail[_spaced(trail, reach)]), self._goal_tree[1]
         n_roots = start.n
-        if getattr(state.checker, "screen_inputs", None) is not None:
-            search: _Compiled | _Plain = _Compiled(state, res)
-        else:
-            search = _Plain(state, res)
+        search = self._search(state, res)
         joined, timed_out = search.connect(start, goal, lo, hi, reach, budget)
         if timed_out:
             state.spend("max_seconds")
@@ -199,6 +191,10 @@ class ConnectEscape:
         return Proposal(postures=Q, detail=f"RRT-Connect of {start.n + goal.n - len(goals) - n_roots} nodes to "
                                            f"{len(goals)} goal postures, {len(path)} waypoints after shortcuts")
 
+    def _search(self, state: PlannerState, res: float) -> _Search:
+        """The search of one proposal (the tests' plain reference replaces it)."""
+        return _Search(state, res)
+
     def _shortcut(self, path: np.ndarray, leads_free: Callable[[np.ndarray, np.ndarray], bool],
                   rng: np.random.Generator) -> np.ndarray:
         """Seeded random shortcutting: join two random waypoints when the segment is free."""
@@ -218,95 +214,20 @@ class ConnectEscape:
         return path
 
 
-class _Plain:
-    """The extensions and segment checks of one search in Python, each segment's postures checked
-    with ``PlannerState.free`` in chunks of doubling size (checkers without compiled screening)."""
+class _Search:
+    """The extensions and segment checks of one search, compiled: the screening in the kernels
+    (``ScreeningChecker.screen_arrays``), the checker's FCL for the postures it leaves."""
 
     def __init__(self, state: PlannerState, res: float) -> None:
-        self.state, self.res = state, res
-        self.act = np.asarray(state.active)
-
-    def free_run(self, a: np.ndarray, b: np.ndarray, whole: bool = True) -> tuple[np.ndarray, int]:
-        """The segment's postures from a (excluded) to b, and how many lead free from a; not
-        ``whole`` (only whether all are free matters), they are checked coarse to fine
-        (:func:`check_order`) and the count is of the free ones first in that order."""
-        seg = interpolate(a, b, self.res)
-        Q = np.repeat(self.state.q[None], len(seg), axis=0)
-        Q[:, self.act] = seg
-        if not whole:
-            Q = Q[check_order(len(seg))]
-        done, size = 0, FIRST_CHUNK
-        while done < len(seg):        # in doubling chunks: most runs are blocked early
-            ok = self.state.free(Q[done:done + size])
-            if not ok.all():
-                return seg, done + int(np.argmin(ok))
-            done, size = done + size, 2 * size
-        return seg, len(seg)
-
-    def leads_free(self, a: np.ndarray, b: np.ndarray) -> bool:
-        seg, k = self.free_run(a, b, whole=False)
-        return k == len(seg)
-
-    def grow(self, tree: _Tree, x: np.ndarray, whole: bool, step: float) -> tuple[int, bool, int]:
-        """Extend toward x (one edge, or, ``whole``, all the way while free): the last node,
-        whether it is x, and how many nodes were added."""
-        near = tree.nearest(x)
-        span = np.abs(x - tree.q[near]).max()
-        if span < 1e-12:
-            return near, True, 0
-        target = x if whole or span <= step else tree.q[near] + (x - tree.q[near]) * (step / span)
-        seg, k = self.free_run(tree.q[near], target, whole)
-        if not whole and k < len(seg):
-            return -1, False, 0                      # trapped (Kuffner & LaValle)
-        every = max(1, int(step / self.res))         # one node per edge length along the run
-        marks = list(range(every - 1, k, every))
-        if k and (not marks or marks[-1] != k - 1):
-            marks.append(k - 1)
-        last = near
-        for i in marks:
-            last = tree.add(seg[i], last)
-        hit = k == len(seg) and np.abs(target - x).max() < 1e-12
-        return (last if marks else -1), hit, len(marks)
-
-    def connect(self, start: _Tree, goal: _Tree, lo: np.ndarray, hi: np.ndarray, step: float,
-                budget: int) -> tuple[tuple[int, int] | None, bool]:
-        """Grow the trees until they join or ``budget`` nodes are added: ((start node, goal node)
-        or None, whether the plan's time ran out)."""
-        a, b = start, goal
-        work = 0
-        while work < budget:
-            if self.state.out_of_time():
-                return None, True
-            new, _, added = self.grow(a, self.state.rng.uniform(lo, hi), False, step)
-            work += max(1, added)
-            if new < 0:
-                a, b = b, a
-                continue
-            other, hit, added = self.grow(b, a.q[new], True, step)
-            work += added
-            if hit:
-                return ((new, other) if a is start else (other, new)), False
-            a, b = b, a
-        return None, False
-
-
-class _Compiled:
-    """The extensions and segment checks of one search compiled (a checker with
-    ``screen_inputs``): the screening in the kernels, the checker's FCL for the postures it
-    leaves; the same nodes, joins and counts of checks as :class:`_Plain`."""
-
-    def __init__(self, state: PlannerState, res: float) -> None:
-        tree = state.model.tree
+        self.tree = state.model.tree.arrays
         self.state, self.res, self.checker = state, res, state.checker
         self.act = np.asarray(state.active, dtype=np.int64)
         self.q = state.q.copy()
-        self.lo, self.hi = np.ascontiguousarray(tree.qlim[:, 0]), np.ascontiguousarray(tree.qlim[:, 1])
-        self.T = tree.fk(self.q)                  # the frames the active joints do not move stay these
+        self.T = state.model.tree.fk(self.q)       # the frames the active joints do not move stay these
         # the frames the active joints move, and of those the joints that are not active keep
         # their cos and sin: a frame costs no trigonometry unless its own joint moves
-        moved = moved_frames(tree._moves, self.act, self.q, tree._theta, tree._d, tree._revolute)
-        self.fk = (tree._const, tree._theta, tree._d, tree._revolute, tree.parents, *moved)
-        self.inputs = self.checker.screen_inputs()
+        self.seg = SegmentArrays(self.q, self.act, self.T, *moved_frames(self.tree, self.act, self.q))
+        self.sc = self.checker.screen_arrays
 
     def _fcl(self, verdict: int) -> int:
         """FCL's answer (1 collides, 0 free) for the posture the screening left undecided."""
@@ -319,22 +240,22 @@ class _Compiled:
         k, pos, pending = n_postures(a, b, self.res), 0, -1
         order = check_order(k)                    # only whether all are free matters
         while True:
-            pos, v = scan_segment(a, b, k, order, pos, pending, self.q, self.act, self.lo, self.hi, self.T, *self.fk,
-                                  *self.inputs)
+            pos, v = scan_segment(a, b, k, order, pos, pending, self.seg, self.tree, self.sc)
             if v == 0 or v == PROVEN_HIT:
                 break
             pending = self._fcl(v)
-        self.state.count_checks(counted_checks(a, b, k, order, pos, self.q, self.act, self.lo, self.hi))
+        self.state.count_checks(counted_checks(a, b, k, order, pos, self.q, self.act, self.tree.lo, self.tree.hi))
         return pos == k
 
     def connect(self, start: _Tree, goal: _Tree, lo: np.ndarray, hi: np.ndarray, step: float,
                 budget: int) -> tuple[tuple[int, int] | None, bool]:
-        """As :meth:`_Plain.connect`, in compiled runs of extensions."""
+        """Grow the trees until they join or ``budget`` nodes are added, in compiled runs of
+        extensions: ((start node, goal node) or None, whether the plan's time ran out)."""
         state, rng, m = self.state, self.state.rng, len(self.act)
         st = new_state(start.n, goal.n)
-        x, seg_a, seg_b = np.empty(m), np.empty(m), np.empty(m)
         order = np.empty(math.ceil(step / self.res) + 1, dtype=np.int64)     # an extension's check order
-        every = max(1, int(step / self.res))
+        work = ConnectWork(np.empty(m), np.empty(m), np.empty(m), order)
+        lim = ConnectLimits(step, self.res, max(1, int(step / self.res)), budget)
         code, timed_out = RUN_SAMPLES, False
         while True:
             if code == RUN_SAMPLES:
@@ -353,9 +274,8 @@ class _Compiled:
                 goal.reserve(int(st[K]) + 1)
             else:
                 break
-            code = connect_run(samples, st, x, seg_a, seg_b, start.q, start.parent, goal.q, goal.parent, order,
-                               step, self.res, every, budget, self.q, self.act, self.lo, self.hi, self.T, *self.fk,
-                               *self.inputs)
+            trees = ConnectTrees(start.q, start.parent, goal.q, goal.parent)     # reserve may reallocate
+            code = connect_run(samples, st, trees, work, lim, self.seg, self.tree, self.sc)
             start.n, goal.n = int(st[N_START]), int(st[N_GOAL])
         rng.bit_generator.state = saved            # give back the draws not used: one per extension
         rng.uniform(lo, hi, size=(int(st[IT]), m))

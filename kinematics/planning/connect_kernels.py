@@ -16,12 +16,13 @@ numba reads module globals as compile-time constants, so the codes below are fre
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-from kinematics.model.fk_kernels import _frame_of, _joint_frame
-from kinematics.scene.collision_kernels import NON_FINITE, PROVEN_HIT, screen
+from kinematics.model.fk_kernels import TreeArrays, frame_of, joint_frame
+from kinematics.scene.collision_kernels import NON_FINITE, PROVEN_HIT, SceneArrays, screen
 
 FIRST_CHUNK = 8      # postures of a segment checked in the first batched call; each next call doubles
 # numpy's pairwise summation adds blocks of this many elements with 8 partial sums
@@ -41,6 +42,46 @@ SCAN, ADD = 0, 1
 STILL, ACTIVE, CARRIED = 0, 1, 2
 # What connect_run returns.
 RUN_JOINED, RUN_BUDGET, RUN_SAMPLES, RUN_FCL, RUN_NON_FINITE, RUN_FULL = 0, 1, 2, 3, 4, 5
+
+
+class SegmentArrays(NamedTuple):
+    """How one search builds its postures: q (n,) the posture (its active joints overwritten),
+    act (m,) int64 the active joints, Tbuf (1, n+1, 4, 4) q's frames (those the active joints
+    move rebuilt), moved (n,) int64 and kept (n, 3): see :func:`moved_frames`."""
+
+    q: np.ndarray
+    act: np.ndarray
+    Tbuf: np.ndarray
+    moved: np.ndarray
+    kept: np.ndarray
+
+
+class ConnectTrees(NamedTuple):
+    """The two trees' nodes (active joints) and parents (-1 at a root), as arrays with room."""
+
+    start_q: np.ndarray
+    start_parent: np.ndarray
+    goal_q: np.ndarray
+    goal_parent: np.ndarray
+
+
+class ConnectWork(NamedTuple):
+    """A run's scratch: x (m,) the sample, seg_a, seg_b (m,) the segment, order its check order."""
+
+    x: np.ndarray
+    seg_a: np.ndarray
+    seg_b: np.ndarray
+    order: np.ndarray
+
+
+class ConnectLimits(NamedTuple):
+    """step the longest edge, res the postures' spacing on a segment, every the postures per
+    node added, budget the work (nodes) allowed."""
+
+    step: float
+    res: float
+    every: int
+    budget: int
 
 
 def new_state(n_start: int, n_goal: int) -> np.ndarray:
@@ -203,15 +244,14 @@ def _inside(q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:  # pragma: n
     return True
 
 
-def moved_frames(moves: np.ndarray, act: np.ndarray, q: np.ndarray, theta: np.ndarray, d: np.ndarray,
-                 revolute: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def moved_frames(tree: TreeArrays, act: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """How a search moving the joints ``act`` from q rebuilds each frame: (n,) int64 STILL,
     ACTIVE or CARRIED, and (n, 3) the cos, sin and offset of the CARRIED joints (computed as
-    the FK computes them). ``moves`` (n, n) bool: ``KinematicTree._moves``."""
-    moved = np.where(moves[act].any(axis=0), CARRIED, STILL).astype(np.int64)
+    the FK computes them)."""
+    moved = np.where(tree.moves[act].any(axis=0), CARRIED, STILL).astype(np.int64)
     moved[act] = ACTIVE
     kept = np.zeros((len(q), 3))
-    _carried_terms(moved, q, theta, d, revolute, kept)
+    _carried_terms(moved, q, tree.theta, tree.d, tree.revolute, kept)
     return moved, kept
 
 
@@ -250,27 +290,24 @@ def check_order(k: int) -> np.ndarray:
 
 
 @njit(cache=True, nogil=True)
-def scan_segment(a: np.ndarray, b: np.ndarray, k: int, order: np.ndarray, pos: int, pending: int, q: np.ndarray,
-                 act: np.ndarray,
-                 lo: np.ndarray, hi: np.ndarray, Tbuf: np.ndarray, C: np.ndarray, theta: np.ndarray, d: np.ndarray,
-                 revolute: np.ndarray, parents: np.ndarray, moved: np.ndarray, kept: np.ndarray, shape_f: np.ndarray,
-                 shape_i: np.ndarray, local: np.ndarray, parts: np.ndarray, part_kind: np.ndarray,
-                 part_f: np.ndarray, prism_v: np.ndarray, mesh_t: np.ndarray, mesh_c: np.ndarray,
-                 spairs: np.ndarray, free_above: float, hit_below: float, reach: float, exact: bool,
-                 out: np.ndarray, R_out: np.ndarray, t_out: np.ndarray) -> tuple[int, int]:  # pragma: no cover
+def scan_segment(a: np.ndarray, b: np.ndarray, k: int, order: np.ndarray, pos: int, pending: int,
+                 seg: SegmentArrays, tree: TreeArrays, sc: SceneArrays) -> tuple[int, int]:  # pragma: no cover
     """Check the postures ``pos, pos + 1, ...`` of the k on segment a-b (active joints ``act``
     of q, the other joints as q has them) until one is not free; with an ``order`` (k,), the
     postures ``order[pos], order[pos + 1], ...`` (else ``order`` is empty).
 
-    ``Tbuf`` (1, n+1, 4, 4) holds q's frames; only the frames the active joints move
-    are rebuilt (``moved``, ``kept``: see :func:`moved_frames`), with the FK's own routine, so
-    they are bitwise ``fk``'s.
+    ``seg.Tbuf`` (1, n+1, 4, 4) holds q's frames; only the frames the active joints move
+    are rebuilt (``seg.moved``, ``seg.kept``: see :func:`moved_frames`), with the FK's own
+    routine, so they are bitwise ``fk``'s; the limits are the tree's.
     ``pending``: FCL's answer for posture ``pos`` when the last call stopped there (1 collides,
     0 free, -1 none). Returns (position, verdict): (k, 0) when all are free; (i, PROVEN_HIT) when
     the posture at position i is outside the limits or collides; (i, rows for FCL) or
     (i, NON_FINITE) when the screening cannot decide it (its rows and poses are in the
     screening's buffers).
     """
+    q, act, Tbuf, moved, kept = seg.q, seg.act, seg.Tbuf, seg.moved, seg.kept
+    lo, hi, C, theta, d = tree.lo, tree.hi, tree.const, tree.theta, tree.d
+    revolute, parents = tree.revolute, tree.parents
     if pending == 1:
         return pos, PROVEN_HIT
     if pending == 0:
@@ -283,11 +320,10 @@ def scan_segment(a: np.ndarray, b: np.ndarray, k: int, order: np.ndarray, pos: i
             return pos, PROVEN_HIT
         for j in range(n):
             if moved[j] == ACTIVE:
-                _joint_frame(Tbuf, 0, parents[j] + 1, j + 1, C[j], theta[j], d[j], q[j], revolute[j])
+                joint_frame(Tbuf, 0, parents[j] + 1, j + 1, C[j], theta[j], d[j], q[j], revolute[j])
             elif moved[j] == CARRIED:
-                _frame_of(Tbuf, 0, parents[j] + 1, j + 1, C[j], kept[j, 0], kept[j, 1], kept[j, 2])
-        v = screen(Tbuf, 0, shape_f, shape_i, local, parts, part_kind, part_f, prism_v, mesh_t, mesh_c, spairs,
-                   free_above, hit_below, reach, exact, out, R_out, t_out)
+                frame_of(Tbuf, 0, parents[j] + 1, j + 1, C[j], kept[j, 0], kept[j, 1], kept[j, 2])
+        v = screen(Tbuf, 0, sc)
         if v != 0:
             return pos, v
         pos += 1
@@ -342,15 +378,8 @@ def _begin(tq: np.ndarray, tn: int, x: np.ndarray, whole: bool, step: float, res
 
 
 @njit(cache=True, nogil=True)
-def connect_run(samples: np.ndarray, st: np.ndarray, x: np.ndarray, seg_a: np.ndarray, seg_b: np.ndarray,
-                start_q: np.ndarray, start_parent: np.ndarray, goal_q: np.ndarray, goal_parent: np.ndarray,
-                order: np.ndarray, step: float, res: float, every: int, budget: int, q: np.ndarray, act: np.ndarray,
-                lo: np.ndarray, hi: np.ndarray, Tbuf: np.ndarray, C: np.ndarray, theta: np.ndarray, d: np.ndarray,
-                revolute: np.ndarray, parents: np.ndarray, moved: np.ndarray, kept: np.ndarray, shape_f: np.ndarray,
-                shape_i: np.ndarray, local: np.ndarray, parts: np.ndarray, part_kind: np.ndarray,
-                part_f: np.ndarray, prism_v: np.ndarray, mesh_t: np.ndarray, mesh_c: np.ndarray,
-                spairs: np.ndarray, free_above: float, hit_below: float, reach: float, exact: bool,
-                out: np.ndarray, R_out: np.ndarray, t_out: np.ndarray) -> int:  # pragma: no cover - compiled
+def connect_run(samples: np.ndarray, st: np.ndarray, trees: ConnectTrees, work: ConnectWork, lim: ConnectLimits,
+                seg: SegmentArrays, tree: TreeArrays, sc: SceneArrays) -> int:  # pragma: no cover - compiled
     """RRT-Connect extensions from the state ``st`` (see :func:`new_state`) until the trees join
     or something is needed from the caller; returns a RUN_* code.
 
@@ -364,8 +393,12 @@ def connect_run(samples: np.ndarray, st: np.ndarray, x: np.ndarray, seg_a: np.nd
     ``goal_q[:st[N_GOAL]]``, their parents -1 at a root. On RUN_JOINED, ``st[JOIN_START]`` and
     ``st[JOIN_GOAL]`` are the nodes that meet; on RUN_FCL, ``st[VERDICT]`` is the screening's
     rows for posture ``st[POS]`` of the segment seg_a-seg_b; on RUN_FULL a tree needs room for
-    ``st[K]`` more nodes. The other arguments are those of :func:`scan_segment`.
+    ``st[K]`` more nodes. ``seg``, ``tree``, ``sc``: as :func:`scan_segment` takes them.
     """
+    start_q, start_parent, goal_q, goal_parent = trees.start_q, trees.start_parent, trees.goal_q, trees.goal_parent
+    x, seg_a, seg_b, order = work.x, work.seg_a, work.seg_b, work.order
+    step, res, every, budget = lim.step, lim.res, lim.every, lim.budget
+    q, act, lo, hi = seg.q, seg.act, tree.lo, tree.hi
     while True:
         phase = st[PHASE]
         a_goal = st[A_IS_GOAL] == 1
@@ -386,10 +419,7 @@ def connect_run(samples: np.ndarray, st: np.ndarray, x: np.ndarray, seg_a: np.nd
             k = st[K]
             seg_order = order[:k] if phase == EXTEND else order[:0]      # a connection: in order
             if st[STAGE] == SCAN:
-                pos, v = scan_segment(seg_a, seg_b, k, seg_order, st[POS], st[PENDING], q, act, lo, hi, Tbuf, C,
-                                      theta, d, revolute, parents, moved, kept, shape_f, shape_i, local, parts,
-                                      part_kind, part_f, prism_v, mesh_t, mesh_c, spairs, free_above, hit_below, reach,
-                                      exact, out, R_out, t_out)
+                pos, v = scan_segment(seg_a, seg_b, k, seg_order, st[POS], st[PENDING], seg, tree, sc)
                 st[PENDING], st[POS] = -1, pos
                 if v == NON_FINITE:
                     return RUN_NON_FINITE

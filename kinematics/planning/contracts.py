@@ -13,12 +13,14 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
 from kinematics.errors import check_finite_array, check_finite_number, check_int, fail
 from kinematics.model import ArticulatedModel, KinematicTree
+from kinematics.planning.greedy_kernels import int_key
+from kinematics.scene.collision_kernels import SceneArrays
 
 
 class PlanStatus(enum.Enum):
@@ -239,9 +241,10 @@ class Proposal:
 def posture_key(q: np.ndarray) -> bytes:
     """A posture's identity on the trajectory: q rounded to 1e-9 rad, so q + dq - dq == q.
 
-    The planner's visited and tabu keys are these (as int64 rows: ``soo._int_key``).
+    The bytes of :func:`kinematics.planning.greedy_kernels.int_key`, the (n,) int64 rows of the
+    planner's visited and tabu keys.
     """
-    return (q * 1e9).round().astype(np.int64).tobytes()      # the method: np.round's wrapper costs
+    return int_key(np.ascontiguousarray(q, dtype=float)).tobytes()
 
 
 class CheckReport(Protocol):
@@ -262,6 +265,47 @@ class Checker(Protocol):
         ...
 
 
+@runtime_checkable
+class ScreeningChecker(Checker, Protocol):
+    """A checker the planner can screen with in its compiled loops
+    (``kinematics.scene.CollisionChecker``): the SOO planner takes only these
+    (:func:`check_screening`, once, when it is built).
+
+    ``screen_arrays``: the kernels' view of its shapes, the scene's parts, its thresholds and its
+    buffers; a posture the screening leaves undecided has its pairs in those buffers, and
+    ``fcl_rows_collide(n)`` judges them. ``check_moved`` and ``check_over`` check postures that
+    differ from one collision-free posture only in some frames (``frames`` (n+1,) bool), the
+    first given their frames, the second their joint values over that posture's frames T0.
+    """
+
+    screen_arrays: SceneArrays
+
+    def fcl_rows_collide(self, n: int) -> bool:
+        """Whether any of the n pairs the last screening left in its buffers collides."""
+        ...
+
+    def check_moved(self, T: np.ndarray, frames: np.ndarray) -> CheckReport:
+        """:meth:`check` of postures whose frames outside ``frames`` are a free posture's."""
+        ...
+
+    def check_over(self, tree: KinematicTree, T0: np.ndarray, Q: np.ndarray, frames: np.ndarray) -> CheckReport:
+        """:meth:`check_moved` of postures Q built over the free posture's frames T0."""
+        ...
+
+
+def check_screening(checker: object) -> ScreeningChecker:
+    """``checker`` if it is a :class:`ScreeningChecker` (with a :class:`SceneArrays`), else
+    InputError naming what it lacks."""
+    if not isinstance(checker, ScreeningChecker) or not isinstance(checker.screen_arrays, SceneArrays):
+        offered = set(dir(checker))
+        missing = [name for name in ("check", "first_free", "screen_arrays", "fcl_rows_collide", "check_moved",
+                                     "check_over") if name not in offered]
+        raise fail("checker", type(checker).__name__,
+                   "expected a kinematics.planning.contracts.ScreeningChecker (e.g. kinematics.scene.CollisionChecker)"
+                   + (f"; it lacks {', '.join(missing)}" if missing else "; its screen_arrays is not a SceneArrays"))
+    return checker
+
+
 class _Objective(Protocol):
     """D on batches of frames (``kinematics.planning.soo.Objective``)."""
 
@@ -273,7 +317,7 @@ class _Objective(Protocol):
 class _Services(Protocol):
     """What a PlannerState asks of the planning run behind it (``soo._Search``)."""
 
-    checker: Checker
+    checker: ScreeningChecker
     tree: KinematicTree
     objective: _Objective
     deadline: float | None
@@ -289,6 +333,9 @@ class _Services(Protocol):
     def spend(self, budget: str) -> None: ...
 
     def free_motion_prefix(self, Q: np.ndarray, start: np.ndarray | None = None) -> int: ...
+
+    def first_free_walk(self, U: np.ndarray, q: np.ndarray, act: np.ndarray, magnitude: float,
+                        dq: float) -> tuple[int, np.ndarray | None]: ...
 
 
 @dataclass(frozen=True, eq=False)
@@ -365,17 +412,14 @@ class PlannerState:
         return self._search.free_motion_prefix(np.atleast_2d(np.asarray(Q, dtype=float)),
                                                None if start is None else np.asarray(start, dtype=float))
 
-    def first_free_walk(self, U: np.ndarray, magnitude: float) -> tuple[int, np.ndarray | None] | None:
+    def first_free_walk(self, U: np.ndarray, magnitude: float) -> tuple[int, np.ndarray | None]:
         """The posture perturbation's tries compiled: the first row of U (tries, len(active)),
         drawn directions of the active joints, whose walk of ``magnitude`` (infinity norm, steps
         of dq) is reachable and ends off the trajectory, and that walk ((-1, None) if none), the
-        checks counted; None when the planner has no compiled screening (then the agent tries in
-        Python). The walk, proposed as it is, is not checked again."""
-        run = getattr(self._search, "first_free_walk", None)
-        if run is None:
-            return None
-        return run(np.ascontiguousarray(U, dtype=float), np.ascontiguousarray(self.q, dtype=float),
-                   np.asarray(self.active, dtype=np.int64), float(magnitude), float(self.dq))
+        checks counted. The walk, proposed as it is, is not checked again."""
+        return self._search.first_free_walk(np.ascontiguousarray(U, dtype=float),
+                                            np.ascontiguousarray(self.q, dtype=float),
+                                            np.asarray(self.active, dtype=np.int64), float(magnitude), float(self.dq))
 
     def objective(self, Q: np.ndarray) -> np.ndarray:
         """D of each posture (N, n); (N,)."""

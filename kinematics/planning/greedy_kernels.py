@@ -17,12 +17,22 @@ numba reads module globals as compile-time constants, so the codes below are fre
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-from kinematics.planning.kernels import _copy_frame, _joint_term, _moved_frame, joint_terms, kept_candidate_distances
-from kinematics.scene.collision_kernels import PROVEN_HIT, SHAPE_CAPSULE, screen_moved
+from kinematics.model.fk_kernels import TreeArrays
+from kinematics.planning.kernels import (
+    CandidateBuffers,
+    ObjectiveArrays,
+    copy_frame,
+    joint_term,
+    joint_terms,
+    kept_candidate_distances,
+    moved_frame,
+)
+from kinematics.scene.collision_kernels import PROVEN_HIT, SHAPE_CAPSULE, SceneArrays, screen_moved
 
 RUN_MINIMUM = 0     # the next step is a local minimum: no free candidate, or it is visited
 RUN_STOPPED = 1     # steps made; the planner looks before the next one
@@ -34,9 +44,46 @@ RUN_STEPS, RUN_CHECKS, RUN_COUNT, RUN_AT, RUN_POS, RUN_VERDICT, RUN_VISITED = ra
 RUN_INFO = 7
 
 
+class SearchState(NamedTuple):
+    """The arrays of one plan's greedy search, owned by the planner's search state
+    (``soo._Search``), built once per plan (``vkeys`` and ``tabu`` replaced as they grow).
+
+    cand : CandidateBuffers, the scratch of a step's candidates
+    cs (n, 3) q's joint terms; qkey (n,) int64 q's posture key; smoved (n, S) bool the body
+    shapes each joint moves (:func:`shapes_moved`); Tout, Tm (1, n+1, 4, 4) a candidate's and
+    a motion posture's frames; tabu (k, n) int64 the tabu keys; vkeys (V, n) int64 the visited
+    keys in order; Qout (B, n), Dout (B,) a run's steps and their D; info (RUN_INFO,) int64.
+    """
+
+    cand: CandidateBuffers
+    cs: np.ndarray
+    qkey: np.ndarray
+    smoved: np.ndarray
+    Tout: np.ndarray
+    Tm: np.ndarray
+    tabu: np.ndarray
+    vkeys: np.ndarray
+    Qout: np.ndarray
+    Dout: np.ndarray
+    info: np.ndarray
+
+
+class RunLimits(NamedTuple):
+    """Where a greedy run stands and when it stops: n_v the visited keys so far; res the motion
+    resolution (<= 0: postures only); eps the goal distance; best the plan's best D;
+    stop_on_best: stop after a step below best; steps_left the greedy steps the budget allows."""
+
+    n_v: int
+    res: float
+    eps: float
+    best: float
+    stop_on_best: bool
+    steps_left: int
+
+
 def shapes_moved(moves: np.ndarray, shape_i: np.ndarray) -> np.ndarray:
     """(n, S) bool: whether joint a moves body shape s (its frame, ``shape_i[s, 0]``, is one
-    the joint carries; frame 0, the base, never moves). ``moves``: ``KinematicTree._moves``."""
+    the joint carries; frame 0, the base, never moves). ``moves``: ``TreeArrays.moves``."""
     frame = shape_i[:, 0]
     out = np.zeros((moves.shape[0], len(frame)), dtype=bool)
     on = frame > 0
@@ -45,14 +92,12 @@ def shapes_moved(moves: np.ndarray, shape_i: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True, nogil=True)
-def _sorted_candidates(T0, q, cs, joints, deltas, lo, hi, C, theta, d, revolute, parents, moves, need, kind,
-                       frame, offset, direction, target, weights, scratch, keep, D, order, D_sorted, ca,
-                       e):  # pragma: no cover - compiled
+def _sorted_candidates(T0, q, cs, joints, deltas, tree, ob, buf, ca, e):  # pragma: no cover - compiled
     """:func:`kinematics.planning.kernels.sorted_candidates` with the kept joint terms and no
     allocation (``e``: (n_terms,) scratch); the same order: a stable insertion sort, as numpy's
     stable argsort orders."""
-    count = kept_candidate_distances(T0, q, cs, joints, deltas, lo, hi, C, theta, d, revolute, parents, moves,
-                                     need, kind, frame, offset, direction, target, weights, scratch, keep, D, ca, e)
+    count = kept_candidate_distances(T0, q, cs, joints, deltas, tree, ob, buf, ca, e)
+    D, keep, order, D_sorted = buf.D, buf.keep, buf.order, buf.D_sorted
     for i in range(count):
         if math.isnan(D[i]):
             return -1
@@ -67,13 +112,14 @@ def _sorted_candidates(T0, q, cs, joints, deltas, lo, hi, C, theta, d, revolute,
 
 
 @njit(cache=True, nogil=True)
-def _build(T0, q, cs, a, delta, theta, d, revolute, parents, moves, C, Tout, ca):  # pragma: no cover
+def _build(T0, q, cs, a, delta, tree, Tout, ca):  # pragma: no cover - compiled
     """The frames of q with joint a moved by delta into Tout[0] (those a carries rebuilt),
     given Tout[0] holds q's frames T0 (:func:`_restore` puts them back)."""
-    _joint_term(q[a] + delta, theta[a], d[a], revolute[a], ca)
+    moves = tree.moves
+    joint_term(q[a] + delta, tree.theta[a], tree.d[a], tree.revolute[a], ca)
     for j in range(a, q.shape[0]):
         if moves[a, j]:
-            _moved_frame(Tout, 0, j, a, parents, C, cs, ca)
+            moved_frame(Tout, 0, j, a, tree.parents, tree.const, cs, ca)
 
 
 @njit(cache=True, nogil=True)
@@ -81,13 +127,24 @@ def _restore(T0, a, moves, Tout):  # pragma: no cover - compiled
     """Tout[0] back to the frames T0 after :func:`_build` moved joint a."""
     for j in range(a, moves.shape[0]):
         if moves[a, j]:
-            _copy_frame(Tout, 0, T0, j + 1)
+            copy_frame(Tout, 0, T0, j + 1)
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _key(x: float) -> int:  # pragma: no cover - compiled
-    """A joint value's part of ``posture_key``: round(x * 1e9) half to even, as numpy rounds."""
+def key_of(x: float) -> int:  # pragma: no cover - compiled
+    """A joint value's part of a posture's key: round(x * 1e9) half to even, as numpy rounds."""
     return np.int64(np.rint(x * 1e9))
+
+
+@njit(cache=True, nogil=True)
+def int_key(q: np.ndarray) -> np.ndarray:  # pragma: no cover - compiled
+    """A posture's identity on the trajectory, (n,) int64: q rounded to 1e-9 rad (so that
+    q + dq - dq == q), the rows of the planner's visited and tabu keys. The one home of the
+    posture key (``contracts.posture_key`` is its bytes)."""
+    out = np.empty(q.shape[0], dtype=np.int64)
+    for j in range(q.shape[0]):
+        out[j] = key_of(q[j])
+    return out
 
 
 @njit(cache=True, nogil=True)
@@ -114,9 +171,17 @@ def key_visited(vkeys: np.ndarray, n_v: int, key: np.ndarray) -> bool:  # pragma
 
 
 @njit(cache=True, nogil=True)
-def _not_tabu(tabu, qkey, a, key_a) -> bool:  # pragma: no cover - compiled
-    return not _visited(tabu, tabu.shape[0], qkey, a, key_a)
-
+def drop_tabu(tabu, q, qkey, joints, deltas, order, D, count) -> int:  # pragma: no cover - compiled
+    """Keep, in place and in order, the candidates ``order[:count]`` (their D in ``D``) whose
+    posture's key (q's key ``qkey`` with the moved joint's replaced) is not among the tabu keys
+    (k, n); returns how many are kept."""
+    kept = 0
+    for i in range(count):
+        a = joints[order[i]]
+        if not _visited(tabu, tabu.shape[0], qkey, a, key_of(q[a] + deltas[order[i]])):
+            order[kept], D[kept] = order[i], D[i]
+            kept += 1
+    return kept
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -129,8 +194,7 @@ def _apart(lo, hi, s, blo, bhi, reach) -> bool:  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
-def _motion_far(T, Tc, moved, a, delta, revolute, shape_f, shape_i, parts, spairs, reach, lo,
-                hi) -> bool:  # pragma: no cover - compiled
+def _motion_far(T, Tc, moved, a, delta, revolute, sc, lo, hi) -> bool:  # pragma: no cover - compiled
     """Whether every posture on the way of joint a's move by delta, from frames T (n+1, 4, 4) to
     Tc (1, n+1, 4, 4), has each moved body shape's box farther than ``reach`` from every
     obstacle part's and every other shape's box, so that ``screen_moved`` finds it free.
@@ -142,6 +206,7 @@ def _motion_far(T, Tc, moved, a, delta, revolute, shape_f, shape_i, parts, spair
     postures' ends padded by the radius and the sagitta (and 1e-9 m for rounding) therefore
     holds the shape on the whole way. Only capsules are bounded; a moved box shape says no.
     """
+    shape_f, shape_i, parts, spairs, reach = sc.shape_f, sc.shape_i, sc.parts, sc.spairs, sc.reach
     S, M = shape_f.shape[0], parts.shape[0]
     sag = 1.0 - math.cos(0.5 * abs(delta)) if revolute else 0.0
     ox, oy, oz = T[a + 1, 0, 3], T[a + 1, 1, 3], T[a + 1, 2, 3]
@@ -188,57 +253,40 @@ def _motion_far(T, Tc, moved, a, delta, revolute, shape_f, shape_i, parts, spair
 
 
 @njit(cache=True, nogil=True)
-def greedy_run(T: np.ndarray, q: np.ndarray, cs: np.ndarray, qkey: np.ndarray, smoved: np.ndarray,
-               joints: np.ndarray, deltas: np.ndarray, lo: np.ndarray, hi: np.ndarray, C: np.ndarray,
-               theta: np.ndarray, d: np.ndarray, revolute: np.ndarray, parents: np.ndarray, moves: np.ndarray,
-               need: np.ndarray, kind: np.ndarray, frame: np.ndarray, offset: np.ndarray, direction: np.ndarray,
-               target: np.ndarray, weights: np.ndarray, scratch: np.ndarray, keep: np.ndarray, D: np.ndarray,
-               order: np.ndarray, D_sorted: np.ndarray, Tout: np.ndarray, Tm: np.ndarray, tabu: np.ndarray,
-               vkeys: np.ndarray, n_v: int, res: float, eps: float, best: float, stop_on_best: bool, steps_left: int,
-               Qout: np.ndarray, Dout: np.ndarray, info: np.ndarray, shape_f: np.ndarray, shape_i: np.ndarray,
-               local: np.ndarray, parts: np.ndarray, part_kind: np.ndarray, part_f: np.ndarray, prism_v: np.ndarray,
-               mesh_t: np.ndarray, mesh_c: np.ndarray, spairs: np.ndarray, free_above: float, hit_below: float,
-               reach: float, exact: bool, out: np.ndarray, R_out: np.ndarray,
-               t_out: np.ndarray) -> int:  # pragma: no cover - compiled
+def greedy_run(T: np.ndarray, q: np.ndarray, joints: np.ndarray, deltas: np.ndarray, tree: TreeArrays,
+               ob: ObjectiveArrays, sc: SceneArrays, ss: SearchState, lim: RunLimits) -> int:  # pragma: no cover
     """Greedy steps from q (frames T, updated in place) until the planner must look; returns a
-    RUN_ code. ``cs`` and ``qkey`` (n, 3) and (n,) scratch: q's joint terms and key, set here and
-    kept along the steps.
+    RUN_ code. ``ss.cs`` and ``ss.qkey``: q's joint terms and key, set here and kept along the
+    steps.
 
-    Each step made is written to Qout / Dout (row = step) and its key to vkeys[n_v + step]
-    (Qout's length bounds the run); ``info`` gets the steps made, the checks they counted (as
+    Each step made is written to ss.Qout / ss.Dout (row = step) and its key to
+    ss.vkeys[n_v + step] (Qout's length bounds the run); ``ss.info`` gets the steps made, the checks they counted (as
     the Python step counts them), and with RUN_HANDOVER the next step's candidate count, the
     position its screening segment started at, the candidate the screening stopped at and its
-    verdict (the checks of that segment not counted: the Python step counts them). ``tabu``
-    (k, n) holds the tabu keys; ``res`` the motion resolution (<= 0: postures only); ``best``
-    the plan's best D; ``stop_on_best``: stop after a step below ``best``; ``steps_left`` the
-    greedy steps the budget allows; ``smoved`` (n, S) bool: the body shapes each joint moves
-    (:func:`shapes_moved`). A candidate is screened only for the pairs with a shape it moved
+    verdict (the checks of that segment not counted: the Python step counts them). ``lim``:
+    see :class:`RunLimits`. A candidate is screened only for the pairs with a shape it moved
     (``screen_moved``): q is collision-free, so the others are, bitwise as they are in q.
     """
-    ca, e = np.empty(3), np.empty(kind.shape[0])
-    lo_b, hi_b = np.empty((shape_f.shape[0], 3)), np.empty((shape_f.shape[0], 3))
+    cs, qkey, smoved, Tout, Tm, tabu, vkeys = ss.cs, ss.qkey, ss.smoved, ss.Tout, ss.Tm, ss.tabu, ss.vkeys
+    Qout, Dout, info, order, D_sorted = ss.Qout, ss.Dout, ss.info, ss.cand.order, ss.cand.D_sorted
+    n_v, res, eps, best = lim.n_v, lim.res, lim.eps, lim.best
+    stop_on_best, steps_left = lim.stop_on_best, lim.steps_left
+    ca, e = np.empty(3), np.empty(ob.kind.shape[0])
+    lo_b, hi_b = np.empty((sc.shape_f.shape[0], 3)), np.empty((sc.shape_f.shape[0], 3))
     checks, steps = 0, 0
     code = RUN_STOPPED
     info[RUN_VISITED] = 0
-    joint_terms(q, theta, d, revolute, cs)
+    joint_terms(q, tree, cs)
     for j in range(q.shape[0]):
-        qkey[j] = _key(q[j])
+        qkey[j] = key_of(q[j])
     Tout[0] = T                                   # _build's starting frames, kept by _restore
     while steps < Qout.shape[0] and steps < steps_left:
-        count = _sorted_candidates(T, q, cs, joints, deltas, lo, hi, C, theta, d, revolute, parents, moves, need,
-                                   kind, frame, offset, direction, target, weights, scratch, keep, D, order,
-                                   D_sorted, ca, e)
+        count = _sorted_candidates(T, q, cs, joints, deltas, tree, ob, ss.cand, ca, e)
         if count < 0:
             code = RUN_PYTHON
             break
         if tabu.shape[0]:
-            kept = 0
-            for i in range(count):
-                a = joints[order[i]]
-                if _not_tabu(tabu, qkey, a, _key(q[a] + deltas[order[i]])):
-                    order[kept], D_sorted[kept] = order[i], D_sorted[i]
-                    kept += 1
-            count = kept
+            count = drop_tabu(tabu, q, qkey, joints, deltas, order, D_sorted, count)
         if count == 0:
             code = RUN_MINIMUM
             break
@@ -248,13 +296,11 @@ def greedy_run(T: np.ndarray, q: np.ndarray, cs: np.ndarray, qkey: np.ndarray, s
             v = PROVEN_HIT
             while pos < count:                     # screen_in_order, with the kept joint terms
                 k = order[pos]
-                _build(T, q, cs, joints[k], deltas[k], theta, d, revolute, parents, moves, C, Tout, ca)
-                v = screen_moved(Tout, 0, smoved[joints[k]], shape_f, shape_i, local, parts, part_kind, part_f,
-                                 prism_v, mesh_t, mesh_c, spairs, free_above, hit_below, reach, exact, out, R_out,
-                                 t_out)
+                _build(T, q, cs, joints[k], deltas[k], tree, Tout, ca)
+                v = screen_moved(Tout, 0, smoved[joints[k]], sc)
                 if v != PROVEN_HIT:
                     break
-                _restore(T, joints[k], moves, Tout)
+                _restore(T, joints[k], tree.moves, Tout)
                 pos += 1
             if pos == count:
                 checks += count - at
@@ -267,14 +313,12 @@ def greedy_run(T: np.ndarray, q: np.ndarray, cs: np.ndarray, qkey: np.ndarray, s
             if res > 0.0 and abs(delta) > res:    # the motion, at the motion resolution
                 kk = math.ceil(abs(delta) / res - 1e-9)
                 blocked = False
-                far = _motion_far(T, Tout, smoved[a], a, delta, revolute[a], shape_f, shape_i, parts, spairs,
-                                  reach, lo_b, hi_b)
+                far = _motion_far(T, Tout, smoved[a], a, delta, tree.revolute[a], sc, lo_b, hi_b)
                 if not far:
                     Tm[0] = T                     # each posture on the way rebuilds the same frames
                 for i in range(1, 1 if far else kk):      # far: each screens free on its boxes
-                    _build(T, q, cs, a, delta * i / kk, theta, d, revolute, parents, moves, C, Tm, ca)
-                    mv = screen_moved(Tm, 0, smoved[a], shape_f, shape_i, local, parts, part_kind, part_f, prism_v,
-                                      mesh_t, mesh_c, spairs, free_above, hit_below, reach, exact, out, R_out, t_out)
+                    _build(T, q, cs, a, delta * i / kk, tree, Tm, ca)
+                    mv = screen_moved(Tm, 0, smoved[a], sc)
                     if mv == PROVEN_HIT:
                         blocked = True
                         break
@@ -285,7 +329,7 @@ def greedy_run(T: np.ndarray, q: np.ndarray, cs: np.ndarray, qkey: np.ndarray, s
                     break
                 checks += pos + 1 - at + kk - 1
                 if blocked:
-                    _restore(T, a, moves, Tout)
+                    _restore(T, a, tree.moves, Tout)
                     at = pos + 1
                     continue
             else:
@@ -302,14 +346,14 @@ def greedy_run(T: np.ndarray, q: np.ndarray, cs: np.ndarray, qkey: np.ndarray, s
         k = order[chosen]
         a = joints[k]
         qa = q[a] + deltas[k]
-        key_a = _key(qa)
+        key_a = key_of(qa)
         if _visited(vkeys, n_v + steps, qkey, a, key_a):
             info[RUN_VISITED] = 1
             code = RUN_MINIMUM
             break
         q[a] = qa
         qkey[a] = key_a
-        _joint_term(qa, theta[a], d[a], revolute[a], cs[a])
+        joint_term(qa, tree.theta[a], tree.d[a], tree.revolute[a], cs[a])
         T[:] = Tout[0]
         Dk = D_sorted[chosen]
         Qout[steps] = q

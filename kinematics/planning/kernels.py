@@ -8,14 +8,51 @@ kernel.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
-from kinematics.model.fk_kernels import _frame_of, _joint_frame
-from kinematics.scene.collision_kernels import PROVEN_HIT, screen
+from kinematics.model.fk_kernels import TreeArrays, frame_of, joint_frame
+from kinematics.scene.collision_kernels import PROVEN_HIT, SceneArrays, screen
 
 TERM_REACH, TERM_GAZE = 0, 1
+
+
+class ObjectiveArrays(NamedTuple):
+    """An objective's terms as the kernels read them, built once by
+    :class:`kinematics.planning.objective.Objective` (``Objective.arrays``).
+
+    kind (m,) int64 TERM_* codes; frame (m,) int64 each effector's frame; offset, direction,
+    target (m, 3) the effector's point and line of sight in its frame and the term's target;
+    weights (m,); need (n,) bool, joint j moves a frame a term reads.
+    """
+
+    kind: np.ndarray
+    frame: np.ndarray
+    offset: np.ndarray
+    direction: np.ndarray
+    target: np.ndarray
+    weights: np.ndarray
+    need: np.ndarray
+
+
+class CandidateBuffers(NamedTuple):
+    """The scratch of a step's candidates, built once per plan (n joints, 2n candidates):
+    scratch (1, n+1, 4, 4) frames; keep, D (2n,) the kept candidates and their D; order,
+    D_sorted (2n,) the kept ones in order of D and their D."""
+
+    scratch: np.ndarray
+    keep: np.ndarray
+    D: np.ndarray
+    order: np.ndarray
+    D_sorted: np.ndarray
+
+
+def candidate_buffers(n: int) -> CandidateBuffers:
+    """The :class:`CandidateBuffers` of a tree of n joints."""
+    return CandidateBuffers(np.empty((1, n + 1, 4, 4)), np.empty(2 * n, dtype=np.int64), np.empty(2 * n),
+                            np.empty(2 * n, dtype=np.int64), np.empty(2 * n))
 
 
 @njit(cache=True, nogil=True)
@@ -75,32 +112,32 @@ def weighted_sum(E: np.ndarray, weights: np.ndarray) -> np.ndarray:  # pragma: n
 
 
 @njit(cache=True, nogil=True)
-def joint_terms(q: np.ndarray, theta: np.ndarray, d: np.ndarray, revolute: np.ndarray,
-                cs: np.ndarray) -> None:  # pragma: no cover - compiled
-    """cs[j] = (cos, sin, offset) of joint j at q, as :func:`_joint_frame` computes them."""
+def joint_terms(q: np.ndarray, tree: TreeArrays, cs: np.ndarray) -> None:  # pragma: no cover - compiled
+    """cs[j] = (cos, sin, offset) of joint j at q, as :func:`joint_frame` computes them."""
+    theta, d, revolute = tree.theta, tree.d, tree.revolute
     for j in range(q.shape[0]):
-        _joint_term(q[j], theta[j], d[j], revolute[j], cs[j])
+        joint_term(q[j], theta[j], d[j], revolute[j], cs[j])
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _joint_term(qj, theta, d, revolute, out):  # pragma: no cover - compiled
+def joint_term(qj, theta, d, revolute, out):  # pragma: no cover - compiled
     th = theta + qj if revolute else theta
     out[0], out[1] = math.cos(th), math.sin(th)
     out[2] = d if revolute else d + qj
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _moved_frame(T, i, j, a, parents, C, cs, ca):  # pragma: no cover - compiled
+def moved_frame(T, i, j, a, parents, C, cs, ca):  # pragma: no cover - compiled
     """Frame j of T[i] from its parent's: joint a's moved terms ``ca``, the others' kept in cs
     (scalars read one by one: a row view per frame would cost more than the frame)."""
     if j == a:
-        _frame_of(T, i, parents[j] + 1, j + 1, C[j], ca[0], ca[1], ca[2])
+        frame_of(T, i, parents[j] + 1, j + 1, C[j], ca[0], ca[1], ca[2])
     else:
-        _frame_of(T, i, parents[j] + 1, j + 1, C[j], cs[j, 0], cs[j, 1], cs[j, 2])
+        frame_of(T, i, parents[j] + 1, j + 1, C[j], cs[j, 0], cs[j, 1], cs[j, 2])
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _copy_frame(dst, i, src, j):  # pragma: no cover - compiled
+def copy_frame(dst, i, src, j):  # pragma: no cover - compiled
     """dst[i, j] = src[j], element by element (cheaper than numba's sub-array assignment)."""
     for r in range(4):
         for c in range(4):
@@ -108,37 +145,32 @@ def _copy_frame(dst, i, src, j):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True)
-def candidate_distances(T0: np.ndarray, q: np.ndarray, joints: np.ndarray, deltas: np.ndarray, lo: np.ndarray,
-                        hi: np.ndarray, C: np.ndarray, theta: np.ndarray, d: np.ndarray, revolute: np.ndarray,
-                        parents: np.ndarray, moves: np.ndarray, need: np.ndarray, kind: np.ndarray,
-                        frame: np.ndarray, offset: np.ndarray, direction: np.ndarray, target: np.ndarray,
-                        weights: np.ndarray, scratch: np.ndarray, keep: np.ndarray,
-                        D: np.ndarray) -> int:  # pragma: no cover - compiled
+def candidate_distances(T0: np.ndarray, q: np.ndarray, joints: np.ndarray, deltas: np.ndarray, tree: TreeArrays,
+                        ob: ObjectiveArrays, buf: CandidateBuffers) -> int:  # pragma: no cover - compiled
     """D of each candidate within the joint limits, without building its other frames.
 
     Candidate k moves joint ``joints[k]`` of q by ``deltas[k]``; those with the moved value
-    outside [lo, hi] are dropped. ``keep[:count]`` gets the kept candidates' indices and
-    ``D[:count]`` their D; returns count. Only the frames the terms read (``need[j]``: joint j
-    moves a term's frame) are recomputed, in ``scratch`` (1, n+1, 4, 4), with the FK's own
-    routine, so D is bitwise that of :func:`term_errors` on the full candidate FK.
+    outside the tree's limits are dropped. ``buf.keep[:count]`` gets the kept candidates' indices
+    and ``buf.D[:count]`` their D; returns count. Only the frames the terms read (``ob.need[j]``:
+    joint j moves a term's frame) are recomputed, in ``buf.scratch`` (1, n+1, 4, 4), with the
+    FK's own routine, so D is bitwise that of :func:`term_errors` on the full candidate FK.
     """
     cs = np.empty((q.shape[0], 3))
-    joint_terms(q, theta, d, revolute, cs)
-    return kept_candidate_distances(T0, q, cs, joints, deltas, lo, hi, C, theta, d, revolute, parents, moves, need,
-                                    kind, frame, offset, direction, target, weights, scratch, keep, D, np.empty(3),
-                                    np.empty(kind.shape[0]))
+    joint_terms(q, tree, cs)
+    return kept_candidate_distances(T0, q, cs, joints, deltas, tree, ob, buf, np.empty(3), np.empty(ob.kind.shape[0]))
 
 
 @njit(cache=True, nogil=True)
 def kept_candidate_distances(T0: np.ndarray, q: np.ndarray, cs: np.ndarray, joints: np.ndarray, deltas: np.ndarray,
-                             lo: np.ndarray, hi: np.ndarray, C: np.ndarray, theta: np.ndarray, d: np.ndarray,
-                             revolute: np.ndarray, parents: np.ndarray, moves: np.ndarray, need: np.ndarray,
-                             kind: np.ndarray, frame: np.ndarray, offset: np.ndarray, direction: np.ndarray,
-                             target: np.ndarray, weights: np.ndarray, scratch: np.ndarray, keep: np.ndarray,
-                             D: np.ndarray, ca: np.ndarray, e: np.ndarray) -> int:  # pragma: no cover - compiled
+                             tree: TreeArrays, ob: ObjectiveArrays, buf: CandidateBuffers, ca: np.ndarray,
+                             e: np.ndarray) -> int:  # pragma: no cover - compiled
     """:func:`candidate_distances` given the joint terms of q (``cs``, :func:`joint_terms`): only
     the moved joint's cos and sin are computed per candidate (``ca``, ``e``: scratch of 3 and
     of the terms), the frames restored element by element; the same bits."""
+    lo, hi, C, theta, d, revolute = tree.lo, tree.hi, tree.const, tree.theta, tree.d, tree.revolute
+    parents, moves = tree.parents, tree.moves
+    need, kind, frame, offset, direction, target = ob.need, ob.kind, ob.frame, ob.offset, ob.direction, ob.target
+    weights, scratch, keep, D = ob.weights, buf.scratch, buf.keep, buf.D
     n = q.shape[0]
     scratch[0] = T0
     _term_errors_into(scratch, 0, kind, frame, offset, direction, target, e)
@@ -150,15 +182,15 @@ def kept_candidate_distances(T0: np.ndarray, q: np.ndarray, cs: np.ndarray, join
         if not (v >= lo[a] and v <= hi[a]):
             continue
         if need[a]:
-            _joint_term(v, theta[a], d[a], revolute[a], ca)
+            joint_term(v, theta[a], d[a], revolute[a], ca)
             for j in range(a, n):
                 if moves[a, j] and need[j]:
-                    _moved_frame(scratch, 0, j, a, parents, C, cs, ca)
+                    moved_frame(scratch, 0, j, a, parents, C, cs, ca)
             _term_errors_into(scratch, 0, kind, frame, offset, direction, target, e)
             D[count] = _weighted(e, weights)
             for j in range(a, n):
                 if moves[a, j] and need[j]:
-                    _copy_frame(scratch, 0, T0, j + 1)
+                    copy_frame(scratch, 0, T0, j + 1)
         else:
             D[count] = d0
         keep[count] = k
@@ -167,58 +199,48 @@ def kept_candidate_distances(T0: np.ndarray, q: np.ndarray, cs: np.ndarray, join
 
 
 @njit(cache=True, nogil=True)
-def _moved_frames(T0: np.ndarray, q: np.ndarray, joint: int, delta: float, C: np.ndarray, theta: np.ndarray,
-                  d: np.ndarray, revolute: np.ndarray, parents: np.ndarray, moves: np.ndarray,
-                  Tout: np.ndarray) -> None:  # pragma: no cover - compiled
+def moved_frames(T0: np.ndarray, q: np.ndarray, joint: int, delta: float, tree: TreeArrays,
+                 Tout: np.ndarray) -> None:  # pragma: no cover - compiled
     """The frames of q with ``joint`` moved by ``delta`` into Tout (1, n+1, 4, 4), from q's frames
     T0, recomputing only those the joint carries, as :func:`fk_candidates` builds them."""
+    C, theta, d, revolute, parents, moves = tree.const, tree.theta, tree.d, tree.revolute, tree.parents, tree.moves
     Tout[0] = T0
     for j in range(joint, q.shape[0]):
         if moves[joint, j]:
             qj = q[j] + delta if j == joint else q[j]
-            _joint_frame(Tout, 0, parents[j] + 1, j + 1, C[j], theta[j], d[j], qj, revolute[j])
+            joint_frame(Tout, 0, parents[j] + 1, j + 1, C[j], theta[j], d[j], qj, revolute[j])
 
 
 @njit(cache=True, nogil=True)
 def screen_in_order(T0: np.ndarray, q: np.ndarray, joints: np.ndarray, deltas: np.ndarray, order: np.ndarray,
-                    start: int, C: np.ndarray, theta: np.ndarray, d: np.ndarray, revolute: np.ndarray,
-                    parents: np.ndarray, moves: np.ndarray, Tout: np.ndarray, shape_f: np.ndarray,
-                    shape_i: np.ndarray, local: np.ndarray, parts: np.ndarray, part_kind: np.ndarray,
-                    part_f: np.ndarray, prism_v: np.ndarray, mesh_t: np.ndarray, mesh_c: np.ndarray,
-                    spairs: np.ndarray, free_above: float, hit_below: float, reach: float, exact: bool,
-                    out: np.ndarray, R_out: np.ndarray,
-                    t_out: np.ndarray) -> tuple[int, int]:  # pragma: no cover - compiled
+                    start: int, tree: TreeArrays, Tout: np.ndarray,
+                    sc: SceneArrays) -> tuple[int, int]:  # pragma: no cover - compiled
     """Build and screen the candidates ``order[start], order[start + 1], ...`` one at a time.
 
     Each candidate's frames go into ``Tout`` (1, n+1, 4, 4) as :func:`fk_candidates` builds
-    them; the screening arguments are those of
-    :func:`kinematics.scene.collision_kernels.screen`. Stops at the first candidate the
+    them; ``sc`` is the checker's, as
+    :func:`kinematics.scene.collision_kernels.screen` reads it. Stops at the first candidate the
     screening does not prove in collision and returns (its position in ``order``, its verdict:
     0 free, rows for FCL, or NON_FINITE); (len(order), PROVEN_HIT) when every one collides.
     """
     for pos in range(start, order.shape[0]):
         k = order[pos]
-        _moved_frames(T0, q, joints[k], deltas[k], C, theta, d, revolute, parents, moves, Tout)
-        v = screen(Tout, 0, shape_f, shape_i, local, parts, part_kind, part_f, prism_v, mesh_t, mesh_c, spairs,
-                   free_above, hit_below, reach, exact, out, R_out, t_out)
+        moved_frames(T0, q, joints[k], deltas[k], tree, Tout)
+        v = screen(Tout, 0, sc)
         if v != PROVEN_HIT:
             return pos, v
     return order.shape[0], PROVEN_HIT
 
 
 @njit(cache=True, nogil=True)
-def sorted_candidates(T0: np.ndarray, q: np.ndarray, joints: np.ndarray, deltas: np.ndarray, lo: np.ndarray,
-                      hi: np.ndarray, C: np.ndarray, theta: np.ndarray, d: np.ndarray, revolute: np.ndarray,
-                      parents: np.ndarray, moves: np.ndarray, need: np.ndarray, kind: np.ndarray,
-                      frame: np.ndarray, offset: np.ndarray, direction: np.ndarray, target: np.ndarray,
-                      weights: np.ndarray, scratch: np.ndarray, keep: np.ndarray, D: np.ndarray,
-                      order: np.ndarray, D_sorted: np.ndarray) -> int:  # pragma: no cover - compiled
+def sorted_candidates(T0: np.ndarray, q: np.ndarray, joints: np.ndarray, deltas: np.ndarray, tree: TreeArrays,
+                      ob: ObjectiveArrays, buf: CandidateBuffers) -> int:  # pragma: no cover - compiled
     """:func:`candidate_distances`, then the kept candidates in order of D (a stable sort, as
-    ``np.argsort(kind="stable")``) into ``order[:count]`` and their D into ``D_sorted``.
+    ``np.argsort(kind="stable")``) into ``buf.order[:count]`` and their D into ``buf.D_sorted``.
     Returns count, or -1 (nothing sorted) when a D is NaN: numpy's order of NaNs is the caller's.
     """
-    count = candidate_distances(T0, q, joints, deltas, lo, hi, C, theta, d, revolute, parents, moves, need, kind,
-                                frame, offset, direction, target, weights, scratch, keep, D)
+    count = candidate_distances(T0, q, joints, deltas, tree, ob, buf)
+    D, keep, order, D_sorted = buf.D, buf.keep, buf.order, buf.D_sorted
     for i in range(count):
         if math.isnan(D[i]):
             return -1
@@ -230,21 +252,15 @@ def sorted_candidates(T0: np.ndarray, q: np.ndarray, joints: np.ndarray, deltas:
 
 
 @njit(cache=True, nogil=True)
-def screen_motion(T0: np.ndarray, q: np.ndarray, joint: int, between: np.ndarray, start: int, C: np.ndarray,
-                  theta: np.ndarray, d: np.ndarray, revolute: np.ndarray, parents: np.ndarray, moves: np.ndarray,
-                  Tout: np.ndarray, shape_f: np.ndarray, shape_i: np.ndarray, local: np.ndarray, parts: np.ndarray,
-                  part_kind: np.ndarray, part_f: np.ndarray, prism_v: np.ndarray, mesh_t: np.ndarray,
-                  mesh_c: np.ndarray, spairs: np.ndarray, free_above: float, hit_below: float, reach: float,
-                  exact: bool, out: np.ndarray, R_out: np.ndarray,
-                  t_out: np.ndarray) -> tuple[int, int]:  # pragma: no cover - compiled
+def screen_motion(T0: np.ndarray, q: np.ndarray, joint: int, between: np.ndarray, start: int, tree: TreeArrays,
+                  Tout: np.ndarray, sc: SceneArrays) -> tuple[int, int]:  # pragma: no cover - compiled
     """Screen the postures on the way of one joint's move: q with ``joint`` moved by
     ``between[start]``, ``between[start + 1]``, ... (frames in ``Tout`` as :func:`fk_candidates`
     builds them). Stops at the first that the screening does not prove free: (its index, its
     verdict: PROVEN_HIT, rows for FCL, or NON_FINITE); (len(between), 0) when all are free."""
     for i in range(start, between.shape[0]):
-        _moved_frames(T0, q, joint, between[i], C, theta, d, revolute, parents, moves, Tout)
-        v = screen(Tout, 0, shape_f, shape_i, local, parts, part_kind, part_f, prism_v, mesh_t, mesh_c, spairs,
-                   free_above, hit_below, reach, exact, out, R_out, t_out)
+        moved_frames(T0, q, joint, between[i], tree, Tout)
+        v = screen(Tout, 0, sc)
         if v != 0:
             return i, v
     return between.shape[0], 0

@@ -10,7 +10,7 @@ import numpy as np
 from kinematics.errors import fail
 from kinematics.model import ArticulatedModel
 from kinematics.planning.contracts import Gaze, Reach
-from kinematics.planning.kernels import TERM_GAZE, term_errors, weighted_sum
+from kinematics.planning.kernels import TERM_GAZE, ObjectiveArrays, term_errors, weighted_sum
 
 
 class Objective:
@@ -20,6 +20,11 @@ class Objective:
     ----------
     model : ArticulatedModel
     terms : sequence of Reach / Gaze
+
+    Attributes
+    ----------
+    terms : the terms, as given
+    arrays : ObjectiveArrays, the terms as the compiled kernels read them (built once)
     """
 
     def __init__(self, model: ArticulatedModel, terms: Sequence) -> None:
@@ -27,11 +32,10 @@ class Objective:
         if not terms:
             raise fail("terms", terms, "give at least one Reach or Gaze term")
         self.terms = terms
-        self._weights = np.array([t.weight for t in terms], dtype=float)
+        weights = np.array([t.weight for t in terms], dtype=float)
         m = len(terms)
-        self._kind = np.zeros(m, dtype=np.int64)
-        self._frame = np.zeros(m, dtype=np.int64)
-        self._offset, self._direction, self._target = np.zeros((m, 3)), np.zeros((m, 3)), np.zeros((m, 3))
+        kind, frame = np.zeros(m, dtype=np.int64), np.zeros(m, dtype=np.int64)
+        offset, direction, target = np.zeros((m, 3)), np.zeros((m, 3)), np.zeros((m, 3))
         for i, t in enumerate(terms):
             if not isinstance(t, (Reach, Gaze)):
                 raise fail("terms", t, "expected Reach or Gaze terms")
@@ -39,13 +43,17 @@ class Objective:
             if isinstance(t, Gaze):
                 if e.direction is None:
                     raise fail("gaze effector", t.effector, "needs an effector with a direction (e.g. 'eyes')")
-                self._kind[i], self._direction[i] = TERM_GAZE, e.direction
-            self._frame[i], self._offset[i], self._target[i] = e.frame, e.offset, t.target
+                kind[i], direction[i] = TERM_GAZE, e.direction
+            frame[i], offset[i], target[i] = e.frame, e.offset, t.target
+        # need[j]: joint j moves a frame a term reads (the candidates' D rebuild only those)
+        need = np.ascontiguousarray(model.tree.ancestors[frame].any(axis=0))
+        self.arrays = ObjectiveArrays(kind, frame, offset, direction, target, weights, need)
 
     def errors(self, T: np.ndarray) -> np.ndarray:
         """Unweighted error of each term; T (K, n+1, 4, 4) -> (K, n_terms) [m or rad]."""
-        return term_errors(T, self._kind, self._frame, self._offset, self._direction, self._target)
+        a = self.arrays
+        return term_errors(T, a.kind, a.frame, a.offset, a.direction, a.target)
 
     def distances(self, T: np.ndarray) -> np.ndarray:
         """D of each frame set; T (K, n+1, 4, 4) -> (K,)."""
-        return weighted_sum(self.errors(T), self._weights)
+        return weighted_sum(self.errors(T), self.arrays.weights)

@@ -14,8 +14,8 @@ import math
 import numpy as np
 from numba import njit
 
-from kinematics.model.fk_kernels import _joint_frame
-from kinematics.scene.collision_kernels import PROVEN_HIT, screen
+from kinematics.model.fk_kernels import TreeArrays, joint_frame
+from kinematics.scene.collision_kernels import PROVEN_HIT, SceneArrays, screen
 
 
 @njit(cache=True, nogil=True)
@@ -34,24 +34,20 @@ def motion_steps(Q: np.ndarray, q0: np.ndarray, res: float) -> np.ndarray:  # pr
 
 
 @njit(cache=True, nogil=True)
-def scan_postures(Q: np.ndarray, q0: np.ndarray, k: np.ndarray, lo: np.ndarray, hi: np.ndarray, base: np.ndarray,
-                  C: np.ndarray, theta: np.ndarray, d: np.ndarray, revolute: np.ndarray, parents: np.ndarray,
-                  Tbuf: np.ndarray, motions: bool, i0: int, j0: int, pending: int, shape_f: np.ndarray,
-                  shape_i: np.ndarray, local: np.ndarray, parts: np.ndarray, part_kind: np.ndarray,
-                  part_f: np.ndarray, prism_v: np.ndarray, mesh_t: np.ndarray, mesh_c: np.ndarray,
-                  spairs: np.ndarray, free_above: float, hit_below: float, reach: float, exact: bool,
-                  out: np.ndarray, R_out: np.ndarray,
-                  t_out: np.ndarray) -> tuple[int, int, int]:  # pragma: no cover - compiled
+def scan_postures(Q: np.ndarray, q0: np.ndarray, k: np.ndarray, tree: TreeArrays, Tbuf: np.ndarray, motions: bool,
+                  i0: int, j0: int, pending: int, sc: SceneArrays) -> tuple[int, int, int]:  # pragma: no cover
     """The first posture of a scan that is not proven free: (i, j, verdict).
 
-    Not ``motions``: the postures Q[i], i from i0; outside the joint limits is PROVEN_HIT. With
+    Not ``motions``: the postures Q[i], i from i0; outside the tree's joint limits is PROVEN_HIT. With
     ``motions``: the postures between Q[i - 1] (q0 for i = 0) and Q[i], the j-th of k[i] - 1 at
     prev + (j / k[i]) (Q[i] - prev), as the planner interpolates them, from (i0, j0). The
     verdict is PROVEN_HIT, rows for FCL (then ``Tbuf[0]`` holds its frames and the checker's
-    buffers its rows) or NON_FINITE; (len(Q), 0, 0) when all are free. ``pending``: FCL's answer
+    buffers, ``sc``'s, its rows) or NON_FINITE; (len(Q), 0, 0) when all are free. ``pending``: FCL's answer
     for the posture (i0, j0) a previous call stopped at (1 collides: stop there; 0 free: go on
     after it; -1: none).
     """
+    lo, hi, base, C, theta, d = tree.lo, tree.hi, tree.base, tree.const, tree.theta, tree.d
+    revolute, parents = tree.revolute, tree.parents
     N, n = Q.shape
     x = np.empty(n)
     i, j = i0, j0
@@ -76,9 +72,8 @@ def scan_postures(Q: np.ndarray, q0: np.ndarray, k: np.ndarray, lo: np.ndarray, 
                         return i, 0, PROVEN_HIT
             Tbuf[0, 0] = base
             for c in range(n):
-                _joint_frame(Tbuf, 0, parents[c] + 1, c + 1, C[c], theta[c], d[c], x[c], revolute[c])
-            v = screen(Tbuf, 0, shape_f, shape_i, local, parts, part_kind, part_f, prism_v, mesh_t, mesh_c, spairs,
-                       free_above, hit_below, reach, exact, out, R_out, t_out)
+                joint_frame(Tbuf, 0, parents[c] + 1, c + 1, C[c], theta[c], d[c], x[c], revolute[c])
+            v = screen(Tbuf, 0, sc)
             if v != 0:
                 return i, j, v
             j += 1

@@ -30,7 +30,7 @@ within-eps test (for the postures drawn around the solutions in the same compile
 draws them and tests the limits, :func:`kinematics.model.ik_kernels.perturbed_in_limits`), then,
 for the candidates kept, every frame an active joint carries over the start posture's others,
 bitwise ``tree.fk``'s: in the planner's masked check each candidate's in a one-row scratch as it
-is screened (``CollisionChecker._check_over``), else all into a scratch array reused by later
+is screened (``ScreeningChecker.check_over``), else all into a scratch array reused by later
 plans.
 """
 
@@ -44,9 +44,9 @@ from functools import lru_cache
 import numpy as np
 
 from kinematics.model import ArticulatedModel, IKSolver
-from kinematics.model.body import _to_world
+from kinematics.model.body import to_world
 from kinematics.model.fk_kernels import fk_over, frame_over
-from kinematics.model.ik_kernels import dls_ik, perturbed_in_limits
+from kinematics.model.ik_kernels import DLSParams, IKChain, dls_ik, perturbed_in_limits
 from kinematics.planning.contracts import Reach
 
 _SOLVERS: OrderedDict = OrderedDict()
@@ -117,10 +117,10 @@ def batched_ik(model: ArticulatedModel, effector: str, active: tuple, Q0: np.nda
     Q = np.array(Q0, dtype=float)
     first = tol is not None
     aim_at = np.zeros(3) if target is None else np.asarray(target, dtype=float)
-    k = dls_ik(Q, np.ascontiguousarray(aims, dtype=float), aim_at, -1.0 if tol is None else float(tol), first,
-               act, moves, chain, np.ascontiguousarray(tree.qlim[act, 0]), np.ascontiguousarray(tree.qlim[act, 1]),
-               tree.base, tree._const, tree._theta, tree._d, tree._revolute, tree.parents, frame, offset,
-               iterations, DLS_BIAS, DLS_MAX_STEP, DLS_STILL, DLS_DONE)
+    ch = IKChain(act, np.ascontiguousarray(tree.qlim[act, 0]), np.ascontiguousarray(tree.qlim[act, 1]), moves, chain,
+                 frame, offset)
+    k = dls_ik(Q, np.ascontiguousarray(aims, dtype=float), aim_at, -1.0 if tol is None else float(tol), first, ch,
+               tree.arrays, DLSParams(iterations, DLS_BIAS, DLS_MAX_STEP, DLS_STILL, DLS_DONE))
     return Q, k
 
 
@@ -210,13 +210,13 @@ class ReachPostures:
         if self._moved is None:
             tree = self.model.tree
             self._act = np.asarray(self.active, dtype=np.int64)
-            self._moved = np.ascontiguousarray(tree._moves[list(self.active)].any(axis=0))
+            self._moved = np.ascontiguousarray(tree.arrays.moves[list(self.active)].any(axis=0))
             self._T_start = tree.fk(self.q_start)[0]
 
     def _tip_distances(self, placed: np.ndarray, term: Reach) -> np.ndarray:
         """How far each effector frame (N, 4, 4) puts the effector from the target (the
         arithmetic of ``eff.position`` and :meth:`_residual`, so the same bits)."""
-        tip = _to_world(placed[:, None], 0, self.model.effector(term.effector).offset)
+        tip = to_world(placed[:, None], 0, self.model.effector(term.effector).offset)
         return np.linalg.norm(tip - term.target, axis=1)
 
     def _around(self, Q: np.ndarray, term: Reach, tol: float, per: int = 64) -> np.ndarray:
@@ -231,8 +231,7 @@ class ReachPostures:
         P = np.empty((len(Q) * (per + 1), tree.n))
         P[:len(Q)] = Q
         placed = np.empty((len(Q) * per, 4, 4))
-        k = perturbed_in_limits(Q, per, scale, Z, self._act, tree.qlim[:, 0], tree.qlim[:, 1], self._T_start,
-                                tree._const, tree._theta, tree._d, tree._revolute, tree.parents,
+        k = perturbed_in_limits(Q, per, scale, Z, self._act, tree.arrays, self._T_start,
                                 np.ascontiguousarray(tree.ancestors[eff.frame] & self._moved), eff.frame,
                                 P[len(Q):], placed)
         keep = np.ones(len(Q) + k, dtype=bool)
@@ -246,8 +245,8 @@ class ReachPostures:
         tree = self.model.tree
         eff = self.model.effector(term.effector)
         placed = np.empty((len(P), 4, 4))                        # the effector's frame
-        frame_over(self._T_start, tree._const, tree._theta, tree._d, tree._revolute, tree.parents, P,
-                   np.ascontiguousarray(tree.ancestors[eff.frame] & self._moved), eff.frame, placed)
+        frame_over(self._T_start, tree.arrays, P, np.ascontiguousarray(tree.ancestors[eff.frame] & self._moved),
+                   eff.frame, placed)
         r = self._tip_distances(placed, term)
         near = r <= tol
         return P[near], r[near]
@@ -261,7 +260,7 @@ class ReachPostures:
         if buf is None or buf.shape[1] != tree.n + 1 or len(buf) < len(Q):
             buf = _SCRATCH.T = np.empty((max(len(Q), 2 * (0 if buf is None else len(buf))), tree.n + 1, 4, 4))
         T = buf[:len(Q)]
-        fk_over(self._T_start, tree._const, tree._theta, tree._d, tree._revolute, tree.parents, Q, self._moved, T)
+        fk_over(self._T_start, tree.arrays, Q, self._moved, T)
         return T
 
     def _starts(self, i: int = 0) -> tuple[np.ndarray, np.ndarray]:

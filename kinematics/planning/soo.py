@@ -11,10 +11,10 @@ The objective may carry several end effectors (paper 2.3.1): a hand to its targe
 line of sight to a gaze target, D = sum_k w_k e_k with e_k in metres (reach) or radians (gaze).
 
 The planner never builds a scene or touches FCL: it asks a collision checker (OMPL's validity
-checker), whose ``first_free(T, order)`` stops at the first free candidate in order of D; the
-choice is the same as checking every candidate. Nothing is rebuilt per step. With
-:class:`kinematics.scene.CollisionChecker` (its ``screen_inputs``) the greedy steps between two
-local minima run in compiled runs (:mod:`kinematics.planning.greedy_kernels`): D of every
+checker), a :class:`kinematics.planning.contracts.ScreeningChecker` (checked once, when the
+planner is built): its compiled screening (``screen_arrays``) judges every candidate, the
+checker's FCL only what the screening leaves. Nothing is rebuilt per step. The greedy steps
+between two local minima run in compiled runs (:mod:`kinematics.planning.greedy_kernels`): D of every
 candidate from only the frames the terms read, then each candidate's frames built and screened
 in order of D (only the pairs with a shape the step moves) until one is not proven in collision,
 and the motion to it; a step the screening cannot decide is handed back to Python, where the
@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import math
 import time
-import weakref
 from collections.abc import Sequence
 
 import numpy as np
@@ -35,7 +34,6 @@ from kinematics.model import ArticulatedModel, KinematicTree
 from kinematics.model.fk_kernels import fk_batch, fk_masked, fk_over
 from kinematics.planning.contracts import (
     DEFAULT_SETTINGS,
-    Checker,
     InterventionEvent,
     PlannerSettings,
     PlannerState,
@@ -45,7 +43,8 @@ from kinematics.planning.contracts import (
     Policy,
     Proposal,
     Reach,
-    posture_key,
+    ScreeningChecker,
+    check_screening,
 )
 from kinematics.planning.greedy_kernels import (
     RUN_AT,
@@ -58,11 +57,16 @@ from kinematics.planning.greedy_kernels import (
     RUN_STEPS,
     RUN_STOPPED,
     RUN_VERDICT,
+    RunLimits,
+    SearchState,
+    drop_tabu,
     greedy_run,
+    int_key,
     key_visited,
     shapes_moved,
 )
 from kinematics.planning.kernels import (
+    candidate_buffers,
     candidate_distances,
     screen_in_order,
     screen_motion,
@@ -71,33 +75,26 @@ from kinematics.planning.kernels import (
 from kinematics.planning.objective import Objective
 from kinematics.planning.prefix_kernels import motion_steps, scan_postures
 from kinematics.planning.reach import ReachPostures, descent_rate, reach_radius
-from kinematics.planning.walk_kernels import first_free_walk, walk
+from kinematics.planning.walk_kernels import WalkTries, first_free_walk, walk
 from kinematics.scene.collision_kernels import NON_FINITE, PROVEN_HIT
 
 RUN_BATCH = 64     # greedy steps per compiled run at most (the deadline is looked at between runs)
 
 
-def _int_key(q: np.ndarray) -> np.ndarray:
-    """``posture_key`` as (n,) int64, the rows of the planner's visited and tabu arrays."""
-    return (q * 1e9).round().astype(np.int64)
-
-
-_SHAPES_MOVED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
 def _shapes_moved(tree: KinematicTree, shape_i: np.ndarray) -> np.ndarray:
-    """``shapes_moved`` of a tree and a checker's packed shapes (shared per body), once per pair:
-    every plan of a member in every design asks it. Never written to."""
-    got = _SHAPES_MOVED.get(tree)
+    """``shapes_moved`` of a tree and a checker's packed shapes (shared per body), kept by the
+    tree per body's shapes: every plan of a member in every design asks it. Never written to."""
+    held = tree.derived(("planning.shapes_moved",), dict)     # id(shape_i) -> (shape_i, moved)
+    got = held.get(id(shape_i))
     if got is None or got[0] is not shape_i:
-        got = _SHAPES_MOVED[tree] = (shape_i, shapes_moved(tree._moves, shape_i))
+        got = held[id(shape_i)] = (shape_i, shapes_moved(tree.arrays.moves, shape_i))
     return got[1]
 
 
 class _Search:
     """The mutable state of one planning run."""
 
-    def __init__(self, problem: PlanningProblem, checker: Checker, settings: PlannerSettings,
+    def __init__(self, problem: PlanningProblem, checker: ScreeningChecker, settings: PlannerSettings,
                  rng: np.random.Generator) -> None:
         model = problem.model
         self.model, self.tree, self.checker, self.settings, self.rng = model, model.tree, checker, settings, rng
@@ -112,36 +109,22 @@ class _Search:
             raise fail("active", active, "expected at least one joint, each once")
         self.active = tuple(int(j) for j in sorted(active))
         self.lo, self.hi = self.tree.qlim[:, 0], self.tree.qlim[:, 1]
+        self.arrays, self.ob, self.sc = self.tree.arrays, self.objective.arrays, checker.screen_arrays
         self.dq = self.base_dq = settings.step
         self.T = self.tree.fk(self.q[None])[0]
         self.path = [self.q.copy()]
         self._path_rows = np.zeros((0, n))        # np.array(self.path) as of the last state()
         self.dist_path = [float(self.objective.distances(self.T[None])[0])]
-        self._vkeys = np.empty((256, n), dtype=np.int64)      # the visited keys as integers, in order
-        self._vkeys[0] = _int_key(self.q)
-        self._n_v = 1
-        self.tabu: set[bytes] = set()
-        self._tabu_keys = np.zeros((0, n), dtype=np.int64)      # the tabu keys as integers
         self._cands: dict[float, tuple[np.ndarray, np.ndarray]] = {}
-        # buffers of the compiled candidate step, built once
-        self._need = np.ascontiguousarray(self.tree.ancestors[self.objective._frame].any(axis=0))
-        self._scratch = np.empty((1, n + 1, 4, 4))
-        self._keep = np.empty(2 * n, dtype=np.int64)
-        self._D = np.empty(2 * n)
-        self._order = np.empty(2 * n, dtype=np.int64)
-        self._Ds = np.empty(2 * n)
-        self._arange = np.arange(64, dtype=np.int64)
-        self._Tout = np.empty((1, n + 1, 4, 4))
-        self._Tm = np.empty((1, n + 1, 4, 4))
-        self._runQ = np.empty((RUN_BATCH, n))
-        self._runD = np.empty(RUN_BATCH)
-        self._info = np.zeros(RUN_INFO, dtype=np.int64)
-        self._cs = np.empty((n, 3))
-        self._qkey = np.empty(n, dtype=np.int64)
-        inputs = getattr(checker, "screen_inputs", None)
-        self._screen_inputs = None if inputs is None else inputs()
-        if self._screen_inputs is not None:
-            self._smoved = _shapes_moved(self.tree, self._screen_inputs[1])
+        # the compiled search's arrays, built once: the visited keys in order (vkeys[:n_v]), the
+        # tabu keys, the candidates' scratch and a run's output
+        self.ss = SearchState(cand=candidate_buffers(n), cs=np.empty((n, 3)), qkey=np.empty(n, dtype=np.int64),
+                              smoved=_shapes_moved(self.tree, self.sc.shape_i), Tout=np.empty((1, n + 1, 4, 4)),
+                              Tm=np.empty((1, n + 1, 4, 4)), tabu=np.zeros((0, n), dtype=np.int64),
+                              vkeys=np.empty((256, n), dtype=np.int64), Qout=np.empty((RUN_BATCH, n)),
+                              Dout=np.empty(RUN_BATCH), info=np.zeros(RUN_INFO, dtype=np.int64))
+        self.ss.vkeys[0] = int_key(self.q)
+        self._n_v = 1
         self.best = self.dist_path[0]
         self.n_checks = 0
         self.n_interventions = 0
@@ -175,36 +158,32 @@ class _Search:
         """Whether each posture Q (N, n) lies within the limits and is collision-free; T, their
         frames when the caller has them (else built here). ``moved`` (n+1,) bool, with T or
         ``base``: the frames that may differ from the plan's start posture's, given only when the
-        others are bitwise the start's (the goal postures); a checker with ``_check_moved`` then
-        screens only the pairs with a shape on those frames, the others free as at the start
-        (which is checked once). ``base`` (n+1, 4, 4), instead of T: the start's frames, the
-        postures' being these with the ``moved`` ones built (with ``_check_over`` each posture's
-        built and screened in turn, never all written out). The same verdicts and checks
-        counted either way."""
+        others are bitwise the start's (the goal postures); the checker then
+        screens only the pairs with a shape on those frames (``check_moved``), the others free as
+        at the start (which is checked once). ``base`` (n+1, 4, 4), instead of T: the start's
+        frames, the postures' being these with the ``moved`` ones built (``check_over``: each
+        posture's built and screened in turn, never all written out). The same verdicts and
+        checks counted either way."""
         inside = np.all((Q >= self.lo) & (Q <= self.hi), axis=1)
         out = np.zeros(len(Q), dtype=bool)
         if inside.any():
-            masked = None if moved is None else getattr(self.checker, "_check_moved", None)
             if base is not None and T is None:
                 rows = np.ascontiguousarray(Q if inside.all() else Q[inside])     # the goals: all inside
-                over = getattr(self.checker, "_check_over", None)
-                if masked is not None and over is not None and self._start_free():
+                if moved is not None and self._start_free():
                     self.n_checks += len(rows)
-                    out[inside] = ~over(self.tree, base, rows, moved).in_collision
+                    out[inside] = ~self.checker.check_over(self.tree, base, rows, moved).in_collision
                     return out
                 T = np.empty((len(rows), self.tree.n + 1, 4, 4))
-                fk_over(base, self.tree._const, self.tree._theta, self.tree._d, self.tree._revolute,
-                        self.tree.parents, rows, np.ascontiguousarray(moved[1:]), T)
+                fk_over(base, self.arrays, rows, np.ascontiguousarray(moved[1:]), T)
             elif T is None:      # rows within the limits are finite: only the layout is checked
                 rows = Q[inside]
-                T = (fk_batch(self.tree.base, self.tree._const, self.tree._theta, self.tree._d, self.tree._revolute,
-                              self.tree.parents, rows)
+                T = (fk_batch(self.arrays, rows)
                      if rows.dtype == np.float64 and rows.ndim == 2 and rows.shape[1] == self.tree.n
                      else self.tree.fk(rows))
             elif not inside.all():
                 T = T[inside]
-            if masked is not None and self._start_free():
-                report = masked(T, moved)
+            if moved is not None and self._start_free():
+                report = self.checker.check_moved(T, moved)
             else:
                 report = self.checker.check(T)
             self.n_checks += int(inside.sum())
@@ -235,81 +214,52 @@ class _Search:
 
     # ---- the greedy step (paper Fig. 1)
     def greedy(self):
-        """The selected candidate as (q, frames, D), or None when no candidate is free.
+        """The selected candidate as (q, frames, D), or None when no candidate is free: the step a
+        compiled run hands back with RUN_PYTHON (a NaN D, which numpy orders).
 
         D of every candidate comes from a compiled call that builds only the frames the terms
-        read; the full frames are built only for the candidates checked, in order of D, so the
-        choice and the count of checks are those of building them all. With the checker's
-        compiled screening the steps run in :meth:`descend`; this one takes the steps it hands
-        back (a NaN D, which numpy orders) and the steps of checkers without it.
+        read; the candidates not tabu are then built and screened in order of D
+        (:meth:`_fused_pick`), so the choice and the count of checks are those of building them
+        all.
         """
         joints, deltas = self._candidates()
-        tree, ob = self.tree, self.objective
-        fused = self._screen_inputs is not None
-        count = sorted_candidates(self.T, self.q, joints, deltas, self.lo, self.hi, tree._const, tree._theta,
-                                  tree._d, tree._revolute, tree.parents, tree._moves, self._need, ob._kind,
-                                  ob._frame, ob._offset, ob._direction, ob._target, ob._weights, self._scratch,
-                                  self._keep, self._D, self._order, self._Ds)
+        buf = self.ss.cand
+        count = sorted_candidates(self.T, self.q, joints, deltas, self.arrays, self.ob, buf)
         if count < 0:                                   # a NaN D: numpy's order
-            count = candidate_distances(
-                self.T, self.q, joints, deltas, self.lo, self.hi, tree._const, tree._theta, tree._d, tree._revolute,
-                tree.parents, tree._moves, self._need, ob._kind, ob._frame, ob._offset, ob._direction, ob._target,
-                ob._weights, self._scratch, self._keep, self._D)
-            pos = np.argsort(self._D[:count], kind="stable")
-            order, D = self._keep[:count][pos], self._D[:count][pos]
+            count = candidate_distances(self.T, self.q, joints, deltas, self.arrays, self.ob, buf)
+            pos = np.argsort(buf.D[:count], kind="stable")
+            order, D = buf.keep[:count][pos], buf.D[:count][pos]
         else:
-            order, D = self._order[:count], self._Ds[:count]     # candidates in order of D
+            order, D = buf.order[:count], buf.D_sorted[:count]     # candidates in order of D
         if count == 0:
             return None
-        if self.tabu:
-            # posture_key of each candidate, vectorised: q's key with the moved joint's replaced
-            cj = joints[order]
-            keys = np.tile(np.round(self.q * 1e9).astype(np.int64), (len(order), 1))
-            keys[np.arange(len(order)), cj] = np.round((self.q[cj] + deltas[order]) * 1e9).astype(np.int64)
-            tabu = (keys[:, None, :] == self._tabu_keys[None, :, :]).all(axis=2).any(axis=1)
-            order, D = order[~tabu], D[~tabu]
-            if len(order) == 0:
+        if len(self.ss.tabu):
+            kept = drop_tabu(self.ss.tabu, self.q, int_key(self.q), joints, deltas, order, D, count)
+            order, D = order[:kept], D[:kept]
+            if kept == 0:
                 return None
-        if fused:
-            return self._fused_pick(joints, deltas, order, D)
-        at, batch = 0, 16
-        while at < len(order):
-            ks = order[at:at + batch]
-            Tc = tree.fk_candidates(self.T, self.q, joints[ks], deltas[ks])
-            i, checked = self.checker.first_free(Tc, self._arange[:len(ks)])
-            self.n_checks += checked
-            if i >= 0 and self._motion_free(joints[ks[i]], deltas[ks[i]]):
-                k = ks[i]
-                q = self.q.copy()
-                q[joints[k]] += deltas[k]
-                return q, Tc[i], float(D[at + i])
-            at += checked                               # all collide, or blocked on the way: on
-            batch = min(2 * batch, 64)
-        return None
+        return self._fused_pick(joints, deltas, order, D)
 
     def _fused_pick(self, joints: np.ndarray, deltas: np.ndarray, order: np.ndarray, D: np.ndarray,
                     pos: int = -1, verdict: int = 0, at: int = 0):
-        """The greedy pick with each candidate built and screened in one compiled loop (a checker
-        with ``screen_inputs``), FCL only for the rows the screening leaves, then the motion to a
-        free one checked; the same choice and count of checks as :meth:`greedy`'s batches.
+        """The greedy pick with each candidate built and screened in one compiled loop, FCL only
+        for the rows the screening leaves, then the motion to a free one checked.
         ``pos, verdict``: the answer of the screening from ``at`` when a compiled call gave it."""
-        tree = self.tree
+        Tout = self.ss.Tout
         while at < len(order):
             if pos < 0:
-                pos, verdict = screen_in_order(self.T, self.q, joints, deltas, order, at, tree._const, tree._theta,
-                                               tree._d, tree._revolute, tree.parents, tree._moves,
-                                               self._Tout, *self._screen_inputs)
+                pos, verdict = screen_in_order(self.T, self.q, joints, deltas, order, at, self.arrays, Tout, self.sc)
             self.n_checks += min(pos + 1, len(order)) - at
             if pos == len(order):
                 return None
             if verdict == NON_FINITE:
-                self.checker.check(self._Tout)              # raises the checker's InputError
+                self.checker.check(Tout)                    # raises the checker's InputError
             k = order[pos]
             if ((verdict == 0 or not self.checker.fcl_rows_collide(verdict))
                     and self._motion_free(joints[k], deltas[k])):
                 q = self.q.copy()
                 q[joints[k]] += deltas[k]
-                return q, self._Tout[0].copy(), float(D[pos])
+                return q, Tout[0].copy(), float(D[pos])
             at, pos = pos + 1, -1
         return None
 
@@ -329,36 +279,29 @@ class _Search:
             return True
         k = math.ceil(abs(delta) / res - 1e-9)
         between = delta * np.arange(1, k) / k
-        if self._screen_inputs is not None:            # compiled: FCL only for what screening leaves
-            self.n_checks += k - 1
-            tree, at = self.tree, 0
-            while True:
-                i, v = screen_motion(self.T, self.q, joint, between, at, tree._const, tree._theta, tree._d,
-                                     tree._revolute, tree.parents, tree._moves, self._Tm, *self._screen_inputs)
-                if i == len(between):
-                    return True
-                if v == NON_FINITE:
-                    self.checker.check(self._Tm)        # raises the checker's InputError
-                if v == PROVEN_HIT or self.checker.fcl_rows_collide(v):
-                    return False
-                at = i + 1
-        Tm = self.tree.fk_candidates(self.T, self.q, np.full(k - 1, joint), between)
-        self.n_checks += k - 1
-        return not self.checker.check(Tm).in_collision.any()
+        self.n_checks += k - 1                         # compiled: FCL only for what screening leaves
+        at, Tm = 0, self.ss.Tm
+        while True:
+            i, v = screen_motion(self.T, self.q, joint, between, at, self.arrays, Tm, self.sc)
+            if i == len(between):
+                return True
+            if v == NON_FINITE:
+                self.checker.check(Tm)                 # raises the checker's InputError
+            if v == PROVEN_HIT or self.checker.fcl_rows_collide(v):
+                return False
+            at = i + 1
 
     def first_free_walk(self, U: np.ndarray, q: np.ndarray, act: np.ndarray, magnitude: float,
                         dq: float) -> tuple[int, np.ndarray | None] | None:
         """The posture perturbation's tries in one compiled loop
         (:func:`kinematics.planning.walk_kernels.walk_tries`): the first row of U whose walk is
-        free and ends off the trajectory and that walk, (-1, None) if none; None without the
-        checker's compiled screening. Checks counted as :meth:`free_motion_prefix` counts them;
-        :meth:`apply` counts the walk's again but does not check it again."""
-        if self._screen_inputs is None:
-            return None
+        free and ends off the trajectory and that walk, (-1, None) if none. Checks counted as
+        :meth:`free_motion_prefix` counts them; :meth:`apply` counts the walk's again but does
+        not check it again."""
         res = self.settings.motion_resolution
-        found, checks, own = first_free_walk(U, q, act, magnitude, dq, -1.0 if res is None else res, self.lo,
-                                             self.hi, self.tree, self._Tm, self._vkeys[:self._n_v],
-                                             self._screen_inputs, self.checker)
+        wt = WalkTries(act, self.lo[act], self.hi[act], magnitude, dq, -1.0 if res is None else res)
+        found, checks, own = first_free_walk(U, q, wt, self.arrays, self.ss.Tm, self.ss.vkeys[:self._n_v],
+                                             self.checker)
         self.n_checks += checks
         if found < 0:
             return -1, None
@@ -372,12 +315,10 @@ class _Search:
         checked at the motion resolution).
 
         The count of checks is that of checking every posture of Q within the limits, then every
-        motion up to the first posture that is not free; with the checker's compiled screening
-        they are checked in order only up to the first that is blocked (:func:`scan_postures`).
+        motion up to the first posture that is not free; they are checked in order only up to
+        the first that is blocked (:func:`scan_postures`).
         """
         start = self.q if start is None else start
-        if self._screen_inputs is None:
-            return self._free_motion_prefix_plain(Q, start)
         Q = np.ascontiguousarray(Q, dtype=float)
         self.n_checks += int(np.all((Q >= self.lo) & (Q <= self.hi), axis=1).sum())
         q0 = np.ascontiguousarray(start, dtype=float)
@@ -392,48 +333,23 @@ class _Search:
     def _scan(self, Q: np.ndarray, q0: np.ndarray, k: np.ndarray | None) -> int:
         """The index of the first posture of Q (k None) or of the first motion to one (k: the
         motions' steps) that is blocked, len(Q) if none; FCL for what the screening leaves."""
-        tree = self.tree
         i, j, pending = 0, 0, -1
         steps = np.ones(len(Q), dtype=np.int64) if k is None else k
+        Tm = self.ss.Tm
         while True:
-            i, j, v = scan_postures(Q, q0, steps, self.lo, self.hi, tree.base, tree._const, tree._theta, tree._d,
-                                    tree._revolute, tree.parents, self._Tm, k is not None, i, j, pending,
-                                    *self._screen_inputs)
+            i, j, v = scan_postures(Q, q0, steps, self.arrays, Tm, k is not None, i, j, pending, self.sc)
             if v == 0 or v == PROVEN_HIT:
                 return i
             if v == NON_FINITE:
-                self.checker.check(self._Tm)          # raises the checker's InputError
+                self.checker.check(Tm)                # raises the checker's InputError
             pending = int(self.checker.fcl_rows_collide(v))
-
-    def _free_motion_prefix_plain(self, Q: np.ndarray, start: np.ndarray) -> int:
-        """:meth:`free_motion_prefix` with the checker's own ``check`` (any checker)."""
-        ok = self.free(Q)
-        bad = np.flatnonzero(~ok)
-        n = len(Q) if not len(bad) else int(bad[0])
-        res = self.settings.motion_resolution
-        if res is None or n == 0:
-            return n
-        prev = np.vstack([start, Q[: n - 1]])
-        span = np.abs(Q[:n] - prev).max(axis=1)
-        k = np.maximum(1, np.ceil(span / res - 1e-9).astype(int))
-        if k.max() <= 1:
-            return n
-        pair = np.repeat(np.arange(n), k - 1)
-        first = np.cumsum(k - 1) - (k - 1)
-        frac = (np.arange(len(pair)) - first[pair] + 1) / k[pair]     # 1/k .. (k-1)/k per motion
-        between = prev[pair] + frac[:, None] * (Q[:n][pair] - prev[pair])
-        hit = self.checker.check(self.tree.fk(between)).in_collision
-        self.n_checks += len(between)
-        if hit.any():
-            n = int(pair[np.flatnonzero(hit)[0]])
-        return n
 
     def move(self, q: np.ndarray, T: np.ndarray, D: float) -> None:
         self.q, self.T = q, T
         self.path.append(q)
         self.dist_path.append(D)
         self._reserve_keys(1)
-        self._vkeys[self._n_v] = _int_key(q)
+        self.ss.vkeys[self._n_v] = int_key(q)
         self._n_v += 1
         if D < self.best:
             self.best = D
@@ -442,38 +358,32 @@ class _Search:
     def is_visited(self, q: np.ndarray) -> bool:
         """Whether posture q (its ``posture_key``) already lies on the trajectory: a compiled
         look-up in the visited keys (the greedy runs keep them there; no set of bytes beside)."""
-        return bool(key_visited(self._vkeys, self._n_v, _int_key(q)))
+        return bool(key_visited(self.ss.vkeys, self._n_v, int_key(q)))
 
     def _reserve_keys(self, more: int) -> None:
-        while self._n_v + more > len(self._vkeys):
-            self._vkeys = np.vstack([self._vkeys, np.empty_like(self._vkeys)])
+        while self._n_v + more > len(self.ss.vkeys):
+            self.ss = self.ss._replace(vkeys=np.vstack([self.ss.vkeys, np.empty_like(self.ss.vkeys)]))
 
     def descend(self, eps: float) -> int:
-        """Greedy steps in one compiled run (:func:`greedy_run`, up to RUN_BATCH) with the
-        checker's compiled screening; returns its code: RUN_STOPPED (steps made, look before the
+        """Greedy steps in one compiled run (:func:`greedy_run`, up to RUN_BATCH); returns its
+        code: RUN_STOPPED (steps made, look before the
         next), RUN_MINIMUM (the next step is a local minimum), RUN_HANDOVER (finish the next step
         with :meth:`handover`) or RUN_PYTHON (take it with :meth:`greedy`). The trajectory, D,
         the visited set, the best distance and the counts are those of as many :meth:`greedy`
         steps and :meth:`move` calls."""
-        if self._screen_inputs is None:
-            return RUN_PYTHON
-        tree, ob = self.tree, self.objective
         joints, deltas = self._candidates()
         self._reserve_keys(RUN_BATCH)
         q, T = self.q.copy(), self.T.copy()
         res = self.settings.motion_resolution
-        code = greedy_run(
-            T, q, self._cs, self._qkey, self._smoved, joints, deltas, self.lo, self.hi, tree._const, tree._theta,
-            tree._d, tree._revolute, tree.parents, tree._moves, self._need, ob._kind, ob._frame, ob._offset,
-            ob._direction, ob._target, ob._weights, self._scratch, self._keep, self._D, self._order, self._Ds,
-            self._Tout, self._Tm, self._tabu_keys, self._vkeys, self._n_v, -1.0 if res is None else res, eps,
-            self.best, bool(self.open), self.max_steps - self.n_greedy, self._runQ, self._runD, self._info,
-            *self._screen_inputs)
-        self.n_checks += int(self._info[RUN_CHECKS])
-        m = int(self._info[RUN_STEPS])
+        lim = RunLimits(self._n_v, -1.0 if res is None else res, eps, self.best, bool(self.open),
+                        self.max_steps - self.n_greedy)
+        ss = self.ss
+        code = greedy_run(T, q, joints, deltas, self.arrays, self.ob, self.sc, ss, lim)
+        self.n_checks += int(ss.info[RUN_CHECKS])
+        m = int(ss.info[RUN_STEPS])
         if m:
-            D = self._runD[:m].tolist()
-            self.path.extend(self._runQ[:m].copy())
+            D = ss.Dout[:m].tolist()
+            self.path.extend(ss.Qout[:m].copy())
             self.dist_path.extend(D)
             self._n_v += m
             self.q, self.T = q, T
@@ -488,9 +398,10 @@ class _Search:
         """The step a compiled run handed over (RUN_HANDOVER), finished with the checker's FCL:
         as :meth:`greedy` returns it."""
         joints, deltas = self._candidates()
-        count = int(self._info[RUN_COUNT])
-        return self._fused_pick(joints, deltas, self._order[:count], self._Ds[:count], int(self._info[RUN_POS]),
-                                int(self._info[RUN_VERDICT]), int(self._info[RUN_AT]))
+        info, buf = self.ss.info, self.ss.cand
+        count = int(info[RUN_COUNT])
+        return self._fused_pick(joints, deltas, buf.order[:count], buf.D_sorted[:count], int(info[RUN_POS]),
+                                int(info[RUN_VERDICT]), int(info[RUN_AT]))
 
     def _escaped(self, D: float) -> None:
         still = []
@@ -521,9 +432,9 @@ class _Search:
         self.open.append(event)
         if proposal.tabu is not None:
             for q in np.atleast_2d(np.asarray(proposal.tabu, dtype=float)):
-                if posture_key(q) not in self.tabu:
-                    self.tabu.add(posture_key(q))
-                    self._tabu_keys = np.vstack([self._tabu_keys, _int_key(q)])
+                key, tabu = int_key(q), self.ss.tabu
+                if not key_visited(tabu, len(tabu), key):
+                    self.ss = self.ss._replace(tabu=np.vstack([tabu, key]))
         if proposal.step is not None:
             self.dq = check_finite_number("proposal.step", proposal.step, low=0.0, low_open=True)
             self.restore_step = self.restore_step or proposal.restore_step
@@ -547,16 +458,18 @@ class SOOPlanner:
 
     Parameters
     ----------
-    checker : a collision checker (``kinematics.scene.collision.CollisionChecker``) for the model's
-        body in the scene
+    checker : a collision checker with compiled screening (a
+        :class:`kinematics.planning.contracts.ScreeningChecker`, e.g.
+        ``kinematics.scene.CollisionChecker``) for the model's body in the scene; InputError for
+        one that is not
     settings : PlannerSettings
     policy : a co-operation policy (``kinematics.planning.CooperationPolicy``); None gives
         plain SOO (Fig. 1), which stops at the first local minimum
     """
 
-    def __init__(self, checker: Checker, settings: PlannerSettings = DEFAULT_SETTINGS,
+    def __init__(self, checker: ScreeningChecker, settings: PlannerSettings = DEFAULT_SETTINGS,
                  policy: Policy | None = None) -> None:
-        self.checker = checker
+        self.checker = check_screening(checker)
         self.settings = settings
         self.policy = policy
 
@@ -638,8 +551,7 @@ class SOOPlanner:
         eff = s.model.effector(first.effector if first else s.objective.terms[0].effector)
         tree = s.tree              # only the frames placing the effector: bitwise those of tree.fk
         T = np.empty((len(path), tree.n + 1, 4, 4))
-        fk_masked(tree.base, tree._const, tree._theta, tree._d, tree._revolute, tree.parents, path,
-                  tree.ancestors[eff.frame], T)
+        fk_masked(tree.arrays, path, tree.ancestors[eff.frame], T)
         events = tuple(InterventionEvent(agent=e["agent"], step=e["step"], distance_before=e["distance_before"],
                                          distance_after=e["distance_after"], helped=e["helped"], detail=e["detail"])
                        for e in s.events)
@@ -649,7 +561,7 @@ class SOOPlanner:
                           seconds=time.perf_counter() - start, budget=s.budget)
 
 
-def plan(model: ArticulatedModel, checker: Checker, q_start: np.ndarray, terms: Sequence, *,
+def plan(model: ArticulatedModel, checker: ScreeningChecker, q_start: np.ndarray, terms: Sequence, *,
          active: Sequence[int] | None = None, settings: PlannerSettings = DEFAULT_SETTINGS,
          policy: Policy | None = None, rng: np.random.Generator | None = None) -> PlanResult:
     """One call: ``SOOPlanner(checker, settings, policy).solve(PlanningProblem(...), rng)``."""

@@ -17,18 +17,18 @@ numba reads module globals as compile-time constants, so the codes below are fre
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numba import njit
 
-from kinematics.planning.greedy_kernels import _key, key_visited
+from kinematics.model.fk_kernels import TreeArrays
+from kinematics.planning.greedy_kernels import int_key, key_visited
 from kinematics.planning.prefix_kernels import motion_steps, scan_postures
-from kinematics.scene.collision_kernels import NON_FINITE, PROVEN_HIT
+from kinematics.scene.collision_kernels import NON_FINITE, PROVEN_HIT, SceneArrays
 
 if TYPE_CHECKING:
-    from kinematics.model import KinematicTree
-    from kinematics.planning.contracts import Checker
+    from kinematics.planning.contracts import ScreeningChecker
 
 WALK_FOUND = 0      # the try WALK_TRY succeeded
 WALK_NONE = 1       # every try failed
@@ -39,6 +39,19 @@ WALK_TRY, WALK_PHASE, WALK_I, WALK_J, WALK_PENDING, WALK_VERDICT, WALK_CHECKS, W
 WALK_STATE = 8      # WALK_BEFORE: WALK_CHECKS when the current try began
 
 _FRESH, _POSTURES, _MOTIONS = 0, 1, 2     # WALK_PHASE: a new try, its postures' scan, its motions'
+
+
+class WalkTries(NamedTuple):
+    """What a posture perturbation's walks are: act (m,) int64 the active joints, alo, ahi (m,)
+    their limits, magnitude the walk's length (infinity norm), dq its step, res the motion
+    resolution (< 0: postures only)."""
+
+    act: np.ndarray
+    alo: np.ndarray
+    ahi: np.ndarray
+    magnitude: float
+    dq: float
+    res: float
 
 
 def new_walk_state() -> np.ndarray:
@@ -82,28 +95,21 @@ def walk(u: np.ndarray, q: np.ndarray, act: np.ndarray, alo: np.ndarray, ahi: np
 @njit(cache=True, nogil=True)
 def _on_trajectory(x: np.ndarray, vkeys: np.ndarray, n_v: int) -> bool:  # pragma: no cover - compiled
     """Whether posture x's key (``posture_key``: round(x * 1e9) half to even) is in vkeys[:n_v]."""
-    key = np.empty(x.shape[0], dtype=np.int64)
-    for c in range(x.shape[0]):
-        key[c] = _key(x[c])
-    return key_visited(vkeys, n_v, key)
+    return key_visited(vkeys, n_v, int_key(x))
 
 
 @njit(cache=True, nogil=True)
-def walk_tries(U: np.ndarray, q: np.ndarray, act: np.ndarray, alo: np.ndarray, ahi: np.ndarray,
-               magnitude: float, dq: float, res: float, lo: np.ndarray, hi: np.ndarray, base: np.ndarray,
-               C: np.ndarray, theta: np.ndarray, d: np.ndarray, revolute: np.ndarray, parents: np.ndarray,
-               Tbuf: np.ndarray, vkeys: np.ndarray, n_v: int, st: np.ndarray, shape_f: np.ndarray,
-               shape_i: np.ndarray, local: np.ndarray, parts: np.ndarray, part_kind: np.ndarray,
-               part_f: np.ndarray, prism_v: np.ndarray, mesh_t: np.ndarray, mesh_c: np.ndarray,
-               spairs: np.ndarray, free_above: float, hit_below: float, reach: float, exact: bool,
-               out: np.ndarray, R_out: np.ndarray, t_out: np.ndarray) -> int:  # pragma: no cover - compiled
+def walk_tries(U: np.ndarray, q: np.ndarray, wt: WalkTries, tree: TreeArrays, Tbuf: np.ndarray, vkeys: np.ndarray,
+               st: np.ndarray, sc: SceneArrays) -> int:  # pragma: no cover - compiled
     """The tries U[st[WALK_TRY]:] (one direction a row) from where ``st`` says, until one's walk
-    is free (motions at resolution ``res``, < 0: postures only) and ends off the trajectory
-    (the keys vkeys[:n_v]); returns WALK_FOUND, WALK_NONE or WALK_FCL.
+    is free (motions at resolution ``wt.res``, < 0: postures only) and ends off the trajectory
+    (the keys vkeys, (V, n) int64); returns WALK_FOUND, WALK_NONE or WALK_FCL.
 
     st[WALK_CHECKS] grows by the checks ``free_motion_prefix`` counts: each posture within
-    the limits (lo, hi), then each motion step up to the first posture that is not free.
+    the tree's limits, then each motion step up to the first posture that is not free.
     """
+    act, alo, ahi, magnitude, dq, res = wt.act, wt.alo, wt.ahi, wt.magnitude, wt.dq, wt.res
+    lo, hi, n_v = tree.lo, tree.hi, vkeys.shape[0]
     t = st[WALK_TRY]
     while t < U.shape[0]:
         W = walk(U[t], q, act, alo, ahi, magnitude, dq)
@@ -122,9 +128,7 @@ def walk_tries(U: np.ndarray, q: np.ndarray, act: np.ndarray, alo: np.ndarray, a
             phase, i, j, pending = _POSTURES, 0, 0, -1
         k = np.ones(N, dtype=np.int64)
         if phase == _POSTURES:
-            i, j, v = scan_postures(W, q, k, lo, hi, base, C, theta, d, revolute, parents, Tbuf, False, i, j,
-                                    pending, shape_f, shape_i, local, parts, part_kind, part_f, prism_v, mesh_t,
-                                    mesh_c, spairs, free_above, hit_below, reach, exact, out, R_out, t_out)
+            i, j, v = scan_postures(W, q, k, tree, Tbuf, False, i, j, pending, sc)
             if v != 0 and v != PROVEN_HIT:
                 st[WALK_TRY], st[WALK_PHASE], st[WALK_I], st[WALK_J], st[WALK_VERDICT] = t, phase, i, j, v
                 return WALK_FCL
@@ -141,9 +145,7 @@ def walk_tries(U: np.ndarray, q: np.ndarray, act: np.ndarray, alo: np.ndarray, a
         elif res >= 0.0:
             k = motion_steps(W, q, res)
         if phase == _MOTIONS:
-            i, j, v = scan_postures(W, q, k, lo, hi, base, C, theta, d, revolute, parents, Tbuf, True, i, j,
-                                    pending, shape_f, shape_i, local, parts, part_kind, part_f, prism_v, mesh_t,
-                                    mesh_c, spairs, free_above, hit_below, reach, exact, out, R_out, t_out)
+            i, j, v = scan_postures(W, q, k, tree, Tbuf, True, i, j, pending, sc)
             if v != 0 and v != PROVEN_HIT:
                 st[WALK_TRY], st[WALK_PHASE], st[WALK_I], st[WALK_J], st[WALK_VERDICT] = t, phase, i, j, v
                 return WALK_FCL
@@ -156,16 +158,15 @@ def walk_tries(U: np.ndarray, q: np.ndarray, act: np.ndarray, alo: np.ndarray, a
     return WALK_NONE
 
 
-def first_free_walk(U: np.ndarray, q: np.ndarray, act: np.ndarray, magnitude: float, dq: float, res: float,
-                    lo: np.ndarray, hi: np.ndarray, tree: KinematicTree, Tbuf: np.ndarray, vkeys: np.ndarray,
-                    inputs: tuple, checker: Checker) -> tuple[int, int, int]:
+def first_free_walk(U: np.ndarray, q: np.ndarray, wt: WalkTries, tree: TreeArrays, Tbuf: np.ndarray,
+                    vkeys: np.ndarray, checker: ScreeningChecker) -> tuple[int, int, int]:
     """:func:`walk_tries` to the end, the checker's FCL answering what the screening leaves:
-    (the first successful try or -1, the checks counted, those of the successful try). ``Tbuf``: (1, n+1, 4, 4) scratch;
-    ``inputs``: the checker's ``screen_inputs()``; ``vkeys``: the trajectory's posture keys."""
+    (the first successful try or -1, the checks counted, those of the successful try).
+    ``Tbuf``: (1, n+1, 4, 4) scratch; ``vkeys``: the trajectory's posture keys."""
     st = new_walk_state()
+    sc = checker.screen_arrays
     while True:
-        code = walk_tries(U, q, act, lo[act], hi[act], magnitude, dq, res, lo, hi, tree.base, tree._const,
-                          tree._theta, tree._d, tree._revolute, tree.parents, Tbuf, vkeys, len(vkeys), st, *inputs)
+        code = walk_tries(U, q, wt, tree, Tbuf, vkeys, st, sc)
         if code != WALK_FCL:
             if code != WALK_FOUND:
                 return -1, int(st[WALK_CHECKS]), 0

@@ -43,8 +43,8 @@ Speed comes from doing less, not from changing the answer:
   leaves undecided come back to Python for FCL. :meth:`CollisionChecker.first_free` screens in
   the caller's order and stops at the first free one. Postures that differ from a collision-free
   one only in some frames (the planner's goal postures: only the active joints move) are
-  screened only for the pairs with a shape on those frames (``CollisionChecker._check_moved``;
-  ``_check_over`` builds each one's frames over the free posture's as it screens it).
+  screened only for the pairs with a shape on those frames (``CollisionChecker.check_moved``;
+  ``check_over`` builds each one's frames over the free posture's as it screens it).
 
 Meshes are surfaces for FCL (see :mod:`kinematics.scene`): a shape wholly inside a closed mesh,
 touching none of its triangles, is not in collision. Prisms and primitives are solids.
@@ -56,7 +56,6 @@ per thread. It pickles (dropping the FCL state, rebuilt on first use in the new 
 from __future__ import annotations
 
 import math
-import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -72,6 +71,7 @@ from kinematics.scene.collision_kernels import (
     PART_PARAMETERS,
     PART_PRISM,
     PROVEN_HIT,
+    SceneArrays,
     pack_shapes,
     part_parameters,
     prism_pieces,
@@ -222,19 +222,15 @@ def reference_in_collision(scene: Scene, body: Body, T: ArrayLike, self_collisio
     return out
 
 
-_BODY_ARRAYS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
 def _body_arrays(body: Body) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(shape_f, shape_i) of ``pack_shapes`` and the (S, 4, 4) shape local poses of a body, once
-    per body (a Body is immutable; a mannequin's serves every design's checkers). Shared: never
+    """(shape_f, shape_i) of ``pack_shapes`` and the (S, 4, 4) shape local poses of a body, kept
+    by the body (a Body is immutable; a mannequin's serves every design's checkers). Shared: never
     written to (writable, as numba compiles its kernels for writable arrays)."""
-    got = _BODY_ARRAYS.get(body)
-    if got is None:
+    def build() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         shape_f, shape_i = pack_shapes(body.shapes)
         local = np.array([shape_local_pose(sh) for sh in body.shapes]).reshape(len(body.shapes), 4, 4)
-        got = _BODY_ARRAYS[body] = (shape_f, shape_i, local)
-    return got
+        return shape_f, shape_i, local
+    return body.derived(("collision.body_arrays",), build)
 
 
 _OBSTACLE_ARRAYS: dict = {}
@@ -286,16 +282,10 @@ def _obstacle_arrays(obstacles: tuple) -> tuple:
     return got
 
 
-_BODY_GEOMETRIES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
 def _body_geometries(body: Body) -> tuple:
-    """The FCL geometries of a body's shapes, once per body and process: only FCL reads them, so
-    the CollisionObjects of every checker of the body (one per design) share them."""
-    got = _BODY_GEOMETRIES.get(body)
-    if got is None:
-        got = _BODY_GEOMETRIES[body] = tuple(shape_geometry(s) for s in body.shapes)
-    return got
+    """The FCL geometries of a body's shapes, kept by the body (never pickled): only FCL reads
+    them, so the CollisionObjects of every checker of the body (one per design) share them."""
+    return body.derived(("collision.body_geometries",), lambda: tuple(shape_geometry(s) for s in body.shapes))
 
 
 class _FclState:
@@ -338,6 +328,9 @@ class CollisionChecker:
     obstacles : tuple of Obstacle, the scene's obstacles when the checker was built
     part_owner : tuple of int, obstacle index of each FCL part (a prism may have several)
     n_pairs : int, pairs per posture before screening
+    screen_arrays : SceneArrays, the kernels' view of the shapes, parts, thresholds and buffers
+        (for compiled callers that build postures and screen them in one loop, as the planner's
+        greedy step does; rows the screening leaves for FCL are judged by :meth:`fcl_rows_collide`)
     """
 
     def __init__(self, scene: Scene, body: Body, *, self_collision: bool = False, margin: float = 0.0,
@@ -374,6 +367,10 @@ class CollisionChecker:
         self._need = 1 + max((sh.frame for sh in shapes), default=0)
         self._verdict = np.zeros(64, dtype=np.int64)
         self._fcl: _FclState | None = None
+        self.screen_arrays = SceneArrays(self._shape_f, self._shape_i, self._local, self._parts, self._part_kind,
+                                         self._part_f, self._prism_v, self._mesh_t, self._mesh_c, self._spairs,
+                                         self._free_above, self._hit_below, self._reach, self.prefilter, self._buf,
+                                         self._R, self._t)
 
     # ----------------------------------------------------------------- state
     @property
@@ -401,9 +398,7 @@ class CollisionChecker:
     # ----------------------------------------------------------------- one posture
     def _screen(self, T: np.ndarray, k: int) -> int:
         """Pairs of posture k left for FCL (in ``self._buf``), or PROVEN_HIT."""
-        n = screen(T, k, self._shape_f, self._shape_i, self._local, self._parts, self._part_kind,
-                    self._part_f, self._prism_v, self._mesh_t, self._mesh_c, self._spairs, self._free_above,
-                    self._hit_below, self._reach, self.prefilter, self._buf, self._R, self._t)
+        n = screen(T, k, self.screen_arrays)
         if n == NON_FINITE:
             raise _non_finite(T)
         return n
@@ -413,10 +408,7 @@ class CollisionChecker:
         the first free or undecided one); raises at a non-finite posture."""
         if len(self._verdict) < len(ks):
             self._verdict = np.zeros(max(len(ks), 2 * len(self._verdict)), dtype=np.int64)
-        done = screen_many(T, ks, self._shape_f, self._shape_i, self._local, self._parts, self._part_kind,
-                           self._part_f, self._prism_v, self._mesh_t, self._mesh_c, self._spairs, self._free_above,
-                           self._hit_below, self._reach, self.prefilter, self._buf, self._R, self._t, self._verdict,
-                           stop)
+        done = screen_many(T, ks, self.screen_arrays, self._verdict, stop)
         verdict = self._verdict[:done]
         if done and verdict[-1] == NON_FINITE:
             raise _non_finite(T)
@@ -517,7 +509,7 @@ class CollisionChecker:
             tested += t
         return CollisionReport(in_collision=hit, min_distance=None, pairs_tested=tested)
 
-    def _check_moved(self, T: np.ndarray, frames: np.ndarray) -> CollisionReport:
+    def check_moved(self, T: np.ndarray, frames: np.ndarray) -> CollisionReport:
         """:meth:`check` of postures whose frames outside ``frames`` ((n+1,) bool, the frames that
         may differ) are bitwise those of one collision-free posture: only the pairs with a shape
         on a frame that may differ are screened and sent to FCL, the others being free as they
@@ -529,27 +521,24 @@ class CollisionChecker:
         N = len(T)
         if len(self._verdict) < N:
             self._verdict = np.zeros(max(N, 2 * len(self._verdict)), dtype=np.int64)
-        args = (self._shape_f, self._shape_i, self._local, self._parts, self._part_kind, self._part_f,
-                self._prism_v, self._mesh_t, self._mesh_c, self._spairs, self._free_above, self._hit_below,
-                self._reach, self.prefilter, self._buf, self._R, self._t)
-        done = screen_many_moved(T, np.arange(N, dtype=np.int64), moved, *args, self._verdict)
+        done = screen_many_moved(T, np.arange(N, dtype=np.int64), moved, self.screen_arrays, self._verdict)
         verdict = self._verdict[:done]
         if done and verdict[-1] == NON_FINITE:
             raise _non_finite(T)
         hit = verdict == PROVEN_HIT
         tested = 0
         for k in np.flatnonzero(verdict > 0).tolist():     # undecided: FCL on its masked rows, screened again
-            n = screen_moved(T, k, moved, *args)
+            n = screen_moved(T, k, moved, self.screen_arrays)
             hit[k], t = self._hit(st, n)
             tested += t
         return CollisionReport(in_collision=hit, min_distance=None, pairs_tested=tested)
 
-    def _check_over(self, tree, T0: np.ndarray, Q: np.ndarray, frames: np.ndarray) -> CollisionReport:
-        """:meth:`_check_moved` of the postures Q (N, n), finite, whose frames are T0's (n+1, 4, 4;
+    def check_over(self, tree, T0: np.ndarray, Q: np.ndarray, frames: np.ndarray) -> CollisionReport:
+        """:meth:`check_moved` of the postures Q (N, n), finite, whose frames are T0's (n+1, 4, 4;
         one collision-free posture's, of ``tree``) with those in ``frames`` ((n+1,) bool, frame 0
         not among them) built for each row: built and screened row by row in one scratch
         (:func:`kinematics.scene.over_kernels.screen_over_moved`), never all written out. The
-        same verdicts and pairs tested as :meth:`_check_moved` of the frames built in full."""
+        same verdicts and pairs tested as :meth:`check_moved` of the frames built in full."""
         frames = np.asarray(frames, dtype=bool)
         st = self._state()
         moved = np.ascontiguousarray(frames[self._frames])
@@ -561,8 +550,7 @@ class CollisionChecker:
         hit = np.zeros(N, dtype=bool)
         tested = at = 0
         while at < N:
-            done = screen_over_moved(S, tree._const, tree._theta, tree._d, tree._revolute, tree.parents, Q, at, build,
-                                     moved, *self.screen_inputs(), self._verdict)
+            done = screen_over_moved(S, tree.arrays, Q, at, build, moved, self.screen_arrays, self._verdict)
             n = int(self._verdict[done - 1])
             if n == NON_FINITE:
                 raise fail("Q", f"array of shape {Q.shape} with NaN/inf", "every posture must be finite")
@@ -572,14 +560,6 @@ class CollisionChecker:
                 tested += t
             at = done
         return CollisionReport(in_collision=hit, min_distance=None, pairs_tested=tested)
-
-    def screen_inputs(self) -> tuple:
-        """The arguments of :func:`kinematics.scene.collision_kernels.screen` after ``T, k``, for
-        compiled callers that build postures and screen them in one loop (the planner's greedy
-        step). Rows it leaves for FCL are judged by :meth:`fcl_rows_collide`."""
-        return (self._shape_f, self._shape_i, self._local, self._parts, self._part_kind, self._part_f,
-                self._prism_v, self._mesh_t, self._mesh_c, self._spairs, self._free_above, self._hit_below,
-                self._reach, self.prefilter, self._buf, self._R, self._t)
 
     def fcl_rows_collide(self, n: int) -> bool:
         """Whether any of the n pairs the last screening left (in its buffers) collides in FCL."""

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numba
 import numpy as np
@@ -43,7 +44,7 @@ PART_FCL, PART_SPHERE, PART_CAPSULE, PART_BOX, PART_CYLINDER, PART_PRISM, PART_M
 # Kernel verdicts other than "n pairs for FCL".
 NON_FINITE, PROVEN_HIT = -1, -2
 # Golden-section search for the distance of a segment to a box or cylinder: the bracket
-# shrinks by GOLDEN_SECTION = (sqrt(5) - 1) / 2 per step, to 0.618**60 ~ 3e-13 of the segment,
+# shrinks by (sqrt(5) - 1) / 2 per step, to 0.618**60 ~ 3e-13 of the segment,
 # far below the checker's prefilter band (cedo's choice of iteration count).
 GOLDEN_SECTION = 0.6180339887498949
 GOLDEN_ITERATIONS = 60
@@ -52,6 +53,30 @@ _NO_MASK = np.zeros(0, dtype=np.bool_)   # screen's: every pair
 PART_PARAMETERS = 15
 # Triangles per chunk of a mesh: the screening skips a chunk whose box is far (cedo's choice).
 MESH_CHUNK = 16
+
+
+class SceneArrays(NamedTuple):
+    """What the screening kernels read of one checker: its body shapes, the scene's obstacle
+    parts, its thresholds and its scratch buffers (see :func:`screen` for each field), built
+    once by the checker (``CollisionChecker.screen_arrays``)."""
+
+    shape_f: np.ndarray
+    shape_i: np.ndarray
+    local: np.ndarray
+    parts: np.ndarray
+    part_kind: np.ndarray
+    part_f: np.ndarray
+    prism_v: np.ndarray
+    mesh_t: np.ndarray
+    mesh_c: np.ndarray
+    spairs: np.ndarray
+    free_above: float
+    hit_below: float
+    reach: float
+    exact: bool
+    out: np.ndarray
+    R_out: np.ndarray
+    t_out: np.ndarray
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
@@ -347,10 +372,13 @@ def _prism_gap(V, start, m, P0, P1, box, c, F, h):  # pragma: no cover - compile
 
 
 @numba.njit(cache=True, nogil=True, inline="always")
-def _screen(T, k, moved, masked, shape_f, shape_i, local, parts, part_kind, part_f, prism_v, mesh_t, mesh_c, spairs,
-            free_above, hit_below, reach, exact, out, R_out, t_out):  # pragma: no cover - compiled
+def _screen(T, k, moved, masked, sc):  # pragma: no cover - compiled
     """:func:`screen`; ``masked``: only the pairs with a shape that ``moved`` (see
     :func:`screen_moved`)."""
+    shape_f, shape_i, local, parts, part_kind = sc.shape_f, sc.shape_i, sc.local, sc.parts, sc.part_kind
+    part_f, prism_v, mesh_t, mesh_c, spairs = sc.part_f, sc.prism_v, sc.mesh_t, sc.mesh_c, sc.spairs
+    free_above, hit_below, reach, exact = sc.free_above, sc.hit_below, sc.reach, sc.exact
+    out, R_out, t_out = sc.out, sc.R_out, sc.t_out
     S = shape_f.shape[0]
     M = parts.shape[0]
     lo = np.empty((S, 3))
@@ -450,10 +478,7 @@ def _screen(T, k, moved, masked, shape_f, shape_i, local, parts, part_kind, part
 
 
 @numba.njit(cache=True, nogil=True)
-def screen(T: np.ndarray, k: int, shape_f: np.ndarray, shape_i: np.ndarray, local: np.ndarray, parts: np.ndarray,
-           part_kind: np.ndarray, part_f: np.ndarray, prism_v: np.ndarray, mesh_t: np.ndarray, mesh_c: np.ndarray,
-           spairs: np.ndarray, free_above: float, hit_below: float, reach: float, exact: bool, out: np.ndarray,
-           R_out: np.ndarray, t_out: np.ndarray) -> int:  # pragma: no cover - compiled
+def screen(T: np.ndarray, k: int, sc: SceneArrays) -> int:  # pragma: no cover - compiled
     """Screen posture k: the pairs left for FCL, or a proven verdict.
 
     A pair whose AABBs are apart by more than ``reach`` is free. With ``exact``, a capsule
@@ -465,6 +490,7 @@ def screen(T: np.ndarray, k: int, shape_f: np.ndarray, shape_i: np.ndarray, loca
     ----------
     T : (N, F, 4, 4) float, world frames; only posture k is read
     k : int, the posture
+    sc : SceneArrays, the checker's shapes, parts, thresholds and buffers:
     shape_f, shape_i : (S, 7) float, (S, 2) int, the body shapes (see :func:`pack_shapes`)
     local : (S, 4, 4) float, pose of each shape's FCL geometry in its frame
     parts : (M, 2, 3) float, world AABBs of the obstacle parts [m]
@@ -488,31 +514,21 @@ def screen(T: np.ndarray, k: int, shape_f: np.ndarray, shape_i: np.ndarray, loca
     int : the number of rows (0: free), PROVEN_HIT, or NON_FINITE if a frame a shape uses is
     not finite.
     """
-    return _screen(T, k, _NO_MASK, False, shape_f, shape_i, local, parts, part_kind, part_f, prism_v, mesh_t,
-                   mesh_c, spairs, free_above, hit_below, reach, exact, out, R_out, t_out)
+    return _screen(T, k, _NO_MASK, False, sc)
 
 
 @numba.njit(cache=True, nogil=True)
-def screen_moved(T: np.ndarray, k: int, moved: np.ndarray, shape_f: np.ndarray, shape_i: np.ndarray,
-                 local: np.ndarray, parts: np.ndarray, part_kind: np.ndarray, part_f: np.ndarray,
-                 prism_v: np.ndarray, mesh_t: np.ndarray, mesh_c: np.ndarray, spairs: np.ndarray,
-                 free_above: float, hit_below: float, reach: float, exact: bool, out: np.ndarray,
-                 R_out: np.ndarray, t_out: np.ndarray) -> int:  # pragma: no cover - compiled
+def screen_moved(T: np.ndarray, k: int, moved: np.ndarray, sc: SceneArrays) -> int:  # pragma: no cover - compiled
     """:func:`screen` of a posture that moved only the shapes ``moved`` (S,) bool from a
     collision-free posture (a step of one joint): the pairs of two shapes that did not move, and
     of a shape that did not move with an obstacle, are bitwise as they were, so free, and are
     skipped. The verdict is the same collision or not (a proven hit, or FCL on fewer rows, all
     the skipped ones free); only the number of rows left to FCL can be smaller."""
-    return _screen(T, k, moved, True, shape_f, shape_i, local, parts, part_kind, part_f, prism_v, mesh_t, mesh_c,
-                   spairs, free_above, hit_below, reach, exact, out, R_out, t_out)
+    return _screen(T, k, moved, True, sc)
 
 
 @numba.njit(cache=True, nogil=True)
-def screen_many(T: np.ndarray, ks: np.ndarray, shape_f: np.ndarray, shape_i: np.ndarray, local: np.ndarray,
-                parts: np.ndarray, part_kind: np.ndarray, part_f: np.ndarray, prism_v: np.ndarray,
-                mesh_t: np.ndarray, mesh_c: np.ndarray, spairs: np.ndarray,
-                free_above: float, hit_below: float, reach: float, exact: bool, out: np.ndarray,
-                R_out: np.ndarray, t_out: np.ndarray, verdict: np.ndarray,
+def screen_many(T: np.ndarray, ks: np.ndarray, sc: SceneArrays, verdict: np.ndarray,
                 stop: bool) -> int:  # pragma: no cover - compiled
     """:func:`screen` of the postures ``ks[0], ks[1], ...`` in one compiled loop.
 
@@ -522,8 +538,7 @@ def screen_many(T: np.ndarray, ks: np.ndarray, shape_f: np.ndarray, shape_i: np.
     many postures were screened.
     """
     for i in range(ks.shape[0]):
-        n = screen(T, ks[i], shape_f, shape_i, local, parts, part_kind, part_f, prism_v, mesh_t, mesh_c, spairs,
-                   free_above, hit_below, reach, exact, out, R_out, t_out)
+        n = screen(T, ks[i], sc)
         verdict[i] = n
         if n == NON_FINITE or (stop and n >= 0):
             return i + 1
@@ -531,17 +546,13 @@ def screen_many(T: np.ndarray, ks: np.ndarray, shape_f: np.ndarray, shape_i: np.
 
 
 @numba.njit(cache=True, nogil=True)
-def screen_many_moved(T: np.ndarray, ks: np.ndarray, moved: np.ndarray, shape_f: np.ndarray, shape_i: np.ndarray,
-                      local: np.ndarray, parts: np.ndarray, part_kind: np.ndarray, part_f: np.ndarray,
-                      prism_v: np.ndarray, mesh_t: np.ndarray, mesh_c: np.ndarray, spairs: np.ndarray,
-                      free_above: float, hit_below: float, reach: float, exact: bool, out: np.ndarray,
-                      R_out: np.ndarray, t_out: np.ndarray, verdict: np.ndarray) -> int:  # pragma: no cover
+def screen_many_moved(T: np.ndarray, ks: np.ndarray, moved: np.ndarray, sc: SceneArrays,
+                      verdict: np.ndarray) -> int:  # pragma: no cover - compiled
     """:func:`screen_many` (without ``stop``) by :func:`screen_moved`: postures that moved only
     the shapes ``moved`` (S,) bool from one collision-free posture (the frames of the other
     shapes bitwise that posture's), each screened only for the pairs with a shape that moved."""
     for i in range(ks.shape[0]):
-        n = screen_moved(T, ks[i], moved, shape_f, shape_i, local, parts, part_kind, part_f, prism_v, mesh_t, mesh_c,
-                         spairs, free_above, hit_below, reach, exact, out, R_out, t_out)
+        n = screen_moved(T, ks[i], moved, sc)
         verdict[i] = n
         if n == NON_FINITE:
             return i + 1

@@ -3,7 +3,6 @@ first_free order semantics, the prefilter, pickling and build-once FCL state."""
 
 import math
 import pickle
-import weakref
 
 import fcl
 import numpy as np
@@ -419,12 +418,12 @@ def test_first_free_on_mannequin_candidates_agrees_with_check(man):
 @pytest.mark.parametrize("self_collision", [False, True])
 @pytest.mark.parametrize("margin", [0.0, 0.01])
 def test_check_of_postures_moving_some_joints_from_a_free_one_skips_the_other_pairs(man, self_collision, margin):
-    """_check_moved: postures that move only the spine and right arm from a collision-free start
+    """check_moved: postures that move only the spine and right arm from a collision-free start
     (the other frames the start's, bit for bit) get check's verdicts, the reference's, with the
     pairs of the shapes those joints do not carry skipped (fewer FCL rows without the prefilter)."""
     rng = np.random.default_rng(21 + int(self_collision) + int(margin * 1000))
     joints = list(man.joints(["spine", "right_arm"]))
-    frames = np.concatenate([[False], man.tree._moves[joints].any(axis=0)])
+    frames = np.concatenate([[False], man.tree.arrays.moves[joints].any(axis=0)])
     verdicts = []
     while len(verdicts) < 3:
         s = random_scene(rng)
@@ -441,7 +440,7 @@ def test_check_of_postures_moving_some_joints_from_a_free_one_skips_the_other_pa
         tested = {}
         for prefilter in (True, False):
             c = CollisionChecker(s, man.body, self_collision=self_collision, margin=margin, prefilter=prefilter)
-            whole, masked = c.check(T), c._check_moved(T, frames)
+            whole, masked = c.check(T), c.check_moved(T, frames)
             np.testing.assert_array_equal(masked.in_collision, ref)
             np.testing.assert_array_equal(whole.in_collision, ref)
             assert masked.pairs_tested <= whole.pairs_tested
@@ -454,13 +453,13 @@ def test_check_of_postures_moving_some_joints_from_a_free_one_skips_the_other_pa
 
 @pytest.mark.parametrize("self_collision", [False, True])
 @pytest.mark.parametrize("margin", [0.0, 0.01])
-def test_check_of_postures_built_over_a_free_one_as_they_are_screened_is_check_moved(man, self_collision, margin):
-    """_check_over: the postures' frames built row by row over the free start's and screened as
-    they are built give _check_moved's verdicts and FCL pairs on the frames built in full (and the
+def test_check_of_postures_built_over_a_free_one_as_they_are_screened_ischeck_moved(man, self_collision, margin):
+    """check_over: the postures' frames built row by row over the free start's and screened as
+    they are built give check_moved's verdicts and FCL pairs on the frames built in full (and the
     reference's verdicts), with and without the prefilter (every row then goes to FCL)."""
     rng = np.random.default_rng(31 + int(self_collision) + int(margin * 1000))
     joints = list(man.joints(["spine", "right_arm"]))
-    frames = np.concatenate([[False], man.tree._moves[joints].any(axis=0)])
+    frames = np.concatenate([[False], man.tree.arrays.moves[joints].any(axis=0)])
     verdicts, fcl_rows = [], 0
     while len(verdicts) < 3:
         s = random_scene(rng)
@@ -475,8 +474,8 @@ def test_check_of_postures_built_over_a_free_one_as_they_are_screened_is_check_m
         ref = reference_in_collision(s, man.body, T, self_collision, margin)
         for prefilter in (True, False):
             c = CollisionChecker(s, man.body, self_collision=self_collision, margin=margin, prefilter=prefilter)
-            want = c._check_moved(T, frames)
-            got = c._check_over(man.tree, man.fk(q0)[0], Q, frames)
+            want = c.check_moved(T, frames)
+            got = c.check_over(man.tree, man.fk(q0)[0], Q, frames)
             np.testing.assert_array_equal(got.in_collision, want.in_collision)
             np.testing.assert_array_equal(got.in_collision, ref)
             assert got.pairs_tested == want.pairs_tested
@@ -534,22 +533,22 @@ def test_fcl_objects_are_built_once_and_only_lazily(monkeypatch, man):
 
     monkeypatch.setattr(scene_module.Obstacle, "fcl_objects", count_obstacle)
     monkeypatch.setattr(collision, "shape_geometry", count_shape)
-    monkeypatch.setattr(collision, "_BODY_GEOMETRIES", weakref.WeakKeyDictionary())  # as in a fresh process
+    body = pickle.loads(pickle.dumps(man.body))     # as in a fresh process: nothing derived kept yet
     s = random_scene(np.random.default_rng(1))
-    c = CollisionChecker(s, man.body, self_collision=True)
+    c = CollisionChecker(s, body, self_collision=True)
     assert counts == {"obstacle": 0, "shape": 0}                          # the constructor builds nothing
     rng = np.random.default_rng(2)
     for _ in range(5):
         T = man.fk(mannequin_postures(man, rng, 10))
         c.check(T)
         c.first_free(T, range(10))
-    assert counts == {"obstacle": len(s.obstacles), "shape": len(man.body.shapes)}
+    assert counts == {"obstacle": len(s.obstacles), "shape": len(body.shapes)}
     # Another checker of the body in another scene (the next design) builds only that scene's.
     s2 = random_scene(np.random.default_rng(3))
-    c2 = CollisionChecker(s2, man.body, self_collision=True)
+    c2 = CollisionChecker(s2, body, self_collision=True)
     got = c2.check(T).in_collision
-    assert counts == {"obstacle": len(s.obstacles) + len(s2.obstacles), "shape": len(man.body.shapes)}
-    assert got.tolist() == reference_in_collision(s2, man.body, T, self_collision=True).tolist()
+    assert counts == {"obstacle": len(s.obstacles) + len(s2.obstacles), "shape": len(body.shapes)}
+    assert got.tolist() == reference_in_collision(s2, body, T, self_collision=True).tolist()
 
 
 def test_checker_pickles_before_and_after_use(man):

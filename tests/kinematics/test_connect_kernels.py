@@ -1,12 +1,13 @@
 """The compiled RRT-Connect run (kinematics.planning.connect_kernels) against the plain pieces and
-the plain Python loop it replaces: the same nearest nodes, the same first blocked posture of a
-segment, the same count of checks, and, in whole plans, the same paths, interventions, checks and
-Generator state as the Python loop (which the agent uses with a checker without compiled
-screening)."""
+the plain Python search (tests/kinematics/plain_reference.py): the same nearest nodes, the same
+first blocked posture of a segment, the same count of checks, and, in whole plans, the same
+statuses, interventions, checks and Generator state, and paths within PATH_TOL."""
 
 from __future__ import annotations
 
+import contextlib
 import math
+from unittest import mock
 
 import numpy as np
 import pytest
@@ -24,6 +25,7 @@ from kinematics.planning import (
 )
 from kinematics.planning.connect_kernels import (
     FIRST_CHUNK,
+    SegmentArrays,
     check_order,
     counted_checks,
     moved_frames,
@@ -35,6 +37,7 @@ from kinematics.planning.contracts import DEFAULT_SETTINGS
 from kinematics.planning.motion import interpolate
 from kinematics.scene import CollisionChecker, Scene
 from kinematics.scene.collision_kernels import NON_FINITE, PROVEN_HIT
+from tests.kinematics.plain_reference import PlainConnect, same_path
 from tests.kinematics.test_planner_kernels import _at, bay
 
 MAN = mannequin(Anthropometry(1.755, 84.6, "male"))
@@ -52,23 +55,16 @@ def bug_trap() -> Scene:
     return s
 
 
-class PlainChecker:
-    """The same FCL checker without its compiled screening (no ``screen_inputs``): the agent then
-    runs its plain Python loop, which checks each segment with ``PlannerState.free``."""
-
-    def __init__(self, checker: CollisionChecker) -> None:
-        self.checker = checker
-
-    def check(self, T: np.ndarray, *, distance: bool = False):
-        return self.checker.check(T, distance=distance)
-
-    def first_free(self, T: np.ndarray, order: np.ndarray) -> tuple[int, int]:
-        return self.checker.first_free(T, order)
+def _plain_search(agent, state, res):
+    """ConnectEscape's search in plain Python (each segment checked with ``PlannerState.free``)."""
+    return PlainConnect(state, res)
 
 
 # --------------------------------------------------------------------------- the pieces
 @pytest.mark.parametrize("m", [1, 3, 7, 8, 9, 13, 16, 17, 28, 127, 128, 129, 300, 1000])
-def test_nearest_is_numpys_argmin_of_the_squared_distances(m):
+def test_nearest_is_a_node_at_the_least_squared_distance(m):
+    """Within 1e-12 (relative) of numpy's least squared distance: the kernel is free to add the
+    squares in its own order (ties and near-ties may then fall either way)."""
     rng = np.random.default_rng(m)
     Q = rng.normal(size=(60, m)) * 10.0 ** rng.uniform(-3, 3, size=(60, m))
     Q[40:50] = Q[10:20]                               # ties: the first of equal nodes wins
@@ -76,12 +72,9 @@ def test_nearest_is_numpys_argmin_of_the_squared_distances(m):
     for _ in range(20):
         x = rng.normal(size=m) if rng.random() < 0.5 else Q[rng.integers(60)] + 1e-9 * rng.normal(size=m)
         for n in (1, 37, 60):
-            assert nearest(Q, n, x) == int(np.argmin(((Q[:n] - x) ** 2).sum(axis=1)))
-
-
-def _fk_inputs(tree, act: np.ndarray, q: np.ndarray) -> tuple:
-    return (tree._const, tree._theta, tree._d, tree._revolute, tree.parents,
-            *moved_frames(tree._moves, act, q, tree._theta, tree._d, tree._revolute))
+            d2 = ((Q[:n] - x) ** 2).sum(axis=1)
+            i = nearest(Q, n, x)
+            assert 0 <= i < n and d2[i] <= d2.min() * (1 + 1e-12) + 1e-300
 
 
 def test_scan_segment_finds_the_first_posture_the_checker_calls_not_free_and_counts_as_the_chunks():
@@ -90,11 +83,10 @@ def test_scan_segment_finds_the_first_posture_the_checker_calls_not_free_and_cou
     rng = np.random.default_rng(3)
     q0 = 0.1 * rng.uniform(lo, hi)            # the joints that are not active are carried at these
     T = tree.fk(q0)
-    fk, res, outcomes = _fk_inputs(tree, act, q0), 0.02, set()
+    moved, res, outcomes = moved_frames(tree.arrays, act, q0), 0.02, set()
     # a margin sends the pairs nearer than it to FCL: at 0, FCL judges only a 10 um band
     for trial, margin in ((t, m) for m in (0.0, 0.005) for t in range(60)):
         checker = CollisionChecker(bay(), MAN.body, margin=margin)
-        inputs = checker.screen_inputs()
         a, b = rng.uniform(lo[act], hi[act]), rng.uniform(lo[act], hi[act])
         a = 0.3 * a
         if trial % 10 == 0:
@@ -112,8 +104,9 @@ def test_scan_segment_finds_the_first_posture_the_checker_calls_not_free_and_cou
             ranks = order if len(order) else np.arange(k)
             first = int(np.argmin(free[ranks])) if not free.all() else len(seg)
             q, pos, pending, fcl = q0.copy(), 0, -1, 0
+            seg_arrays = SegmentArrays(q, act, T, *moved)
             while True:
-                pos, v = scan_segment(a, b, k, order, pos, pending, q, act, lo, hi, T, *fk, *inputs)
+                pos, v = scan_segment(a, b, k, order, pos, pending, seg_arrays, tree.arrays, checker.screen_arrays)
                 assert v != NON_FINITE
                 if v == 0 or v == PROVEN_HIT:
                     break
@@ -145,15 +138,18 @@ def test_check_order_is_a_permutation_from_the_end_coarse_to_fine(k):
 
 # --------------------------------------------------------------------------- whole plans
 def _same(model, checker, q0, goal, effector, policy, seed, active=None, settings=DEFAULT_SETTINGS):
-    """Plan with the compiled agent and with the plain loop; assert everything is equal."""
+    """Plan with the compiled agent and with the plain search; the same statuses, interventions,
+    checks and draws, and paths within PATH_TOL."""
     runs = []
-    for c in (checker, PlainChecker(checker)):
+    for plain in (False, True):
         rng = np.random.default_rng(seed)
-        r = plan(model, c, q0, [Reach(effector, goal)], active=active, settings=settings, policy=policy(), rng=rng)
+        with mock.patch.object(ConnectEscape, "_search", _plain_search) if plain else contextlib.nullcontext():
+            r = plan(model, checker, q0, [Reach(effector, goal)], active=active, settings=settings, policy=policy(),
+                     rng=rng)
         runs.append((r, rng.bit_generator.state))
     (a, sa), (b, sb) = runs
     assert a.status is b.status and a.budget == b.budget
-    assert np.array_equal(a.path, b.path)
+    assert same_path(a.path, b.path)
     assert a.interventions == b.interventions
     assert a.n_collision_checks == b.n_collision_checks
     assert sa == sb                                    # the Generator moved on the same draws

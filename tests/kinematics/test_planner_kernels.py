@@ -8,8 +8,9 @@ import trimesh
 from kinematics.model import Anthropometry, mannequin
 from kinematics.planning import Gaze, Reach
 from kinematics.planning.kernels import (
-    _moved_frames,
+    candidate_buffers,
     candidate_distances,
+    moved_frames,
     screen_in_order,
     screen_motion,
     sorted_candidates,
@@ -40,7 +41,7 @@ def _setup():
     man = mannequin(Anthropometry(1.755, 84.6, "male"))
     tree = man.tree
     obj = Objective(man, [Reach("right_hand", [0.6, -0.35, 0.95]), Gaze([0.5, 0.0, 1.0])])
-    need = np.ascontiguousarray(tree.ancestors[obj._frame].any(axis=0))
+    need = obj.arrays.need
     n = tree.n
     joints = np.repeat(np.arange(n), 2)
     return man, tree, obj, need, joints
@@ -59,22 +60,17 @@ def test_candidate_distances_equal_the_objective_on_the_full_candidate_fk():
         dq = rng.uniform(0.005, 0.5)
         deltas = np.tile([dq, -dq], n)
         T0 = tree.fk(q)[0]
-        keep, D = np.empty(2 * n, dtype=np.int64), np.empty(2 * n)
-        count = candidate_distances(T0, q, joints, deltas, lo, hi, tree._const, tree._theta, tree._d,
-                                    tree._revolute, tree.parents, tree._moves, need, obj._kind, obj._frame,
-                                    obj._offset, obj._direction, obj._target, obj._weights,
-                                    np.empty((1, n + 1, 4, 4)), keep, D)
+        buf = candidate_buffers(n)
+        keep, D = buf.keep, buf.D
+        count = candidate_distances(T0, q, joints, deltas, tree.arrays, obj.arrays, buf)
         moved = q[joints] + deltas
         inside = np.flatnonzero((moved >= lo[joints]) & (moved <= hi[joints]))
         dropped += 2 * n - len(inside)
         assert np.array_equal(keep[:count], inside)
         plain = obj.distances(tree.fk_candidates(T0, q, joints[inside], deltas[inside]))
         assert np.array_equal(D[:count], plain)             # bitwise
-        order, Ds = np.empty(2 * n, dtype=np.int64), np.empty(2 * n)
-        again = sorted_candidates(T0, q, joints, deltas, lo, hi, tree._const, tree._theta, tree._d, tree._revolute,
-                                  tree.parents, tree._moves, need, obj._kind, obj._frame, obj._offset,
-                                  obj._direction, obj._target, obj._weights, np.empty((1, n + 1, 4, 4)), keep, D,
-                                  order, Ds)
+        order, Ds = buf.order, buf.D_sorted
+        again = sorted_candidates(T0, q, joints, deltas, tree.arrays, obj.arrays, buf)
         stable = np.argsort(plain, kind="stable")              # ties: every joint the terms do not read
         assert again == count and np.array_equal(order[:count], inside[stable])
         assert np.array_equal(Ds[:count], plain[stable])
@@ -85,7 +81,6 @@ def test_screen_in_order_stops_where_the_batched_screening_does():
     man, tree, obj, need, joints = _setup()
     n = tree.n
     checker = CollisionChecker(bay(), man.body)
-    inputs = checker.screen_inputs()
     rng = np.random.default_rng(1)
     Tout = np.empty((1, n + 1, 4, 4))
     seen = set()
@@ -95,8 +90,7 @@ def test_screen_in_order_stops_where_the_batched_screening_does():
         T0 = tree.fk(q)[0]
         order = rng.permutation(2 * n).astype(np.int64)
         start = int(rng.integers(0, 4))
-        pos, verdict = screen_in_order(T0, q, joints, deltas, order, start, tree._const, tree._theta, tree._d,
-                                       tree._revolute, tree.parents, tree._moves, Tout, *inputs)
+        pos, verdict = screen_in_order(T0, q, joints, deltas, order, start, tree.arrays, Tout, checker.screen_arrays)
         Tc = tree.fk_candidates(T0, q, joints, deltas)
         plain = checker._screen_many(Tc, order[start:], stop=True)
         if pos == len(order):
@@ -114,7 +108,6 @@ def test_screen_motion_stops_at_the_first_posture_on_the_way_not_proven_free():
     man, tree, obj, need, joints = _setup()
     n = tree.n
     checker = CollisionChecker(bay(), man.body)
-    fk = (tree._const, tree._theta, tree._d, tree._revolute, tree.parents, tree._moves)
     rng = np.random.default_rng(4)
     Tm = np.empty((1, n + 1, 4, 4))
     seen = set()
@@ -123,7 +116,7 @@ def test_screen_motion_stops_at_the_first_posture_on_the_way_not_proven_free():
         T0 = tree.fk(q)[0]
         joint = int(rng.integers(n))
         between = rng.uniform(-0.6, 0.6) * np.arange(1, 6) / 6
-        i, v = screen_motion(T0, q, joint, between, 0, *fk, Tm, *checker.screen_inputs())
+        i, v = screen_motion(T0, q, joint, between, 0, tree.arrays, Tm, checker.screen_arrays)
         Tc = tree.fk_candidates(T0, q, np.full(len(between), joint), between)
         plain = checker._screen_many(Tc, np.arange(len(between), dtype=np.int64), stop=False)
         not_free = np.flatnonzero(plain != 0)
@@ -145,6 +138,5 @@ def test_moved_frames_are_bitwise_those_of_the_candidate_fk():
         q = np.clip(man.q_home + rng.normal(0.0, 0.3, tree.n), lo, hi)
         T0 = tree.fk(q)[0]
         j, delta = int(rng.integers(tree.n)), float(rng.uniform(-0.5, 0.5))
-        _moved_frames(T0, q, j, delta, tree._const, tree._theta, tree._d, tree._revolute, tree.parents,
-                      tree._moves, out)
+        moved_frames(T0, q, j, delta, tree.arrays, out)
         assert np.array_equal(out[0], tree.fk_candidates(T0, q, np.array([j]), np.array([delta]))[0])

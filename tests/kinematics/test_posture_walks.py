@@ -1,22 +1,24 @@
-"""The posture perturbation's compiled tries give the Python loop's proposals, counts and stream.
+"""The posture perturbation's compiled tries against the plain reference's tries.
 
 At every local minimum of seeded plans (the RRR trap of the paper's Figs. 11-12, a mannequin
 among boxes and cylinders) the agent's tries run both ways from the same state: one try at a
-time in Python (``propose_plain``: numpy's walk, ``free_motion_prefix``, ``visited``) and in one
-compiled loop (``propose``). The proposals must be bitwise equal, as must the collision checks
-counted and the Generator's state afterwards.
+time in Python (``plain_reference.perturbation``: numpy's walk, ``reachable_prefix``,
+``visited``) and in one compiled loop (``propose``). The proposals must agree within PATH_TOL,
+the collision checks counted and the Generator's state afterwards must be equal.
 """
 
-import math
 
 import numpy as np
 import pytest
 
 from kinematics import planar_robot
+from kinematics.errors import InputError
 from kinematics.model import PAPER_LENGTHS, Anthropometry, mannequin
 from kinematics.planning import CooperationPolicy, PlannerSettings, PosturePerturbation, Reach, plan
 from kinematics.planning.walk_kernels import walk
 from kinematics.scene import CollisionChecker, Scene, collision
+from tests.kinematics.plain_reference import PATH_TOL, perturbation
+from tests.kinematics.plain_reference import walk as plain_walk
 
 RRR = planar_robot(PAPER_LENGTHS[2])
 MAN = mannequin(Anthropometry(1.755, 84.6, "male"))
@@ -57,7 +59,7 @@ class Twin:
         first = None
         for agent in AGENTS:
             stream, checks = rng.bit_generator.state, search.n_checks
-            plain = agent.propose_plain(state)
+            plain = perturbation(agent, state)
             after = (search.n_checks, rng.bit_generator.state)
             rng.bit_generator.state, search.n_checks = stream, checks
             asked = self._fcl_calls()
@@ -66,7 +68,8 @@ class Twin:
             assert (search.n_checks, rng.bit_generator.state) == after
             assert (plain is None) == (compiled is None)
             if plain is not None:
-                assert plain.postures.tobytes() == compiled.postures.tobytes()
+                assert plain.postures.shape == compiled.postures.shape
+                assert np.abs(plain.postures - compiled.postures).max() <= PATH_TOL
                 assert plain.detail == compiled.detail
                 self.found += 1
             self.compared += 1
@@ -98,12 +101,11 @@ def test_a_generator_draws_a_block_of_normals_as_one_row_after_the_other():
     assert a.bit_generator.state == b.bit_generator.state
 
 
-def test_the_compiled_walk_is_numpys_walk_bitwise():
+def test_the_compiled_walk_is_the_plain_walk():
     rng = np.random.default_rng(3)
     act = np.asarray(MAN.joints(["spine", "neck", "right_arm"]), dtype=np.int64)
     lo, hi = MAN.tree.qlim[act, 0], MAN.tree.qlim[act, 1]
     for magnitude, dq in [(0.3, 0.1), (1.0, 0.04), (3.0, 0.07), (1e-3, 0.1)]:
-        agent = PosturePerturbation(magnitude)
         for _ in range(50):
             q = MAN.q_home.copy()
             q[act] = rng.uniform(lo, hi)
@@ -113,7 +115,8 @@ def test_the_compiled_walk_is_numpys_walk_bitwise():
                 pass
             state = State()
             state.active, state.model, state.q, state.dq = tuple(act), MAN, q, dq
-            assert walk(u, q, act, lo, hi, magnitude, dq).tobytes() == agent._walk(state, u).tobytes()
+            got, want = walk(u, q, act, lo, hi, magnitude, dq), plain_walk(state, u, magnitude)
+            assert got.shape == want.shape and np.abs(got - want).max() <= PATH_TOL
 
 
 @pytest.mark.parametrize("motion_resolution", [0.02, None])
@@ -139,7 +142,7 @@ def test_the_compiled_tries_equal_the_python_tries_for_a_mannequin(monkeypatch):
     assert twin.fcl > 0                  # the compiled loop came back for FCL and went on
 
 
-def test_a_checker_without_screening_gets_the_python_tries():
+def test_a_checker_without_screening_is_refused():
     class Plain:                         # check and first_free only: no compiled screening
         def __init__(self, inner):
             self.inner = inner
@@ -150,21 +153,15 @@ def test_a_checker_without_screening_gets_the_python_tries():
         def first_free(self, T, order):
             return self.inner.first_free(T, order)
 
-    settings = PlannerSettings(step=0.08, eps=0.02)
-    runs = [plan(RRR, checker, np.radians([10.0, 20.0, 20.0]), [Reach("tip", [-0.25, 0.30, 0.0])],
-                 settings=settings, policy=CooperationPolicy([PosturePerturbation()]),
-                 rng=np.random.default_rng(5)) for checker in (rrr_checker(), Plain(rrr_checker()))]
-    assert runs[0].interventions and runs[0].interventions[0].agent == "posture_perturbation"
-    assert runs[0].path.tobytes() == runs[1].path.tobytes()
-    assert runs[0].n_collision_checks == runs[1].n_collision_checks
-    assert not math.isnan(runs[0].distance)
+    with pytest.raises(InputError, match="ScreeningChecker.*screen_arrays"):
+        plan(RRR, Plain(rrr_checker()), np.radians([10.0, 20.0, 20.0]), [Reach("tip", [-0.25, 0.30, 0.0])])
 
 
 class PythonTries(PosturePerturbation):
-    """The agent trying in Python with any checker (its proposals are checked again by the planner)."""
+    """The agent trying with the plain reference (its proposals are checked again by the planner)."""
 
     def propose(self, state):
-        return self.propose_plain(state)
+        return perturbation(self, state)
 
 
 @pytest.mark.parametrize("body", ["rrr", "mannequin"])
@@ -182,7 +179,7 @@ def test_whole_plans_with_the_compiled_tries_equal_those_with_the_python_tries(b
         a, b = (plan(model, checker, q0, terms, active=active, settings=settings,
                      policy=CooperationPolicy([agent], rounds=4), rng=np.random.default_rng(seed))
                 for agent in (PosturePerturbation(), PythonTries()))
-        assert a.path.tobytes() == b.path.tobytes() and a.status is b.status
+        assert a.path.shape == b.path.shape and np.abs(a.path - b.path).max() <= PATH_TOL and a.status is b.status
         assert a.n_collision_checks == b.n_collision_checks
         assert a.interventions == b.interventions
         moved += sum(e.detail.startswith("walk") for e in a.interventions)

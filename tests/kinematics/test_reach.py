@@ -143,7 +143,7 @@ def test_masked_fk_in_two_passes_is_bitwise_the_full_fk():
     tree = MAN.tree
     Q = random_starts(MAN, tuple(range(tree.n)), MAN.q_home, 50, seed=2)
     carry = tree.ancestors[MAN.effector("right_hand").frame]
-    args = (tree.base, tree._const, tree._theta, tree._d, tree._revolute, tree.parents, Q)
+    args = (tree.arrays, Q)
     T = np.full((len(Q), tree.n + 1, 4, 4), np.nan)
     fk_masked(*args, carry, T)
     frames = 1 + np.flatnonzero(carry)
@@ -200,7 +200,7 @@ def test_goal_postures_built_from_shared_frames_are_the_plain_ones(active):
 def test_goal_postures_checked_only_for_the_pairs_the_active_joints_move_are_the_same(active):
     """With ``masked``, the goals' check gets the start's frames and the frames the active joints
     carry, builds each candidate's over the start's as it screens it, and screens only the pairs
-    with a shape on them (``CollisionChecker._check_over``): the same goals as the whole check of
+    with a shape on them (``CollisionChecker.check_over``): the same goals as the whole check of
     every frame built (the other frames the start's bit for bit)."""
     tree = MAN.tree
     term = Reach("right_hand", MAN.effector("right_hand").position(MAN.fk(MAN.q_home))[0] + [0.3, -0.1, 0.25])
@@ -208,14 +208,14 @@ def test_goal_postures_checked_only_for_the_pairs_the_active_joints_move_are_the
         [[1, 0, 0, term.target[0]], [0, 1, 0, term.target[1]], [0, 0, 1, term.target[2] - 0.12], [0, 0, 0, 1.0]]))
     checker = CollisionChecker(shelf, MAN.body)
     assert not checker.check(MAN.fk(MAN.q_home)).in_collision[0]          # the start is free
-    carried = np.concatenate([[False], tree._moves[list(active)].any(axis=0)])
+    carried = np.concatenate([[False], tree.arrays.moves[list(active)].any(axis=0)])
     seen = []
 
     def free(Q, T=None, moved=None, base=None):
         seen.append(moved)
         if base is not None:                 # the frames are base's with the moved ones built
             assert T is None and np.array_equal(base, tree.fk(MAN.q_home)[0])
-            return ~checker._check_over(tree, base, Q, moved).in_collision
+            return ~checker.check_over(tree, base, Q, moved).in_collision
         assert np.array_equal(T[:, ~carried], np.broadcast_to(tree.fk(MAN.q_home)[0][~carried], T[:, ~carried].shape))
         return ~checker.check(T).in_collision
 
@@ -241,10 +241,9 @@ def test_postures_drawn_around_solutions_are_numpys_bit_for_bit():
     want = np.repeat(Q, per, axis=0)
     want[:, act] += scale[:, None] * Z
     want = want[tree.within_limits(want)]
-    moved = np.ascontiguousarray(tree._moves[act].any(axis=0))
+    moved = np.ascontiguousarray(tree.arrays.moves[act].any(axis=0))
     P, placed = np.empty((len(Q) * per, tree.n)), np.empty((len(Q) * per, 4, 4))
-    k = perturbed_in_limits(Q, per, scale, Z, np.asarray(act, dtype=np.int64), tree.qlim[:, 0], tree.qlim[:, 1],
-                            tree.fk(MAN.q_home)[0], tree._const, tree._theta, tree._d, tree._revolute, tree.parents,
+    k = perturbed_in_limits(Q, per, scale, Z, np.asarray(act, dtype=np.int64), tree.arrays, tree.fk(MAN.q_home)[0],
                             np.ascontiguousarray(tree.ancestors[eff.frame] & moved), eff.frame, P, placed)
     assert 0 < k == len(want) < len(P) and np.array_equal(P[:k], want)
     assert np.array_equal(placed[:k], tree.fk(want)[:, eff.frame])
@@ -256,9 +255,9 @@ def test_frames_over_the_start_posture_are_bitwise_the_full_fk():
     tree, eff = MAN.tree, MAN.effector("right_hand")
     active = MAN.joints(["spine", "right_arm"])
     Q = random_starts(MAN, active, MAN.q_home, 40, seed=6)
-    moved = np.ascontiguousarray(tree._moves[list(active)].any(axis=0))
+    moved = np.ascontiguousarray(tree.arrays.moves[list(active)].any(axis=0))
     assert 0 < moved.sum() < tree.n
-    args = (tree.fk(MAN.q_home)[0], tree._const, tree._theta, tree._d, tree._revolute, tree.parents, Q)
+    args = (tree.fk(MAN.q_home)[0], tree.arrays, Q)
     T = np.empty((len(Q), tree.n + 1, 4, 4))
     fk_over(*args, moved, T)
     assert np.array_equal(T, tree.fk(Q))

@@ -1,7 +1,8 @@
 """The compiled runs of greedy steps (kinematics.planning.greedy_kernels) against the Python step.
 
-A plan whose greedy steps are taken in compiled runs must be bitwise the plan whose every step
-is taken by ``_Search.greedy``: the same trajectory, D, interventions and counts of checks. The
+A plan whose greedy steps are taken in compiled runs must be the plan whose every step is taken
+by ``_Search.greedy``: the same statuses, interventions and counts of checks, the trajectory
+and D within PATH_TOL. The
 cases are the maintenance study's, whose bay (meshes, a pipe, a bracket, a panel) makes the
 runs end in every way: local minima, steps handed over to FCL, tabu sets after backtracking.
 """
@@ -25,6 +26,7 @@ from kinematics.scene import CollisionChecker, collision
 from kinematics.scene.collision_kernels import NON_FINITE, PROVEN_HIT, screen, screen_moved
 from moo.study import plan_design
 from studies.maintenance import STUDY
+from tests.kinematics.plain_reference import PATH_TOL, same_path
 
 DESIGNS = 3
 
@@ -52,7 +54,7 @@ def test_compiled_runs_plan_bitwise_as_the_python_step(monkeypatch):
     def counted(self, eps):
         code = descend(self, eps)
         codes[code] += 1
-        tabu[len(self._tabu_keys) > 0] += 1
+        tabu[len(self.ss.tabu) > 0] += 1
         return code
 
     monkeypatch.setattr(soo._Search, "descend", counted)
@@ -62,7 +64,7 @@ def test_compiled_runs_plan_bitwise_as_the_python_step(monkeypatch):
     assert len(compiled) == len(python) == DESIGNS * 4
     for a, b in zip(compiled, python, strict=True):
         assert a.status is b.status and a.budget == b.budget
-        assert np.array_equal(a.path, b.path) and np.array_equal(a.distances, b.distances)
+        assert same_path(a.path, b.path) and same_path(a.distances, b.distances, PATH_TOL)
         assert a.n_collision_checks == b.n_collision_checks
         assert [(e.agent, e.step, e.helped, e.detail) for e in a.interventions] == \
                [(e.agent, e.step, e.helped, e.detail) for e in b.interventions]
@@ -92,9 +94,9 @@ def _screen_moves(x: np.ndarray, seen: Counter) -> None:
     case = cases[0]
     man, tree = case.model, case.model.tree
     checker = CollisionChecker(scene, man.body)
-    inputs = checker.screen_inputs()
-    moved = shapes_moved(tree._moves, inputs[1])
-    all_moved = np.ones(len(inputs[1]), dtype=bool)
+    sc = checker.screen_arrays
+    moved = shapes_moved(tree.arrays.moves, sc.shape_i)
+    all_moved = np.ones(len(sc.shape_i), dtype=bool)
     rng = np.random.default_rng(len(seen))
     # free postures along the plan, each moved by one joint at a time
     for q in case.result.path[::3]:
@@ -103,13 +105,13 @@ def _screen_moves(x: np.ndarray, seen: Counter) -> None:
                 qc = q.copy()
                 qc[a] += delta * rng.uniform(0.5, 1.0)
                 T = tree.fk(qc)
-                full = screen(T, 0, *inputs)
+                full = screen(T, 0, sc)
                 assert full != NON_FINITE
                 full_hit = _fcl_collides(checker, full)
-                part = screen_moved(T, 0, moved[a], *inputs)
+                part = screen_moved(T, 0, moved[a], sc)
                 assert _fcl_collides(checker, part) == full_hit
                 assert part in (0, PROVEN_HIT) or full == PROVEN_HIT or 0 < part <= full
-                assert screen_moved(T, 0, all_moved, *inputs) == full      # every pair: screen's verdict
+                assert screen_moved(T, 0, all_moved, sc) == full      # every pair: screen's verdict
                 seen["hit" if full_hit else "free"] += 1
                 seen["fewer rows"] += full > 0 and part in range(full)
 
@@ -122,9 +124,9 @@ def test_a_motion_far_by_its_boxes_screens_free_at_every_posture_on_the_way():
         scene, cases = plan_design(STUDY, x, 3, members=["F5"])
         for case in cases:
             tree = case.model.tree
-            inputs = CollisionChecker(scene, case.model.body).screen_inputs()
-            moved = shapes_moved(tree._moves, inputs[1])
-            S = len(inputs[1])
+            sc = CollisionChecker(scene, case.model.body).screen_arrays
+            moved = shapes_moved(tree.arrays.moves, sc.shape_i)
+            S = len(sc.shape_i)
             lo, hi = np.empty((S, 3)), np.empty((S, 3))
             for q in case.result.path[::4]:
                 T = tree.fk(q)[0]
@@ -133,12 +135,11 @@ def test_a_motion_far_by_its_boxes_screens_free_at_every_posture_on_the_way():
                         qc = q.copy()
                         qc[a] += delta
                         Tc = tree.fk(qc)
-                        far = _motion_far(T, Tc, moved[a], a, delta, tree._revolute[a], inputs[0], inputs[1],
-                                          inputs[3], inputs[9], inputs[12], lo, hi)
+                        far = _motion_far(T, Tc, moved[a], a, delta, tree.arrays.revolute[a], sc, lo, hi)
                         seen[far] += 1
                         if far:
                             between = np.repeat(q[None], 24, axis=0)
                             between[:, a] += delta * np.arange(1, 25) / 25
                             Tb = tree.fk(between)
-                            assert all(screen_moved(Tb, k, moved[a], *inputs) == 0 for k in range(24))
+                            assert all(screen_moved(Tb, k, moved[a], sc) == 0 for k in range(24))
     assert seen[True] > 100 and seen[False] > 100

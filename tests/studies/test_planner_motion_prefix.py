@@ -1,5 +1,5 @@
 """The compiled scan of an agent's postures (kinematics.planning.prefix_kernels) against the
-plain check of every posture (``_Search._free_motion_prefix_plain``): the same prefix and the
+plain check of every posture (``tests/kinematics/plain_reference.free_motion_prefix``): the same prefix and the
 same count of checks, on segments that leave the limits, collide, or are blocked on the way."""
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from kinematics.planning.soo import _Search
 from kinematics.scene import CollisionChecker
 from moo.study import plan_design
 from studies.maintenance import STUDY
+from tests.kinematics.plain_reference import free_motion_prefix
 
 
 def _search(res: float | None = 0.02):
@@ -47,7 +48,7 @@ def test_the_compiled_scan_stops_where_checking_every_posture_does():
             n = s.free_motion_prefix(Q, start)
             fast = s.n_checks
             s.n_checks = 0
-            assert n == s._free_motion_prefix_plain(Q, start) and fast == s.n_checks
+            assert n == free_motion_prefix(s, Q, start) and fast == s.n_checks
             ok = s.free(Q)
             first_bad = len(Q) if ok.all() else int(np.argmin(ok))
             seen["whole" if n == len(Q) else "on the way" if n < first_bad else "at a posture"] += 1
