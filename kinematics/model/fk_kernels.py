@@ -35,7 +35,8 @@ class TreeArrays(NamedTuple):
 
 
 @njit(cache=True, nogil=True)
-def joint_frame(T, i, p, o, C, theta, d, q, revolute):
+def joint_frame(T: np.ndarray, i: int, p: int, o: int, C: np.ndarray, theta: float, d: float, q: float,
+                revolute: bool) -> None:
     """T[i, o] = T[i, p] @ C @ Rz(theta + q) @ Tz(d) (revolute) or ... Rz(theta) @ Tz(d + q)."""
     th = theta + q if revolute else theta
     dd = d if revolute else d + q
@@ -43,7 +44,7 @@ def joint_frame(T, i, p, o, C, theta, d, q, revolute):
 
 
 @njit(cache=True, nogil=True, inline="always")     # inlined: a call per frame would cost more than it
-def frame_of(T, i, p, o, C, c, s, dd):
+def frame_of(T: np.ndarray, i: int, p: int, o: int, C: np.ndarray, c: float, s: float, dd: float) -> None:
     """T[i, o] = T[i, p] @ C @ Rz(th) @ Tz(dd) given c = cos(th), s = sin(th): the arithmetic of
     :func:`joint_frame`, for callers that keep a fixed joint's cos and sin."""
     # L = C @ Rz(th) Tz(dd): only two columns of C mix (rows 0..2; row 3 is 0 0 0 1).

@@ -171,7 +171,8 @@ def key_visited(vkeys: np.ndarray, n_v: int, key: np.ndarray) -> bool:  # pragma
 
 
 @njit(cache=True, nogil=True)
-def drop_tabu(tabu, q, qkey, joints, deltas, order, D, count) -> int:  # pragma: no cover - compiled
+def drop_tabu(tabu: np.ndarray, q: np.ndarray, qkey: np.ndarray, joints: np.ndarray, deltas: np.ndarray,
+              order: np.ndarray, D: np.ndarray, count: int) -> int:  # pragma: no cover - compiled
     """Keep, in place and in order, the candidates ``order[:count]`` (their D in ``D``) whose
     posture's key (q's key ``qkey`` with the moved joint's replaced) is not among the tabu keys
     (k, n); returns how many are kept."""

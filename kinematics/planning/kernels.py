@@ -120,14 +120,15 @@ def joint_terms(q: np.ndarray, tree: TreeArrays, cs: np.ndarray) -> None:  # pra
 
 
 @njit(cache=True, nogil=True, inline="always")
-def joint_term(qj, theta, d, revolute, out):  # pragma: no cover - compiled
+def joint_term(qj: float, theta: float, d: float, revolute: bool, out: np.ndarray) -> None:  # pragma: no cover
     th = theta + qj if revolute else theta
     out[0], out[1] = math.cos(th), math.sin(th)
     out[2] = d if revolute else d + qj
 
 
 @njit(cache=True, nogil=True, inline="always")
-def moved_frame(T, i, j, a, parents, C, cs, ca):  # pragma: no cover - compiled
+def moved_frame(T: np.ndarray, i: int, j: int, a: int, parents: np.ndarray, C: np.ndarray, cs: np.ndarray,
+                ca: np.ndarray) -> None:  # pragma: no cover - compiled
     """Frame j of T[i] from its parent's: joint a's moved terms ``ca``, the others' kept in cs
     (scalars read one by one: a row view per frame would cost more than the frame)."""
     if j == a:
@@ -137,7 +138,7 @@ def moved_frame(T, i, j, a, parents, C, cs, ca):  # pragma: no cover - compiled
 
 
 @njit(cache=True, nogil=True, inline="always")
-def copy_frame(dst, i, src, j):  # pragma: no cover - compiled
+def copy_frame(dst: np.ndarray, i: int, src: np.ndarray, j: int) -> None:  # pragma: no cover - compiled
     """dst[i, j] = src[j], element by element (cheaper than numba's sub-array assignment)."""
     for r in range(4):
         for c in range(4):

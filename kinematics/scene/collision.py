@@ -64,7 +64,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from kinematics.errors import check_finite_number, fail, is_int
-from kinematics.model import Body, Box, Capsule
+from kinematics.model import Body, Box, Capsule, KinematicTree
 from kinematics.scene.collision_kernels import (
     NON_FINITE,
     PART_MESH,
@@ -533,7 +533,7 @@ class CollisionChecker:
             tested += t
         return CollisionReport(in_collision=hit, min_distance=None, pairs_tested=tested)
 
-    def check_over(self, tree, T0: np.ndarray, Q: np.ndarray, frames: np.ndarray) -> CollisionReport:
+    def check_over(self, tree: KinematicTree, T0: np.ndarray, Q: np.ndarray, frames: np.ndarray) -> CollisionReport:
         """:meth:`check_moved` of the postures Q (N, n), finite, whose frames are T0's (n+1, 4, 4;
         one collision-free posture's, of ``tree``) with those in ``frames`` ((n+1,) bool, frame 0
         not among them) built for each row: built and screened row by row in one scratch
