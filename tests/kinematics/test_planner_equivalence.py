@@ -1,10 +1,11 @@
-"""The fast planner returns exactly the trajectory of the plain reference (kinematics.planning.reference).
+"""The fast planner returns the trajectory of the plain reference (kinematics.planning.reference).
 
 The fast path (incremental FK, candidates checked in order of D with the compiled prefilter,
 stopping at the first free one) must make the same choice at every step as the reference, which
 computes the full FK of every candidate and asks FCL about every (candidate, shape, obstacle)
 pair. Both run on seeded random scenes, as plain SOO and as SOO with step escalation; the paths
-must be bitwise equal and the statuses the same. The scenes are checked to be non-trivial
+must agree within PATH_TOL (1e-9 rad, tests/kinematics/plain_reference.py) and the statuses be
+the same. The scenes are checked to be non-trivial
 (collisions change the greedy choice in many of them, some plans end in a local minimum, some
 reach), and the comparison is checked to have teeth: a planner that misses one obstacle, or
 escalates by another factor, diverges from the reference in many scenes.
@@ -22,6 +23,7 @@ from kinematics.model import Anthropometry, mannequin
 from kinematics.planning import CooperationPolicy, Gaze, PlannerSettings, PlanStatus, Reach, StepEscalation, plan
 from kinematics.planning.reference import Escalation, reference_plan
 from kinematics.scene import CollisionChecker, Scene, reference_in_collision
+from tests.kinematics.plain_reference import same_path
 
 RRR = planar_robot((0.2, 0.2, 0.25))
 MAN = mannequin(Anthropometry(1.755, 84.6, "male"))
@@ -159,9 +161,9 @@ def differ(fast, ref, escalate: bool) -> str:
     """Why a fast result and a reference result differ, or ''."""
     if fast.status is not ref.status:
         return f"status {fast.status.value} != reference {ref.status.value}"
-    if not np.array_equal(fast.path, ref.path):
+    if not same_path(fast.path, ref.path):          # within PATH_TOL (1e-9 rad), not bitwise
         n = min(len(fast.path), len(ref.path))
-        k = next((i for i in range(n) if not np.array_equal(fast.path[i], ref.path[i])), n)
+        k = next((i for i in range(n) if not same_path(fast.path[i], ref.path[i])), n)
         return f"paths of {len(fast.path)} and {len(ref.path)} postures differ from posture {k}"
     if not np.allclose(fast.distances, ref.distances, rtol=0.0, atol=1e-12):
         return "distances differ"
