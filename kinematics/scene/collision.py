@@ -233,16 +233,14 @@ def _body_arrays(body: Body) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return body.derived(("collision.body_arrays",), build)
 
 
-_OBSTACLE_ARRAYS: dict = {}
-_MAX_OBSTACLE_SETS = 8     # scenes whose packed obstacles are kept (a design's members share one)
-
-
-def _obstacle_arrays(obstacles: tuple) -> tuple:
+def _obstacle_arrays(scene: Scene, obstacles: tuple) -> tuple:
     """The kernels' view of a scene's obstacles (part AABBs, kinds, parameters, prism vertices,
-    mesh triangles and chunks) and each part's obstacle index, once per set of obstacles: the
-    checkers of a design's members share it (Obstacles are immutable). Never written to."""
+    mesh triangles and chunks) and each part's obstacle index, kept by the scene per set of its
+    obstacles: the checkers of a design's members share it (Obstacles are immutable; a scene
+    that grows gets a new set). Never written to."""
+    held = scene.derived(("collision.obstacle_arrays",), dict)     # ids -> (obstacles, arrays)
     key = tuple(id(o) for o in obstacles)
-    hit = _OBSTACLE_ARRAYS.get(key)
+    hit = held.get(key)
     if hit is not None and all(a is b for a, b in zip(hit[0], obstacles, strict=True)):
         return hit[1]
     aabbs = [o.part_aabbs() for o in obstacles]
@@ -276,9 +274,7 @@ def _obstacle_arrays(obstacles: tuple) -> tuple:
            np.concatenate(verts) if verts else np.zeros((0, 3)), np.concatenate(tris) if tris else np.zeros((0, 3, 3)),
            np.concatenate(chunks) if chunks else np.zeros((0, 12)),
            tuple(i for i, box in enumerate(aabbs) for _ in range(len(box))))
-    _OBSTACLE_ARRAYS[key] = (obstacles, got)           # the obstacles are held: their ids stay theirs
-    while len(_OBSTACLE_ARRAYS) > _MAX_OBSTACLE_SETS:
-        del _OBSTACLE_ARRAYS[next(iter(_OBSTACLE_ARRAYS))]
+    held[key] = (obstacles, got)           # the obstacles are held: their ids stay theirs
     return got
 
 
@@ -353,7 +349,7 @@ class CollisionChecker:
         self._shape_f, self._shape_i, self._local = _body_arrays(self.body)
         self._frames = self._shape_i[:, 0].copy()
         (self._parts, self._part_kind, self._part_f, self._prism_v, self._mesh_t, self._mesh_c,
-         self.part_owner) = _obstacle_arrays(self.obstacles)
+         self.part_owner) = _obstacle_arrays(scene, self.obstacles)
         pairs = self.body.self_collision_pairs() if self.self_collision else []
         self._spairs = np.array(pairs, dtype=np.int64).reshape(-1, 2)
         self._reach = self.margin + PREFILTER_BAND if self.prefilter else math.inf
