@@ -101,9 +101,11 @@ def test_no_checker_is_probed_with_getattr():
     assert not bad, "what a checker must offer is a protocol (ScreeningChecker), checked once:\n" + "\n".join(bad)
 
 
-@pytest.mark.parametrize("name", ["_int_key", "_free_motion_prefix_plain", "propose_plain", "_Plain"])
+@pytest.mark.parametrize("name", ["_int_key", "_free_motion_prefix_plain", "propose_plain", "_Plain", "greedy",
+                                  "sorted_candidates"])
 def test_the_plain_fallbacks_are_gone(name):
-    """The kernels' bitwise twins live in the tests' reference (tests/kinematics/plain_reference.py)."""
+    """The kernels' Python twins live in the tests' reference (tests/kinematics/plain_reference.py),
+    one per algorithm; the library keeps the kernels and their thin wrappers only."""
     for p in _modules():
         for n in ast.walk(_tree(p)):
             assert not (isinstance(n, (ast.FunctionDef, ast.ClassDef)) and n.name == name), f"{_id(p)} defines {name}"

@@ -1,15 +1,15 @@
 """The greedy descent compiled: runs of greedy steps (paper Fig. 1) in one call.
 
-:func:`greedy_run` takes greedy steps one after the other, each as
-:meth:`kinematics.planning.soo._Search.greedy` takes it with a checker's compiled screening
-(the candidates' D, their order, the tabu set, each candidate built and screened in order, the
-motion to the first free one screened at the motion resolution, the trajectory's visited
-postures), and stops at a local minimum, at a step the screening cannot decide (the planner's
-FCL then finishes that step in Python: a hand-over), or when the planner must look (the target
-reached, the step budget, a new best distance while interventions wait to learn whether they
-helped, a full batch). Its choices, D, frames and counts of checks are bitwise those of the
-Python step: the same kernels' arithmetic, and the cos and sin of the joints that a candidate
-does not turn kept from the posture instead of recomputed (as ``math.cos`` gives them).
+:func:`greedy_run` takes greedy steps one after the other, the greedy step written once: the
+candidates' D, their order (stable, NaNs last), the tabu set, each candidate built and screened
+in order with the checker's compiled screening, the motion to the first free one screened at
+the motion resolution, the trajectory's visited postures. It stops at a local minimum, at a
+step the screening cannot decide (the planner's FCL then finishes that step in Python, with the
+same kernels: :meth:`kinematics.planning.soo._Search.handover`), or when the planner must look
+(the target reached, the step budget, a new best distance while interventions wait to learn
+whether they helped, a full batch). The cos and sin of the joints that a candidate does not turn
+are kept from the posture instead of recomputed (as ``math.cos`` gives them). Its plain
+reference is ``tests/kinematics/plain_reference.greedy_step``.
 
 numba reads module globals as compile-time constants, so the codes below are free in the kernel.
 """
@@ -37,7 +37,6 @@ from kinematics.scene.collision_kernels import PROVEN_HIT, SHAPE_CAPSULE, SceneA
 RUN_MINIMUM = 0     # the next step is a local minimum: no free candidate, or it is visited
 RUN_STOPPED = 1     # steps made; the planner looks before the next one
 RUN_HANDOVER = 2    # the next step needs FCL: RUN_COUNT, RUN_AT, RUN_POS and RUN_VERDICT say where
-RUN_PYTHON = 3      # the next step has a NaN D: the planner takes it in Python (numpy's order)
 
 # fields of the run's ``info`` array
 RUN_STEPS, RUN_CHECKS, RUN_COUNT, RUN_AT, RUN_POS, RUN_VERDICT, RUN_VISITED = range(7)
@@ -91,20 +90,24 @@ def shapes_moved(moves: np.ndarray, shape_i: np.ndarray) -> np.ndarray:
     return out
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _after(a: float, x: float) -> bool:  # pragma: no cover - compiled
+    """Whether D a sorts after x: larger, or NaN after any number (numpy's order of NaNs)."""
+    return a > x or (math.isnan(a) and not math.isnan(x))
+
+
 @njit(cache=True, nogil=True)
 def _sorted_candidates(T0, q, cs, joints, deltas, tree, ob, buf, ca, e):  # pragma: no cover - compiled
-    """:func:`kinematics.planning.kernels.sorted_candidates` with the kept joint terms and no
-    allocation (``e``: (n_terms,) scratch); the same order: a stable insertion sort, as numpy's
-    stable argsort orders."""
+    """The D of the candidates within the limits (:func:`kept_candidate_distances`, no
+    allocation: ``e`` (n_terms,) scratch) and the kept ones in order of D into ``buf.order``,
+    ``buf.D_sorted``: a stable insertion sort (equal D keep their order, NaNs last); returns
+    their count."""
     count = kept_candidate_distances(T0, q, cs, joints, deltas, tree, ob, buf, ca, e)
     D, keep, order, D_sorted = buf.D, buf.keep, buf.order, buf.D_sorted
     for i in range(count):
-        if math.isnan(D[i]):
-            return -1
-    for i in range(count):
         x, k = D[i], keep[i]
         m = i
-        while m > 0 and D_sorted[m - 1] > x:     # strictly greater: equal D keep their order
+        while m > 0 and _after(D_sorted[m - 1], x):     # strictly after: equal D keep their order
             D_sorted[m], order[m] = D_sorted[m - 1], order[m - 1]
             m -= 1
         D_sorted[m], order[m] = x, k
@@ -261,10 +264,10 @@ def greedy_run(T: np.ndarray, q: np.ndarray, joints: np.ndarray, deltas: np.ndar
     steps.
 
     Each step made is written to ss.Qout / ss.Dout (row = step) and its key to
-    ss.vkeys[n_v + step] (Qout's length bounds the run); ``ss.info`` gets the steps made, the checks they counted (as
-    the Python step counts them), and with RUN_HANDOVER the next step's candidate count, the
-    position its screening segment started at, the candidate the screening stopped at and its
-    verdict (the checks of that segment not counted: the Python step counts them). ``lim``:
+    ss.vkeys[n_v + step] (Qout's length bounds the run); ``ss.info`` gets the steps made, the
+    checks they counted, and with RUN_HANDOVER the next step's candidate count, the position its
+    screening segment started at, the candidate the screening stopped at and its verdict (the
+    checks of that segment not counted: the hand-over counts them). ``lim``:
     see :class:`RunLimits`. A candidate is screened only for the pairs with a shape it moved
     (``screen_moved``): q is collision-free, so the others are, bitwise as they are in q.
     """
@@ -283,9 +286,6 @@ def greedy_run(T: np.ndarray, q: np.ndarray, joints: np.ndarray, deltas: np.ndar
     Tout[0] = T                                   # _build's starting frames, kept by _restore
     while steps < Qout.shape[0] and steps < steps_left:
         count = _sorted_candidates(T, q, cs, joints, deltas, tree, ob, ss.cand, ca, e)
-        if count < 0:
-            code = RUN_PYTHON
-            break
         if tabu.shape[0]:
             count = drop_tabu(tabu, q, qkey, joints, deltas, order, D_sorted, count)
         if count == 0:

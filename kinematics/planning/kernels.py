@@ -234,25 +234,6 @@ def screen_in_order(T0: np.ndarray, q: np.ndarray, joints: np.ndarray, deltas: n
 
 
 @njit(cache=True, nogil=True)
-def sorted_candidates(T0: np.ndarray, q: np.ndarray, joints: np.ndarray, deltas: np.ndarray, tree: TreeArrays,
-                      ob: ObjectiveArrays, buf: CandidateBuffers) -> int:  # pragma: no cover - compiled
-    """:func:`candidate_distances`, then the kept candidates in order of D (a stable sort, as
-    ``np.argsort(kind="stable")``) into ``buf.order[:count]`` and their D into ``buf.D_sorted``.
-    Returns count, or -1 (nothing sorted) when a D is NaN: numpy's order of NaNs is the caller's.
-    """
-    count = candidate_distances(T0, q, joints, deltas, tree, ob, buf)
-    D, keep, order, D_sorted = buf.D, buf.keep, buf.order, buf.D_sorted
-    for i in range(count):
-        if math.isnan(D[i]):
-            return -1
-    idx = np.argsort(D[:count], kind="mergesort")
-    for i in range(count):
-        order[i] = keep[idx[i]]
-        D_sorted[i] = D[idx[i]]
-    return count
-
-
-@njit(cache=True, nogil=True)
 def screen_motion(T0: np.ndarray, q: np.ndarray, joint: int, between: np.ndarray, start: int, tree: TreeArrays,
                   Tout: np.ndarray, sc: SceneArrays) -> tuple[int, int]:  # pragma: no cover - compiled
     """Screen the postures on the way of one joint's move: q with ``joint`` moved by

@@ -53,13 +53,11 @@ from kinematics.planning.greedy_kernels import (
     RUN_INFO,
     RUN_MINIMUM,
     RUN_POS,
-    RUN_PYTHON,
     RUN_STEPS,
     RUN_STOPPED,
     RUN_VERDICT,
     RunLimits,
     SearchState,
-    drop_tabu,
     greedy_run,
     int_key,
     key_visited,
@@ -67,10 +65,8 @@ from kinematics.planning.greedy_kernels import (
 )
 from kinematics.planning.kernels import (
     candidate_buffers,
-    candidate_distances,
     screen_in_order,
     screen_motion,
-    sorted_candidates,
 )
 from kinematics.planning.objective import Objective
 from kinematics.planning.prefix_kernels import motion_steps, scan_postures
@@ -212,34 +208,7 @@ class _Search:
                             rng=self.rng, motion_resolution=self.settings.motion_resolution, _search=self,
                             interventions_left=self.settings.max_interventions - self.n_interventions)
 
-    # ---- the greedy step (paper Fig. 1)
-    def greedy(self):
-        """The selected candidate as (q, frames, D), or None when no candidate is free: the step a
-        compiled run hands back with RUN_PYTHON (a NaN D, which numpy orders).
-
-        D of every candidate comes from a compiled call that builds only the frames the terms
-        read; the candidates not tabu are then built and screened in order of D
-        (:meth:`_fused_pick`), so the choice and the count of checks are those of building them
-        all.
-        """
-        joints, deltas = self._candidates()
-        buf = self.ss.cand
-        count = sorted_candidates(self.T, self.q, joints, deltas, self.arrays, self.ob, buf)
-        if count < 0:                                   # a NaN D: numpy's order
-            count = candidate_distances(self.T, self.q, joints, deltas, self.arrays, self.ob, buf)
-            pos = np.argsort(buf.D[:count], kind="stable")
-            order, D = buf.keep[:count][pos], buf.D[:count][pos]
-        else:
-            order, D = buf.order[:count], buf.D_sorted[:count]     # candidates in order of D
-        if count == 0:
-            return None
-        if len(self.ss.tabu):
-            kept = drop_tabu(self.ss.tabu, self.q, int_key(self.q), joints, deltas, order, D, count)
-            order, D = order[:kept], D[:kept]
-            if kept == 0:
-                return None
-        return self._fused_pick(joints, deltas, order, D)
-
+    # ---- the greedy step's hand-over (the step itself: greedy_kernels.greedy_run)
     def _fused_pick(self, joints: np.ndarray, deltas: np.ndarray, order: np.ndarray, D: np.ndarray,
                     pos: int = -1, verdict: int = 0, at: int = 0):
         """The greedy pick with each candidate built and screened in one compiled loop, FCL only
@@ -366,11 +335,10 @@ class _Search:
 
     def descend(self, eps: float) -> int:
         """Greedy steps in one compiled run (:func:`greedy_run`, up to RUN_BATCH); returns its
-        code: RUN_STOPPED (steps made, look before the
-        next), RUN_MINIMUM (the next step is a local minimum), RUN_HANDOVER (finish the next step
-        with :meth:`handover`) or RUN_PYTHON (take it with :meth:`greedy`). The trajectory, D,
-        the visited set, the best distance and the counts are those of as many :meth:`greedy`
-        steps and :meth:`move` calls."""
+        code: RUN_STOPPED (steps made, look before the next), RUN_MINIMUM (the next step is a
+        local minimum) or RUN_HANDOVER (finish the next step with :meth:`handover`). The
+        trajectory, D, the visited set, the best distance and the counts are those of as many
+        greedy steps and :meth:`move` calls."""
         joints, deltas = self._candidates()
         self._reserve_keys(RUN_BATCH)
         q, T = self.q.copy(), self.T.copy()
@@ -388,7 +356,7 @@ class _Search:
             self._n_v += m
             self.q, self.T = q, T
             self.n_greedy += m
-            low = min(D)
+            low = min((d for d in D if d == d), default=math.inf)     # a NaN D is never a best
             if low < self.best:      # with open events, the run stopped at the first step below it
                 self.best = low
                 self._escaped(low)
@@ -396,7 +364,7 @@ class _Search:
 
     def handover(self):
         """The step a compiled run handed over (RUN_HANDOVER), finished with the checker's FCL:
-        as :meth:`greedy` returns it."""
+        the selected candidate as (q, frames, D), or None when no candidate is free."""
         joints, deltas = self._candidates()
         info, buf = self.ss.info, self.ss.cand
         count = int(info[RUN_COUNT])
@@ -521,8 +489,8 @@ class SOOPlanner:
                 episode = []
             if run == RUN_STOPPED:
                 continue
-            if run != RUN_MINIMUM:        # the next step, in Python
-                chosen = s.greedy() if run == RUN_PYTHON else s.handover()
+            if run != RUN_MINIMUM:        # the step handed over, finished with FCL
+                chosen = s.handover()
                 if chosen is not None and not s.is_visited(chosen[0]):
                     s.move(*chosen)
                     s.n_greedy += 1

@@ -1,6 +1,7 @@
 """Plain Python references of the compiled planner's algorithms, one per algorithm: the greedy
-step (``kinematics.planning.reference``, the reference planner), the posture perturbation's
-tries, the free prefix of an agent's postures with its motions, and RRT-Connect's search.
+step (:func:`greedy_step`; ``kinematics.planning.reference`` is the whole plain SOO planner),
+the posture perturbation's tries, the free prefix of an agent's postures with its motions, and
+RRT-Connect's search.
 
 Each is written with numpy from the rule and checks through the planner state's own services
 (``PlannerState.free``, ``visited``), never through the kernels. Tests compare them with the
@@ -9,6 +10,8 @@ postures within ``PATH_TOL``. The kernels are then free to use numpy's own sums 
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -24,6 +27,50 @@ def same_path(a: np.ndarray, b: np.ndarray, tol: float = PATH_TOL) -> bool:
     """Whether two paths have the same length and agree within tol at every joint."""
     a, b = np.asarray(a), np.asarray(b)
     return a.shape == b.shape and bool(np.all(np.abs(a - b) <= tol))
+
+
+# --------------------------------------------------------------------------- greedy step
+def motion_free(search, joint: int, delta: float) -> bool:
+    """Whether moving one joint by delta from the search's posture stays free at the motion
+    resolution: the k - 1 postures on the way (k = ceil(|delta| / res)) checked, and counted."""
+    res = search.settings.motion_resolution
+    if res is None or abs(delta) <= res:
+        return True
+    k = math.ceil(abs(delta) / res - 1e-9)
+    between = delta * np.arange(1, k) / k
+    Tm = search.tree.fk_candidates(search.T, search.q, np.full(k - 1, joint), between)
+    search.n_checks += k - 1
+    return not search.checker.check(Tm).in_collision.any()
+
+
+def greedy_step(search):
+    """The greedy step of ``soo._Search`` (paper Fig. 1): the candidates q +- dq of each active
+    joint within the limits, their D from the full FK, in order of D (stable), those whose key
+    is tabu dropped, then the first that is collision-free (each checked in turn, counted) and
+    whose motion is free. (q, frames, D), or None when no candidate is free."""
+    joints, deltas = search._candidates()
+    q, lo, hi = search.q, search.lo, search.hi
+    moved = q[joints] + deltas
+    inside = np.flatnonzero((moved >= lo[joints]) & (moved <= hi[joints]))
+    Tc = search.tree.fk_candidates(search.T, q, joints[inside], deltas[inside])
+    D = search.objective.distances(Tc)
+    pos = np.argsort(D, kind="stable")
+    order, D, Tc = inside[pos], D[pos], Tc[pos]
+    tabu = search.ss.tabu
+    if len(tabu) and len(order):
+        keys = np.tile(np.round(q * 1e9).astype(np.int64), (len(order), 1))
+        keys[np.arange(len(order)), joints[order]] = np.round((q[joints[order]] + deltas[order]) * 1e9).astype(np.int64)
+        off = ~(keys[:, None, :] == tabu[None, :, :]).all(axis=2).any(axis=1)
+        order, D, Tc = order[off], D[off], Tc[off]
+    for i, k in enumerate(order):
+        search.n_checks += 1
+        if search.checker.check(Tc[i:i + 1]).in_collision[0]:
+            continue
+        if motion_free(search, joints[k], deltas[k]):
+            qn = q.copy()
+            qn[joints[k]] += deltas[k]
+            return qn, Tc[i], float(D[i])
+    return None
 
 
 # --------------------------------------------------------------------------- posture perturbation

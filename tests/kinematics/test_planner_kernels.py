@@ -13,7 +13,6 @@ from kinematics.planning.kernels import (
     moved_frames,
     screen_in_order,
     screen_motion,
-    sorted_candidates,
 )
 from kinematics.planning.objective import Objective
 from kinematics.scene import CollisionChecker, Scene
@@ -69,11 +68,6 @@ def test_candidate_distances_equal_the_objective_on_the_full_candidate_fk():
         assert np.array_equal(keep[:count], inside)
         plain = obj.distances(tree.fk_candidates(T0, q, joints[inside], deltas[inside]))
         assert np.array_equal(D[:count], plain)             # bitwise
-        order, Ds = buf.order, buf.D_sorted
-        again = sorted_candidates(T0, q, joints, deltas, tree.arrays, obj.arrays, buf)
-        stable = np.argsort(plain, kind="stable")              # ties: every joint the terms do not read
-        assert again == count and np.array_equal(order[:count], inside[stable])
-        assert np.array_equal(Ds[:count], plain[stable])
     assert dropped > 0
 
 

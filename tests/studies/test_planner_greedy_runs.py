@@ -1,8 +1,9 @@
-"""The compiled runs of greedy steps (kinematics.planning.greedy_kernels) against the Python step.
+"""The compiled runs of greedy steps (kinematics.planning.greedy_kernels) against the plain step.
 
 A plan whose greedy steps are taken in compiled runs must be the plan whose every step is taken
-by ``_Search.greedy``: the same statuses, interventions and counts of checks, the trajectory
-and D within PATH_TOL. The
+by the plain reference (``plain_reference.greedy_step``: full FK, numpy's sort, the checker's
+``check``): the same statuses, interventions and counts of checks, the trajectory and D within
+PATH_TOL. The
 cases are the maintenance study's, whose bay (meshes, a pipe, a bracket, a panel) makes the
 runs end in every way: local minima, steps handed over to FCL, tabu sets after backtracking.
 """
@@ -17,7 +18,6 @@ from kinematics.planning import soo
 from kinematics.planning.greedy_kernels import (
     RUN_HANDOVER,
     RUN_MINIMUM,
-    RUN_PYTHON,
     RUN_STOPPED,
     _motion_far,
     shapes_moved,
@@ -26,7 +26,7 @@ from kinematics.scene import CollisionChecker, collision
 from kinematics.scene.collision_kernels import NON_FINITE, PROVEN_HIT, screen, screen_moved
 from moo.study import plan_design
 from studies.maintenance import STUDY
-from tests.kinematics.plain_reference import PATH_TOL, same_path
+from tests.kinematics.plain_reference import PATH_TOL, greedy_step, same_path
 
 DESIGNS = 3
 
@@ -36,9 +36,20 @@ def _designs() -> np.ndarray:
     return space.xl + np.random.default_rng(7).random((DESIGNS, len(space))) * (space.xu - space.xl)
 
 
+def _plain_descend(self, eps: float) -> int:
+    """``_Search.descend`` by one plain step: a minimum, or the step made (as the planner's loop
+    moves after a hand-over)."""
+    chosen = greedy_step(self)
+    if chosen is None or self.is_visited(chosen[0]):
+        return RUN_MINIMUM
+    self.move(*chosen)
+    self.n_greedy += 1
+    return RUN_STOPPED
+
+
 def _plans(monkeypatch=None) -> list:
-    if monkeypatch is not None:      # every step in Python: the run declines at once
-        monkeypatch.setattr(soo._Search, "descend", lambda self, eps: RUN_PYTHON)
+    if monkeypatch is not None:      # every step by the plain reference, one at a time
+        monkeypatch.setattr(soo._Search, "descend", _plain_descend)
     out = []
     for x in _designs():
         _, cases = plan_design(STUDY, x, 3, members=["F5", "M95"])
@@ -46,7 +57,7 @@ def _plans(monkeypatch=None) -> list:
     return out
 
 
-def test_compiled_runs_plan_bitwise_as_the_python_step(monkeypatch):
+def test_compiled_runs_plan_as_the_plain_step(monkeypatch):
     codes: Counter = Counter()
     tabu = Counter()
     descend = soo._Search.descend
