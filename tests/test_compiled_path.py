@@ -1,9 +1,9 @@
 """The compiled path's rules (docs: DESIGN.md, "The compiled path"), read from the source of
-``kinematics``: no compiled function takes more than 12 parameters (its inputs come in named
-structures of arrays: ``TreeArrays``, ``SceneArrays``, ``ObjectiveArrays``, ``SearchState``), no
-module reads another module's private names or another object's private attributes, and no
-checker is probed with ``getattr`` (what the planner needs of one is the ``ScreeningChecker``
-protocol, checked once)."""
+the library (``kinematics``, ``ergo``, ``moo``): no compiled function takes more than 12
+parameters (its inputs come in named structures of arrays: ``TreeArrays``, ``SceneArrays``,
+``ObjectiveArrays``, ``SearchState``), no module reads another module's private names or another
+object's private attributes, and no checker is probed with ``getattr`` (what the planner needs
+of one is the ``ScreeningChecker`` protocol, checked once)."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGE = "kinematics"
+PACKAGES = ("kinematics", "ergo", "moo")
 MAX_PARAMETERS = 12
 
 # Private attributes read on something other than self/cls, each kept inside its own module
@@ -21,13 +21,15 @@ MAX_PARAMETERS = 12
 ALLOWED_PRIVATE_READS = {
     # the interpreter's frame, to resolve a mesh path beside the calling script
     ("kinematics/scene/scene.py", "_getframe"),
+    # loky's reusable pool, looked at without starting one (loky has no public way to ask)
+    ("moo/search/run.py", "_executor"),
 }
 # The public API of named tuples (``tup._replace(...)``), whose names start with an underscore.
 NAMEDTUPLE_API = {"_replace", "_asdict", "_fields", "_make"}
 
 
 def _modules() -> list[Path]:
-    return sorted((ROOT / PACKAGE).rglob("*.py"))
+    return sorted(p for package in PACKAGES for p in (ROOT / package).rglob("*.py"))
 
 
 def _tree(path: Path) -> ast.Module:

@@ -113,6 +113,14 @@ class Archive:
     path : the sqlite file (created with its folder if missing)
     """
 
+    @classmethod
+    def over(cls, path: Path, db: sqlite3.Connection) -> Archive:
+        """An archive object reading through a connection the caller opened (and closes): the
+        read-only snapshot's, inside its own transaction."""
+        self = cls.__new__(cls)          # not __init__: it would open (and may create) the file
+        self.path, self._db = path, db
+        return self
+
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -428,8 +436,7 @@ def read_snapshot(path: str | Path, *, rows: bool = True) -> Snapshot:
         damage = _schema_damage(db)
         if damage is not None:
             raise damaged(path, damage)
-        reader = Archive.__new__(Archive)
-        reader.path, reader._db = path, db
+        reader = Archive.over(path, db)
         snapshot = Snapshot(reader.meta(), reader.evaluations() if rows else [],
                             reader.generations() if rows else [], reader.failures() if rows else [],
                             reader.events() if rows else [])
