@@ -11,8 +11,9 @@ medians over the repeats; steps per second = n_steps / seconds of one plan:
 * ``human28``: the same with all 28 joints active;
 * ``rrr``: the paper's RRR (20, 20, 25 cm) among three prisms (triangles and a block).
 
-Before timing, both planners must give the identical trajectory (np.array_equal on the paths,
-same status). Single-threaded BLAS, one core. Prints a table, then exactly one JSON line.
+Both planners must give the same trajectory: the same status and postures within PATH_TOL
+(1e-9 rad: two implementations agree to a tolerance, not bit for bit; each planner run twice
+must repeat itself exactly). Single-threaded BLAS, one core. Prints a table, then exactly one JSON line.
 """
 
 from __future__ import annotations
@@ -41,6 +42,7 @@ from kinematics.planning import PlannerSettings, PlanResult, Reach, plan
 from kinematics.planning.reference import ReferenceResult, reference_plan
 from kinematics.scene import CollisionChecker, Scene, reference_in_collision
 
+PATH_TOL = 1e-9        # [rad]: the fast planner's postures against the reference's
 TARGET_STEPS_PER_S = 2500.0      # every mannequin case
 TARGET_RATIO = 10.0               # mannequin cases against the reference
 # issue 10: the 28-DOF mannequin and the RRR, fast planner alone
@@ -126,11 +128,12 @@ def main() -> None:
     parser.add_argument("--fast-runs", type=int, default=10, help="fast plans per repeat")
     args = parser.parse_args()
 
-    rows, out, identical = [], {}, True
+    rows, out, agree = [], {}, True
     for name, case in cases().items():
         fast_t, ref_t, fast, ref = measure(case, args.repeats, args.fast_runs)
-        same = fast.status is ref.status and np.array_equal(fast.path, ref.path)
-        identical &= same
+        same = (fast.status is ref.status and fast.path.shape == ref.path.shape
+                and np.allclose(fast.path, ref.path, rtol=0.0, atol=PATH_TOL))
+        agree &= same
         n_active = case[0].tree.n if case[4] is None else len(case[4])
         fast_sps, ref_sps = fast.n_steps / fast_t, ref.n_steps / ref_t
         rows.append((name, n_active, len(case[1].obstacles), fast.n_steps, fast.status.value, ref.n_deflected,
@@ -141,7 +144,7 @@ def main() -> None:
         out[f"{name}_ratio"] = round(fast_sps / ref_sps, 2)
 
     head = ("case", "active", "obst", "steps", "status", "deflected", "checks", "ref checks",
-            "fast steps/s", "ref steps/s", "ratio", "identical")
+            "fast steps/s", "ref steps/s", "ratio", "same path")
     print(f"{head[0]:>8} {head[1]:>6} {head[2]:>4} {head[3]:>5} {head[4]:>13} {head[5]:>9} {head[6]:>7} "
           f"{head[7]:>10} {head[8]:>12} {head[9]:>11} {head[10]:>6} {head[11]:>9}")
     for (name, n_active, n_obst, steps, status, deflected, checks, ref_checks, fsps, rsps, same) in rows:
@@ -156,7 +159,7 @@ def main() -> None:
     ok = (ok and out["human28_steps_per_s"] >= TARGET_HUMAN28_STEPS_PER_S
           and out["rrr_steps_per_s"] >= TARGET_RRR_STEPS_PER_S)
     print("targets met" if ok else "TARGETS MISSED")
-    out["identical_paths"] = bool(identical)
+    out["same_paths"] = bool(agree)
     out["targets_met"] = bool(ok)
     print(json.dumps(out))
 
