@@ -56,6 +56,7 @@ per thread. It pickles (dropping the FCL state, rebuilt on first use in the new 
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -556,6 +557,12 @@ class CollisionChecker:
                 tested += t
             at = done
         return CollisionReport(in_collision=hit, min_distance=None, pairs_tested=tested)
+
+    def screen_inputs(self) -> SceneArrays:
+        """Deprecated since 0.2: the attribute :attr:`screen_arrays` (the same arrays, named)."""
+        warnings.warn("CollisionChecker.screen_inputs() is CollisionChecker.screen_arrays since 0.2; "
+                      "read the attribute", DeprecationWarning, stacklevel=2)
+        return self.screen_arrays
 
     def fcl_rows_collide(self, n: int) -> bool:
         """Whether any of the n pairs the last screening left (in its buffers) collides in FCL."""

@@ -657,3 +657,10 @@ def test_checkers_of_one_scene_share_its_obstacles_packed_once_and_see_only_thei
     T = arm.tree.fk(np.radians([[0.0, 0.0, 0.0], [90.0, 0.0, 0.0]]))   # along x (the box), along y (the ball)
     assert a.check(T).in_collision.tolist() == [True, False]
     assert c.check(T).in_collision.tolist() == reference_in_collision(scene, arm.body, T).tolist() == [True, True]
+
+
+def test_screen_inputs_is_a_deprecated_name_of_screen_arrays():
+    robot = planar_robot((0.2, 0.1, 0.2))
+    checker = CollisionChecker(Scene("s").add_box("b", (0.1, 0.1, 0.1)), robot.body)
+    with pytest.warns(DeprecationWarning, match="screen_arrays"):
+        assert checker.screen_inputs() is checker.screen_arrays
