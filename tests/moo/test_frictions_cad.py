@@ -130,18 +130,30 @@ def _free_names(code: str) -> set[str]:
     return used - bound - set(dir(builtins)) - {"s", "design"}
 
 
+def _imported_names(code: str) -> list[tuple[str, str]]:
+    """(module, name) of every ``from module import name`` in a block (cedo's modules only)."""
+    return [(node.module, a.name) for node in ast.walk(ast.parse(code))
+            if isinstance(node, ast.ImportFrom) and node.module and node.level == 0
+            and node.module.split(".")[0] in ("kinematics", "ergo", "moo", "studies") for a in node.names]
+
+
 def test_every_name_the_readme_examples_use_is_exported():
-    blocks = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), flags=re.S)
+    # The README is a start; the examples it used to hold live in docs/ now: read both.
+    pages = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+    blocks = [b for page in pages for b in re.findall(r"```python\n(.*?)```", page.read_text(), flags=re.S)]
     assert blocks
     names = set().union(*(_free_names(b) for b in blocks))
-    assert "pose" in names                                   # the README places obstacles with it
+    imported = [pair for b in blocks for pair in _imported_names(b)]
+    assert "pose" in names | {n for _, n in imported}          # the examples place obstacles with it
     exported = {}
     for module in PUBLIC:
         m = importlib.import_module(module)
         for n in getattr(m, "__all__", [n for n in vars(m) if not n.startswith("_")]):
             exported.setdefault(n, module)
     missing = sorted(n for n in names if n not in exported)
-    assert not missing, f"README names not exported by cedo's modules: {missing}"
+    assert not missing, f"README/docs names not exported by cedo's modules: {missing}"
+    unknown = sorted(f"{m}.{n}" for m, n in imported if not hasattr(importlib.import_module(m), n))
+    assert not unknown, f"README/docs examples import names that do not exist: {unknown}"
     from kinematics.scene import pose
 
     T = pose(0.5, -0.2, 1.1)
