@@ -98,7 +98,8 @@ STUDY = Study(
     reach_constraint=0.75,
     planner=PlannerSettings(step=0.04, eps=0.02, max_steps=400, max_interventions=20),
     # The paper's accessibility: N ways in per case, from the ordinary plan and one seeded start
-    # (a second start doubles the run's planning for few more ways found: README, "Accessibility")
+    # (a second start doubles the run's planning for few more ways found: docs/models.md,
+    # "Accessibility as the number of solutions N")
     evaluation=EvaluationSettings(accessibility_attempts=2),
     pop_size=24, n_gen=10, quick=(4, 2),
 )

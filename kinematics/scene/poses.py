@@ -1,5 +1,5 @@
 """``pose(x, y, z, ...)``: the (4, 4) rigid transform the scene methods take, written the way
-study files and the README place obstacles."""
+study files and the tutorial (docs/tutorial.md) place obstacles."""
 
 from __future__ import annotations
 
