@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from kinematics.errors import InputError, check_finite_array, fail
+from kinematics.scene.gltf_layout import check_gltf_layout
 
 
 def check_mesh_arrays(field_name: str, vertices: ArrayLike, faces: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
@@ -75,9 +76,11 @@ def mesh_arrays(field_name: str, mesh: Any) -> tuple[np.ndarray, np.ndarray]:
 # struct.error and OSError (EINVAL from numpy.fromfile) on bad counts in a binary file,
 # OverflowError on an inf count, UnboundLocalError from the PLY header parser on a missing element,
 # TypeError from numpy on a PLY property type it does not know, NotImplementedError on a format
-# version trimesh does not read (a glTF 1 header).
+# version trimesh does not read (a glTF 1 header), AssertionError from the glTF reader, which checks
+# its buffer views with assert (gltf_layout refuses those files first; the assert stays a backstop).
 _TRIMESH_READ_ERRORS = (ValueError, KeyError, IndexError, TypeError, struct.error, OSError, OverflowError,
-                        UnboundLocalError, NotImplementedError)
+                        UnboundLocalError, NotImplementedError, AssertionError)
+_GLTF_FORMATS = ("glb", "gltf")
 
 
 # Formats read through assimp rather than trimesh (trimesh reads none of them without optional
@@ -180,6 +183,12 @@ def _read_with_trimesh(field_name: str, path: str) -> tuple[np.ndarray, np.ndarr
             # is installed, and fail without it; Latin-1 (CAD comments in an accented language)
             # reads every byte, so the result no longer depends on what else is installed.
             source, kind = io.BytesIO(raw.decode("latin-1").encode("utf-8")), {"file_type": ext}
+    elif ext in _GLTF_FORMATS:
+        # a glTF's counts are checked against its bytes before trimesh sizes arrays by them;
+        # its materials are not read (cedo takes the geometry only, and an image is one more
+        # decoder fed with the file's bytes)
+        check_gltf_layout(field_name, path, Path(path).read_bytes())
+        kind = {"skip_materials": True}
     try:
         loaded = trimesh.load(source, force="mesh", **kind)
     except _TRIMESH_READ_ERRORS as exc:

@@ -1,15 +1,20 @@
-"""The mesh loaders under fuzzing: STL (ascii and binary), OBJ, PLY (ascii and binary) and OFF
-files written here with trimesh, then damaged. ``Scene.add_mesh_file`` may only answer a scene or
-an InputError naming the file; :func:`check_mesh_arrays` only arrays or an InputError naming the
-field. Each bug the fuzzer found keeps a plain regression test with its minimal input below.
+"""The mesh loaders under fuzzing: STL (ascii and binary), OBJ, PLY (ascii and binary), OFF, GLB
+and glTF (its buffer embedded) files written here with trimesh, then damaged.
+``Scene.add_mesh_file`` may only answer a scene or an InputError naming the file;
+:func:`check_mesh_arrays` only arrays or an InputError naming the field. Each bug the fuzzer
+found keeps a plain regression test with its minimal input below.
 """
 
 from __future__ import annotations
 
 import atexit
+import base64
+import json
 import re
 import shutil
+import struct
 import tempfile
+import tracemalloc
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +26,7 @@ from hypothesis.extra import numpy as hnp
 
 from kinematics.errors import InputError
 from kinematics.scene import Scene
+from kinematics.scene.gltf_layout import MAX_ACCESSOR_BYTES
 from kinematics.scene.meshes import check_mesh_arrays, read_mesh_file
 from tests.fuzzing import FUZZ, time_limit
 
@@ -34,6 +40,8 @@ FILES = {
     "ascii.ply": _BOX.export(file_type="ply", encoding="ascii"),
     "binary.ply": _BOX.export(file_type="ply"),
     "box.off": _BOX.export(file_type="off").encode("ascii"),
+    "box.glb": _BOX.export(file_type="glb"),
+    "box.gltf": trimesh.exchange.gltf.export_gltf(_BOX, embed_buffers=True)["model.gltf"],
 }
 NUMBER = re.compile(rb"-?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?")
 NASTY = (b"nan", b"inf", b"-inf", b"1e309", b"1e308", b"-1", b"-99999999", b"99999999999999999999", b"0",
@@ -153,3 +161,139 @@ def test_a_text_mesh_in_latin1_loads_whatever_else_is_installed():
         V, F = read_mesh_file("mesh", latin1)
         V8, F8 = read_mesh_file("mesh", utf8)
         assert np.array_equal(V, V8) and np.array_equal(F, F8) and len(F) == 1
+
+
+# ---------------------------------------------------------------------- glTF counts past the bytes
+# trimesh sizes its arrays by a glTF's counts and checks its buffer views with assert: a view past
+# its buffer or a strided accessor past its view was an AssertionError (issue 26), an accessor
+# without a buffer view became np.zeros(count). kinematics.scene.gltf_layout refuses them first.
+def _glb_parts(raw: bytes) -> tuple[dict, bytes]:
+    """(JSON tree, BIN chunk) of a GLB that trimesh wrote."""
+    json_length = struct.unpack_from("<I", raw, 12)[0]
+    bin_length = struct.unpack_from("<I", raw, 20 + json_length)[0]
+    return json.loads(raw[20:20 + json_length]), raw[28 + json_length:28 + json_length + bin_length]
+
+
+def _glb(tree: dict, binary: bytes, *, declared: int | None = None) -> bytes:
+    """A GLB 2 container of ``tree`` and ``binary``, both padded to 4 bytes as the format wants."""
+    text = json.dumps(tree).encode()
+    text += b" " * (-len(text) % 4)
+    binary += b"\0" * (-len(binary) % 4)
+    body = struct.pack("<II", len(text), 0x4E4F534A) + text + struct.pack("<II", len(binary), 0x004E4942) + binary
+    return struct.pack("<III", 0x46546C67, 2, 12 + len(body) if declared is None else declared) + body
+
+
+def _cut(raw: bytes, n: int) -> bytes:
+    """``raw`` less its last ``n`` bytes, its header's length saying so (a chunk then runs past)."""
+    return raw[:8] + struct.pack("<I", len(raw) - n) + raw[12:len(raw) - n]
+
+
+_TREE, _BIN = _glb_parts(FILES["box.glb"])     # accessors[0]: 36 uint32 indices, [1]: 8 float VEC3
+
+
+def _edited(edit) -> bytes:
+    tree = json.loads(json.dumps(_TREE))
+    binary = edit(tree) or _BIN
+    return _glb(tree, binary)
+
+
+def _set(where: str, key: str, value, i: int = 0):
+    def edit(tree):
+        if value is None:
+            del tree[where][i][key]
+        else:
+            tree[where][i][key] = value
+    return edit
+
+
+def _chain(*edits):
+    def edit(tree):
+        for e in edits:
+            e(tree)
+    return edit
+
+
+def _many_bufferless(tree):
+    """17 accessors of 64 MiB each without a buffer view, none over the budget alone: the 16th
+    of them (accessors[17]) brings the file past 1 GiB."""
+    tree["accessors"] += [{"componentType": 5126, "type": "MAT4", "count": 2**20}] * 17
+
+
+_HUGE = 10**9
+_GLTF_CASES = {
+    # the two AssertionErrors of issue 26
+    "view_past_buffer": (_edited(_set("bufferViews", "byteLength", _HUGE)), r"bufferViews\[0\] reaches byte"),
+    "strided_past_view": (_edited(_chain(_set("bufferViews", "byteStride", 12, 1), _set("accessors", "count", 9, 1))),
+                          r"accessors\[1\] needs 108 bytes"),
+    # counts that would allocate what they claim
+    "huge_count": (_edited(_set("accessors", "count", _HUGE, 1)), r"accessors\[1\]\.count=1000000000"),
+    "huge_bufferless": (_edited(_chain(_set("accessors", "bufferView", None, 1), _set("accessors", "count", _HUGE, 1))),
+                        r"accessors\[1\]\.count=1000000000.*at most"),
+    "many_bufferless": (_edited(_many_bufferless), r"accessors\[17\]\.count=1048576 brings the accessors to"),
+    "count_past_view": (_edited(_set("accessors", "count", 37)), r"accessors\[0\] needs 148 bytes"),
+    "offset_past_view": (_edited(_set("accessors", "byteOffset", 4, 1)), r"accessors\[1\] needs 100 bytes"),
+    # counts and indices of the wrong kind
+    "zero_count": (_edited(_set("accessors", "count", 0)), r"count=0, expected an integer >= 1"),
+    "negative_offset": (_edited(_set("bufferViews", "byteOffset", -8, 1)), r"byteOffset=-8"),
+    "string_count": (_edited(_set("accessors", "count", "36")), r"count='36'"),
+    "float_count": (_edited(_set("accessors", "count", 36.5)), r"count=36.5"),
+    "bool_length": (_edited(_set("bufferViews", "byteLength", True)), r"byteLength=True"),
+    "zero_stride": (_edited(_set("bufferViews", "byteStride", 0)), r"byteStride=0"),
+    "component_type": (_edited(_set("accessors", "componentType", 5130)), r"componentType=5130"),
+    "accessor_type": (_edited(_set("accessors", "type", "VEC9")), r"type='VEC9'"),
+    "view_index": (_edited(_set("accessors", "bufferView", 7)), r"bufferView=7 is not an index"),
+    "buffer_index": (_edited(_set("bufferViews", "buffer", -1)), r"buffer=-1 is not an index"),
+    "attribute_index": (_edited(lambda t: t["meshes"][0]["primitives"][0]["attributes"].update(POSITION=99)),
+                        r"POSITION=99 is not an index into the 2 accessors"),
+    "indices_index": (_edited(lambda t: t["meshes"][0]["primitives"][0].update(indices=-1)), r"indices=-1"),
+    "accessors_not_list": (_edited(lambda t: t.update(accessors={"0": 1})), r"accessors is not a list"),
+    # the container and the buffers against the file's bytes
+    "buffer_past_chunk": (_edited(_set("buffers", "byteLength", 241)),
+                          r"buffers\[0\] declares 241 bytes, the file holds 240"),
+    "no_bin_chunk": (_glb(_TREE, b""), r"buffers\[0\] declares 240 bytes, the file holds 0"),
+    "declared_past_file": (_glb(_TREE, _BIN, declared=_HUGE), r"declares 1000000000 bytes, the file has"),
+    "chunk_past_file": (_cut(_glb(_TREE, _BIN), 40), r"a chunk at byte \d+ claims 240 bytes"),
+    "json_past_file": (_cut(_glb(_TREE, _BIN), len(_glb(_TREE, _BIN)) - 40), r"the JSON chunk claims"),
+    "json_broken": (_glb(_TREE, _BIN).replace(b'"accessors"', b'"accessors\x00'), r"does not parse"),
+    "json_deep": (struct.pack("<III", 0x46546C67, 2, 20 + 400_000) + struct.pack("<II", 400_000, 0x4E4F534A)
+                  + b"[" * 400_000, r"does not parse \(RecursionError"),
+    "json_array": (_glb([], b""), r"its JSON is a list"),
+    "uri_outside": (_edited(lambda t: t["buffers"][0].update(uri="../../etc/passwd")), r"outside the glTF's folder"),
+    "uri_absolute": (_edited(lambda t: t["buffers"][0].update(uri="/etc/passwd")), r"outside the glTF's folder"),
+    "uri_missing": (_edited(lambda t: t["buffers"][0].update(uri="nowhere.bin")), r"no such file beside"),
+    "uri_base64_short": (_edited(lambda t: t["buffers"][0].update(
+        uri="data:application/octet-stream;base64," + base64.b64encode(_BIN[:100]).decode())),
+        r"buffers\[0\] declares 240 bytes, the file holds 100"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(_GLTF_CASES))
+def test_a_gltf_whose_counts_reach_past_its_bytes_is_an_input_error_before_any_allocation(name):
+    raw, message = _GLTF_CASES[name]
+    path = WORK / f"{name}.glb"
+    path.write_bytes(raw)
+    tracemalloc.start()
+    try:
+        with time_limit(10.0), pytest.raises(InputError, match=re.escape(str(path)) + ".*malformed glTF: .*" + message):
+            read_mesh_file("part", path)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    # the files are at most 400 kB; a count trusted would have allocated up to gigabytes
+    assert peak < MAX_ACCESSOR_BYTES // 64, f"{peak} bytes allocated reading {name}"
+
+
+def test_a_gltf_with_its_buffer_beside_it_loads_and_a_short_one_is_refused(tmp_path):
+    """The .gltf + .bin layout, read through the buffer's uri: whole, it is the box; with the .bin
+    cut short, the views past its end are refused before trimesh slices them."""
+    tree = json.loads(json.dumps(_TREE))
+    tree["buffers"][0]["uri"] = "box.bin"
+    (tmp_path / "box.gltf").write_text(json.dumps(tree))
+    (tmp_path / "box.bin").write_bytes(_BIN)
+    V, F = read_mesh_file("part", tmp_path / "box.gltf")
+    assert len(F) == 12 and np.allclose(np.ptp(V, axis=0), (0.2, 0.3, 0.4))
+    (tmp_path / "short.gltf").write_text(json.dumps(tree))
+    (tmp_path / "box.bin").write_bytes(_BIN[:100])
+    short = re.escape(str(tmp_path / "short.gltf")) + ".*declares 240 bytes, the file holds 100"
+    with pytest.raises(InputError, match=short):
+        read_mesh_file("part", tmp_path / "short.gltf")
