@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import dataclasses
+import errno
 import functools
 import json
 import re
@@ -314,8 +315,20 @@ def _report(args: argparse.Namespace) -> int:
     study = None
     if args.study is not None:
         study, _, _ = study_for_folder(out, args.study, purpose="redrawing the design pictures")
-    _say(report_from_folder(out, study))
+    try:
+        path = report_from_folder(out, study)
+    except OSError as exc:
+        if exc.errno not in _CANNOT_WRITE:
+            raise
+        raise fail("results folder", str(out), f"cannot write {exc.filename or 'into it'} ({exc.strerror}): "
+                   "cedo report writes report.html and plots/ into the folder; report a copy of it "
+                   "made where you may write") from None
+    _say(path)
     return 0
+
+
+# what writing into a folder on read-only media, an immutable folder or another user's says
+_CANNOT_WRITE = (errno.EROFS, errno.EPERM, errno.EACCES)
 
 
 # The folder locks this command holds (``_hold``); ``_call`` releases them when it ends.

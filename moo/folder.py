@@ -114,7 +114,7 @@ def _directory(folder: Path, parts: list[str], *, create: bool) -> Iterator[int]
             except FileNotFoundError:
                 if not create:
                     raise
-                with contextlib.suppress(FileExistsError):
+                with contextlib.suppress(FileExistsError), _named(folder.joinpath(*parts[:k + 1])):
                     os.mkdir(name, 0o755, dir_fd=fd)
                 nxt = _open_dir(fd, name, folder.joinpath(*parts[:k + 1]))
             except OSError as exc:
@@ -127,6 +127,20 @@ def _directory(folder: Path, parts: list[str], *, create: bool) -> Iterator[int]
         yield fd
     finally:
         os.close(fd)
+
+
+@contextlib.contextmanager
+def _named(path: Path) -> Iterator[None]:
+    """An OSError in the block names ``path``: a call relative to a directory descriptor names
+    only the entry (``.report.html.3f2a.tmp``), which tells the user nothing. An immutable
+    folder (EPERM), a read-only mount (EROFS) or a full disk then read ``error: DIR/report.html:
+    Read-only file system``."""
+    try:
+        yield
+    except OSError as exc:
+        if exc.errno is None:
+            raise
+        raise OSError(exc.errno, exc.strerror, str(path)) from None
 
 
 def _open_dir(fd: int, name: str, path: Path) -> int:
@@ -165,15 +179,18 @@ def open_for_write(folder: str | Path, rel: str | os.PathLike, *, text: bool = F
         if st is not None and not stat.S_ISREG(st.st_mode):
             raise _refuse(target, "is not a regular file")
         tmp = f".{name}.{secrets.token_hex(6)}.tmp"
-        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW | os.O_CLOEXEC, 0o644, dir_fd=dfd)
+        with _named(target):
+            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW | os.O_CLOEXEC, 0o644, dir_fd=dfd)
         done = False
         try:
             with (os.fdopen(fd, "w", encoding=encoding, newline=newline) if text else os.fdopen(fd, "wb")) as fh:
                 yield fh
-                fh.flush()
-                if fsync:
-                    os.fsync(fh.fileno())
-            os.replace(tmp, name, src_dir_fd=dfd, dst_dir_fd=dfd)
+                with _named(target):
+                    fh.flush()
+                    if fsync:
+                        os.fsync(fh.fileno())
+            with _named(target):
+                os.replace(tmp, name, src_dir_fd=dfd, dst_dir_fd=dfd)
             done = True
         finally:
             if not done:
