@@ -173,9 +173,10 @@ def test_default_results_folder_and_options(tiny, tmp_path, monkeypatch, capsys)
 
 
 def test_study_script_runs_as_a_module(tmp_path):
+    # a --quick run is ~20 s warm; the bound only catches a hang (a loaded 2-core CI took > 120 s)
     out = tmp_path / "script"
     done = subprocess.run([sys.executable, "-m", "studies.rrr_layout", "--quick", "--out", str(out)],
-                          capture_output=True, text=True, timeout=120, cwd=ROOT)
+                          capture_output=True, text=True, timeout=600, cwd=ROOT)
     assert done.returncode == 0, done.stderr
     assert (out / "front.csv").is_file() and (out / "report.html").is_file()
     assert "hypervolume" in done.stdout
