@@ -12,15 +12,13 @@ import pytest
 from kinematics.errors import InputError
 from moo.cli import main
 from moo.search.archive import ARCHIVE, FORMAT, Archive, read_snapshot
-from tests.moo.trust_files import one_line_error, study_file
+from tests.moo.trust_files import one_line_error, quick_run
 
 
 @pytest.fixture(scope="module")
 def sound(tmp_path_factory):
     root = tmp_path_factory.mktemp("integrity")
-    tiny = study_file(root)
-    out = root / "run"
-    assert main(["run", str(tiny), "--quick", "--out", str(out), "--n-jobs", "1", "--no-progress"]) == 0
+    tiny, out = quick_run(root)
     n = len(read_snapshot(out / ARCHIVE).evaluations)
     return tiny, out, n
 

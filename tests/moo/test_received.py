@@ -17,7 +17,7 @@ from moo.cli import main
 from moo.search.archive import ARCHIVE
 from moo.search.loader import load_study
 from moo.search.results import result_from_archive
-from tests.moo.trust_files import one_line_error, study_file
+from tests.moo.trust_files import one_line_error, quick_run
 
 MARK = '<img src=x onerror="document.title=1" id=planted>'
 ANSI = "\x1b]52;c;cGF5bG9hZA==\x07\x1b[2J"
@@ -27,9 +27,7 @@ ANSI = "\x1b]52;c;cGF5bG9hZA==\x07\x1b[2J"
 def run(tmp_path_factory):
     """A user's study file and the results folder of its quick run (made once)."""
     root = tmp_path_factory.mktemp("received")
-    tiny = study_file(root)
-    out = root / "run"
-    assert main(["run", str(tiny), "--quick", "--out", str(out), "--n-jobs", "1", "--no-progress"]) == 0
+    tiny, out = quick_run(root)
     return tiny, out
 
 

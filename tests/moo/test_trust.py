@@ -14,7 +14,7 @@ from moo.definition import PARTS, fingerprint
 from moo.report.embed import page_png
 from moo.search.archive import ARCHIVE, read_snapshot
 from moo.search.loader import load_study
-from tests.moo.trust_files import cli, one_line_error, study_file
+from tests.moo.trust_files import cli, one_line_error, quick_run, study_file
 
 PAYLOAD = '''
 from pathlib import Path
@@ -27,9 +27,7 @@ STUDY = None
 def tiny_run(tmp_path_factory):
     """A user's study file and the results folder of its quick run (made once)."""
     root = tmp_path_factory.mktemp("trust")
-    tiny = study_file(root)
-    out = root / "run"
-    assert main(["run", str(tiny), "--quick", "--out", str(out), "--n-jobs", "1", "--no-progress"]) == 0
+    tiny, out = quick_run(root)
     return tiny, out
 
 

@@ -19,7 +19,7 @@ from pathlib import Path
 import pytest
 
 from moo.cli import main
-from tests.moo.trust_files import ROOT, one_line_error, study_file
+from tests.moo.trust_files import ROOT, one_line_error, quick_run
 
 _NO_WRITE = "report a copy of it made where you may write"
 
@@ -47,9 +47,7 @@ def _state(folder: Path) -> dict:
 def run(tmp_path_factory):
     """A user's study file and the results folder of its quick run (made once)."""
     root = tmp_path_factory.mktemp("unwritable")
-    tiny = study_file(root)
-    out = root / "run"
-    assert main(["run", str(tiny), "--quick", "--out", str(out), "--n-jobs", "1", "--no-progress"]) == 0
+    tiny, out = quick_run(root)
     (out / ".cedo.lock").unlink(missing_ok=True)
     return tiny, out
 

@@ -7,6 +7,8 @@ import sys
 import textwrap
 from pathlib import Path
 
+from moo.cli import main
+
 ROOT = Path(__file__).resolve().parents[2]
 
 TEMPLATE = '''
@@ -57,6 +59,15 @@ def study_file(folder: Path, name: str = "tiny.py", *, body: str | None = None, 
         text = text.replace(key, value)
     path.write_text(text)
     return path
+
+
+def quick_run(root: Path) -> tuple[Path, Path]:
+    """A user's study file written into ``root`` and the results folder of its quick run on one
+    worker, through the command line's ``main`` in this process."""
+    tiny = study_file(root)
+    out = root / "run"
+    assert main(["run", str(tiny), "--quick", "--out", str(out), "--n-jobs", "1", "--no-progress"]) == 0
+    return tiny, out
 
 
 def cli(*args: str, cwd: Path | None = None, timeout: float = 120) -> subprocess.CompletedProcess:
