@@ -3,7 +3,8 @@
 ``out/evaluations.sqlite`` holds
 
 * ``meta(key, value)``: the run's configuration (JSON values);
-* ``evaluations``: one row per design: its key (the canonical x as hex float64 bytes), x,
+* ``evaluations``: one row per design: its id (the design's number, in the order the search
+  first asked for it), its key (the canonical x as hex float64 bytes), x,
   the decoded design, the objectives in their natural sense, F (minimised), G, the breakdown
   per (mannequin, task) as JSON, seconds, the generation that first asked for it, a time stamp;
 * ``generations``: the population after each generation (X, F) and its wall time;
@@ -159,16 +160,26 @@ class Archive:
         return {str(k): _json(v, "meta", "value") for k, v in self._db.execute("SELECT key, value FROM meta")}
 
     # ---------------------------------------------------------------- evaluations
-    def put(self, generation: int, result: DesignResult) -> None:
-        """Store one ``moo.study.DesignResult`` (ignored if that design is already stored)."""
+    def put(self, generation: int, result: DesignResult, number: int | None = None) -> None:
+        """Store one ``moo.study.DesignResult`` (ignored if that design is already stored).
+
+        ``number``: its id, the design's number in the run (``moo.search.problem.Evaluator``
+        numbers designs in the order the search asks for them, so that ids do not depend on
+        which worker finished first); None, or an id another design holds (an archive written
+        before designs were numbered): the next free id."""
+        columns = ("x_key, generation, x, design, objectives, F, G, breakdown, seconds, created")
+        values = (x_key(result.x), int(generation), json.dumps(result.x.tolist()), json.dumps(result.design),
+                  json.dumps(result.evaluation.objectives()), json.dumps(result.F.tolist()),
+                  json.dumps(result.G.tolist()), json.dumps([c.as_dict() for c in result.evaluation.cases]),
+                  float(result.seconds), time.time())
         with self._db:
-            self._db.execute(
-                "INSERT OR IGNORE INTO evaluations (x_key, generation, x, design, objectives, F, G, breakdown, "
-                "seconds, created) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                (x_key(result.x), int(generation), json.dumps(result.x.tolist()), json.dumps(result.design),
-                 json.dumps(result.evaluation.objectives()), json.dumps(result.F.tolist()),
-                 json.dumps(result.G.tolist()), json.dumps([c.as_dict() for c in result.evaluation.cases]),
-                 float(result.seconds), time.time()))
+            stored = 0
+            if number is not None:
+                stored = self._db.execute(f"INSERT OR IGNORE INTO evaluations (id, {columns}) VALUES "
+                                          f"(?, {', '.join('?' * len(values))})", (int(number), *values)).rowcount
+            if not stored:
+                self._db.execute(f"INSERT OR IGNORE INTO evaluations ({columns}) VALUES "
+                                 f"({', '.join('?' * len(values))})", values)
 
     def lookup(self, keys: Iterable[str]) -> dict:
         """The stored (F, G) of the designs among ``keys``: {key: (F, G)}."""

@@ -131,6 +131,11 @@ class Evaluator:
         self.max_worker_restarts = int(max_worker_restarts)
         self.fail_fast, self.retry_failed = bool(fail_fast), bool(retry_failed)
         self.failures: dict = {}        # {key: DesignFailure} of the designs that failed in this run
+        # {key: number}: each distinct design in the order the search first asked for it, from 1 (the
+        # archive's id; the same on any number of workers, and when a resume replays the run)
+        self.numbers: dict = {}
+        # {key: DesignResult} of every design evaluated here, without an archive (what run_study returns)
+        self.results: dict = {}
         self.n_worker_deaths = 0
         self._retried: set = set()
 
@@ -146,6 +151,8 @@ class Evaluator:
         space = self.study.space
         X = np.array([space.canonical(x) for x in X])
         keys = [x_key(x) for x in X]
+        for k in keys:
+            self.numbers.setdefault(k, len(self.numbers) + 1)
         known = self.archive.lookup(keys) if self.archive is not None else {}
         self._check_known(known)
         failed = (self.archive.failed(k for k in keys if k not in known) if self.archive is not None else set())
@@ -249,8 +256,10 @@ class Evaluator:
             else:
                 known[k] = (result.F, result.G)
                 self.failures.pop(k, None)
-                if self.archive is not None:
-                    self.archive.put(self.generation, result)
+                if self.archive is None:
+                    self.results[k] = result
+                else:
+                    self.archive.put(self.generation, result, self.numbers.get(k))
                     if k in self._retried:
                         self.archive.forget_failure(k)
             self.n_computed += 1

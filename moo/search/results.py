@@ -1,8 +1,8 @@
 """What a run found, and its results folder.
 
 A results folder holds ``evaluations.sqlite`` (the archive, :mod:`moo.search.archive`), ``front.csv``
-(one row per non-dominated design: variable names, then the objectives in their natural
-sense) and ``study.json`` (configuration, seed, versions, timings, history).
+(one row per non-dominated design: its number ``id``, the archive's, then the variables, then the
+objectives in their natural sense) and ``study.json`` (configuration, seed, versions, timings, history).
 :func:`save` writes the last two; :func:`result_from_archive` reads a result back, from the
 archive alone: with no study given it describes the study by the record the run stored
 (``moo.summary.StudySummary``) and imports nothing.
@@ -56,6 +56,8 @@ class StudyResult:
     breakdowns : per row of X, the breakdown per (mannequin, task) (dicts)
     history : per generation {generation, n_evaluations, front_size, hypervolume, seconds}
     config : the run's settings; versions : package versions; seconds : wall time
+    ids : (E,) each row's design number, the archive's id (``evaluations.id``): the number the
+        report, ``cedo view``, ``front.csv`` and the command line give a design; None: 1..E
     """
 
     study: Study | StudySummary
@@ -71,6 +73,25 @@ class StudyResult:
     versions: dict = field(default_factory=dict)
     seconds: float = 0.0
     out: Path | None = None
+    ids: np.ndarray | None = None
+
+    @property
+    def numbers(self) -> np.ndarray:
+        """(E,) int: each row's design number (``ids``, or 1..E when the result has none)."""
+        if self.ids is None or len(self.ids) != len(self.X):
+            return np.arange(1, len(self.X) + 1)
+        return np.asarray(self.ids, dtype=int)
+
+    def number(self, index: int) -> int:
+        """The design number of row ``index`` of X: the archive's id."""
+        return int(self.numbers[int(index)])
+
+    def row_of(self, number: int) -> int:
+        """The row of X whose design number is ``number``."""
+        rows = np.flatnonzero(self.numbers == int(number))
+        if not len(rows):
+            raise fail("design number", number, "no evaluated design has it")
+        return int(rows[0])
 
     @property
     def front_X(self) -> np.ndarray:
@@ -81,10 +102,11 @@ class StudyResult:
         return self.F[self.front]
 
     def front_table(self) -> list[dict]:
-        """One dict per front design: variables by name, then the objectives (natural sense)."""
+        """One dict per front design: its number (``id``, the archive's), variables by name, then
+        the objectives (natural sense)."""
         rows = []
         for i in self.front:
-            row = dict(self.designs[i])
+            row = {"id": self.number(i), **self.designs[i]}
             row.update({o: float(v) for o, v in zip(self.study.objectives, self.F[i], strict=True)})
             rows.append(row)
         return rows
@@ -176,18 +198,22 @@ def reach_rule(result: StudyResult) -> str:
 
 
 def _write_front_csv(result: StudyResult, out: Path) -> None:
+    """One row per front design, ordered by its values: the design number (``id``, the archive's),
+    the variables and the objectives at full precision (``evaluate_design`` on a row's values
+    gives its objectives again)."""
     names = list(result.study.space.names) + list(result.study.objectives)
     rows = sorted(result.front_table(), key=lambda r: [r[n] for n in names])
     with open_for_write(out, "front.csv", text=True, newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(names)
+        w.writerow(["id", *names])
         for r in rows:
-            w.writerow([_fmt(r[n]) for n in names])
+            w.writerow([_fmt(r[n]) for n in ["id", *names]])
 
 
 def _fmt(v) -> str:
-    if isinstance(v, float):
-        return repr(round(v, 12))
+    """A value at full precision: a float's shortest repr that reads back to the same float."""
+    if isinstance(v, (float, np.floating)):
+        return repr(float(v))
     return str(v)
 
 
@@ -253,4 +279,5 @@ def result_from_archive(study: Study | StudySummary | None, out: Path) -> StudyR
                        front=non_dominated(Fmin, G), designs=[r["design"] for r in rows],
                        breakdowns=[r["breakdown"] for r in rows], history=history,
                        config=meta.get("config", {}), versions=doc.get("versions", {}),
-                       seconds=float(doc.get("seconds", 0.0)), out=out)
+                       seconds=float(doc.get("seconds", 0.0)), out=out,
+                       ids=np.array([int(r["id"]) for r in rows], dtype=int))

@@ -39,7 +39,7 @@ from ..definition import check_same_definition, fingerprint
 from ..folder import check_folder
 from ..study import DesignResult, Study
 from ..summary import study_record
-from .archive import ARCHIVE, Archive, x_key
+from .archive import ARCHIVE, Archive
 from .faults import (
     DesignFailed,
     Interrupted,
@@ -123,7 +123,8 @@ def run_study(study: Study, seed: int = 1, pop_size: int = 20, n_gen: int = 10, 
     seed : int, the study seed (NSGA-II and every evaluation derive from it)
     pop_size, n_gen : NSGA-II population size and number of generations
     n_jobs : workers (default 2, or an enclosing joblib.parallel_config's)
-    out : results folder (archive, front.csv, study.json); None keeps nothing on disk
+    out : results folder (archive, front.csv, study.json); None keeps nothing on disk (the result
+        holds every evaluated design all the same, numbered as the archive would number them)
     backend : joblib backend ("loky" default, "dask" inside a Dask client)
     progress : print progress bars on stderr
     study_ref : how to load the study again ("module:STUDY" or "file.py:STUDY"), for resume
@@ -229,18 +230,28 @@ def run_study(study: Study, seed: int = 1, pop_size: int = 20, n_gen: int = 10, 
         save(result)
         add_to_study_json(out_path)
         return result
-    X = algorithm.pop.get("X")
-    Fmin = algorithm.pop.get("F")
-    ok = ~np.array([k in evaluator.failures for k in map(x_key, X)], dtype=bool)
-    if not ok.any():
-        raise RunStopped(f"every design failed in the study's code; the first: "
-                         f"{next(iter(evaluator.failures.values())).message}")
-    X, Fmin = X[ok], Fmin[ok]
-    G = algorithm.pop.get("G")[ok] if study.constraint_names else np.zeros((len(X), 0))
-    designs = [study.space.decode(x) for x in X]
+    return _result_in_memory(study, seed, evaluator, history, config, time.perf_counter() - start)
+
+
+def _result_in_memory(study: Study, seed: int, evaluator: Evaluator, history: list, config: dict,
+                      seconds: float) -> StudyResult:
+    """A run without a results folder: every design it evaluated (failed ones left out, as the
+    archive keeps them apart), numbered as an archive would number them, so its front is the
+    one ``cedo run`` finds for the same seed."""
+    done = sorted(evaluator.results.items(), key=lambda item: evaluator.numbers[item[0]])
+    if not done:
+        first = next(iter(evaluator.failures.values()), None)
+        raise RunStopped("every design failed in the study's code"
+                         + (f"; the first: {first.message}" if first is not None else ""))
+    results = [r for _, r in done]
+    X = np.array([r.x for r in results], dtype=float)
+    Fmin = np.array([r.F for r in results], dtype=float).reshape(len(results), -1)
+    G = np.array([r.G for r in results], dtype=float).reshape(len(results), -1)
     return StudyResult(study=study, seed=seed, X=X, F=natural(study, Fmin), G=G, front=non_dominated(Fmin, G),
-                       designs=designs, breakdowns=[[] for _ in designs], history=history, config=config,
-                       versions=versions(), seconds=time.perf_counter() - start, out=None)
+                       designs=[dict(r.design) for r in results],
+                       breakdowns=[[c.as_dict() for c in r.evaluation.cases] for r in results], history=history,
+                       config=config, versions=versions(), seconds=seconds, out=None,
+                       ids=np.array([evaluator.numbers[k] for k, _ in done], dtype=int))
 
 
 def _stop_workers() -> None:

@@ -153,7 +153,7 @@ def test_a_user_study_file_by_path_on_two_workers(tiny, tmp_path, capsys):
     doc = json.loads((out / "study.json").read_text())
     assert doc["study"] == "tiny" and doc["seed"] == 4 and doc["config"]["pop_size"] == 4
     assert doc["config"]["study_ref"] == f"{tiny.resolve()}:STUDY"
-    assert (out / "front.csv").read_text().startswith("triangle_x,accessibility,fatigue")
+    assert (out / "front.csv").read_text().startswith("id,triangle_x,accessibility,fatigue")
     # The same front on one worker, and its folder reports from the file it names.
     one = tmp_path / "one"
     assert main(["run", str(tiny), "--quick", "--out", str(one), "--n-jobs", "1", "--seed", "4"]) == 0

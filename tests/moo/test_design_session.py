@@ -162,7 +162,7 @@ def test_store_makes_the_folder_and_report_and_resume_read_it(tmp_path, capsys):
     assert snapshot.meta[DESIGNED] == [row["x_key"]] and snapshot.meta["seed"] == 1
     assert snapshot.meta["definition"] == fingerprint(small_study.STUDY)
     assert json.loads((out / "study.json").read_text())["n_evaluations"] == 1
-    assert (out / "front.csv").read_text().splitlines()[1].startswith("-0.2,0.3,")
+    assert (out / "front.csv").read_text().splitlines()[1].startswith("1,-0.2,0.3,")
     # the report reads it without the study's code, the design on its front
     assert main(["report", str(out)]) == 0
     page = (out / "report.html").read_text()

@@ -40,7 +40,7 @@ def reference_run(tmp_path_factory):
 
 def test_the_results_folder(reference_run):
     lines = front_csv(reference_run).splitlines()
-    assert lines[0] == "part_x,part_y,accessibility,fatigue" and len(lines) >= 2
+    assert lines[0] == "id,part_x,part_y,accessibility,fatigue" and len(lines) >= 2
     doc = json.loads((reference_run / "study.json").read_text())
     assert doc["seed"] == 3 and doc["config"]["pop_size"] == 6 and len(doc["history"]) == 3
     assert doc["versions"]["pymoo"] and doc["n_evaluations"] >= 6
