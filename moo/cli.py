@@ -44,8 +44,10 @@ from kinematics.errors import InputError, check_int, fail
 from kinematics.planning import ReplayOperator, TerminalOperator, default_policy
 from kinematics.scene import Scene
 
+from .display import rounded_check
 from .folder import check_folder, check_out
-from .report.decision import span_lines
+from .report.decision import select_designs, span_lines
+from .report.designs import knee_lines
 from .report.outputs import write_plots_and_report
 from .report.report import REPORT, report_from_folder
 from .search.archive import ARCHIVE, Archive
@@ -230,6 +232,10 @@ def _summary(result: StudyResult, report: Path) -> None:
     _say(f"for everyone: {lines[0]}")
     for line in lines[1:]:
         _say(f"  {line}")
+    knee = select_designs(result).get("knee")
+    check = rounded_check(result.study, result, knee) if knee is not None and isinstance(result.study, Study) else None
+    for line in knee_lines(result, check):
+        _say(line)
 
 
 def _incidents(out: Path, debug: bool) -> None:

@@ -2,7 +2,9 @@
 that everyone reaches have in common.
 
 * :func:`objective_correlations`: Spearman rank correlations between every pair of objectives,
-  over the archive (every evaluated design that did not fail) and over the front. They are
+  over the archive (every evaluated design that did not fail) and over the front; the sentences
+  (:func:`conflict_sentence`, :func:`constant_sentences`) are about the front, where the
+  designer chooses: the most conflicting pair there, and the objectives constant there. They are
   stated as "better with better": each objective is turned so that larger is better (a
   minimised one, RULA or fatigue, negated) before ranking, so +1 means two objectives improve
   together and a negative value is always a conflict, whatever the objectives' senses.
@@ -113,12 +115,14 @@ class ObjectiveCorrelations:
                 for i in range(n) for j in range(i + 1, n)]
 
     def most_conflicting(self) -> tuple[str, str, float, float] | None:
-        """The pair with the most negative correlation over the archive (the front's where the
-        archive's is undefined); None when no pair has one."""
-        known = [p for p in self.pairs() if np.isfinite(p[2]) or np.isfinite(p[3])]
-        if not known:
-            return None
-        return min(known, key=lambda p: p[2] if np.isfinite(p[2]) else p[3])
+        """The pair with the most negative correlation over the front, where the designer
+        chooses (over the archive only when no pair's is defined on the front); None when no
+        pair has one."""
+        on_front = [p for p in self.pairs() if np.isfinite(p[3])]
+        if on_front:
+            return min(on_front, key=lambda p: p[3])
+        known = [p for p in self.pairs() if np.isfinite(p[2])]
+        return min(known, key=lambda p: p[2]) if known else None
 
 
 def objective_correlations(result: StudyResult) -> ObjectiveCorrelations:
@@ -144,14 +148,50 @@ def conflict_sentence(corr: ObjectiveCorrelations) -> str:
         return (f"No correlation between objectives is defined: {corr.n_archive} evaluated designs, "
                 f"{corr.n_front} on the front (at least {MIN_ROWS} designs with varying objectives are needed).")
     a, b, over_all, over_front = pair
-    where = (f"{rho_text(over_all)} over the {corr.n_archive} evaluated designs, {rho_text(over_front)} over "
-             f"the {corr.n_front} front designs")
-    lead = over_all if np.isfinite(over_all) else over_front
+    on_front = np.isfinite(over_front)
+    where = (f"{rho_text(over_front)} over the {corr.n_front} front designs, {rho_text(over_all)} over the "
+             f"{corr.n_archive} evaluated designs") if on_front else (
+        f"{rho_text(over_all)} over the {corr.n_archive} evaluated designs; undefined over the {corr.n_front} front "
+        "designs")
+    lead = over_front if on_front else over_all
+    scope = "on the front" if on_front else "over the evaluated designs"
     if lead < 0:
-        return (f"The most conflicting objectives are {a} and {b} (\u03c1 {where}): a design better on one "
-                "tends to be worse on the other.")
-    return (f"No pair of objectives conflicts: the lowest correlation, {a} and {b}, is \u03c1 {where}, so a "
-            "design better on one tends to be no worse on the other.")
+        return (f"The most conflicting objectives {scope} are {a} and {b} (\u03c1 {where}): a design better on "
+                "one tends to be worse on the other.")
+    return (f"No pair of objectives conflicts {scope}: the lowest correlation, {a} and {b}, is \u03c1 {where}, so "
+            "a design better on one tends to be no worse on the other.")
+
+
+def constant_objectives(result: StudyResult) -> list[tuple[str, float, str]]:
+    """[(objective, its value, why)] of the objectives that take one value on every front design
+    (failed ones left out): they rank none of them. ``why`` names the cause where it is known
+    (the reach constraint fixes accessibility and accommodation when everyone must reach)."""
+    front = np.array([int(i) for i in result.front], dtype=int)
+    front = front[valid_rows(result)[front]] if len(front) else front
+    if len(front) < 2:
+        return []
+    study = result.study
+    F = np.asarray(result.F, dtype=float)[front]
+    everyone = getattr(study, "reach_constraint", None) == "everyone"
+    out = []
+    for k, o in enumerate(study.objectives):
+        if not np.all(F[:, k] == F[0, k]):
+            continue
+        value = float(F[0, k])
+        why = "it does not vary among them"
+        if everyone and o == "accessibility" and value == n_cases(study):
+            why = (f"the reach constraint (reach_constraint='everyone') fixes it: every front design reaches all "
+                   f"{n_cases(study)} (person, task) cases")
+        elif everyone and o == "accommodation" and value == 1.0:
+            why = "the reach constraint (reach_constraint='everyone') fixes it: every front design fits everyone"
+        out.append((o, value, why))
+    return out
+
+
+def constant_sentences(result: StudyResult) -> list[str]:
+    """One sentence per objective constant on the front (:func:`constant_objectives`)."""
+    return [f"{o} is constant on the front ({format_value(v)} for all {len(result.front)} designs): {why}, so it "
+            "ranks none of them; the other objectives decide." for o, v, why in constant_objectives(result)]
 
 
 # --------------------------------------------------------------------------- spans that fit everyone
@@ -209,7 +249,8 @@ def people_text(study: Study | StudySummary) -> str:
 
 def span_lines(result: StudyResult) -> list[str]:
     """The lines that say what the front designs everyone reaches span: a count, then one line
-    per variable ("desk_height 0.68\u20130.72 m works for everyone on the front (F5 to M95)"),
+    per variable ("desk_height 0.68\u20130.72 m: the span of the front designs everyone (F5 to M95)
+    reaches"), which is what those designs take, not a recommendation,
     or one plain line when no front design lets everyone reach."""
     study = result.study
     fits = everyone_reaches(result)
@@ -223,8 +264,10 @@ def span_lines(result: StudyResult) -> list[str]:
         best = max((reached[i] for i in front), default=0.0)
         return [f"no front design lets everyone ({who}) reach: the best reaches {best:g} of {n_cases(study)} "
                 "(person, task) cases"]
-    lines = [f"{len(mine)} of {len(front)} front designs let everyone ({who}) reach every task; across them:"]
-    lines += [f"{s.text} works for everyone on the front ({who})" for s in front_spans(result)]
+    lines = [f"{len(mine)} of {len(front)} front designs let everyone ({who}) reach every task; the span of each "
+             "variable across them (the values these designs take, not a recommended range: the other variables "
+             "change with it from design to design):"]
+    lines += [f"{s.text}: the span of the front designs everyone ({who}) reaches" for s in front_spans(result)]
     return lines
 
 

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ..search.results import StudyResult
-from .decision import conflict_sentence, objective_correlations, rho_text, span_lines
+from .decision import conflict_sentence, constant_sentences, objective_correlations, rho_text, span_lines
 from .drivers import DRIVER
 from .page import esc, img, table
 
@@ -29,6 +29,7 @@ def decision_section(result: StudyResult, files: Mapping[str, Path]) -> str:
     parts = ['<section id="decision"><h2>Decision aids</h2>',
              "<h3>Which objectives conflict</h3>",
              f"<p>{esc(conflict_sentence(corr))}</p>",
+             "".join(f"<p>{esc(line)}</p>" for line in constant_sentences(result)),
              '<p class="note">Spearman rank correlations, stated as <b>better with better</b>: each objective '
              "is counted larger-is-better (RULA and fatigue, which are minimised, are negated) before ranking, so "
              "+1 means two objectives improve together and \u22121 that every gain on one is a loss on the other, "
@@ -42,8 +43,9 @@ def decision_section(result: StudyResult, files: Mapping[str, Path]) -> str:
     if len(lines) > 1:
         parts.append('<ul class="why">' + "".join(f"<li>{esc(line)}</li>" for line in lines[1:]) + "</ul>"
                      '<p class="note">The span of each variable over the front designs where every (person, task) '
-                     "case reached, in the variable's unit: the values those designs take, not a promise that every "
-                     "value in between works (the other variables change with it from design to design).</p>")
+                     "case reached, in the variable's unit: the values those designs take, not a recommendation and "
+                     "not a promise that every value in between works (the other variables change with it from design "
+                     "to design).</p>")
     drivers = [DRIVER.format(name=name) for name in result.study.space.names]
     shown = [name for name in drivers if name in files]
     if shown:

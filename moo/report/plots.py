@@ -12,18 +12,16 @@
 * ``hypervolume.png``: hypervolume of the front by generation (``moo.search.indicators.hypervolume``);
 * ``driver_<variable>.png``: each design variable against every objective (``moo.report.drivers``);
 * ``design_<label>.png``: each selected design (``moo.report.decision.select_designs``) re-planned with
-  ``moo.study.plan_design`` (deterministic given the study seed) and drawn with every robot's
-  or mannequin's trajectory (``kinematics.draw.draw_plan``): planar robots in the robots' plane
-  (each robot in its own colour, postures along the way, the tip trace, the interventions),
-  mannequins in 3-D (final postures, hand traces).
+  ``moo.study.plan_design`` (deterministic given the study seed), one person per panel
+  (:mod:`moo.report.pictures`): planar robots in their plane, mannequins in 3-D and from the side.
 
 Objectives are always in their natural sense (``result.F``); their sense, units and wording
 come from ``ergo.objectives``, and every label says the sense ("rula (min)").
 
 Selected designs: ``moo.report.decision.select_designs`` (the knee rule lives there).
 
-A design is named by its index in ``result.X`` ("design #7"), the same in every plot and in
-the report.
+A design is named by its number, the archive's id (``StudyResult.number``, "design #108"), the
+same in every plot, the report, ``cedo view``, ``front.csv`` and the command line.
 """
 
 from __future__ import annotations
@@ -37,18 +35,17 @@ import numpy as np
 from ergo.objectives import signs, spec
 from kinematics import draw
 from kinematics.errors import check_choice, fail
-from kinematics.scene import Scene
 
 from ..folder import make_dir, write_file
 from ..search.indicators import HV_REFERENCE, non_dominated
 from ..search.results import StudyResult
 from ..space import VariableKind
-from ..study import Study, plan_design
+from ..study import Study
 from .decision import ideal_distance, labels_by_design, select_designs
 from .drivers import plot_drivers
+from .pictures import plot_design
 from .style import (
     ALL_COLOUR,
-    COLOURS,
     DPI,
     FRONT_COLOUR,
     design_label,
@@ -60,7 +57,6 @@ from .style import (
 )
 
 if TYPE_CHECKING:
-    from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
 def _design_text(result, index: int) -> tuple[str, str]:
@@ -118,7 +114,7 @@ def _mark_selected(ax, result, selected: dict, i: int, j: int | None, *, annotat
         if annotate:
             lo, hi = ax.get_xlim()
             right = x > lo + 0.6 * (hi - lo)
-            ax.annotate(f"#{index}" + (" knee" if knee else ""), (x, y), fontsize=7,
+            ax.annotate(f"#{result.number(index)}" + (" knee" if knee else ""), (x, y), fontsize=7,
                         xytext=(-8 if right else 8, 7), textcoords="offset points", zorder=6,
                         ha="right" if right else "left",
                         bbox=dict(boxstyle="round,pad=0.2", fc="white", ec="none", alpha=0.75))
@@ -133,7 +129,7 @@ def _legend_handles(result, selected: dict):
                       label=f"Pareto front ({len(result.front)})")]
     if selected:
         handles.append(Line2D([], [], ls="none", marker="*", ms=13, mfc="gold", mec="black",
-                              label=f"knee point (#{selected['knee']})"))
+                              label=f"knee point (#{result.number(selected['knee'])})"))
         if len(selected) > 1:
             handles.append(Line2D([], [], ls="none", marker="D", ms=7, mfc="none", mec="black",
                                   label="best on an objective"))
@@ -268,7 +264,8 @@ def plot_parallel(result: StudyResult, path: str | Path) -> Path:
                 marker="*" if knee else "D", ms=11 if knee else 5, mfc="gold" if knee else colour, mec="black")
         handles.append(Line2D([], [], color=colour, lw=3.0 if knee else 2.2, ls="-" if knee else "--",
                               marker="*" if knee else "D", ms=11 if knee else 5, mfc="gold" if knee else colour,
-                              mec="black", label=f"#{index}: " + ", ".join(design_label(n) for n in names)))
+                              mec="black",
+                              label=f"#{result.number(index)}: " + ", ".join(design_label(n) for n in names)))
     ax.set_xticks(xs)
     ax.set_xticklabels(labels, fontsize=8)
     ax.tick_params(axis="x", length=0, pad=14)
@@ -379,160 +376,6 @@ def plot_hypervolume(result: StudyResult, path: str | Path) -> Path:
     ax.set_ylabel(f"hypervolume [objectives normalised,\nreference {HV_REFERENCE} per axis]")
     ax.set_title(f"{study.name}: hypervolume of the front by generation (higher is better)", fontsize=10)
     fig.tight_layout()
-    return _save(fig, path)
-
-
-# --------------------------------------------------------------------------- pictures of designs
-def _archived(result, index: int) -> dict:
-    cases = result.breakdowns[index] if index < len(result.breakdowns) else []
-    return {(c.get("label"), c.get("task")): c for c in cases or []}
-
-
-def _case_text(case, archived: dict) -> str:
-    r = case.result
-    text = f"{case.label}: {r.status.value.replace('_', ' ')}, {r.n_steps} steps"
-    if not r.reached:
-        text += f", {r.distance:.3f} m short"
-    if r.interventions:
-        helped = sum(e.helped for e in r.interventions)
-        text += f", {len(r.interventions)} interventions ({helped} helped)"
-    stored = archived.get((case.label, case.task))
-    if stored is not None and (stored.get("status"), stored.get("n_steps")) != (r.status.value, r.n_steps):
-        text += f" [differs from the archive: {stored.get('status')}, {stored.get('n_steps')} steps]"
-    return text
-
-
-def _shown_frames(n: int, count: int) -> list:
-    if n <= 1:
-        return [0]
-    return sorted(set(np.round(np.linspace(0, n - 1, count)).astype(int).tolist()))
-
-
-def _draw_planar_task(ax: Axes, result: StudyResult, scene: Scene, cases: list, archived: dict) -> None:
-    """The robots' plane: obstacles, each robot in its own colour at a few postures (darker
-    later), its final posture, its tip trace, where interventions fired."""
-    from matplotlib.lines import Line2D
-
-    handles = []
-    target = cases[0].target
-    for k, case in enumerate(cases):
-        colour = COLOURS[k % len(COLOURS)]
-        path = case.result.path
-        frames = _shown_frames(len(path), 4)
-        draw.draw_plan(ax, case.model, path[-1], scene=scene if k == 0 else None,
-                       ghosts=[(path[f], 0.08 + 0.12 * rank) for rank, f in enumerate(frames[:-1])],
-                       colour=colour, alpha=0.85, trace=case.result.effector_path, trace_colour=colour,
-                       trace_width=1.6, ends=True, interventions=case.result.interventions,
-                       targets=target if k == len(cases) - 1 else None)
-        handles.append(Line2D([], [], color=colour, lw=4, label=_case_text(case, archived)))
-    handles.append(Line2D([], [], marker="X", ms=9, color="green", mec="black", ls="none", label="target"))
-    eye = result.study.evaluation.rrr_eye
-    if eye is not None:
-        ax.plot(eye[0], eye[1], marker="$\u25c9$", ms=13, color="#333333", ls="none", zorder=7)
-        ax.plot([eye[0], target[0]], [eye[1], target[1]], ":", color="#333333", lw=1)
-        handles.append(Line2D([], [], marker="$\u25c9$", ms=10, color="#333333", ls=":",
-                              label="fixed eye, line of sight to the target"))
-    handles.append(Line2D([], [], marker="*", ms=10, mfc="gold", mec="black", ls="none",
-                          label="intervention (gold: helped, grey: did not)"))
-    handles.append(Line2D([], [], marker="o", mfc="white", mec="black", ls="none", label="tip at the start"))
-    ax.autoscale_view()
-    ax.margins(0.05)
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.grid(alpha=0.25)
-    ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
-
-
-def _draw_3d_task(ax: Axes, result: StudyResult, scene: Scene, cases: list, archived: dict) -> None:
-    """Mannequins (or robots) in 3-D: the scene, every final posture, each hand trace in the
-    mannequin's colour, the target."""
-    from matplotlib.lines import Line2D
-
-    handles = []
-    points = []
-    target = cases[0].target
-    for k, case in enumerate(cases):
-        colour = COLOURS[k % len(COLOURS)]
-        model, path = case.model, case.result.path
-        T = model.fk(path[-1])
-        trace = case.result.effector_path
-        draw.draw_plan(ax, model, path[-1], scene=scene if k == 0 else None,
-                       alpha=0.35 if len(cases) > 1 else 0.8, effectors=False, trace=trace, trace_colour=colour,
-                       trace_width=2.2, ends=True, targets=target if k == len(cases) - 1 else None)
-        joints = T[0, :, :3, 3]
-        top = joints[np.argmax(joints[:, 2])]
-        ax.text(top[0], top[1], top[2] + 0.08, case.label, color=colour, fontsize=7, ha="center")
-        points.extend([joints, trace])
-        handles.append(Line2D([], [], color=colour, lw=3, label=_case_text(case, archived)))
-    points.append(target[None, :])
-    if cases[0].gaze_target is not None:
-        points.append(cases[0].gaze_target[None, :])
-    handles.append(Line2D([], [], marker="X", ms=9, color="green", mec="black", ls="none", label="target"))
-    handles.append(Line2D([], [], marker="o", mfc="white", mec="black", ls="none", label="hand at the start"))
-    P = np.vstack(points)
-    lo, hi = P.min(axis=0) - 0.15, P.max(axis=0) + 0.15
-    meshes = [mesh.vertices for _, mesh in scene.meshes()]
-    if meshes:                          # the scene too, up to a metre beyond the people and targets
-        V = np.vstack(meshes)
-        lo = np.maximum(np.minimum(lo, V.min(axis=0)), lo - 1.0)
-        hi = np.minimum(np.maximum(hi, V.max(axis=0)), hi + 1.0)
-    lo[2] = min(lo[2], 0.0)
-    ax.set_xlim(lo[0], hi[0])
-    ax.set_ylim(lo[1], hi[1])
-    ax.set_zlim(lo[2], hi[2])
-    ax.set_box_aspect(tuple(hi - lo))
-    ax.view_init(elev=18, azim=-60)
-    ax.set_xlabel("x [m]", fontsize=7)
-    ax.set_ylabel("y [m]", fontsize=7)
-    ax.set_zlabel("z [m]", fontsize=7)
-    ax.tick_params(labelsize=6)
-    ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
-
-
-def plot_design(result: StudyResult, index: int, path: str | Path, *, labels: Sequence[str] = (),
-                members: Sequence[str] | None = None, tasks: Sequence[str] | None = None) -> Path:
-    """One design re-planned (``moo.study.plan_design``, the study seed) and drawn with every
-    case's trajectory, one panel per task: planar robots in their plane, others in 3-D.
-
-    ``members`` / ``tasks`` restrict the cases drawn (labels / names), to keep a picture cheap.
-    """
-    study = result.study
-    if not isinstance(study, Study):
-        raise fail("study", study.name, "re-planning a design's picture needs the study's code: give the Study "
-                                        "(cedo report --study FILE_OR_NAME)")
-    index = int(index)
-    if not 0 <= index < len(result.X):
-        raise fail("design index", index, f"expected 0 .. {len(result.X) - 1}")
-    scene, cases = plan_design(study, result.X[index], result.seed, members=members, tasks=tasks)
-    archived = _archived(result, index)
-    names = list(dict.fromkeys(c.task for c in cases))
-    planar = all(draw.is_planar(c.model) for c in cases)
-    n = len(names)
-    fig = _figure(10.5 if planar else 11.0, (5.6 if planar else 6.4) * n + 0.9)
-    for k, task in enumerate(names):
-        group = [c for c in cases if c.task == task]
-        if planar:
-            ax = draw.plan_axes(fig, group[0].model, n, 1, k + 1)
-            _draw_planar_task(ax, result, scene, group, archived)
-        else:
-            ax = fig.add_subplot(n, 1, k + 1, projection="3d")
-            _draw_3d_task(ax, result, scene, group, archived)
-        reached = sum(c.result.reached for c in group)
-        ax.set_title(f"task {task}: {reached} of {len(group)} reached", fontsize=9)
-    variables, objectives = _design_text(result, index)
-    head = f"{study.name}: design #{index}"
-    if labels:
-        head += " \u2014 " + ", ".join(design_label(n) for n in labels)
-    text = f"{head}\n{variables}\n{objectives}"
-    differ = [c for c in cases if (c.label, c.task) in archived and
-              (archived[(c.label, c.task)].get("status"), archived[(c.label, c.task)].get("n_steps"))
-              != (c.result.status.value, c.result.n_steps)]
-    if differ:
-        text += (f"\nre-planned: {len(differ)} of {len(cases)} plans differ from the archived evaluation "
-                 "(has the code changed since the run?)")
-    fig.suptitle(text, fontsize=9, color="black")
-    fig.tight_layout(rect=(0, 0, 1, 1 - 0.5 / fig.get_figheight()))
     return _save(fig, path)
 
 

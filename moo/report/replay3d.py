@@ -48,7 +48,7 @@ from ..search.results import StudyResult
 from ..study import Study, plan_design
 from ..text import css_colour, html_text, terminal_text
 from .decision import select_designs
-from .plots import COLOURS
+from .style import COLOURS
 
 FORMAT = "cedo-replay/1"
 REPLAY = "replay_knee.json"

@@ -36,48 +36,43 @@ drew; given the study (``report_from_folder(out, study)``), it re-plans them.
 from __future__ import annotations
 
 import datetime as _dt
-import math
 import re
-from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ergo.objectives import spec
-from ergo.rula import ACTION_LEVEL_TEXT
 from kinematics.errors import fail
-from kinematics.planning.contracts import BUDGETS as BUDGET_FIELDS
 
+from ..display import RoundedCheck, objective_text, rounded_check, value_text
 from ..folder import check_folder, write_file
 from ..search.indicators import HV_REFERENCE, hypervolume, minimised
-from ..search.results import StudyResult, accommodation, accommodation_line, reach_rule, result_from_archive, versions
+from ..search.results import StudyResult, accommodation_line, reach_rule, result_from_archive, versions
 from ..space import VariableKind
 from ..study import Study
 from ..summary import StudySummary, member_text
-from .decision import ideal_distance, labels_by_design, select_designs
+from .breakdown import ACTION_LEVEL_TEXT, BUDGET_FIELDS, STATUS_TEXT, breakdown_html, budget_warning
+from .decision import labels_by_design, select_designs
 from .decision_page import decision_section
+from .designs import front_section, selected_section
 from .embed import front_html
 from .incidents import incidents_html
 from .page import esc, img, table
 from .plots import make_plots
 from .replay3d import make_replay, replay_html
-from .style import design_label, format_value, objective_label, objective_unit, sense, variable_label
+from .style import design_label, format_value, objective_label, objective_unit, sense
 
 if TYPE_CHECKING:
     import plotly.graph_objects as go
 
 REPORT = "report.html"
 
-STATUS_TEXT = {
-    "reached": "reached",
-    "out_of_reach": "the target is outside the reach envelope",
-    "invalid_start": "the person does not fit: the start posture collides or is outside the joint limits",
-    "budget_spent": "the planner's budget ran out",
-    "no_path": "no path found, though the target is within reach",
-    "aborted": "aborted by the operator",
-}
+# what moo.report (and 0.1's module of that name) imports from here
+__all__ = ["ACTION_LEVEL_TEXT", "BUDGET_FIELDS", "ERROR_PROBE", "HV_REFERENCE", "REPORT", "STATUS_TEXT", "STYLE",
+           "breakdown_html", "budget_warning", "interactive_front", "render_html", "report_from_folder", "write_report"]
+
 
 ERROR_PROBE = """<script>
 (function () {
@@ -151,10 +146,6 @@ footer { color: var(--muted); font-size: 12px; text-align: center; padding: 12px
 
 
 # --------------------------------------------------------------------------- formatting
-def _with_unit(value, unit: str) -> str:
-    return f"{format_value(value)} {unit}".rstrip() if unit else format_value(value)
-
-
 def _range_cell(values: np.ndarray) -> str:
     """A table cell "low \u2013 high" of some values."""
     return f'<td class="num">{esc(format_value(values.min()))} \u2013 {esc(format_value(values.max()))}</td>'
@@ -169,185 +160,17 @@ def _kv(rows: Sequence[tuple[str, str]]) -> str:
             + "</tbody></table>")
 
 
-def _tags(labels: Sequence[str]) -> str:
-    return "".join(f'<span class="tag{" knee" if n == "knee" else ""}">{esc(design_label(n))}</span>' for n in labels)
-
-
-# --------------------------------------------------------------------------- the breakdown
-def _interventions_text(events) -> str:
-    if not events:
-        return "none"
-    counts, helped = Counter(), Counter()
-    for e in events:
-        counts[e.get("agent", "?")] += 1
-        helped[e.get("agent", "?")] += bool(e.get("helped"))
-    parts = [f"{agent} \u00d7{n} ({helped[agent]} helped)" for agent, n in counts.items()]
-    return f"{len(events)}: " + ", ".join(parts)
-
-
-def _reach_cell(c: dict) -> tuple[str, str]:
-    status = c.get("status", "?")
-    steps = c.get("n_steps")
-    if c.get("reached"):
-        text = "\u2714 reached" + (f" in {steps} steps" if steps is not None else "")
-        n = c.get("n_solutions")
-        if n is not None and n != 1:      # several attempts per case (K > 1) found more ways in
-            text += f"; {n} distinct solutions"
-        if c.get("clearance_m") is not None and math.isfinite(c["clearance_m"]):
-            text += f"; clearance {c['clearance_m']:.3f} m"
-        return "good", esc(text)
-    why = STATUS_TEXT.get(status, status)
-    if c.get("budget"):
-        why += f" ({c['budget']})"
-    text = f"\u2718 not reached: {why}"
-    short = _short(c)
-    if short is not None:
-        text += f"; {short:.3f} m short where the plan ended"
-    margin = c.get("reach_margin")
-    if margin is not None and math.isfinite(margin):
-        text += (f"; target beyond the reach envelope by {-margin:.3f} m" if margin < 0
-                 else f"; target within the reach envelope (margin {margin:.3f} m)")
-    return "bad", esc(text)
-
-
-def _rula_cell(c: dict) -> tuple[str, str]:
-    score = c.get("rula")
-    if score is None:
-        return "", "\u2014"
-    level = c.get("rula_action_level")
-    text = f"{score}"
-    if c.get("rula_worst") is not None and c["rula_worst"] != score:
-        text += f" (worst frame {c['rula_worst']})"
-    if level is not None:
-        text += f"; action level {level}: {ACTION_LEVEL_TEXT.get(level, '')}"
-    driver = c.get("rula_driver")
-    if driver:
-        text += f"; driven by the {driver.replace('_', ' ')}"
-        if c.get("rula_arm"):
-            text += f" ({c['rula_arm']} side)"
-    if c.get("rula_load_driven"):
-        text += "; the load, more than the posture, is the first thing to change"
-    cls = "bad" if (level or 0) >= 3 else ("warn" if (level or 0) == 2 else "good")
-    return cls, esc(text)
-
-
-def _fatigue_cell(c: dict) -> tuple[str, str]:
-    value = c.get("fatigue")
-    if value is None:
-        return "", "\u2014"
-    text = f"{value:.3f}"
-    if c.get("fatigue_joint"):
-        text += f"; most fatigued joint: {c['fatigue_joint']}"
-    exhausted = c.get("exhausted") or []
-    if exhausted:
-        text += "; endurance exceeded: " + ", ".join(map(str, exhausted))
-    return ("bad" if exhausted else ""), esc(text)
-
-
-def _visible_cell(c: dict) -> tuple[str, str]:
-    visible = c.get("visible")
-    if visible is None:
-        return "", "\u2014 (nothing to see)"
-    angle, fraction = c.get("gaze_angle_deg"), c.get("visible_fraction")
-    graded, held, motion = c.get("visibility"), c.get("visibility_held"), c.get("visibility_motion")
-    detail = []
-    if held is not None and motion is not None:      # graded (archives before it have only seen / not seen)
-        detail.append(f"{100 * held:.0f}% seen when held, {100 * motion:.0f}% along the motion")
-    if angle is not None:
-        detail.append(f"{angle:.1f}\u00b0 off the line of sight")
-    if fraction is not None:
-        detail.append(f"something seen in {100 * fraction:.0f}% of the frames")
-    head = "\u2714 seen" if visible else "\u2718 not seen"
-    if graded is not None:
-        head = f"{100 * graded:.0f}% seen" if visible else "\u2718 not seen"
-    text = head + (f" ({'; '.join(detail)})" if detail else "")
-    return ("good" if visible and (graded is None or graded >= 0.5) else "warn"), esc(text)
-
-
-def _breakdown_summary(cases: list) -> str:
-    """A few lines a designer reads first: who failed, who could not see, worst RULA, fatigue."""
-    items = []
-    reached = [c for c in cases if c.get("reached")]
-    items.append(f"{len(reached)} of {len(cases)} (mannequin, task) cases reached their target.")
-    every: dict = {}
-    for c in cases:
-        every[c.get("label")] = every.get(c.get("label"), True) and bool(c.get("reached"))
-    ns = [c["n_solutions"] if c.get("n_solutions") is not None else int(bool(c.get("reached"))) for c in cases]
-    items.append(f"People who reach every task of theirs: {sum(every.values())} of {len(every)} "
-                 f"({sum(every.values()) / len(every):.0%}); mean N (distinct solutions) over the cases: "
-                 f"{sum(ns) / len(ns):.2f}.")
-    for c in cases:
-        if not c.get("reached"):
-            short = _short(c)
-            items.append(f"{c.get('label')} / {c.get('task')} did not reach: "
-                         f"{STATUS_TEXT.get(c.get('status'), c.get('status'))}"
-                         + (f" ({c['budget']})" if c.get("budget") else "")
-                         + (f", {short:.3f} m short." if short is not None else "."))
-    unseen = [c for c in cases if c.get("visible") is False]
-    if unseen:
-        items.append("Target not seen by: " + ", ".join(f"{c.get('label')} / {c.get('task')}" for c in unseen) + ".")
-    scored = [c for c in cases if c.get("rula") is not None]
-    if scored:
-        worst = max(scored, key=lambda c: c["rula"])
-        items.append(f"Highest RULA: {worst['rula']} ({worst.get('label')} / {worst.get('task')}), driven by the "
-                     f"{str(worst.get('rula_driver', '?')).replace('_', ' ')}.")
-    tired = [c for c in cases if c.get("fatigue") is not None]
-    if tired:
-        worst = max(tired, key=lambda c: c["fatigue"])
-        items.append(f"Most fatigued: {worst.get('label')} / {worst.get('task')}, {worst.get('fatigue_joint')} "
-                     f"(fatigue index {worst['fatigue']:.3f}).")
-    return '<ul class="why">' + "".join(f"<li>{esc(i)}</li>" for i in items) + "</ul>"
-
-
-def _short(c: dict) -> float | None:
-    """How far the effector ended from the target [m] (older archives: D at the end)."""
-    short = c.get("short_m", c.get("distance"))
-    return float(short) if short is not None and math.isfinite(short) else None
-
-
-def budget_warning(cases: list) -> str:
-    """A warning when more than a third of a design's cases ran out of a planner budget, naming
-    the PlannerSettings fields to raise; "" otherwise."""
-    spent = Counter(c.get("budget") or "a budget" for c in cases if c.get("status") == "budget_spent")
-    n = sum(spent.values())
-    if not cases or 3 * n <= len(cases):
-        return ""
-    which = ", ".join(f"{name} ({k})" for name, k in spent.most_common())
-    fields = " and ".join(f"PlannerSettings.{name}" for name in spent if name in BUDGET_FIELDS)
-    return (f'<p class="warning">\u26a0 {n} of {len(cases)} cases ran out of a planner budget: {esc(which)}. '
-            f"Raise {esc(fields or 'the planner budgets')} (the study's planner settings; None scales a budget "
-            "with the task) before reading their accessibility.</p>")
-
-
-def breakdown_html(cases: list) -> str:
-    """The breakdown of one design per (mannequin, task), as an HTML fragment."""
-    if not cases:
-        return '<p class="note">No breakdown stored for this design (a run without a results folder keeps none).</p>'
-    rows, classes = [], []
-    for c in cases:
-        cells = [esc(c.get("label", "?")), esc(c.get("task", "?"))]
-        for fn in (_reach_cell, _rula_cell, _fatigue_cell, _visible_cell):
-            cls, text = fn(c)
-            cells.append(f'<td class="{cls}">{text}</td>')
-        cells.append(esc(_interventions_text(c.get("interventions") or [])))
-        rows.append(cells)
-        classes.append("")
-    cases_table = table(["who", "task", "reach", "RULA (final posture)", "fatigue (index 0-1)", "target seen",
-                          "interventions"], rows, row_classes=classes)
-    return budget_warning(cases) + _breakdown_summary(cases) + cases_table
-
-
 # --------------------------------------------------------------------------- sections
 def _design_hover(result, index: int, labels: Sequence[str], on_front: bool) -> str:
     study = result.study
     design = result.designs[index]
-    lines = [f"<b>design #{index}</b>" + (" (Pareto front)" if on_front else "")]
+    lines = [f"<b>design #{result.number(index)}</b>" + (" (Pareto front)" if on_front else "")]
     if labels:
         lines.append(esc(", ".join(design_label(n) for n in labels)))
     for v in study.space.variables:
-        lines.append(esc(f"{v.name} = {_with_unit(design[v.name], v.unit)}"))
+        lines.append(esc(f"{v.name} = {value_text(v, design[v.name])}"))
     for o, f in zip(study.objectives, result.F[index], strict=True):
-        lines.append(esc(f"{o} ({sense(o)}) = {format_value(float(f))}"))
+        lines.append(esc(f"{o} ({sense(o)}) = {objective_text(f)}"))
     cases = result.breakdowns[index] if index < len(result.breakdowns) else []
     if cases:
         lines.append(esc(f"reached: {sum(bool(c.get('reached')) for c in cases)} of {len(cases)}"))
@@ -385,7 +208,8 @@ def interactive_front(result: StudyResult) -> go.Figure:
     if n == 1:
         fig = go.Figure()
         for name, idx, marker in sets:
-            fig.add_trace(go.Scatter(x=[F[i, 0] for i in idx], y=idx, mode="markers", name=name, marker=marker,
+            fig.add_trace(go.Scatter(x=[F[i, 0] for i in idx], y=[result.number(i) for i in idx], mode="markers",
+                                     name=name, marker=marker,
                                      text=[text[i] for i in idx], hovertemplate="%{text}<extra></extra>"))
         fig.update_xaxes(title_text=esc(objective_label(study, objectives[0])))
         fig.update_yaxes(title_text="design #")
@@ -508,37 +332,6 @@ def _plots_section(result, files: dict) -> str:
     return "".join(parts)
 
 
-def _selected_section(result, files: dict) -> str:
-    selected = select_designs(result)
-    groups = labels_by_design(selected)
-    parts = ['<section id="selected"><h2>Selected designs</h2>',
-             '<p class="note">The <b>knee point</b> is, among the front designs with the front\'s best accessibility, '
-             "the one nearest the ideal point: each objective is scaled over the front so that the best front value "
-             "is 0 and the worst is 1 (an objective constant over the front counts 0), and the knee has the smallest "
-             "Euclidean norm of that vector; it never trades reach for posture. The <b>extremes</b> "
-             "are the front designs best on each objective (ties broken by the distance to the ideal point). Each "
-             "picture is the design re-planned with the study seed: every robot or mannequin, its trajectory, and "
-             "where interventions fired.</p>"]
-    d = dict(zip((int(i) for i in result.front), ideal_distance(result), strict=True))
-    for index, labels in groups.items():
-        variables = ", ".join(f"{v.name} = {_with_unit(result.designs[index][v.name], v.unit)}"
-                              for v in result.study.space.variables)
-        objectives = ", ".join(f"{o} ({sense(o)}) = {format_value(float(f))}"
-                               for o, f in zip(result.study.objectives, result.F[index], strict=True))
-        parts.append(f'<h3>Design #{index} {_tags(labels)}</h3>'
-                     f"<p>{esc(variables)}<br>{esc(objectives)}<br>"
-                     f'<span class="note">distance to the ideal point {d.get(index, float("nan")):.3f}; '
-                     f'<a href="#design-{index}">breakdown per (mannequin, task)</a></span></p>')
-        picture = files.get(f"design_{labels[0]}.png")
-        if picture is not None:
-            parts.append(f"<figure>{img(picture, f'design {index}')}</figure>")
-        elif not isinstance(result.study, Study):
-            parts.append('<p class="note">No picture of this design in the results folder: drawing it re-plans '
-                         "the design, which needs the study's code (cedo report --study FILE_OR_NAME).</p>")
-    parts.append("</section>")
-    return "".join(parts)
-
-
 def _replay_section(result, replay: Path | None) -> str:
     parts = ['<section id="replay"><h2>3-D replay of the knee design</h2>']
     if replay is None:
@@ -556,55 +349,12 @@ def _replay_section(result, replay: Path | None) -> str:
     return "".join(parts)
 
 
-def _front_section(result) -> str:
-    study = result.study
-    groups = labels_by_design(select_designs(result))
-    front = sorted(int(i) for i in result.front)
-    header = ["design", "selected as"] + [esc(variable_label(v)) for v in study.space.variables] \
-        + [esc(objective_label(study, o, unit=False)) for o in study.objectives] + ["reached", "accommodated", ""]
-    rows, classes = [], []
-    fitted, people = accommodation(result), len(study.members)
-    for i in front:
-        cases = result.breakdowns[i] if i < len(result.breakdowns) else []
-        reached = f"{sum(bool(c.get('reached')) for c in cases)} / {len(cases)}" if cases else "\u2014"
-        share = f"{fitted[i] * people:.0f} / {people}" if np.isfinite(fitted[i]) else "\u2014"
-        rows.append([f"#{i}", _tags(groups.get(i, []))]
-                    + [f'<td class="num">{esc(format_value(result.designs[i][v.name]))}</td>'
-                       for v in study.space.variables]
-                    + [f'<td class="num">{esc(format_value(float(f)))}</td>' for f in result.F[i]]
-                    + [f'<td class="num">{esc(reached)}</td>', f'<td class="num">{esc(share)}</td>',
-                       f'<a href="#design-{i}">breakdown</a>'])
-        classes.append("selected" if i in groups else "")
-    parts = ['<section id="front"><h2>The Pareto front</h2>',
-             f'<p class="note">{len(front)} designs that no other evaluated design beats on every objective, '
-             "by design index (the same index as in the plots). Objectives in their natural sense; reached: the "
-             "(person, task) cases that reached; accommodated: the people all of whose tasks reached.</p>",
-             table(header, rows, row_classes=classes),
-             "<h3>Breakdown per (mannequin, task)</h3>"
-             '<p class="note">Reach: whether the plan reached the target and, if not, why (and whether the target was '
-             "within the reach envelope at all). RULA: the grand score of the final (held) posture, its action level "
-             "and "
-             "the body part to change first. Fatigue: the fatigue index after the motion and the hold, and the joint "
-             "that fatigued most. Target seen: in the final posture. Interventions: the agents that acted when the "
-             "planner was stuck, and how often they helped.</p>"]
-    open_all = len(front) <= 6
-    for i in front:
-        variables = ", ".join(f"{v.name} = {_with_unit(result.designs[i][v.name], v.unit)}"
-                              for v in study.space.variables)
-        objectives = ", ".join(f"{o} = {format_value(float(f))}"
-                               for o, f in zip(study.objectives, result.F[i], strict=True))
-        is_open = " open" if (open_all or i in groups) else ""
-        parts.append(f'<details id="design-{i}"{is_open}><summary>Design #{i} {_tags(groups.get(i, []))}'
-                     f'<span class="note"> {esc(variables)} \u2014 {esc(objectives)}</span></summary>'
-                     + breakdown_html(result.breakdowns[i] if i < len(result.breakdowns) else []) + "</details>")
-    parts.append("</section>")
-    return "".join(parts)
-
-
 # --------------------------------------------------------------------------- the page
-def render_html(result: StudyResult, plots: Sequence[Path], replay: Path | None = None) -> str:
+def render_html(result: StudyResult, plots: Sequence[Path], replay: Path | None = None,
+                checks: Mapping[int, RoundedCheck] | None = None) -> str:
     """The report page for a result, its PNG plots (files named as ``moo.report.plots.make_plots``
-    names them) and the knee's replay file (``moo.report.replay3d.make_replay``), if any."""
+    names them), the knee's replay file (``moo.report.replay3d.make_replay``), if any, and the
+    selected designs' rounded values evaluated again (``moo.display.rounded_check``, by row of X)."""
     import plotly
 
     study = result.study
@@ -634,9 +384,9 @@ def render_html(result: StudyResult, plots: Sequence[Path], replay: Path | None 
         "zoom, double-click to reset.</p>" + interactive + "</section>",
         _plots_section(result, files),
         decision_section(result, files),
-        _selected_section(result, files),
+        selected_section(result, files, checks or {}),
         _replay_section(result, replay),
-        _front_section(result),
+        front_section(result),
         incidents_html(result.out),
         "</main>",
         "<footer>" + esc(f"cedo {cedo_version} \u00b7 plotly {plotly.__version__} \u00b7 written {when}") + "</footer>",
@@ -658,7 +408,8 @@ def write_report(result: StudyResult, path: str | Path | None = None, *, plots: 
     pairs : objective pairs for the 2-D fronts (see ``make_plots``), when the plots are made here
 
     The knee's replay (``moo.report.replay3d.make_replay``) is written into ``plots/`` beside the
-    report, or kept from there when the result has no study code.
+    report, or kept from there when the result has no study code. With the study's code, each
+    selected design's rounded values are evaluated again (``moo.display.rounded_check``).
     """
     if path is None:
         if result.out is None:
@@ -673,7 +424,9 @@ def write_report(result: StudyResult, path: str | Path | None = None, *, plots: 
     if plots is None:
         plots = make_plots(result, path.parent / "plots", pairs=pairs)
     replay = make_replay(result, path.parent / "plots")
-    write_file(path.parent, path.name, render_html(result, plots, replay))
+    checks = ({} if not isinstance(result.study, Study) else
+              {i: rounded_check(result.study, result, i) for i in labels_by_design(select_designs(result))})
+    write_file(path.parent, path.name, render_html(result, plots, replay, checks))
     return path
 
 

@@ -66,8 +66,10 @@ def test_correlations_are_better_with_better(small):
     assert corr.archive[0, 1] == pytest.approx(-1.0)
     assert spearmanr(result.F[:, 0], result.F[:, 1]).statistic == pytest.approx(1.0)   # the raw numbers agree
     assert corr.most_conflicting()[:2] == ("accessibility", "fatigue")
-    assert conflict_sentence(corr).startswith("The most conflicting objectives are accessibility and fatigue "
-                                              f"(\u03c1 \u22121.00 over the {E} evaluated designs")
+    # one front design: no correlation on the front, so the sentence says it is over the evaluated designs
+    assert conflict_sentence(corr).startswith("The most conflicting objectives over the evaluated designs are "
+                                              f"accessibility and fatigue (\u03c1 \u22121.00 over the {E} evaluated "
+                                              "designs; undefined over the 1 front designs")
     # accessibility rising as fatigue falls: both better together, no conflict
     agree = objective_correlations(_with_objectives(small, np.column_stack([t, 1 - t / E])))
     assert agree.archive[0, 1] == pytest.approx(1.0)
@@ -104,12 +106,14 @@ def test_the_span_lines_over_the_front_designs_everyone_reaches(small):
     assert np.flatnonzero(everyone_reaches(result)).tolist() == sorted(fitting)
     lines = span_lines(result)
     who = STUDY.members[0].label
-    assert lines[0] == f"2 of {len(front)} front designs let everyone ({who}) reach every task; across them:"
+    assert lines[0].startswith(f"2 of {len(front)} front designs let everyone ({who}) reach every task; the span "
+                               "of each variable across them (the values these designs take, not a recommended range")
     for line, name in zip(lines[1:], STUDY.space.names, strict=True):
         values = [result.designs[i][name] for i in fitting]
         lo, hi = min(values), max(values)
         dash = "\u2013" if lo >= 0 else " to "
-        assert line == f"{name} {format_value(lo)}{dash}{format_value(hi)} m works for everyone on the front ({who})"
+        assert line == f"{name} {format_value(lo)}{dash}{format_value(hi)} m: the span of the front designs everyone " \
+            f"({who}) reaches"
     F[:, 0] = 0.0
     nobody = span_lines(dataclasses.replace(_with_objectives(small, F), front=np.array(front)))
     assert nobody == [f"no front design lets everyone ({who}) reach: the best reaches 0 of 1 (person, task) cases"]

@@ -15,10 +15,10 @@ from kinematics import InputError
 from kinematics.model import Anthropometry, mannequin
 from kinematics.planning import PlannerSettings
 from kinematics.scene import Scene
+from moo.display import objective_text, value_text
 from moo.report.decision import ideal_distance, select_designs
 from moo.report.plots import make_plots, plot_design
 from moo.report.report import interactive_front, render_html, report_from_folder, write_report
-from moo.report.style import format_value
 from moo.search.results import StudyResult
 from moo.search.run import run_study
 from moo.space import DesignSpace, Variable
@@ -141,7 +141,8 @@ def test_mannequin_designs_are_drawn_in_3d_and_a_folderless_result_still_reports
     report = write_report(result, tmp_path / "shelf.html")
     text = report.read_text()
     assert "shelf &lt;test&gt;" in text and "shelf <test>" not in text
-    assert "No breakdown stored" in text
+    assert "No breakdown stored" not in text        # a run without a folder keeps every design's breakdown
+    assert "the rounded values, evaluated again:" in text
 
 
 # --------------------------------------------------------------------------- the report
@@ -171,12 +172,12 @@ def test_the_report_is_one_self_contained_file(run):
 def test_the_report_shows_every_front_design_and_its_breakdown(run):
     result, _, report = run
     text = report.read_text(encoding="utf-8")
-    for i in result.front:
-        assert f'id="design-{i}"' in text
-        for name in STUDY.space.names:
-            assert f">{format_value(result.designs[i][name])}<" in text
+    for i in result.front:            # by the archive's id, values rounded to what a designer can build
+        assert f'id="design-{result.number(i)}"' in text
+        for v in STUDY.space.variables:
+            assert f">{value_text(v, result.designs[i][v.name], unit=False)}<" in text
         for value in result.F[i]:
-            assert f">{format_value(float(value))}<" in text
+            assert f">{objective_text(value)}<" in text
     for heading in ("who", "reach", "RULA (final posture)", "fatigue (index 0-1)", "target seen", "interventions"):
         assert f"<th>{heading}</th>" in text
     for label in ("RRR(20,10,20)", "RRR(20,20,25)", "RRR(20,20,40)"):
@@ -192,14 +193,14 @@ def test_the_interactive_front_hovers_every_design_with_its_variables_and_object
     hover = {}
     for trace in fig.data:
         for t in trace.text:
-            hover[int(re.search(r"design #(\d+)", t).group(1))] = t
+            hover[result.row_of(int(re.search(r"design #(\d+)", t).group(1)))] = t
     assert set(hover) == set(range(len(result.X)))
     for i, t in hover.items():
         for v in STUDY.space.variables:
-            assert f"{v.name} = {format_value(result.designs[i][v.name])} {v.unit}" in t
+            assert f"{v.name} = {value_text(v, result.designs[i][v.name])}" in t
         for o, value in zip(STUDY.objectives, result.F[i], strict=True):
             sense = "max" if o in ("accessibility", "visibility") else "min"
-            assert f"{o} ({sense}) = {format_value(float(value))}" in t
+            assert f"{o} ({sense}) = {objective_text(value)}" in t
         assert ("(Pareto front)" in t) == (i in result.front)
     names = {trace.name for trace in fig.data}
     assert {"Pareto front", "knee point", "best on an objective", "all other evaluated designs"} <= names
@@ -218,7 +219,7 @@ def test_a_report_from_a_results_folder(run, tmp_path):
     path = report_from_folder(result.out, STUDY, path=tmp_path / "again.html", plots=plots)
     text = path.read_text(encoding="utf-8")
     for i in result.front:
-        assert f'id="design-{i}"' in text
+        assert f'id="design-{result.number(i)}"' in text
     strip = re.compile(r"written [0-9-]+ [0-9:]+ UTC|run time [0-9.]+ s|[0-9.]+ s</td>")
     assert strip.sub("", text) == strip.sub("", report.read_text(encoding="utf-8"))
 

@@ -202,7 +202,7 @@ def test_the_report_embeds_nothing_twice(shelf_run):
     # each design's hover text once, though the front shows it in every pair of objectives
     fig = interactive_front(result)
     assert len(fig.data) > 4                                         # several pairs, several groups each
-    for i in range(len(result.X)):
+    for i in result.numbers:                                         # the designs' numbers, the archive's ids
         assert rest.count(f"design #{i}\\u003c/b\\u003e") == 1, i
     # the pictures as the page embeds them: fewer colours, the same size, smaller
     picture = report.parent / "plots" / "design_knee.png"
