@@ -20,12 +20,24 @@ import numpy as np
 from ergo.evaluate import Case, score_case
 from kinematics.errors import InputError, fail
 
+from ..display import (
+    RoundedCheck,
+    bound_lines,
+    bound_marks,
+    design_text,
+    objective_text,
+    objectives_text,
+    rounded_check,
+    short_name,
+    value_text,
+)
 from ..report.decision import select_designs
+from ..report.style import sense
 from ..search.results import StudyResult, accommodation, accommodation_line, reach_rule, result_from_archive
 from ..study import Study, plan_design
 from ..text import markdown_text
 from .operator import OperatorSession, log_path
-from .stage import ALL, FPS, GAZE_COLOUR, INSTALL, TARGET_RADIUS, Stage, fmt, free_port
+from .stage import ALL, FPS, GAZE_COLOUR, INSTALL, TARGET_RADIUS, Stage, free_port
 
 __all__ = ["ALL", "FPS", "GAZE_COLOUR", "INSTALL", "TARGET_RADIUS", "Viewer", "free_port"]
 
@@ -38,18 +50,23 @@ class Viewer(Stage):
     out : the results folder
     study : the study's code (``moo.search.loader.study_for_folder`` loads it, trusted); it re-plans
         the chosen design
+    check_rounded : evaluate the chosen design's rounded values again (``moo.display.rounded_check``)
+        and show whether they reproduce its scores
     """
 
-    def __init__(self, out: str | Path, study: Study) -> None:
+    def __init__(self, out: str | Path, study: Study, *, check_rounded: bool = True) -> None:
         super().__init__(study)
         self.out = Path(out)
         self.result: StudyResult = result_from_archive(study, self.out)
         self.seed = self.result.seed
-        F = self.result.F[self.result.front]
-        # The front in the order of its first objective, then the others: a stable listing.
-        self.front = [int(self.result.front[k]) for k in np.lexsort(F.T[::-1])]
+        # The front by design number (the archive's id, as in the report, front.csv and the command line).
+        self.front = sorted((int(i) for i in self.result.front), key=self.result.number)
+        knee = select_designs(self.result).get("knee")
+        self.knee = self.front.index(knee) if knee in self.front else 0     # listing position it opens on
         self.design: int | None = None          # index into self.front
         self.session: OperatorSession | None = None      # the latest re-plan with a person as operator
+        self.check: RoundedCheck | None = None           # the shown design's rounded values, evaluated again
+        self.check_rounded = check_rounded
 
     # ----------------------------------------------------------------- the front
     def front_rows(self) -> list[dict]:
@@ -62,25 +79,54 @@ class Viewer(Stage):
         return rows
 
     def front_labels(self) -> list[str]:
-        """The dropdown's text of each front design: its number, objectives, and "knee" on the
-        knee point (``moo.report.decision.select_designs``)."""
-        knee = select_designs(self.result).get("knee")
-        return [f"#{k + 1}: " + ", ".join(f"{o} {fmt(row[o])}" for o in self.study.objectives)
-                + (" (knee)" if i == knee else "") for k, (i, row) in enumerate(zip(self.front, self.front_rows(),
-                                                                                    strict=True))]
+        """The dropdown's text of each front design: its number (the archive's id), its rounded
+        objectives, and "knee" on the knee point (``moo.report.decision.select_designs``)."""
+        return [f"#{self.result.number(i)}: " + objectives_text(self.study.objectives, self.result.F[i])
+                + (" (knee)" if k == self.knee else "") for k, i in enumerate(self.front)]
 
     def front_markdown(self) -> str:
-        """The front as a table, after the lines on how reach limits it and on the people
-        accommodated (``moo.search.results.reach_rule``, ``accommodation_line``); its last column is
-        the people accommodated by each design."""
-        names = list(self.study.space.names) + list(self.study.objectives)
-        fitted, people = accommodation(self.result), len(self.study.members)
+        """The front as two narrow tables that fit the panel: the objectives (and the people
+        accommodated) and the variables rounded to what a designer can build (\u2020 on a bound),
+        by design number, their short headers explained; after the lines on how reach limits it,
+        on the people accommodated and on the bounds the front hits."""
+        study, result = self.study, self.result
+        fitted, people = accommodation(result), len(study.members)
         md = markdown_text          # every cell is text (a design's value comes from the archive), never markup
-        lines = [md(reach_rule(self.result)), "", md(accommodation_line(self.result)), "",
-                 "| # | " + " | ".join(md(n) for n in names) + " | accommodated |", "|" + "---|" * (len(names) + 2)]
-        for k, (i, row) in enumerate(zip(self.front, self.front_rows(), strict=True)):
-            share = f"{fitted[i] * people:.0f} / {people}" if np.isfinite(fitted[i]) else "-"
-            lines.append(f"| {k + 1} | " + " | ".join(md(fmt(row[n])) for n in names) + f" | {share} |")
+        objectives, variables = list(study.objectives), list(study.space.variables)
+        lines = [md(reach_rule(result)), "", md(accommodation_line(result)), ""]
+        lines += [md(f"bound: {line}") + "\n" for line in bound_lines(result)]
+        lines += ["| # | " + " | ".join(md(short_name(o)) for o in objectives) + " | fit |",
+                  "|" + "---|" * (len(objectives) + 2)]
+        for i in self.front:
+            share = f"{fitted[i] * people:.0f}/{people}" if np.isfinite(fitted[i]) else "-"
+            knee = " \\*" if i == self.front[self.knee] else ""
+            lines.append(f"| {result.number(i)}{knee} | " + " | ".join(md(objective_text(f)) for f in result.F[i])
+                         + f" | {share} |")
+        lines += ["", md("; ".join(f"{short_name(o)}: {o} ({sense(o)})" for o in objectives)
+                         + "; fit: people accommodated; *: the knee"), "",
+                  "| # | " + " | ".join(md(short_name(v.name)) for v in variables) + " |",
+                  "|" + "---|" * (len(variables) + 1)]
+        for i in self.front:
+            marks = bound_marks(result, i)
+            lines.append(f"| {result.number(i)} | " + " | ".join(
+                md(value_text(v, result.designs[i][v.name], unit=False)) + (" \u2020" if v.name in marks else "")
+                for v in variables) + " |")
+        lines += ["", md("; ".join(f"{short_name(v.name)}: {v.name}" + (f" [{v.unit}]" if v.unit else "")
+                                   for v in variables) + "; \u2020: on a bound")]
+        return "\n".join(lines)
+
+    def design_markdown(self) -> str:
+        """The shown design: its number, its rounded values and objectives, and the rounded values
+        evaluated again (``moo.display.rounded_check``, made when the design is chosen)."""
+        if self.design is None:
+            return ""
+        i = self.front[self.design]
+        md = markdown_text
+        lines = [f"**Design #{self.result.number(i)}**" + (" (knee)" if self.design == self.knee else ""), "",
+                 md(design_text(self.study.space, self.result.designs[i], sep="; ")), "",
+                 md(objectives_text(self.study.objectives, self.result.F[i]))]
+        if self.check is not None:
+            lines += ["", md(self.check.text)]
         return "\n".join(lines)
 
     # ----------------------------------------------------------------- callbacks
@@ -93,17 +139,20 @@ class Viewer(Stage):
             x = self.result.X[self.front[k]]
             scene, cases = plan_design(self.study, x, self.seed)
             self.design = k
+            self.check = rounded_check(self.study, self.result, self.front[k]) if self.check_rounded else None
             self._sync("design", self.front_labels()[k])
+            if "shown" in self._gui:
+                self._gui["shown"].content = self.design_markdown()
             self.show(scene, cases, [score_case(c, scene, self.study.evaluation) for c in cases])
 
     # ----------------------------------------------------------------- the server
     def start(self, port: int | None = None) -> int:
-        """Serve the viewer on 127.0.0.1 (``port``, or a free one); show the first front
-        design. Returns the port. InputError naming the install command without viser."""
+        """Serve the viewer on 127.0.0.1 (``port``, or a free one); show the knee design.
+        Returns the port. InputError naming the install command without viser."""
         self._open_server(port, f"cedo view: {self.study.name}")
         self._build_gui()
         self._build_operator_gui()
-        self.choose_design(0)
+        self.choose_design(self.knee)
         self._start_playback()
         return int(self.server.get_port())
 
@@ -116,7 +165,9 @@ class Viewer(Stage):
     def _build_gui(self) -> None:
         gui = self.server.gui
         with gui.add_folder("Front"):
-            self._gui["design"] = gui.add_dropdown("Design", self.front_labels())
+            self._gui["design"] = gui.add_dropdown("Design", self.front_labels(),
+                                                   initial_value=self.front_labels()[self.knee])
+            self._gui["shown"] = gui.add_markdown(self.design_markdown())
             gui.add_markdown(self.front_markdown())
         self._build_playback_gui()
         labels = self.front_labels()
@@ -145,7 +196,8 @@ class Viewer(Stage):
             for h in self._people[ci] if ci < len(self._people) else ():
                 h.visible = False                  # the panel draws this person now
             session = OperatorSession(self.study, self.result.X[self.front[design]], self.seed, case,
-                                      log_path(self.out, design, case.label, case.task),
+                                      log_path(self.out, self.result.number(self.front[design]), case.label,
+                                               case.task),
                                       on_done=lambda new: self._operated(design, ci, new))
             self.session = session.start(self.server)         # shown once it runs
         return session

@@ -475,9 +475,9 @@ class OperatorPanel:
 # --------------------------------------------------------------------------- one case re-planned
 def log_path(out: str | Path, design: int, label: str, task: str) -> Path:
     """Where the viewer writes the log of an operator session: ``OUT/operator/
-    design<k>-<person>-<task>.json`` (k from 1, as the viewer lists the front)."""
+    design<number>-<person>-<task>.json``, the design's number the archive's id."""
     slug = [re.sub(r"[^A-Za-z0-9.-]+", "_", t).strip("_") for t in (label, task)]
-    return Path(out) / "operator" / f"design{design + 1}-{slug[0]}-{slug[1]}.json"
+    return Path(out) / "operator" / f"design{int(design)}-{slug[0]}-{slug[1]}.json"
 
 
 def plan_with_operator(study: Study, x: np.ndarray, seed: int, label: str, task: str, operator: Operator) -> Case:

@@ -13,6 +13,7 @@ decides which design is shown (:meth:`Stage.show`). viser is an optional depende
 
 from __future__ import annotations
 
+import math
 import socket
 import threading
 from typing import Any
@@ -58,6 +59,22 @@ def free_port(host: str = "127.0.0.1") -> int:
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
         s.bind((host, 0))
         return int(s.getsockname()[1])
+
+
+VIEW_DIRECTION = np.array([1.0, -1.2, 0.9]) / np.linalg.norm([1.0, -1.2, 0.9])   # from the front left, above
+FRAME_MARGIN = 1.1          # the bounding sphere fills the view's height to within 10 %
+
+
+def framing(points: np.ndarray, fov: float) -> tuple[np.ndarray, np.ndarray]:
+    """(camera position, look-at) that frame some points (N, 3) [m] for a camera of vertical field
+    of view ``fov`` [rad]: looking at the centre of their bounds from :data:`VIEW_DIRECTION`, as
+    close as keeps their bounding sphere in view (radius at least 0.25 m)."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 3)
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    centre = (lo + hi) / 2
+    radius = max(float(np.linalg.norm(hi - lo)) / 2, 0.25)
+    distance = FRAME_MARGIN * radius / math.sin(min(max(fov, 0.1), 3.0) / 2)
+    return centre + distance * VIEW_DIRECTION, centre
 
 
 def fmt(value: Any) -> str:
@@ -315,8 +332,7 @@ class Stage:
         for ci, case in enumerate(self.cases):
             points.append(shape_poses(case.model, self.posture(ci))[:, :3, 3])
         pts = np.vstack(points) if points else np.zeros((1, 3))
-        centre = (pts.min(axis=0) + pts.max(axis=0)) / 2
-        size = max(float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0))), 0.5)
         camera = self.server.initial_camera
-        camera.look_at = tuple(centre)
-        camera.position = tuple(centre + size * np.array([1.0, -1.2, 0.9]))
+        position, look_at = framing(pts, float(camera.fov))
+        camera.look_at = tuple(look_at)
+        camera.position = tuple(position)

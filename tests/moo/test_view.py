@@ -113,8 +113,9 @@ def test_the_server_serves_the_page_on_the_loopback_on_a_free_port(viewer):
     assert viewer.url == f"http://127.0.0.1:{port}/?cedo_token={viewer.token}"
     with urllib.request.urlopen(viewer.url, timeout=10) as page:
         assert page.status == 200 and b"<html" in page.read().lower()
-    # the first front design is drawn: its obstacles, its target and its robot
-    assert viewer.design == 0 and viewer.scene is not None
+    # the knee design is drawn: its obstacles, its target and its robot
+    assert viewer.design == viewer.knee and viewer.scene is not None
+    assert viewer.front[viewer.knee] == select_designs(viewer.result)["knee"]
     names = {o.name for o in viewer.scene.obstacles}
     assert names == {"post"} and len(viewer._scene_handles) >= 2
     assert len(viewer._people) == len(viewer.cases) == 1

@@ -313,8 +313,9 @@ def test_the_viewer_replans_a_case_with_me_as_operator(folder, tmp_path, capsys)
         # the timeline plays the new trajectory, the breakdown scores it
         assert v.cases[0] is case and v._gui["frame"].max == max(len(case.result.path) - 1, 1)
         assert v.scores[0].status == case.result.status.value
-        log = log_path(folder, v.design, case.label, case.task)
-        assert log == folder / "operator" / f"design{v.design + 1}-RRR_20_20_25-pick.json" and log.exists()
+        number = v.result.number(v.front[v.design])           # the archive's id, as the report names it
+        log = log_path(folder, number, case.label, case.task)
+        assert log == folder / "operator" / f"design{number}-RRR_20_20_25-pick.json" and log.exists()
         assert decisions(log) and all(d.startswith("step ") for d in decisions(log))
         x = v.result.X[v.front[v.design]]
         replayed = replay_case(small_study.BEHIND_POST, x, v.seed, case.label, case.task, log)
