@@ -250,6 +250,48 @@ class Evaluation:
         return {"objectives": self.objectives(), "mean_solutions": self.mean_solutions,
                 "cases": [c.as_dict() for c in self.cases]}
 
+    def table(self) -> list[dict]:
+        """The breakdown as rows, one per (person, task) case, with the columns of
+        :data:`TABLE_COLUMNS` (plain values: str, bool, int, float or None), e.g. for a CSV."""
+        return [case_row(c) for c in self.cases]
+
+    def __str__(self) -> str:
+        """The objectives on one line, then the breakdown as a text table (``print(evaluation)``)."""
+        head = ", ".join(f"{n} {_short(v)}" for n, v in self.objectives().items() if math.isfinite(v))
+        return f"objectives: {head}\n" + text_table(self.table())
+
+
+TABLE_COLUMNS = ("person", "task", "status", "reached", "short_m", "rula", "rula_driver", "fatigue",
+                 "fatigue_joint", "visibility", "interventions")
+
+
+def case_row(c: CaseScore) -> dict:
+    """One case of a breakdown as a row of :data:`TABLE_COLUMNS`."""
+    return {"person": c.label, "task": c.task, "status": c.status, "reached": c.reached,
+            "short_m": None if c.reached else c.short_m, "rula": c.rula, "rula_driver": c.rula_driver,
+            "fatigue": c.fatigue, "fatigue_joint": c.fatigue_joint, "visibility": c.visibility,
+            "interventions": len(c.interventions)}
+
+
+def _short(v: object) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return "-" if not math.isfinite(v) else (str(int(v)) if v == round(v) and abs(v) < 1e6 else f"{v:.3g}")
+    return str(v)
+
+
+def text_table(rows: Sequence[dict]) -> str:
+    """Rows of dicts as a plain text table, columns aligned, values short (3 significant digits)."""
+    if not rows:
+        return "(no case)"
+    columns = list(rows[0])
+    cells = [columns] + [[_short(r.get(k)) for k in columns] for r in rows]
+    widths = [max(len(row[j]) for row in cells) for j in range(len(columns))]
+    return "\n".join("  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip() for row in cells)
+
 
 def _rula_input(p: Posture, s: EvaluationSettings, side: Side, load_kg: float, hold_s: float) -> rula.RulaInput:
     thr = math.radians(s.flag_threshold_deg)

@@ -10,11 +10,14 @@ the order of evaluation.
 
 from __future__ import annotations
 
+import csv
 import functools
+import io
 import math
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -22,6 +25,7 @@ import numpy as np
 from ergo import objectives as registry
 from ergo.evaluate import (
     OBJECTIVES,
+    TABLE_COLUMNS,
     Case,
     CaseScore,
     Evaluation,
@@ -46,6 +50,7 @@ from kinematics.planning import Gaze, PlannerSettings, Reach, default_policy, pl
 from kinematics.scene import CollisionChecker, Scene
 
 from .attempts import count_solutions
+from .folder import write_file
 from .space import DesignSpace
 
 POSTURES = ("standing", "seated")
@@ -307,6 +312,32 @@ class DesignResult:
     @property
     def objectives(self) -> dict:
         return self.evaluation.objectives()
+
+    def table(self) -> list[dict]:
+        """The breakdown as rows, one per (person, task) case (``ergo.evaluate.TABLE_COLUMNS``),
+        each after the design's values by name: what :meth:`to_csv` writes."""
+        return [{**self.design, **row} for row in self.evaluation.table()]
+
+    def to_csv(self, path: str | Path) -> Path:
+        """Write :meth:`table` as CSV (through ``moo.folder``: no link followed, a temporary
+        file renamed into place); return the path."""
+        path = Path(path)
+        rows = self.table()
+        buffer = io.StringIO()
+        writer = csv.DictWriter(buffer, fieldnames=list(rows[0]) if rows else list(TABLE_COLUMNS),
+                                lineterminator="\n")
+        writer.writeheader()
+        writer.writerows({k: ("" if v is None else v) for k, v in r.items()} for r in rows)
+        return write_file(path.parent, path.name, buffer.getvalue())
+
+    def __str__(self) -> str:
+        """The design, its objectives and constraints, then the breakdown as a text table:
+        ``print(result)`` in a few lines, not the dataclass's fields."""
+        values = ", ".join(f"{k} = {v:.6g}" if isinstance(v, float) else f"{k} = {v}" for k, v in self.design.items())
+        constraints = ", ".join(f"{float(g):g}" for g in np.asarray(self.G).ravel())
+        return (f"design: {values}\n" + str(self.evaluation)
+                + (f"\nconstraints (feasible <= 0): {constraints}" if constraints else "")
+                + f"\nevaluated in {self.seconds:.2f} s")
 
 
 def constraint_names(functions: Sequence[str], reach_constraint: str | float) -> tuple:
