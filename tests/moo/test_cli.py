@@ -105,7 +105,7 @@ def test_run_writes_the_results_folder(quick_run, capsys):
     assert doc["config"]["pop_size"] == 6 and doc["config"]["n_gen"] == 2        # the study's quick
     assert doc["config"]["study_ref"] == "studies.rrr_layout:STUDY" and doc["seed"] == 1
     lines = (quick_run / "front.csv").read_text().splitlines()
-    assert lines[0].startswith("triangle_1_x,triangle_2_x,block_y,accessibility") and len(lines) >= 2
+    assert lines[0].startswith("id,triangle_1_x,triangle_2_x,block_y,accessibility") and len(lines) >= 2
 
 
 def test_running_again_into_the_same_folder_is_an_error(quick_run, capsys):
