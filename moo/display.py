@@ -109,9 +109,10 @@ def bounds_hit(result: StudyResult, share: float = BOUND_SHARE) -> list[BoundHit
     out = []
     for i in sorted(int(i) for i in result.front):
         for v in result.study.space.variables:
-            if v.kind is VariableKind.CHOICE:
+            value = result.designs[i][v.name]
+            if v.kind is VariableKind.CHOICE or not isinstance(value, (int, float, np.integer, np.floating)):
                 continue
-            value, margin = float(result.designs[i][v.name]), share * (v.high - v.low)
+            value, margin = float(value), share * (v.high - v.low)
             for side, bound in (("lower", v.low), ("upper", v.high)):
                 if abs(value - bound) <= margin:
                     out.append(BoundHit(result.number(i), v, side))

@@ -41,6 +41,7 @@ import numpy as np
 
 from ergo.objectives import signs
 
+from ..display import value_text
 from ..search.faults import FAILED_VIOLATION
 from ..search.indicators import minimised, n_cases
 from ..search.results import StudyResult, reach_counts
@@ -221,7 +222,8 @@ class VariableSpan:
             return f"{v.name} {words}"
         lo, hi = min(self.values), max(self.values)
         dash = "\u2013" if lo >= 0 else " to "          # "-0.2\u20130.1" reads as a subtraction
-        span = format_value(lo) if lo == hi else f"{format_value(lo)}{dash}{format_value(hi)}"
+        a, b = value_text(v, lo, unit=False), value_text(v, hi, unit=False)     # rounded as a designer builds
+        span = a if a == b else f"{a}{dash}{b}"
         return f"{v.name} {span} {v.unit}".rstrip()
 
 

@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ergo.evaluate import Case
 from kinematics import draw
 from kinematics.errors import fail
 from kinematics.scene import Scene
@@ -42,7 +43,7 @@ def _archived(result: StudyResult, index: int) -> dict:
     return {(c.get("label"), c.get("task")): c for c in cases or []}
 
 
-def case_title(case, archived: dict) -> str:
+def case_title(case: Case, archived: dict) -> str:
     """"F5 / type: reached, 41 steps" (with how far short, the interventions, and a word when
     the re-plan differs from the archive), wrapped to :data:`TITLE_WIDTH`."""
     r = case.result

@@ -95,15 +95,15 @@ class Viewer(Stage):
         objectives, variables = list(study.objectives), list(study.space.variables)
         lines = [md(reach_rule(result)), "", md(accommodation_line(result)), ""]
         lines += [md(f"bound: {line}") + "\n" for line in bound_lines(result)]
-        lines += ["| # | " + " | ".join(md(short_name(o)) for o in objectives) + " | fit |",
+        lines += ["| # | " + " | ".join(md(short_name(o)) for o in objectives) + " | accommodated |",
                   "|" + "---|" * (len(objectives) + 2)]
         for i in self.front:
-            share = f"{fitted[i] * people:.0f}/{people}" if np.isfinite(fitted[i]) else "-"
+            share = f"{fitted[i] * people:.0f} / {people}" if np.isfinite(fitted[i]) else "-"
             knee = " \\*" if i == self.front[self.knee] else ""
             lines.append(f"| {result.number(i)}{knee} | " + " | ".join(md(objective_text(f)) for f in result.F[i])
                          + f" | {share} |")
         lines += ["", md("; ".join(f"{short_name(o)}: {o} ({sense(o)})" for o in objectives)
-                         + "; fit: people accommodated; *: the knee"), "",
+                         + "; accommodated: the people all of whose tasks reached; *: the knee"), "",
                   "| # | " + " | ".join(md(short_name(v.name)) for v in variables) + " |",
                   "|" + "---|" * (len(variables) + 1)]
         for i in self.front:

@@ -157,7 +157,8 @@ def test_cedo_view_lists_the_people_accommodated(shelf_run):
     app = Viewer(shelf_run.out, SHELF)
     table = app.front_markdown()
     assert markdown_text(accommodation_line(shelf_run)) in table and "| accommodated |" in table
-    rows = [line for line in table.splitlines() if line.startswith("| ") and not line.startswith("| #")]
+    first = table[table.index("| # |"):].split("\n\n")[0]           # the objectives' table, then the variables'
+    rows = [line for line in first.splitlines() if line.startswith("| ") and not line.startswith("| #")]
     assert len(rows) == len(shelf_run.front)
     assert all(line.rstrip(" |").endswith("/ 6") for line in rows)
 

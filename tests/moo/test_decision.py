@@ -9,6 +9,7 @@ import pytest
 from scipy.stats import spearmanr
 
 from kinematics import InputError
+from moo.display import value_text
 from moo.report import render_html
 from moo.report.decision import (
     VariableSpan,
@@ -21,7 +22,6 @@ from moo.report.decision import (
 )
 from moo.report.drivers import plot_driver, plot_drivers
 from moo.report.page import esc
-from moo.report.style import format_value
 from moo.search.run import run_study
 from moo.space import Variable
 from tests.moo.small_study import STUDY
@@ -87,9 +87,9 @@ def test_failed_designs_are_left_out_of_the_correlations(small):
 # --------------------------------------------------------------------------- spans
 def test_a_span_in_the_variables_unit():
     x = Variable("desk_height", 0.5, 1.0, unit="m")
-    assert VariableSpan(x, (0.72, 0.68, 0.7)).text == "desk_height 0.68\u20130.72 m"
-    assert VariableSpan(x, (0.7, 0.7)).text == "desk_height 0.7 m"
-    assert VariableSpan(Variable("y", -1, 1, unit="m"), (0.1, -0.2)).text == "y -0.2 to 0.1 m"
+    assert VariableSpan(x, (0.72, 0.68, 0.7)).text == "desk_height 0.680\u20130.720 m"     # to the millimetre
+    assert VariableSpan(x, (0.7, 0.7004)).text == "desk_height 0.700 m"
+    assert VariableSpan(Variable("y", -1, 1, unit="m"), (0.1, -0.2)).text == "y -0.200 to 0.100 m"
     assert VariableSpan(Variable("posts", 1, 3, kind="integer"), (3, 1)).text == "posts 1\u20133"
     side = Variable("side", kind="choice", choices=("left", "middle", "right"))
     assert VariableSpan(side, ("right", "left", "right")).text == "side left or right"
@@ -112,8 +112,9 @@ def test_the_span_lines_over_the_front_designs_everyone_reaches(small):
         values = [result.designs[i][name] for i in fitting]
         lo, hi = min(values), max(values)
         dash = "\u2013" if lo >= 0 else " to "
-        assert line == f"{name} {format_value(lo)}{dash}{format_value(hi)} m: the span of the front designs everyone " \
-            f"({who}) reaches"
+        v = STUDY.space.variables[STUDY.space.names.index(name)]
+        assert line == f"{name} {value_text(v, lo, unit=False)}{dash}{value_text(v, hi, unit=False)} m: the span of " \
+            f"the front designs everyone ({who}) reaches"
     F[:, 0] = 0.0
     nobody = span_lines(dataclasses.replace(_with_objectives(small, F), front=np.array(front)))
     assert nobody == [f"no front design lets everyone ({who}) reach: the best reaches 0 of 1 (person, task) cases"]

@@ -166,7 +166,7 @@ def test_store_makes_the_folder_and_report_and_resume_read_it(tmp_path, capsys):
     # the report reads it without the study's code, the design on its front
     assert main(["report", str(out)]) == 0
     page = (out / "report.html").read_text()
-    assert 'id="design-0"' in page and "small_part" in page
+    assert 'id="design-1"' in page and "small_part" in page          # the archive's id
     capsys.readouterr()
     # resume runs the study's NSGA-II into the folder: the same evaluations as a run of its own
     # (the stored design is read back if NSGA-II asks for it, and kept either way)
@@ -198,7 +198,7 @@ def test_store_into_a_run_starts_from_its_knee_with_its_seed_and_report_includes
     assert read_snapshot(out / ARCHIVE).meta[DESIGNED] == [x_key(session.latest.result.x)]
     assert main(["report", str(out)]) == 0
     page = (out / "report.html").read_text()
-    assert (f'id="design-{i}"' in page) == (i in after.front)
+    assert (f'id="design-{after.number(i)}"' in page) == (i in after.front)         # by the archive's id
     assert json.loads((out / "study.json").read_text())["history"]          # the run's history is kept
 
 

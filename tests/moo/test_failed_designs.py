@@ -46,7 +46,7 @@ def test_the_run_goes_on_and_archives_the_failures(tmp_path):
     # the front holds only designs that were evaluated
     assert len(result.X) == len(rows) and not any(bad(result.designs[i]) for i in result.front)
     front = (out / "front.csv").read_text().splitlines()[1:]
-    assert front and all(float(line.split(",")[0]) <= X_LIMIT for line in front)
+    assert front and all(float(line.split(",")[1]) <= X_LIMIT for line in front)       # after the id
     doc = json.loads((out / "study.json").read_text())
     assert doc["incidents"] == [f"{len(failures)} design{'s' if len(failures) > 1 else ''} failed in the study's "
                                 "code and counted as infeasible"]
