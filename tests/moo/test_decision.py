@@ -9,6 +9,7 @@ import pytest
 from scipy.stats import spearmanr
 
 from kinematics import InputError
+from moo.display import value_text
 from moo.report import render_html
 from moo.report.decision import (
     VariableSpan,
@@ -21,7 +22,6 @@ from moo.report.decision import (
 )
 from moo.report.drivers import plot_driver, plot_drivers
 from moo.report.page import esc
-from moo.report.style import format_value
 from moo.search.run import run_study
 from moo.space import Variable
 from tests.moo.small_study import STUDY
@@ -66,8 +66,10 @@ def test_correlations_are_better_with_better(small):
     assert corr.archive[0, 1] == pytest.approx(-1.0)
     assert spearmanr(result.F[:, 0], result.F[:, 1]).statistic == pytest.approx(1.0)   # the raw numbers agree
     assert corr.most_conflicting()[:2] == ("accessibility", "fatigue")
-    assert conflict_sentence(corr).startswith("The most conflicting objectives are accessibility and fatigue "
-                                              f"(\u03c1 \u22121.00 over the {E} evaluated designs")
+    # one front design: no correlation on the front, so the sentence says it is over the evaluated designs
+    assert conflict_sentence(corr).startswith("The most conflicting objectives over the evaluated designs are "
+                                              f"accessibility and fatigue (\u03c1 \u22121.00 over the {E} evaluated "
+                                              "designs; undefined over the 1 front designs")
     # accessibility rising as fatigue falls: both better together, no conflict
     agree = objective_correlations(_with_objectives(small, np.column_stack([t, 1 - t / E])))
     assert agree.archive[0, 1] == pytest.approx(1.0)
@@ -85,9 +87,9 @@ def test_failed_designs_are_left_out_of_the_correlations(small):
 # --------------------------------------------------------------------------- spans
 def test_a_span_in_the_variables_unit():
     x = Variable("desk_height", 0.5, 1.0, unit="m")
-    assert VariableSpan(x, (0.72, 0.68, 0.7)).text == "desk_height 0.68\u20130.72 m"
-    assert VariableSpan(x, (0.7, 0.7)).text == "desk_height 0.7 m"
-    assert VariableSpan(Variable("y", -1, 1, unit="m"), (0.1, -0.2)).text == "y -0.2 to 0.1 m"
+    assert VariableSpan(x, (0.72, 0.68, 0.7)).text == "desk_height 0.680\u20130.720 m"     # to the millimetre
+    assert VariableSpan(x, (0.7, 0.7004)).text == "desk_height 0.700 m"
+    assert VariableSpan(Variable("y", -1, 1, unit="m"), (0.1, -0.2)).text == "y -0.200 to 0.100 m"
     assert VariableSpan(Variable("posts", 1, 3, kind="integer"), (3, 1)).text == "posts 1\u20133"
     side = Variable("side", kind="choice", choices=("left", "middle", "right"))
     assert VariableSpan(side, ("right", "left", "right")).text == "side left or right"
@@ -104,12 +106,15 @@ def test_the_span_lines_over_the_front_designs_everyone_reaches(small):
     assert np.flatnonzero(everyone_reaches(result)).tolist() == sorted(fitting)
     lines = span_lines(result)
     who = STUDY.members[0].label
-    assert lines[0] == f"2 of {len(front)} front designs let everyone ({who}) reach every task; across them:"
+    assert lines[0].startswith(f"2 of {len(front)} front designs let everyone ({who}) reach every task; the span "
+                               "of each variable across them (the values these designs take, not a recommended range")
     for line, name in zip(lines[1:], STUDY.space.names, strict=True):
         values = [result.designs[i][name] for i in fitting]
         lo, hi = min(values), max(values)
         dash = "\u2013" if lo >= 0 else " to "
-        assert line == f"{name} {format_value(lo)}{dash}{format_value(hi)} m works for everyone on the front ({who})"
+        v = STUDY.space.variables[STUDY.space.names.index(name)]
+        assert line == f"{name} {value_text(v, lo, unit=False)}{dash}{value_text(v, hi, unit=False)} m: the span of " \
+            f"the front designs everyone ({who}) reaches"
     F[:, 0] = 0.0
     nobody = span_lines(dataclasses.replace(_with_objectives(small, F), front=np.array(front)))
     assert nobody == [f"no front design lets everyone ({who}) reach: the best reaches 0 of 1 (person, task) cases"]
