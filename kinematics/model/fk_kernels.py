@@ -13,6 +13,14 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+# Constants a kernel passes to another kernel. A literal 0 or True is typed Literal[int](0) or
+# Literal[bool](True), and numba compiles the callee once more for it beside the int64 or bool of
+# its other callers; these are typed int64 and bool, so each callee compiles once (issue 25: the
+# first run compiles every kernel).
+ZERO = np.int64(0)
+NO = np.bool_(False)
+YES = np.bool_(True)
+
 
 class TreeArrays(NamedTuple):
     """A kinematic tree's constants as the kernels read them, built once by the tree
@@ -150,5 +158,5 @@ def frame_over(T0: np.ndarray, tree: TreeArrays, Q: np.ndarray, build: np.ndarra
     for i in range(N):
         for j in range(n):
             if build[j]:
-                joint_frame(S, 0, parents[j] + 1, j + 1, C[j], theta[j], d[j], Q[i, j], revolute[j])
+                joint_frame(S, ZERO, parents[j] + 1, j + 1, C[j], theta[j], d[j], Q[i, j], revolute[j])
         out[i] = S[0, frame]

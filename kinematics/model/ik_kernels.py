@@ -13,7 +13,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from kinematics.model.fk_kernels import TreeArrays, joint_frame
+from kinematics.model.fk_kernels import ZERO, TreeArrays, joint_frame
 
 
 class IKChain(NamedTuple):
@@ -48,7 +48,7 @@ def _chain_point(T, q, chain, tree, frame, offset, p):
     C, theta, d, revolute, parents = tree.const, tree.theta, tree.d, tree.revolute, tree.parents
     T[0, 0] = tree.base
     for j in chain:
-        joint_frame(T, 0, parents[j] + 1, j + 1, C[j], theta[j], d[j], q[j], revolute[j])
+        joint_frame(T, ZERO, parents[j] + 1, j + 1, C[j], theta[j], d[j], q[j], revolute[j])
     F = T[0, frame]
     for r in range(3):
         p[r] = F[r, 0] * offset[0] + F[r, 1] * offset[1] + F[r, 2] * offset[2] + F[r, 3]
@@ -177,7 +177,7 @@ def perturbed_in_limits(Q: np.ndarray, per: int, scale: np.ndarray, Z: np.ndarra
         for j in range(n):
             P[kept, j] = row[j]
             if build[j]:
-                joint_frame(S, 0, parents[j] + 1, j + 1, C[j], theta[j], d[j], row[j], revolute[j])
+                joint_frame(S, ZERO, parents[j] + 1, j + 1, C[j], theta[j], d[j], row[j], revolute[j])
         out[kept] = S[0, frame]
         kept += 1
     return kept

@@ -335,7 +335,8 @@ class KinematicTree(DerivedCache):
             ``T[:, 0]`` is the base, ``T[:, j + 1]`` the frame of joint j.
         """
         Q = self.check_q(Q)
-        return fk_batch(self.arrays, Q)
+        # C-contiguous and writable, as the planner's own arrays: one compiled fk_batch, not three
+        return fk_batch(self.arrays, np.require(Q, np.float64, ("C", "W")))
 
     def frames(self, Q: np.ndarray, T: np.ndarray | None = None) -> np.ndarray:
         """The frames of postures Q: ``T`` when the caller already has them, else :meth:`fk`.

@@ -21,7 +21,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from kinematics.model.fk_kernels import TreeArrays, frame_of, joint_frame
+from kinematics.model.fk_kernels import NO, YES, ZERO, TreeArrays, frame_of, joint_frame
 from kinematics.scene.collision_kernels import NON_FINITE, PROVEN_HIT, SceneArrays, screen
 
 FIRST_CHUNK = 8      # postures of a segment checked in the first batched call; each next call doubles
@@ -165,9 +165,9 @@ def _pairwise(Q: np.ndarray, i: int, x: np.ndarray) -> float:  # pragma: no cove
     """sum_j (Q[i, j] - x[j])**2, as numpy's pairwise sum adds it."""
     n = x.shape[0]
     if n <= PAIRWISE_BLOCK:
-        return _block(Q, i, x, 0, n)
+        return _block(Q, i, x, ZERO, n)
     h = _half(n)
-    return _split2(Q, i, x, 0, h) + _split2(Q, i, x, h, n - h)
+    return _split2(Q, i, x, ZERO, h) + _split2(Q, i, x, h, n - h)
 
 
 @njit(cache=True, nogil=True)
@@ -320,10 +320,10 @@ def scan_segment(a: np.ndarray, b: np.ndarray, k: int, order: np.ndarray, pos: i
             return pos, PROVEN_HIT
         for j in range(n):
             if moved[j] == ACTIVE:
-                joint_frame(Tbuf, 0, parents[j] + 1, j + 1, C[j], theta[j], d[j], q[j], revolute[j])
+                joint_frame(Tbuf, ZERO, parents[j] + 1, j + 1, C[j], theta[j], d[j], q[j], revolute[j])
             elif moved[j] == CARRIED:
                 frame_of(Tbuf, 0, parents[j] + 1, j + 1, C[j], kept[j, 0], kept[j, 1], kept[j, 2])
-        v = screen(Tbuf, 0, sc)
+        v = screen(Tbuf, ZERO, sc)
         if v != 0:
             return pos, v
         pos += 1
@@ -409,8 +409,8 @@ def connect_run(samples: np.ndarray, st: np.ndarray, trees: ConnectTrees, work: 
                 return RUN_SAMPLES
             x[:] = samples[st[IT]]
             st[IT] += 1
-            near = (_begin(goal_q, st[N_GOAL], x, False, step, res, seg_a, seg_b, st, order) if a_goal
-                    else _begin(start_q, st[N_START], x, False, step, res, seg_a, seg_b, st, order))
+            near = (_begin(goal_q, st[N_GOAL], x, NO, step, res, seg_a, seg_b, st, order) if a_goal
+                    else _begin(start_q, st[N_START], x, NO, step, res, seg_a, seg_b, st, order))
             if near < 0:
                 st[PHASE] = EXTEND
                 continue
@@ -475,8 +475,8 @@ def connect_run(samples: np.ndarray, st: np.ndarray, trees: ConnectTrees, work: 
             continue
         st[NEW] = new
         x[:] = goal_q[new] if a_goal else start_q[new]
-        near = (_begin(start_q, st[N_START], x, True, step, res, seg_a, seg_b, st, order) if a_goal
-                else _begin(goal_q, st[N_GOAL], x, True, step, res, seg_a, seg_b, st, order))
+        near = (_begin(start_q, st[N_START], x, YES, step, res, seg_a, seg_b, st, order) if a_goal
+                else _begin(goal_q, st[N_GOAL], x, YES, step, res, seg_a, seg_b, st, order))
         if near < 0:
             st[PHASE] = CONNECT
             continue

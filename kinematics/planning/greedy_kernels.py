@@ -22,7 +22,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from kinematics.model.fk_kernels import TreeArrays
+from kinematics.model.fk_kernels import ZERO, TreeArrays
 from kinematics.planning.kernels import (
     CandidateBuffers,
     ObjectiveArrays,
@@ -170,7 +170,7 @@ def _visited(vkeys, n_v, qkey, a, key_a) -> bool:  # pragma: no cover - compiled
 @njit(cache=True, nogil=True)
 def key_visited(vkeys: np.ndarray, n_v: int, key: np.ndarray) -> bool:  # pragma: no cover - compiled
     """Whether the key (n,) is among vkeys[:n_v]."""
-    return _visited(vkeys, n_v, key, 0, key[0])
+    return _visited(vkeys, n_v, key, ZERO, key[0])
 
 
 @njit(cache=True, nogil=True)

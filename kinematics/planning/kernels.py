@@ -13,7 +13,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from kinematics.model.fk_kernels import TreeArrays, frame_of, joint_frame
+from kinematics.model.fk_kernels import ZERO, TreeArrays, frame_of, joint_frame
 from kinematics.scene.collision_kernels import PROVEN_HIT, SceneArrays, screen
 
 TERM_REACH, TERM_GAZE = 0, 1
@@ -174,7 +174,7 @@ def kept_candidate_distances(T0: np.ndarray, q: np.ndarray, cs: np.ndarray, join
     weights, scratch, keep, D = ob.weights, buf.scratch, buf.keep, buf.D
     n = q.shape[0]
     scratch[0] = T0
-    _term_errors_into(scratch, 0, kind, frame, offset, direction, target, e)
+    _term_errors_into(scratch, ZERO, kind, frame, offset, direction, target, e)
     d0 = _weighted(e, weights)
     count = 0
     for k in range(joints.shape[0]):
@@ -187,7 +187,7 @@ def kept_candidate_distances(T0: np.ndarray, q: np.ndarray, cs: np.ndarray, join
             for j in range(a, n):
                 if moves[a, j] and need[j]:
                     moved_frame(scratch, 0, j, a, parents, C, cs, ca)
-            _term_errors_into(scratch, 0, kind, frame, offset, direction, target, e)
+            _term_errors_into(scratch, ZERO, kind, frame, offset, direction, target, e)
             D[count] = _weighted(e, weights)
             for j in range(a, n):
                 if moves[a, j] and need[j]:
@@ -209,7 +209,7 @@ def moved_frames(T0: np.ndarray, q: np.ndarray, joint: int, delta: float, tree: 
     for j in range(joint, q.shape[0]):
         if moves[joint, j]:
             qj = q[j] + delta if j == joint else q[j]
-            joint_frame(Tout, 0, parents[j] + 1, j + 1, C[j], theta[j], d[j], qj, revolute[j])
+            joint_frame(Tout, ZERO, parents[j] + 1, j + 1, C[j], theta[j], d[j], qj, revolute[j])
 
 
 @njit(cache=True, nogil=True)
@@ -227,7 +227,7 @@ def screen_in_order(T0: np.ndarray, q: np.ndarray, joints: np.ndarray, deltas: n
     for pos in range(start, order.shape[0]):
         k = order[pos]
         moved_frames(T0, q, joints[k], deltas[k], tree, Tout)
-        v = screen(Tout, 0, sc)
+        v = screen(Tout, ZERO, sc)
         if v != PROVEN_HIT:
             return pos, v
     return order.shape[0], PROVEN_HIT
@@ -242,7 +242,7 @@ def screen_motion(T0: np.ndarray, q: np.ndarray, joint: int, between: np.ndarray
     verdict: PROVEN_HIT, rows for FCL, or NON_FINITE); (len(between), 0) when all are free."""
     for i in range(start, between.shape[0]):
         moved_frames(T0, q, joint, between[i], tree, Tout)
-        v = screen(Tout, 0, sc)
+        v = screen(Tout, ZERO, sc)
         if v != 0:
             return i, v
     return between.shape[0], 0

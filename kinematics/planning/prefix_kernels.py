@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numba import njit
 
-from kinematics.model.fk_kernels import TreeArrays, joint_frame
+from kinematics.model.fk_kernels import ZERO, TreeArrays, joint_frame
 from kinematics.scene.collision_kernels import PROVEN_HIT, SceneArrays, screen
 
 
@@ -72,8 +72,8 @@ def scan_postures(Q: np.ndarray, q0: np.ndarray, k: np.ndarray, tree: TreeArrays
                         return i, 0, PROVEN_HIT
             Tbuf[0, 0] = base
             for c in range(n):
-                joint_frame(Tbuf, 0, parents[c] + 1, c + 1, C[c], theta[c], d[c], x[c], revolute[c])
-            v = screen(Tbuf, 0, sc)
+                joint_frame(Tbuf, ZERO, parents[c] + 1, c + 1, C[c], theta[c], d[c], x[c], revolute[c])
+            v = screen(Tbuf, ZERO, sc)
             if v != 0:
                 return i, j, v
             j += 1

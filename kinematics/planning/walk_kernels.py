@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 from numba import njit
 
-from kinematics.model.fk_kernels import TreeArrays
+from kinematics.model.fk_kernels import NO, YES, TreeArrays
 from kinematics.planning.greedy_kernels import int_key, key_visited
 from kinematics.planning.prefix_kernels import motion_steps, scan_postures
 from kinematics.scene.collision_kernels import NON_FINITE, PROVEN_HIT, SceneArrays
@@ -128,7 +128,7 @@ def walk_tries(U: np.ndarray, q: np.ndarray, wt: WalkTries, tree: TreeArrays, Tb
             phase, i, j, pending = _POSTURES, 0, 0, -1
         k = np.ones(N, dtype=np.int64)
         if phase == _POSTURES:
-            i, j, v = scan_postures(W, q, k, tree, Tbuf, False, i, j, pending, sc)
+            i, j, v = scan_postures(W, q, k, tree, Tbuf, NO, i, j, pending, sc)
             if v != 0 and v != PROVEN_HIT:
                 st[WALK_TRY], st[WALK_PHASE], st[WALK_I], st[WALK_J], st[WALK_VERDICT] = t, phase, i, j, v
                 return WALK_FCL
@@ -145,7 +145,7 @@ def walk_tries(U: np.ndarray, q: np.ndarray, wt: WalkTries, tree: TreeArrays, Tb
         elif res >= 0.0:
             k = motion_steps(W, q, res)
         if phase == _MOTIONS:
-            i, j, v = scan_postures(W, q, k, tree, Tbuf, True, i, j, pending, sc)
+            i, j, v = scan_postures(W, q, k, tree, Tbuf, YES, i, j, pending, sc)
             if v != 0 and v != PROVEN_HIT:
                 st[WALK_TRY], st[WALK_PHASE], st[WALK_I], st[WALK_J], st[WALK_VERDICT] = t, phase, i, j, v
                 return WALK_FCL

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from kinematics.model.fk_kernels import TreeArrays, joint_frame
+from kinematics.model.fk_kernels import ZERO, TreeArrays, joint_frame
 from kinematics.scene.collision_kernels import NON_FINITE, SceneArrays, screen_moved
 
 
@@ -35,7 +35,7 @@ def screen_over_moved(S: np.ndarray, tree: TreeArrays, Q: np.ndarray, start: int
     for i in range(start, N):
         for j in range(n):
             if build[j]:
-                joint_frame(S, 0, parents[j] + 1, j + 1, C[j], theta[j], d[j], Q[i, j], revolute[j])
+                joint_frame(S, ZERO, parents[j] + 1, j + 1, C[j], theta[j], d[j], Q[i, j], revolute[j])
         v = screen_moved(S, 0, moved, sc)
         verdict[i] = v
         if v == NON_FINITE or v > 0:
