@@ -165,11 +165,17 @@ def _add_backend_options(parser: argparse.ArgumentParser) -> None:
 
 def _add_progress_option(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                        help="progress bars on stderr (default: when stderr is a terminal)")
+                        help="progress bars on stderr (default: when stderr is a terminal; else one line a generation)")
 
 
 def _progress(args: argparse.Namespace) -> bool:
     return sys.stderr.isatty() if args.progress is None else bool(args.progress)
+
+
+def _log(args: argparse.Namespace) -> Any:
+    """Without progress bars (``--no-progress``, or stderr not a terminal), plain lines on stderr:
+    one a generation, and a note when the kernels compile on a first run."""
+    return None if _progress(args) else sys.stderr
 
 
 @contextmanager
@@ -265,7 +271,7 @@ def _run_study(args: argparse.Namespace, study: Study, ref: str | None) -> int:
         with _backend(args) as backend:
             n_jobs = capped_n_jobs(args.n_jobs, backend)
             result = run_study(study, seed=args.seed, pop_size=pop_size, n_gen=n_gen, n_jobs=n_jobs,
-                               out=out, backend=backend, progress=_progress(args), study_ref=ref,
+                               out=out, backend=backend, progress=_progress(args), log=_log(args), study_ref=ref,
                                max_worker_restarts=args.max_worker_restarts, fail_fast=args.fail_fast)
             write_plots_and_report(result)      # the search, then the report (the search knows nothing of it)
     except BaseException:
@@ -299,7 +305,7 @@ def _resume(args: argparse.Namespace) -> int:
     read_study_json(Path(args.dir))         # a damaged study.json: refused now, not after the run
     with _backend(args) as backend:
         result = resume(Path(args.dir), study=args.study, n_jobs=capped_n_jobs(args.n_jobs, backend), backend=backend,
-                        progress=_progress(args), max_worker_restarts=args.max_worker_restarts,
+                        progress=_progress(args), log=_log(args), max_worker_restarts=args.max_worker_restarts,
                         fail_fast=args.fail_fast, retry_failed=args.retry_failed)
         write_plots_and_report(result)
     _summary(result, _report_path(result))

@@ -107,11 +107,15 @@ class Evaluator:
     max_worker_restarts : how many times in a run a dead worker's designs go to a fresh pool
     fail_fast : raise ``moo.search.faults.DesignFailed`` at the first failed design (it is archived first)
     retry_failed : evaluate designs archived as failed again (once each), instead of re-using the failure
+    compile_first : evaluate the first design to compute alone, on the pool, before the others: on a
+        first run numba then compiles the kernels once, in that worker, and the other workers load
+        them from its cache instead of compiling the same kernels at the same time (dask's workers
+        keep their own caches: ignored there). Results are the same either way.
     """
 
     def __init__(self, study: Study, seed: int, archive: Archive | None = None, n_jobs: int | None = None,
                  backend: str | None = None, on_result: Callable | None = None, *, max_worker_restarts: int = 3,
-                 fail_fast: bool = False, retry_failed: bool = False) -> None:
+                 fail_fast: bool = False, retry_failed: bool = False, compile_first: bool = False) -> None:
         from joblib.parallel import get_active_backend
 
         if n_jobs is not None and (not is_int(n_jobs) or n_jobs == 0 or n_jobs < -1):
@@ -130,6 +134,8 @@ class Evaluator:
         self.n_reused = 0
         self.max_worker_restarts = int(max_worker_restarts)
         self.fail_fast, self.retry_failed = bool(fail_fast), bool(retry_failed)
+        self.compile_first = bool(compile_first) and backend != "dask"
+        self.feasible: set = set()      # keys of the designs that met every constraint (for the progress lines)
         self.failures: dict = {}        # {key: DesignFailure} of the designs that failed in this run
         self.n_worker_deaths = 0
         self._retried: set = set()
@@ -165,6 +171,7 @@ class Evaluator:
         bad_F, bad_G = penalty(self.study)
         F = np.array([bad_F if k in failed else known[k][0] for k in keys])
         G = np.array([bad_G if k in failed else known[k][1] for k in keys]).reshape(len(keys), -1)
+        self.feasible.update(k for k, g in zip(keys, G, strict=True) if k not in failed and np.all(g <= 0))
         return F, G, np.array([k in failed for k in keys], dtype=bool)
 
     def _check_known(self, known: dict) -> None:
@@ -183,6 +190,11 @@ class Evaluator:
 
         while todo:
             try:
+                if self.compile_first:
+                    first = next(iter(todo))
+                    self._parallel({first: todo[first]}, known, failed)
+                    todo.pop(first, None)
+                    self.compile_first = False
                 self._parallel(todo, known, failed)
             except TerminatedWorkerError as exc:
                 self.n_worker_deaths += 1

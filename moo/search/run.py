@@ -30,9 +30,11 @@ import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import TextIO
 
 import numpy as np
 
+from kinematics.compiled import kernels_cached
 from kinematics.errors import InputError, check_int, fail
 
 from ..definition import check_same_definition, fingerprint
@@ -114,7 +116,7 @@ def discard_empty_run(out: Path, before: tuple[bool, bool] | None) -> None:
 def run_study(study: Study, seed: int = 1, pop_size: int = 20, n_gen: int = 10, n_jobs: int | None = None,
               out: str | Path | None = None, *, backend: str | None = None, progress: bool = False,
               study_ref: str | None = None, max_worker_restarts: int = 3, fail_fast: bool = False,
-              retry_failed: bool = False, _resume: bool = False) -> StudyResult:
+              retry_failed: bool = False, log: TextIO | None = None, _resume: bool = False) -> StudyResult:
     """Search the study's design space with NSGA-II (Deb et al. 2002, as pymoo implements it).
 
     Parameters
@@ -132,6 +134,13 @@ def run_study(study: Study, seed: int = 1, pop_size: int = 20, n_gen: int = 10, 
     fail_fast : stop at the first design that fails in the study's code (``RunStopped``) instead
         of archiving it as infeasible and going on
     retry_failed : evaluate designs the archive holds as failed again (for resume)
+    log : a stream for plain progress lines (``cedo run`` without a terminal): one a generation
+        (evaluations, feasible designs, hypervolume, elapsed time), and a note before the first
+        generation when numba's cache is cold and the kernels compile first
+
+    On a first run (numba's cache cold, ``kinematics.compiled``), the first design is evaluated
+    alone, in one worker, before the others: the kernels compile once instead of once a worker
+    at the same time, and the other workers load them from the cache.
 
     The search writes the archive, ``front.csv`` and ``study.json`` only; the plots and
     ``report.html`` are the report's (``moo.report.outputs``: ``cedo run`` writes them after
@@ -182,9 +191,13 @@ def run_study(study: Study, seed: int = 1, pop_size: int = 20, n_gen: int = 10, 
                          study_record=study_record(study, config["study_ref"]), definition=fingerprint(study))
 
     bars = _Progress(n_gen, pop_size) if progress else None
+    cold = not kernels_cached()
+    if log is not None and cold:
+        print("compiling cedo's kernels (first run only, about a minute)...", file=log, flush=True)
     evaluator = Evaluator(study, seed, archive, n_jobs=n_jobs, backend=backend,
                           on_result=None if bars is None else bars.evaluated,
-                          max_worker_restarts=max_worker_restarts, fail_fast=fail_fast, retry_failed=retry_failed)
+                          max_worker_restarts=max_worker_restarts, fail_fast=fail_fast, retry_failed=retry_failed,
+                          compile_first=cold)
     problem = LayoutProblem(study, evaluator)
     algorithm = NSGA2(pop_size=pop_size, sampling=LHS(), eliminate_duplicates=True)
     algorithm.setup(problem, termination=("n_gen", n_gen), seed=seed, verbose=False)
@@ -208,6 +221,10 @@ def run_study(study: Study, seed: int = 1, pop_size: int = 20, n_gen: int = 10, 
                 archive.checkpoint(generation, algorithm.pop.get("X"), Fpop, entry["n_evaluations"], entry["seconds"])
             if bars is not None:
                 bars.generation(entry)
+            if log is not None:
+                print(f"generation {generation}/{n_gen}: {entry['n_evaluations']} evaluations, "
+                      f"{len(evaluator.feasible)} feasible, hypervolume {entry['hypervolume']:.4f}, "
+                      f"{time.perf_counter() - start:.1f} s", file=log, flush=True)
     except KeyboardInterrupt as exc:        # SIGINT, or SIGTERM as moo.search.faults.Interrupted
         _stop_workers()
         raise _interrupted(exc, archive, out_path, evaluator.generation) from None
@@ -278,7 +295,7 @@ def _nothing_succeeded(archive: Archive, out: Path) -> None:
 
 def resume(out: str | Path, *, study: Study | str | None = None, n_jobs: int | None = None,
            backend: str | None = None, progress: bool = False, max_worker_restarts: int = 3,
-           fail_fast: bool = False, retry_failed: bool = False) -> StudyResult:
+           fail_fast: bool = False, retry_failed: bool = False, log: TextIO | None = None) -> StudyResult:
     """Continue a killed run to the same final front, re-using every archived evaluation; archived
     failures are re-used too unless ``retry_failed``.
 
@@ -289,7 +306,7 @@ def resume(out: str | Path, *, study: Study | str | None = None, n_jobs: int | N
         ``file.py``, ``module:ATTR``); None only for a built-in study the archive names, since a
         results folder's own reference is never imported (``moo.search.loader.study_for_folder``).
         Its definition must be the one the run recorded.
-    n_jobs, backend, progress, max_worker_restarts, fail_fast : as for :func:`run_study`
+    n_jobs, backend, progress, max_worker_restarts, fail_fast, log : as for :func:`run_study`
         (n_jobs and backend default to the run's)
     retry_failed : evaluate the archived failed designs again
 
@@ -302,7 +319,7 @@ def resume(out: str | Path, *, study: Study | str | None = None, n_jobs: int | N
                          n_gen=int(config["n_gen"]), n_jobs=n_jobs if n_jobs is not None else config.get("n_jobs"),
                          backend=backend if backend is not None else config.get("backend"), out=Path(out),
                          progress=progress, study_ref=ref, max_worker_restarts=max_worker_restarts,
-                         fail_fast=fail_fast, retry_failed=retry_failed, _resume=True)
+                         fail_fast=fail_fast, retry_failed=retry_failed, log=log, _resume=True)
 
 
 class _Progress:
