@@ -173,9 +173,10 @@ def _progress(args: argparse.Namespace) -> bool:
 
 
 def _log(args: argparse.Namespace) -> Any:
-    """Without progress bars (``--no-progress``, or stderr not a terminal), plain lines on stderr:
-    one a generation, and a note when the kernels compile on a first run."""
-    return None if _progress(args) else sys.stderr
+    """Without progress bars (``--no-progress``, or stderr not a terminal), plain lines on stdout,
+    before the summary: one a generation, and a note when the kernels compile on a first run
+    (stderr keeps to one ``error:`` line when a run stops)."""
+    return None if _progress(args) else sys.stdout
 
 
 @contextmanager
