@@ -24,7 +24,7 @@ from pathlib import Path
 
 
 def _cedo_run(study: str, seed: int, out: Path, cache: Path) -> tuple[float, str]:
-    """Wall seconds of one `cedo run --quick` and what it printed on stderr."""
+    """Wall seconds of one `cedo run --quick` and what it printed (stdout, then stderr)."""
     env = {**os.environ, "NUMBA_CACHE_DIR": str(cache)}
     command = [sys.executable, "-c", "import sys; from moo.cli import main; sys.exit(main())",
                "run", study, "--quick", "--seed", str(seed), "--out", str(out), "--no-progress"]
@@ -33,7 +33,7 @@ def _cedo_run(study: str, seed: int, out: Path, cache: Path) -> tuple[float, str
     seconds = time.perf_counter() - start
     if done.returncode:
         raise SystemExit(f"cedo run failed ({done.returncode}):\n{done.stderr}")
-    return seconds, done.stderr
+    return seconds, done.stdout + done.stderr
 
 
 def _count(cache: Path, suffix: str) -> int:
@@ -51,13 +51,13 @@ def main(argv: list[str] | None = None) -> dict:
         for i in range(args.repeat):
             cache = Path(tmp) / f"numba-cache-{i}"
             cache.mkdir()
-            c, err = _cedo_run(args.study, args.seed, Path(tmp) / f"cold-{i}", cache)
+            c, said = _cedo_run(args.study, args.seed, Path(tmp) / f"cold-{i}", cache)
             indexes.append(_count(cache, ".nbi"))
             data.append(_count(cache, ".nbc"))
             w, _ = _cedo_run(args.study, args.seed, Path(tmp) / f"warm-{i}", cache)
             cold.append(c)
             warm.append(w)
-            said = "said it compiles" if "compiling cedo's kernels" in err else "no compile note"
+            said = "said it compiles" if "compiling cedo's kernels" in said else "no compile note"
             print(f"pair {i + 1}: cold {c:6.1f} s   warm {w:6.1f} s   ratio {c / w:4.2f}   "
                   f"({indexes[-1]} kernels, {data[-1]} specialisations compiled; {said})", flush=True)
     c, w = statistics.median(cold), statistics.median(warm)
