@@ -41,14 +41,22 @@ from typing import Any, NoReturn
 
 from ergo.evaluate import Case
 from kinematics import draw
-from kinematics.errors import InputError, check_int, fail
+from kinematics.errors import InputError, fail
 from kinematics.planning import ReplayOperator, TerminalOperator, default_policy
 from kinematics.scene import Scene
 
-from .display import rounded_check
+from .cli_options import (
+    add_backend_options,
+    add_fault_options,
+    add_progress_option,
+    add_run_options,
+    int_at_least,
+    n_jobs,
+)
 from .folder import check_folder, check_out
 from .report.decision import select_designs, span_lines
 from .report.designs import knee_lines
+from .report.display import rounded_check
 from .report.outputs import write_plots_and_report
 from .report.report import REPORT, report_from_folder
 from .search.archive import ARCHIVE, Archive
@@ -100,27 +108,6 @@ def version() -> str:
         return "0+unknown"
 
 
-# --------------------------------------------------------------------------- argument types
-def _int_at_least(low: int) -> Callable[[str], int]:
-    def parse(text: str) -> int:
-        try:
-            return check_int("value", int(text), low=low)
-        except ValueError:          # not an integer (int), or below low (InputError)
-            raise argparse.ArgumentTypeError(f"expected an integer >= {low}, got {text!r}") from None
-
-    return parse
-
-
-def _n_jobs(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        value = 0
-    if value == 0 or value < -1:
-        raise argparse.ArgumentTypeError(f"expected a positive number of workers or -1 (all cores), got {text!r}")
-    return value
-
-
 def _say(*parts: object, file: Any = None, flush: bool = False) -> None:
     """print, with every control character shown as an escape (``moo.text.terminal_text``): what a
     results folder recorded (a study_ref, a failure's message) may hold terminal escape codes."""
@@ -128,49 +115,6 @@ def _say(*parts: object, file: Any = None, flush: bool = False) -> None:
 
 
 # --------------------------------------------------------------------------- run, resume, report
-def _add_run_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--seed", type=_int_at_least(0), default=1, metavar="S",
-                        help="the study seed; the same seed gives the same front on any number of workers (default 1)")
-    parser.add_argument("--n-jobs", type=_n_jobs, default=None, metavar="J",
-                        help="parallel workers (default 2; -1: all cores; a dask cluster uses all its workers)")
-    parser.add_argument("--pop-size", type=_int_at_least(2), default=None, metavar="P",
-                        help="NSGA-II population size (default: the study's)")
-    parser.add_argument("--n-gen", type=_int_at_least(1), default=None, metavar="G",
-                        help="number of generations (default: the study's)")
-    parser.add_argument("--quick", action="store_true",
-                        help="a smoke test: the study's small population and few generations")
-    parser.add_argument("--out", default=None, metavar="DIR", help="results folder (default results/STUDY_NAME)")
-    _add_backend_options(parser)
-    _add_progress_option(parser)
-    _add_fault_options(parser)
-
-
-def _add_fault_options(parser: argparse.ArgumentParser, *, resume: bool = False) -> None:
-    parser.add_argument("--max-worker-restarts", type=_int_at_least(0), default=3, metavar="N",
-                        help="how many times the designs of a worker that died are evaluated again on a fresh "
-                             "worker before the run stops (default 3)")
-    parser.add_argument("--fail-fast", action="store_true",
-                        help="stop at the first design that fails in the study's code (default: archive it as "
-                             "infeasible and go on)")
-    parser.add_argument("--debug", action="store_true", help="print tracebacks: of the first failed design, and of an "
-                        "error in the study's code")
-    if resume:
-        parser.add_argument("--retry-failed", action="store_true",
-                            help="evaluate the designs archived as failed again (default: re-use the failures)")
-
-
-def _add_backend_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--backend", choices=("loky", "dask"), default="loky",
-                        help="joblib backend: local processes (loky, default) or a dask cluster")
-    parser.add_argument("--scheduler", default=None, metavar="ADDR",
-                        help="the dask scheduler's address, e.g. tcp://scheduler:8786 (with --backend dask)")
-
-
-def _add_progress_option(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                        help="progress bars on stderr (default: when stderr is a terminal; else one line a generation)")
-
-
 def _progress(args: argparse.Namespace) -> bool:
     return sys.stderr.isatty() if args.progress is None else bool(args.progress)
 
@@ -548,7 +492,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("study", nargs="?", default=None, metavar="STUDY",
                      help=f"a built-in study (see 'cedo list') or a Python file defining STUDY "
                           f"(default {DEFAULT_STUDY})")
-    _add_run_options(run)
+    add_run_options(run)
     run.set_defaults(func=_run)
 
     res = sub.add_parser("resume", help="finish a killed run, re-using every archived evaluation",
@@ -557,11 +501,11 @@ def build_parser() -> argparse.ArgumentParser:
     res.add_argument("--study", default=None, metavar="FILE_OR_NAME",
                      help="the study's code, as 'cedo run' takes it; needed unless the run was of a built-in study "
                           "(a results folder is data: the study it names is never imported)")
-    res.add_argument("--n-jobs", type=_n_jobs, default=None, metavar="J",
+    res.add_argument("--n-jobs", type=n_jobs, default=None, metavar="J",
                      help="parallel workers (default: the run's, else 2)")
-    _add_backend_options(res)
-    _add_progress_option(res)
-    _add_fault_options(res, resume=True)
+    add_backend_options(res)
+    add_progress_option(res)
+    add_fault_options(res, resume=True)
     res.set_defaults(func=_resume)
 
     rep = sub.add_parser("report", help="rebuild the plots and report.html of a results folder",
@@ -585,7 +529,7 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--mannequin", nargs="+", action="extend", metavar="LABEL",
                     help="the mannequins or robots to plan, by label (default all)")
     pl.add_argument("--task", nargs="+", action="extend", metavar="NAME", help="the tasks to plan (default all)")
-    pl.add_argument("--seed", type=_int_at_least(0), default=1, metavar="S", help="the study seed (default 1)")
+    pl.add_argument("--seed", type=int_at_least(0), default=1, metavar="S", help="the study seed (default 1)")
     pl.add_argument("--out", default=None, metavar="DIR", help="folder for the pictures (default results/STUDY/plan)")
     who = pl.add_mutually_exclusive_group()
     who.add_argument("--interactive", action="store_true",
@@ -615,9 +559,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="the results folder to store into (default results/STUDY_NAME); if it holds evaluations "
                           "of the study, the session starts from the knee of its front, with its seed")
     des.add_argument("--port", type=_port, default=None, metavar="N", help="the port (default: a free one)")
-    des.add_argument("--workers", type=_int_at_least(1), default=None, metavar="N",
+    des.add_argument("--workers", type=int_at_least(1), default=None, metavar="N",
                      help="worker processes planning the population (default 2)")
-    des.add_argument("--seed", type=_int_at_least(0), default=None, metavar="S",
+    des.add_argument("--seed", type=int_at_least(0), default=None, metavar="S",
                      help="the study seed (default: the results folder's, else 1)")
     des.add_argument("--debug", action="store_true", help="print the traceback of an error loading the study's code")
     des.set_defaults(func=_design)
@@ -707,7 +651,7 @@ def study_main(study: Study, argv: Sequence[str] | None = None) -> int:
     else:
         prog = f"python -m {ref.rsplit(':', 1)[0]}"
     parser = _Parser(prog=prog, description=study.description or f"Run the study {study.name!r} with NSGA-II.")
-    _add_run_options(parser)
+    add_run_options(parser)
     args = parser.parse_args(argv)
     return _call(lambda a: _run_study(a, study, ref), args)
 

@@ -23,6 +23,9 @@ ALLOWED_PRIVATE_READS = {
     ("kinematics/scene/scene.py", "_getframe"),
     # loky's reusable pool, looked at without starting one (loky has no public way to ask)
     ("moo/search/run.py", "_executor"),
+    # numba's cache index of a kernel: numba has no public way to ask whether a kernel is cached
+    ("kinematics/compiled.py", "_cache"), ("kinematics/compiled.py", "_cache_file"),
+    ("kinematics/compiled.py", "_index_path"),
 }
 # The public API of named tuples (``tup._replace(...)``), whose names start with an underscore.
 NAMEDTUPLE_API = {"_replace", "_asdict", "_fields", "_make"}

@@ -68,7 +68,8 @@ def test_the_shared_core_imports_no_room():
 
 def test_the_top_of_moo_holds_the_core_the_cli_and_the_old_paths_only():
     top = {p.stem for p in MOO.glob("*.py")} - {"__init__"}
-    assert top <= CORE | SHIMS | {"cli"}, sorted(top - CORE - SHIMS - {"cli"})
+    cli = {"cli", "cli_options"}         # the command line and its option groups
+    assert top <= CORE | SHIMS | cli, sorted(top - CORE - SHIMS - cli)
 
 
 def _strings(tree: ast.AST) -> list[tuple[int, str]]:

@@ -41,13 +41,13 @@ import numpy as np
 
 from ergo.objectives import signs
 
-from ..display import value_text
 from ..search.faults import FAILED_VIOLATION
 from ..search.indicators import minimised, n_cases
 from ..search.results import StudyResult, reach_counts
 from ..space import Variable, VariableKind
 from ..study import Study
 from ..summary import StudySummary
+from .display import value_text
 from .style import format_value
 
 MIN_ROWS = 3            # below this a rank correlation says nothing (two points are always +-1)

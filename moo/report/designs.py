@@ -3,7 +3,7 @@ pictures, and every front design with its breakdown.
 
 A design is named by its number, the archive's id ("design #108"), as in ``cedo view``,
 ``front.csv`` and the command line. Its values are shown rounded to what a designer can build
-(``moo.display``), beside the rounded design evaluated again (``RoundedCheck``, when the
+(``moo.report.display``), beside the rounded design evaluated again (``RoundedCheck``, when the
 report was made with the study's code) or a note that it was not; a value on a bound of its
 variable is flagged. Every value from a results folder is HTML-escaped (``esc``).
 """
@@ -14,15 +14,6 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from ..display import (
-    RoundedCheck,
-    bound_lines,
-    bound_marks,
-    design_text,
-    objective_text,
-    objectives_text,
-    value_text,
-)
 from ..search.results import StudyResult, accommodation
 from ..study import Study
 from .breakdown import breakdown_html
@@ -33,6 +24,15 @@ from .decision import (
     labels_by_design,
     objective_correlations,
     select_designs,
+)
+from .display import (
+    RoundedCheck,
+    bound_lines,
+    bound_marks,
+    design_text,
+    objective_text,
+    objectives_text,
+    value_text,
 )
 from .page import esc, img, table
 from .style import design_label, objective_label, sense, variable_label

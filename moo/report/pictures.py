@@ -6,7 +6,7 @@ overlap: a planar robot in its plane (postures along the way, the tip trace, the
 a mannequin twice, in 3-D and from the side (orthographic, looking along +y), with its final
 posture, its hand trace and the target. Each panel's title is short and wrapped to its width;
 the figure's title names the design by its number (the archive's id) and gives its values
-rounded to what a designer can build (``moo.display``). At most :data:`MAX_CASES` cases are
+rounded to what a designer can build (``moo.report.display``). At most :data:`MAX_CASES` cases are
 drawn, the ones that did not reach first; the title says how many are left out.
 """
 
@@ -24,9 +24,9 @@ from kinematics import draw
 from kinematics.errors import fail
 from kinematics.scene import Scene
 
-from ..display import design_text, objectives_text
 from ..search.results import StudyResult
 from ..study import Study, plan_design
+from .display import design_text, objectives_text
 from .style import COLOURS, DPI, design_label, save_figure
 
 if TYPE_CHECKING:

@@ -46,7 +46,6 @@ import numpy as np
 from ergo.objectives import spec
 from kinematics.errors import fail
 
-from ..display import RoundedCheck, objective_text, rounded_check, value_text
 from ..folder import check_folder, write_file
 from ..search.indicators import HV_REFERENCE, hypervolume, minimised
 from ..search.results import StudyResult, accommodation_line, reach_rule, result_from_archive, versions
@@ -57,6 +56,7 @@ from .breakdown import ACTION_LEVEL_TEXT, BUDGET_FIELDS, STATUS_TEXT, breakdown_
 from .decision import labels_by_design, select_designs
 from .decision_page import decision_section
 from .designs import front_section, selected_section
+from .display import RoundedCheck, objective_text, rounded_check, value_text
 from .embed import front_html
 from .incidents import incidents_html
 from .page import esc, img, table
@@ -354,7 +354,7 @@ def render_html(result: StudyResult, plots: Sequence[Path], replay: Path | None 
                 checks: Mapping[int, RoundedCheck] | None = None) -> str:
     """The report page for a result, its PNG plots (files named as ``moo.report.plots.make_plots``
     names them), the knee's replay file (``moo.report.replay3d.make_replay``), if any, and the
-    selected designs' rounded values evaluated again (``moo.display.rounded_check``, by row of X)."""
+    selected designs' rounded values evaluated again (``moo.report.display.rounded_check``, by row of X)."""
     import plotly
 
     study = result.study
@@ -409,7 +409,7 @@ def write_report(result: StudyResult, path: str | Path | None = None, *, plots: 
 
     The knee's replay (``moo.report.replay3d.make_replay``) is written into ``plots/`` beside the
     report, or kept from there when the result has no study code. With the study's code, each
-    selected design's rounded values are evaluated again (``moo.display.rounded_check``).
+    selected design's rounded values are evaluated again (``moo.report.display.rounded_check``).
     """
     if path is None:
         if result.out is None:

@@ -20,7 +20,8 @@ import numpy as np
 from ergo.evaluate import Case, score_case
 from kinematics.errors import InputError, fail
 
-from ..display import (
+from ..report.decision import select_designs
+from ..report.display import (
     RoundedCheck,
     bound_lines,
     bound_marks,
@@ -31,7 +32,6 @@ from ..display import (
     short_name,
     value_text,
 )
-from ..report.decision import select_designs
 from ..report.style import sense
 from ..search.results import StudyResult, accommodation, accommodation_line, reach_rule, result_from_archive
 from ..study import Study, plan_design
@@ -50,7 +50,7 @@ class Viewer(Stage):
     out : the results folder
     study : the study's code (``moo.search.loader.study_for_folder`` loads it, trusted); it re-plans
         the chosen design
-    check_rounded : evaluate the chosen design's rounded values again (``moo.display.rounded_check``)
+    check_rounded : evaluate the chosen design's rounded values again (``moo.report.display.rounded_check``)
         and show whether they reproduce its scores
     """
 
@@ -117,7 +117,7 @@ class Viewer(Stage):
 
     def design_markdown(self) -> str:
         """The shown design: its number, its rounded values and objectives, and the rounded values
-        evaluated again (``moo.display.rounded_check``, made when the design is chosen)."""
+        evaluated again (``moo.report.display.rounded_check``, made when the design is chosen)."""
         if self.design is None:
             return ""
         i = self.front[self.design]

@@ -9,7 +9,6 @@ import pytest
 from scipy.stats import spearmanr
 
 from kinematics import InputError
-from moo.display import value_text
 from moo.report import render_html
 from moo.report.decision import (
     VariableSpan,
@@ -20,6 +19,7 @@ from moo.report.decision import (
     span_lines,
     spearman_matrix,
 )
+from moo.report.display import value_text
 from moo.report.drivers import plot_driver, plot_drivers
 from moo.report.page import esc
 from moo.search.run import run_study

@@ -60,7 +60,7 @@ def test_front_csv_has_the_archive_ids_and_reproduces_its_objectives(folder_run)
 
 # --------------------------------------------------------------------------- what a designer reads
 def test_values_are_rounded_to_what_a_designer_can_build():
-    from moo.display import rounded_value, value_text
+    from moo.report.display import rounded_value, value_text
     from moo.space import Variable
 
     length, angle = Variable("desk_height", 0.05, 0.85, unit="m"), Variable("tilt", 0.0, 25.0, unit="deg")
@@ -74,7 +74,7 @@ def test_values_are_rounded_to_what_a_designer_can_build():
 def test_front_designs_on_a_bound_are_flagged(folder_run):
     import dataclasses
 
-    from moo.display import bound_lines, bound_marks, bounds_hit
+    from moo.report.display import bound_lines, bound_marks, bounds_hit
 
     result = result_from_archive(STUDY, folder_run)
     i = int(result.front[0])
@@ -88,7 +88,7 @@ def test_front_designs_on_a_bound_are_flagged(folder_run):
 
 
 def test_the_rounded_design_is_evaluated_again(folder_run):
-    from moo.display import rounded_check
+    from moo.report.display import rounded_check
 
     result = result_from_archive(STUDY, folder_run)
     i = int(result.front[0])
@@ -131,9 +131,9 @@ def test_sentences_are_about_the_front(folder_run):
 
 
 def test_the_cli_summary_names_the_knee_by_its_id(folder_run):
-    from moo.display import rounded_check
     from moo.report.decision import select_designs
     from moo.report.designs import knee_lines
+    from moo.report.display import rounded_check
 
     result = result_from_archive(STUDY, folder_run)
     knee = select_designs(result)["knee"]

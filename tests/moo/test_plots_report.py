@@ -15,8 +15,8 @@ from kinematics import InputError
 from kinematics.model import Anthropometry, mannequin
 from kinematics.planning import PlannerSettings
 from kinematics.scene import Scene
-from moo.display import objective_text, value_text
 from moo.report.decision import ideal_distance, select_designs
+from moo.report.display import objective_text, value_text
 from moo.report.plots import make_plots, plot_design
 from moo.report.report import interactive_front, render_html, report_from_folder, write_report
 from moo.search.results import StudyResult

@@ -20,9 +20,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .search.results import StudyResult
-from .space import DesignSpace, Variable, VariableKind
-from .study import Study, evaluate_design
+from ..search.results import StudyResult
+from ..space import DesignSpace, Variable, VariableKind
+from ..study import Study, evaluate_design
 
 # The step a designer builds to, by unit: a millimetre, a tenth of a degree.
 STEPS = {"m": 0.001, "mm": 1.0, "cm": 0.1, "deg": 0.1, "°": 0.1, "rad": 0.001, "s": 0.1, "kg": 0.1}
