@@ -73,4 +73,5 @@ def test_quick_run(tmp_path):
                           "--n-jobs", "2", "--no-progress"], capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr[-2000:]
     lines = (tmp_path / "r" / "front.csv").read_text().splitlines()
-    assert lines[0].split(",")[:6] == list(STUDY.space.names) and len(lines) >= 2
+    header = lines[0].split(",")
+    assert header[0] == "id" and header[1:7] == list(STUDY.space.names) and len(lines) >= 2   # the archive id first
