@@ -11,9 +11,11 @@ the order of evaluation.
 from __future__ import annotations
 
 import csv
-import functools
+import hashlib
 import io
 import math
+import pickle
+import threading
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -534,6 +536,60 @@ def evaluate_case(study: Study, x: np.ndarray, seed: int, mi: int, ti: int, scen
     return case, score_case(case, scene, study.evaluation)
 
 
+# A worker keeps what a design's jobs send it again and again (``CaseJob``): each study (unpickling
+# one rebuilds its population's mannequins, 20-30 ms each) and, per thread, the last design's
+# scene, collision checkers and objects to see, which its next case of that design reuses as
+# plan_design does. Both depend on nothing but the study and x, so a case's result does not change.
+KEPT_STUDIES = 4
+_kept_studies: dict[str, Study] = {}
+_kept_design = threading.local()
+
+
+class CaseJob:
+    """The cases of one design as a picklable job: ``job(mi, ti)`` is ``evaluate_case(study, x,
+    seed, mi, ti)`` in the design's scene, which the process (a worker) builds once for the
+    design's cases it plans. Pickled, the study travels as bytes that a worker unpickles once.
+
+    Parameters
+    ----------
+    study : Study
+    x : (n_var,) canonical design vector
+    seed : the study seed
+    """
+
+    def __init__(self, study: Study, x: np.ndarray, seed: int) -> None:
+        self.study, self.x, self.seed = study, x, seed
+        self._payload: bytes | None = None
+
+    def __call__(self, mi: int, ti: int) -> tuple[Case, CaseScore]:
+        scene, checkers, sights = self._design()
+        return evaluate_case(self.study, self.x, self.seed, mi, ti, scene, checkers, sights)
+
+    def _design(self) -> tuple[Scene, dict, dict]:
+        key = self.x.tobytes()
+        kept = getattr(_kept_design, "entry", None)
+        if kept is None or kept[0] is not self.study or kept[1] != key:
+            kept = (self.study, key, build_scene(self.study, self.study.space.decode(self.x)), {}, {})
+            _kept_design.entry = kept
+        return kept[2:]
+
+    def __reduce__(self) -> tuple:
+        if self._payload is None:
+            self._payload = pickle.dumps(self.study, protocol=pickle.HIGHEST_PROTOCOL)
+        return _case_job, (hashlib.sha256(self._payload).hexdigest(), self._payload, self.x, self.seed)
+
+
+def _case_job(digest: str, payload: bytes, x: np.ndarray, seed: int) -> CaseJob:
+    """A CaseJob unpickled in a worker, on the study the worker kept under the same digest."""
+    study = _kept_studies.get(digest)
+    if study is None:
+        study = pickle.loads(payload)
+        while len(_kept_studies) >= KEPT_STUDIES:
+            _kept_studies.pop(next(iter(_kept_studies)))
+        _kept_studies[digest] = study
+    return CaseJob(study, x, seed)
+
+
 CaseMap = Callable[[Callable[..., tuple[Case, CaseScore]], list[tuple[int, int]]], Iterable[tuple[Case, CaseScore]]]
 
 
@@ -548,7 +604,8 @@ def evaluate_design(study: Study, x: np.ndarray | Sequence[float] | Mapping[str,
         no other name: ``{"desk_height": 0.72, ...}``), encoded by the study's design space
     seed : the study seed
     map_cases : how the cases run, ``map_cases(job, indices)`` giving ``job(mi, ti)`` (a
-        picklable :func:`evaluate_case` of this design) for each of ``case_indices(study)``,
+        :class:`CaseJob`: :func:`evaluate_case` of this design, picklable, that a worker
+        process runs in one scene it keeps for the design) for each of ``case_indices(study)``,
         in that order: e.g. on a pool of workers (``cedo design``). None: here, one after the
         other in one scene, the collision checkers kept across cases. The result is the same
         either way: a case depends only on (study, x, seed, mi, ti).
@@ -565,8 +622,7 @@ def evaluate_design(study: Study, x: np.ndarray | Sequence[float] | Mapping[str,
         scene, cases = plan_design(study, x, seed)
         scores = [score_case(case, scene, study.evaluation) for case in cases]
     else:
-        scores = [score for _, score in map_cases(functools.partial(evaluate_case, study, x, seed),
-                                                  case_indices(study))]
+        scores = [score for _, score in map_cases(CaseJob(study, x, seed), case_indices(study))]
     return design_result(study, x, scores, time.perf_counter() - start)
 
 

@@ -4,11 +4,21 @@ design session's evaluation was before it went through ``evaluate_design`` (each
 in its own scene with ``plan_case``, scored with ``score_case``, aggregated by
 ``design_result``)."""
 
+import pickle
+
 import numpy as np
 from joblib.executor import get_memmapping_executor
 
 from ergo.evaluate import score_case
-from moo.study import build_scene, case_indices, design_result, evaluate_case, evaluate_design, plan_case
+from moo.study import (
+    CaseJob,
+    build_scene,
+    case_indices,
+    design_result,
+    evaluate_case,
+    evaluate_design,
+    plan_case,
+)
 from tests.moo import small_study
 
 
@@ -45,3 +55,20 @@ def test_a_case_is_the_one_evaluate_design_scores():
     x = study.space.canonical(study.space.centre())
     case, score = evaluate_case(study, x, 1, 0, 0)
     assert case.task == "pick" and evaluate_design(study, x, 1).evaluation.cases[0].as_dict() == score.as_dict()
+
+
+def test_a_case_job_sent_to_a_worker_keeps_its_study_and_its_designs_scene():
+    """What ``cedo design`` sends its workers for every case: unpickled in a process, a job of the
+    same study finds the study the process kept (its people built once), and the cases of one
+    design share the scene the process built for the first; designs that alternate give each
+    the evaluation ``evaluate_design`` gives it."""
+    study = small_study.LAYOUT
+    centre = study.space.decode(study.space.centre())
+    xs = [study.space.canonical(study.space.encode({**centre, "block_y": y})) for y in (0.3, -0.1)]
+    a, b = (pickle.loads(pickle.dumps(CaseJob(study, x, 3))) for x in xs)
+    assert a.study is b.study and a.study is not study and a.study.members[0] is b.study.members[0]
+    assert a._design()[0] is a._design()[0] and b._design()[0] is not a._design()[0]
+    for x in (xs[0], xs[1], xs[0]):
+        job = pickle.loads(pickle.dumps(CaseJob(study, x, 3)))
+        scores = [job(mi, ti)[1] for mi, ti in case_indices(study)]
+        _same(design_result(study, x, scores, 0.0), evaluate_design(study, x, 3))
