@@ -64,26 +64,31 @@ def shape_mesh(shape: Capsule | Box) -> Mesh:
     return Mesh(shape.name, np.asarray(m.vertices, float), np.asarray(m.faces, np.int64))
 
 
-def _frame_along(axis: np.ndarray) -> np.ndarray:
-    """A rotation (3, 3) whose z column is the unit vector along ``axis``."""
-    n = float(np.linalg.norm(axis))
-    w = axis / n if n > 1e-12 else np.array([0.0, 0.0, 1.0])
-    u = np.cross(w, [1.0, 0.0, 0.0] if abs(w[0]) < 0.9 else [0.0, 1.0, 0.0])
-    u /= np.linalg.norm(u)
-    return np.column_stack([u, np.cross(w, u), w])
+def _frames_along(axes: np.ndarray) -> np.ndarray:
+    """Rotations (S, 3, 3) whose z columns are the unit vectors along ``axes`` (S, 3)."""
+    n = np.linalg.norm(axes, axis=1, keepdims=True)
+    w = np.where(n > 1e-12, axes / np.where(n > 1e-12, n, 1.0), [0.0, 0.0, 1.0])
+    u = np.cross(w, np.where(np.abs(w[:, :1]) < 0.9, [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]))
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    return np.stack([u, np.cross(w, u), w], axis=-1)
 
 
 def shape_poses(model: ArticulatedModel, q: np.ndarray) -> np.ndarray:
     """(S, 4, 4) world pose of each of the model's shapes (``model.body.shapes`` order) at
-    posture q (n,) [rad], in the frames of :func:`shape_mesh`."""
+    posture q (n,) [rad], in the frames of :func:`shape_mesh`; the capsules all at once (a
+    viewer places every person's shapes at every frame it plays)."""
     T = model.fk(np.asarray(q, float))
-    poses = np.tile(np.eye(4), (len(model.body.shapes), 1, 1))
-    for k, shape in enumerate(model.body.shapes):
-        if isinstance(shape, Capsule):
-            p0, p1 = (p[0] for p in shape.world_segment(T))
-            poses[k, :3, :3] = _frame_along(p1 - p0)
-            poses[k, :3, 3] = (p0 + p1) / 2
-        else:
+    shapes = model.body.shapes
+    poses = np.tile(np.eye(4), (len(shapes), 1, 1))
+    capsules = [k for k, shape in enumerate(shapes) if isinstance(shape, Capsule)]
+    if capsules:
+        F = T[0, [shapes[k].frame for k in capsules]]                          # (C, 4, 4)
+        p0, p1 = (np.einsum("cij,cj->ci", F[:, :3, :3], np.array([getattr(shapes[k], end) for k in capsules]))
+                  + F[:, :3, 3] for end in ("p0", "p1"))
+        poses[capsules, :3, :3] = _frames_along(p1 - p0)
+        poses[capsules, :3, 3] = (p0 + p1) / 2
+    for k, shape in enumerate(shapes):
+        if not isinstance(shape, Capsule):
             poses[k] = shape.world_pose(T)[0]
     return poses
 

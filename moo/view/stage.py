@@ -13,6 +13,7 @@ decides which design is shown (:meth:`Stage.show`). viser is an optional depende
 
 from __future__ import annotations
 
+import hashlib
 import math
 import socket
 import threading
@@ -23,7 +24,7 @@ import numpy as np
 from ergo.evaluate import Case, CaseScore
 from kinematics.draw import MODEL_COLOUR, PART_COLOURS, SCENE_COLOUR, TARGET_COLOUR, TRACE_COLOUR
 from kinematics.errors import InputError, fail
-from kinematics.model import PlanarRobot
+from kinematics.model import Box, Capsule, PlanarRobot
 from kinematics.scene import Scene
 
 from ..geometry import effector_trace, eye_point, scene_meshes, shape_mesh, shape_poses, wxyz
@@ -52,6 +53,26 @@ def _part_rgb(part: str, planar: bool) -> tuple[int, int, int]:
         if part.endswith(key):
             return _rgb(colour)
     return (136, 136, 136)
+
+
+def _digest(*arrays: np.ndarray) -> str:
+    """What some arrays hold, as a short digest: equal for equal content."""
+    h = hashlib.blake2b(digest_size=16)
+    for a in arrays:
+        h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()
+
+
+def _shape_key(shape: Capsule | Box) -> tuple:
+    """What a body shape's mesh (``moo.geometry.shape_mesh``) depends on: its kind and sizes."""
+    if isinstance(shape, Capsule):
+        return ("capsule", float(np.linalg.norm(shape.p1 - shape.p0)), float(shape.radius))
+    return ("box", *(float(h) for h in shape.half_extents))
+
+
+def _add_shape(scene_api: Any, name: str, shape: Capsule | Box, planar: bool) -> Any:
+    mesh = shape_mesh(shape)
+    return scene_api.add_mesh_simple(name, mesh.vertices, mesh.faces, color=_part_rgb(shape.part, planar))
 
 
 def free_port(host: str = "127.0.0.1") -> int:
@@ -105,6 +126,7 @@ class Stage:
         self._scene_handles: list = []
         self._people: list[list] = []           # per case: its shapes' mesh handles
         self._gaze: list = []                   # per case: its gaze line's handle, or None
+        self._nodes: dict = {}                  # scene node name -> (what it shows, its handle)
         self._gui: dict = {}
 
     # ----------------------------------------------------------------- what is shown
@@ -122,13 +144,15 @@ class Stage:
                          f"{md(s.rula)} | {s.fatigue:.3g} |")
         return "\n".join(lines)
 
-    def show(self, scene: Scene, cases: list[Case], scores: list[CaseScore]) -> None:
-        """Show a planned design: its scene, its cases and their scores, redrawn at frame 0."""
+    def show(self, scene: Scene, cases: list[Case], scores: list[CaseScore], *, reframe: bool = True) -> None:
+        """Show a planned design: its scene, its cases and their scores, redrawn at frame 0.
+        ``reframe``: the connected browsers' cameras frame it too (else only a browser that
+        connects later starts framed on it)."""
         with self._lock:
             self.scene, self.cases, self.scores = scene, list(cases), list(scores)
             self.frame = 0
             if self.server is not None:
-                self._draw_design()
+                self._draw_design(reframe=reframe)
 
     # ----------------------------------------------------------------- callbacks
     def set_frame(self, frame: int) -> None:
@@ -138,8 +162,9 @@ class Stage:
             self.frame = int(np.clip(int(frame), 0, self.n_frames - 1))
             if self.server is None:
                 return
-            for ci in range(len(self.cases)):
-                self._place(ci)
+            with self.server.atomic():          # every person moves in the same browser frame
+                for ci in range(len(self.cases)):
+                    self._place(ci)
             self._sync("frame", self.frame)
 
     def tick(self) -> None:
@@ -191,6 +216,15 @@ class Stage:
         if eye is None:
             return None
         return eye, (case.gaze_target if case.gaze_target is not None else case.target)
+
+    def framed_points(self) -> np.ndarray:
+        """(N, 3) what the camera frames [m]: the obstacles' bounds, the targets and the people's
+        shapes at the current frame."""
+        points = [m.bounds for m in scene_meshes(self.scene)] if self.scene.obstacles else []
+        points += [[t.position] for t in self.scene.targets.values()]
+        for ci, case in enumerate(self.cases):
+            points.append(shape_poses(case.model, self.posture(ci))[:, :3, 3])
+        return np.vstack(points) if points else np.zeros((1, 3))
 
     def look_through_eyes(self) -> None:
         """Every connected browser's camera through the eyes of the first shown person."""
@@ -270,47 +304,70 @@ class Stage:
         if button is not None:
             button.label = "Pause" if self.playing else "Play"
 
-    def _draw_design(self) -> None:
-        """Replace the scene and the people by the shown design's."""
-        scene_api = self.server.scene
-        for h in self._scene_handles + [h for hs in self._people for h in hs] + [g for g in self._gaze if g]:
-            h.remove()
-        self._scene_handles, self._people, self._gaze = [], [], []
-        for m in scene_meshes(self.scene):
-            self._scene_handles.append(scene_api.add_mesh_simple(
-                f"/scene/{m.name}", m.vertices, m.faces, color=_rgb(SCENE_COLOUR), opacity=0.6, side="double"))
-        for name, target in self.scene.targets.items():
-            self._scene_handles.append(scene_api.add_icosphere(
-                f"/targets/{name}", TARGET_RADIUS, _rgb(TARGET_COLOUR), position=tuple(target.position)))
-        for ci, case in enumerate(self.cases):
-            planar = isinstance(case.model, PlanarRobot)
-            handles = []
-            for shape in case.model.body.shapes:
-                mesh = shape_mesh(shape)
-                handles.append(scene_api.add_mesh_simple(
-                    f"/people/{ci}/{shape.name}", mesh.vertices, mesh.faces,
-                    color=_part_rgb(shape.part, planar)))
-            self._people.append(handles)
-            trace = effector_trace(case.model, case.result.path, case.effector)
-            if len(trace) > 1:
-                segments = np.stack([trace[:-1], trace[1:]], axis=1)
-                self._scene_handles.append(scene_api.add_line_segments(
-                    f"/traces/{ci}", segments, _rgb(TRACE_COLOUR), thickness=0.004))
-            gaze = None
-            if case.gaze_target is not None:
-                self._scene_handles.append(scene_api.add_icosphere(
-                    f"/gaze_targets/{ci}", TARGET_RADIUS, GAZE_COLOUR, position=tuple(case.gaze_target)))
-                if eye_point(case.model, case.model.q_home) is not None:
-                    gaze = scene_api.add_line_segments(f"/gaze/{ci}", np.zeros((1, 2, 3)), GAZE_COLOUR,
-                                                       thickness=0.003)
-            self._gaze.append(gaze)
-        self._frame_camera()
+    def _draw_design(self, reframe: bool = False) -> None:
+        """Show the shown design: a node whose content is the last design's (an obstacle that did
+        not move, a target in place, a person's body) is kept, the others are replaced, and the
+        whole change reaches a browser as one atomic update (no message flushed one by one).
+        The initial camera frames it; ``reframe``: the connected browsers' cameras too."""
+        with self.server.atomic():
+            self._draw_nodes()
+            self._frame_camera(reframe)
         slider = self._gui.get("frame")
         if slider is not None:
             slider.max = max(self.n_frames - 1, 1)
             slider.value = 0
         if "breakdown" in self._gui:
             self._gui["breakdown"].content = self.breakdown_markdown()
+
+    def _draw_nodes(self) -> None:
+        scene_api, nodes = self.server.scene, {}
+
+        def node(name: str, signature: Any, build: Any) -> Any:
+            old = self._nodes.get(name)
+            if old is not None and old[0] == signature:
+                handle = old[1]
+            else:
+                if old is not None:
+                    old[1].remove()
+                handle = build()
+            nodes[name] = (signature, handle)
+            return handle
+
+        self._scene_handles, self._people, self._gaze, traces = [], [], [], []
+        for m in scene_meshes(self.scene):
+            self._scene_handles.append(node(f"/scene/{m.name}", _digest(m.vertices, m.faces), lambda m=m: (
+                scene_api.add_mesh_simple(f"/scene/{m.name}", m.vertices, m.faces, color=_rgb(SCENE_COLOUR),
+                                          opacity=0.6, side="double"))))
+        for name, target in self.scene.targets.items():
+            at = tuple(float(p) for p in target.position)
+            self._scene_handles.append(node(f"/targets/{name}", at, lambda name=name, at=at: (
+                scene_api.add_icosphere(f"/targets/{name}", TARGET_RADIUS, _rgb(TARGET_COLOUR), position=at))))
+        for ci, case in enumerate(self.cases):
+            planar = isinstance(case.model, PlanarRobot)
+            self._people.append([node(f"/people/{ci}/{shape.name}", (_shape_key(shape), planar),
+                                      lambda shape=shape, ci=ci, planar=planar: _add_shape(
+                                          scene_api, f"/people/{ci}/{shape.name}", shape, planar))
+                                 for shape in case.model.body.shapes])
+            trace = effector_trace(case.model, case.result.path, case.effector)
+            if len(trace) > 1:
+                traces.append(np.stack([trace[:-1], trace[1:]], axis=1))
+            gaze = None
+            if case.gaze_target is not None:
+                at = tuple(float(p) for p in case.gaze_target)
+                self._scene_handles.append(node(f"/gaze_targets/{ci}", at, lambda ci=ci, at=at: (
+                    scene_api.add_icosphere(f"/gaze_targets/{ci}", TARGET_RADIUS, GAZE_COLOUR, position=at))))
+                if eye_point(case.model, case.model.q_home) is not None:
+                    gaze = node(f"/gaze/{ci}", "gaze", lambda ci=ci: scene_api.add_line_segments(
+                        f"/gaze/{ci}", np.zeros((1, 2, 3)), GAZE_COLOUR, thickness=0.003))
+            self._gaze.append(gaze)
+        if traces:              # every case's effector path in one node: one handle, one message
+            segments = np.concatenate(traces)
+            self._scene_handles.append(node("/traces", _digest(segments), lambda: scene_api.add_line_segments(
+                "/traces", segments, _rgb(TRACE_COLOUR), thickness=0.004)))
+        for name, (_, handle) in self._nodes.items():
+            if name not in nodes:
+                handle.remove()
+        self._nodes = nodes
         self.show_person(self.person)
         for ci in range(len(self.cases)):
             self._place(ci)
@@ -319,20 +376,24 @@ class Stage:
         """Case ci's shapes (and gaze line) at the current frame."""
         case, q = self.cases[ci], self.posture(ci)
         for h, pose in zip(self._people[ci], shape_poses(case.model, q), strict=True):
-            h.position = tuple(pose[:3, 3])
-            h.wxyz = tuple(wxyz(pose[:3, :3]))
+            if not np.array_equal(h.position, pose[:3, 3]):     # a shape that did not move costs nothing
+                h.position = tuple(pose[:3, 3])
+            rotation = wxyz(pose[:3, :3])
+            if not np.array_equal(h.wxyz, rotation):
+                h.wxyz = tuple(rotation)
         if self._gaze[ci] is not None:
             eye = eye_point(case.model, q)
             self._gaze[ci].points = np.array([[eye, case.gaze_target]])
 
-    def _frame_camera(self) -> None:
-        """The initial camera: the scene and its targets from the front left, above."""
-        points = [m.bounds for m in scene_meshes(self.scene)] if self.scene.obstacles else []
-        points += [[t.position] for t in self.scene.targets.values()]
-        for ci, case in enumerate(self.cases):
-            points.append(shape_poses(case.model, self.posture(ci))[:, :3, 3])
-        pts = np.vstack(points) if points else np.zeros((1, 3))
-        camera = self.server.initial_camera
-        position, look_at = framing(pts, float(camera.fov))
-        camera.look_at = tuple(look_at)
-        camera.position = tuple(position)
+    def _frame_camera(self, clients: bool) -> None:
+        """The camera that frames the scene, its targets and its people from the front left,
+        above: the initial one (a browser that connects), and with ``clients`` every connected
+        browser's (each for its own field of view)."""
+        pts = self.framed_points()
+        cameras = [self.server.initial_camera]
+        if clients:
+            cameras += [client.camera for client in self.server.get_clients().values()]
+        for camera in cameras:
+            position, look_at = framing(pts, float(camera.fov))
+            camera.position = tuple(position)   # a browser's camera carries its look-at along: set after
+            camera.look_at = tuple(look_at)

@@ -23,7 +23,7 @@ from moo.text import markdown_text
 from moo.view import Viewer, body_meshes, scene_meshes, shape_mesh, shape_poses
 from moo.view.app import INSTALL
 from tests.moo import small_study
-from tests.moo.browser import assert_renders_in_chromium, needs_chromium
+from tests.moo.browser import WireClient, assert_renders_in_chromium, needs_chromium, until
 from tests.moo.trust_files import ROOT, env
 
 STUDY_REF = "tests.moo.small_study:STUDY"
@@ -142,6 +142,25 @@ def test_choosing_a_design_replans_it_as_the_run_did(viewer, folder):
     assert viewer.design == 0
     with pytest.raises(Exception, match="front design"):
         viewer.choose_design(len(viewer.front))
+
+
+def test_a_design_switch_frames_the_connected_browsers_camera_on_it(viewer):
+    """A browser whose person orbited away is brought back: choosing a design frames its camera
+    on the scene and the people (``framing`` of what is shown), as it frames a new browser's."""
+    from viser._messages import ViewerCameraMessage
+
+    from moo.view.stage import framing
+
+    client = WireClient(viewer.server)
+    handle = next(iter(viewer.server.get_clients().values()))
+    client.send(ViewerCameraMessage((1.0, 0.0, 0.0, 0.0), (5.0, 5.0, 5.0), 1.0, 0.01, 100.0, 700, 1000,
+                                    (3.0, 3.0, 3.0), (0.0, 0.0, 1.0)))
+    until(lambda: np.allclose(handle.camera.position, (5.0, 5.0, 5.0)))
+    viewer.choose_design(len(viewer.front) - 1)
+    position, look_at = framing(viewer.framed_points(), float(handle.camera.fov))
+    assert np.allclose(handle.camera.position, position) and np.allclose(handle.camera.look_at, look_at)
+    initial = viewer.server.initial_camera
+    assert np.allclose(initial.look_at, look_at)
 
 
 def test_the_front_panel_says_the_reach_rule_and_marks_the_knee(folder):
