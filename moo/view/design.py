@@ -138,6 +138,7 @@ class DesignSession(Stage):
         self.status: dict[int, str] = {}           # request number -> PENDING .. SUPERSEDED
         self.message = ""
         self._requested = 0
+        self._case_seconds: dict = {}              # (member, task) -> its plan's seconds in the last design
         self._pending: tuple[int, dict] | None = None
         self._cond = threading.Condition()
         self._closing = False
@@ -318,7 +319,12 @@ class DesignSession(Stage):
         def on_workers(job: Any, indices: list) -> list:
             nonlocal scene
             pool = self.pool()
-            futures = [pool.submit(job, mi, ti) for mi, ti in indices]
+            # the cases that planned longest in the last design first: nearby designs cost alike,
+            # and the long cases then no longer wait at the end of the queue (results in order)
+            order = sorted(range(len(indices)), key=lambda k: -self._case_seconds.get(indices[k], 0.0))
+            futures: list = [None] * len(indices)
+            for k in order:
+                futures[k] = pool.submit(job, *indices[k])
             scene = build_scene(study, study.space.decode(x))       # to draw, while the workers plan
             waiting = set(futures)
             while waiting:
@@ -328,6 +334,7 @@ class DesignSession(Stage):
                     raise _Superseded
                 _, waiting = concurrent.futures.wait(waiting, timeout=POLL)
             planned.extend(f.result() for f in futures)
+            self._case_seconds = {index: case.result.seconds for index, (case, _) in zip(indices, planned, strict=True)}
             return planned
 
         try:
@@ -343,7 +350,8 @@ class DesignSession(Stage):
 
     def _display(self, evaluated: Evaluated) -> None:
         if evaluated.scene is not None and evaluated.result is not None:
-            self.show(evaluated.scene, evaluated.cases, evaluated.scores)
+            # the browsers' cameras frame the first design; later moves keep the designer's view
+            self.show(evaluated.scene, evaluated.cases, evaluated.scores, reframe=self.scene is None)
 
     # ----------------------------------------------------------------- the server
     def start(self, port: int | None = None) -> int:

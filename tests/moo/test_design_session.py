@@ -102,6 +102,21 @@ def test_moving_a_control_replans_and_updates_the_objectives_and_the_breakdown(k
     assert kinds.wait().values["side"] == "left" and kinds._gui["variable:side"].value == "left"
 
 
+def test_a_move_redraws_only_the_scene_nodes_that_changed(kinds):
+    """Moving the part moves its target and the robot's trace; the posts and the robot's shapes
+    stay the nodes they were (a browser is sent nothing for them)."""
+    kinds.set_values({"posts": 2, "side": "left", "part_x": 0.0})
+    kinds.wait()
+    before = dict(kinds._nodes)
+    kinds.set_value("part_x", 0.05)
+    kinds.wait()
+    kept = {name for name, (_, handle) in kinds._nodes.items() if name in before and before[name][1] is handle}
+    people = {name for name in kinds._nodes if name.startswith("/people/")}
+    assert {"/scene/post_0", "/scene/post_1"} | people <= kept and people
+    assert "/targets/part" in kinds._nodes and "/targets/part" not in kept
+    assert set(kinds._nodes) == set(before)
+
+
 def test_the_evaluation_is_the_runs_on_the_same_workers_move_after_move():
     """Three robots planned on two workers: the run's evaluation of that design and seed (the
     function a run's workers call, and the run's Evaluator), the run's trajectories."""
@@ -144,6 +159,26 @@ def test_a_newer_request_supersedes_an_older_one_whose_result_is_dropped():
         assert latest.values == {"triangle_1_x": 0.0, "triangle_2_x": -0.1, "block_y": 0.3} == session.values
         block = next(o for o in session.scene.obstacles if o.name == "block")
         assert block.aabb[0][1] == pytest.approx(0.3)
+
+
+def test_of_requests_made_while_the_session_is_busy_only_the_newest_is_evaluated(kinds):
+    """A drag sends positions faster than designs are evaluated: while the evaluation thread
+    cannot take a request (the test holds the session's condition, as the thread does between
+    two evaluations), each newer request supersedes the one waiting, so only the last position
+    is evaluated and shown; no timing is involved."""
+    kinds.wait()
+    evaluated, original = [], kinds._evaluate
+    kinds._evaluate = lambda request, values: (evaluated.append(request), original(request, values))[1]
+    try:
+        with kinds._cond:
+            a, b, c = (kinds.set_value("part_x", x) for x in (0.11, 0.12, 0.13))
+            assert [kinds.status[r] for r in (a, b, c)] == ["superseded", "superseded", "pending"]
+        shown = kinds.wait()
+    finally:
+        kinds._evaluate = original
+    assert evaluated == [c] and shown.request == c and shown.values["part_x"] == 0.13
+    assert kinds.status[c] == "shown"
+    _same_evaluation(shown.result, evaluate_design(small_study.KINDS, kinds.values, kinds.seed))
 
 
 # --------------------------------------------------------------------------- storing

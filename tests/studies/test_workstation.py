@@ -6,6 +6,7 @@ import pytest
 
 from moo.cli import DEFAULT_STUDY
 from moo.study import evaluate_design
+from moo.view.design import DesignSession
 from studies.workstation import DESK_FRONT, STUDY, shared_desk
 
 PEOPLE = ("F5", "F50", "M50", "M95")
@@ -88,3 +89,27 @@ def test_fatigue_grows_when_the_keyboard_is_pushed_back():
     assert set(near_cases) == set(far_cases) == set(PEOPLE)
     assert all(far_cases[p] > near_cases[p] for p in PEOPLE)
     assert far > near
+
+
+def _same_result(mine, theirs) -> None:
+    assert np.array_equal(mine.x, theirs.x) and np.array_equal(mine.F, theirs.F) and np.array_equal(mine.G, theirs.G)
+    assert [c.as_dict() for c in mine.evaluation.cases] == [c.as_dict() for c in theirs.evaluation.cases]
+
+
+def test_cedo_design_shows_evaluate_designs_scores_for_the_main_job_move_after_move():
+    """The live session of the main job on two workers (each keeping the study and the design's
+    scene across the cases it plans): the breakdown ``evaluate_design`` gives, here in this
+    process, for every design shown; a design moved away from and back to scores the same."""
+    with DesignSession(STUDY, workers=2) as session:
+        first = session.wait(timeout=600)
+        _same_result(first.result, evaluate_design(STUDY, STUDY.space.centre(), 1))
+        for changes in ({"desk_height": 0.70}, {"mouse_x": 0.30, "mouse_y": -0.40}, {"desk_height": 0.725}):
+            session.set_values(changes)
+            shown = session.wait(timeout=600)
+            _same_result(shown.result, evaluate_design(STUDY, session.values, 1))
+        session.set_values({"desk_height": 0.70})
+        again = session.wait(timeout=600)
+        session.set_values({"desk_height": 0.725})
+        back = session.wait(timeout=600)
+        _same_result(back.result, shown.result)
+        assert back.request > shown.request and again.values["desk_height"] == 0.70
