@@ -11,7 +11,9 @@ that the GUI's handles call and that tests call directly.
 How a design is evaluated: by ``moo.study.evaluate_design``, the one evaluation path of a
 run, with the session's seed. Its (person, task) cases (``moo.study.evaluate_case``) run in
 parallel on joblib's reusable loky pool, the one ``cedo run`` evaluates on, made at the first
-request (``evaluate_design(..., map_cases=...)``); each case has its own random generator
+request (``evaluate_design(..., map_cases=...)``), as ``moo.study.CaseJob``s: a worker keeps the
+study and the design's scene across the cases it plans, and the cases that planned longest in
+the last design shown are sent first; each case has its own random generator
 (``moo.study.case_rng``), so it does not depend on which worker plans it, and the objectives
 and constraints are the ones a run archives for that design and seed (the tests compare them).
 
