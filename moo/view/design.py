@@ -38,6 +38,7 @@ import numpy as np
 from joblib.executor import get_memmapping_executor
 
 from ergo.evaluate import accommodated
+from kinematics.compiled import kernels_cached
 from kinematics.errors import InputError, check_int, fail
 from kinematics.scene import Scene
 
@@ -141,6 +142,7 @@ class DesignSession(Stage):
         self.message = ""
         self._requested = 0
         self._case_seconds: dict = {}              # (member, task) -> its plan's seconds in the last design
+        self._compile_first = not kernels_cached()  # numba's cache empty: the first case compiles, alone
         self._pending: tuple[int, dict] | None = None
         self._cond = threading.Condition()
         self._closing = False
@@ -319,22 +321,32 @@ class DesignSession(Stage):
         scene, planned, result, error = None, [], None, None
 
         def on_workers(job: Any, indices: list) -> list:
-            nonlocal scene
             pool = self.pool()
             # the cases that planned longest in the last design first: nearby designs cost alike,
             # and the long cases then no longer wait at the end of the queue (results in order)
             order = sorted(range(len(indices)), key=lambda k: -self._case_seconds.get(indices[k], 0.0))
             futures: list = [None] * len(indices)
-            for k in order:
-                futures[k] = pool.submit(job, *indices[k])
-            scene = build_scene(study, study.space.decode(x))       # to draw, while the workers plan
-            waiting = set(futures)
-            while waiting:
-                if self._superseded(request):
-                    for f in futures:
-                        f.cancel()
-                    raise _Superseded
-                _, waiting = concurrent.futures.wait(waiting, timeout=POLL)
+
+            def run(ks: list) -> None:
+                nonlocal scene
+                for k in ks:
+                    futures[k] = pool.submit(job, *indices[k])
+                if scene is None:
+                    scene = build_scene(study, study.space.decode(x))       # to draw, while the workers plan
+                waiting = {futures[k] for k in ks}
+                while waiting:
+                    if self._superseded(request):
+                        for f in futures:
+                            if f is not None:
+                                f.cancel()
+                        raise _Superseded
+                    _, waiting = concurrent.futures.wait(waiting, timeout=POLL)
+
+            first = order[:1] if self._compile_first else []
+            if first:            # numba's cache is empty: one worker compiles, the others then load its cache
+                run(first)
+                self._compile_first = False
+            run(order[len(first):])
             planned.extend(f.result() for f in futures)
             self._case_seconds = {index: case.result.seconds for index, (case, _) in zip(indices, planned, strict=True)}
             return planned

@@ -141,6 +141,19 @@ def test_the_evaluation_is_the_runs_on_the_same_workers_move_after_move():
         _same_evaluation(session.wait().result, evaluate_design(study, session.values, 3))
 
 
+def test_on_a_first_start_the_first_case_compiles_alone_and_the_scores_are_the_same():
+    """On a first start one worker plans the first case (compiling the kernels) before the
+    others are sent, so the workers do not compile the same kernels at once; once."""
+    study = small_study.LAYOUT
+    with DesignSession(study, seed=3, workers=2) as session:
+        session.wait()
+        session._compile_first = True                    # as numba's cache is empty on a first start
+        session.set_value("block_y", 0.25)
+        shown = session.wait()
+        assert not session._compile_first
+        _same_evaluation(shown.result, evaluate_design(study, session.values, 3))
+
+
 def test_a_newer_request_supersedes_an_older_one_whose_result_is_dropped():
     study = small_study.LAYOUT
     with DesignSession(study, workers=2) as session:
