@@ -175,30 +175,41 @@ def plan_moves(n_moves: int, n_drags: int, seed: int) -> list[dict]:
 
     def rounded(var, value: float) -> float:
         step = slider_step(var.low, var.high)
-        return float(np.clip(round(value / step) * step, var.low, var.high))
+        digits = max(0, -math.floor(math.log10(step)))
+        return float(np.clip(round(round(value / step) * step, digits), var.low, var.high))
 
-    def small(var) -> float:
+    def small(var, sign: float | None = None) -> float:
+        """A move of a few mm (degrees) from the current value, down or up (``sign``: that way
+        unless a bound is in the way), that changes the slider's value."""
         lo, hi = SMALL_DEG if var.unit == "deg" else SMALL_M
         for _ in range(100):
-            new = rounded(var, values[var.name] + rng.choice([-1.0, 1.0]) * rng.uniform(lo, hi))
+            way = rng.choice([-1.0, 1.0]) if sign is None else sign
+            new = rounded(var, values[var.name] + way * rng.uniform(lo, hi))
             if new != values[var.name]:
                 return new
+            sign = None
         raise AssertionError(f"no small move of {var.name}")
+
+    def jump(var) -> float:
+        for _ in range(100):
+            new = rounded(var, rng.uniform(var.low, var.high))
+            if new != values[var.name]:
+                return new
+        raise AssertionError(f"no jump of {var.name}")
 
     requests = []
     for _ in range(n_moves):
         var = variables[rng.integers(len(variables))]
-        jump = rng.random() < JUMP_SHARE
-        value = rounded(var, rng.uniform(var.low, var.high)) if jump else small(var)
-        values[var.name] = value
-        requests.append({"kind": "move", "name": var.name, "value": value, "jump": bool(jump)})
-    for _ in range(n_drags):
-        var = variables[rng.integers(len(variables))]
-        path = [values[var.name]]
+        jumps = bool(rng.random() < JUMP_SHARE)
+        values[var.name] = jump(var) if jumps else small(var)
+        requests.append({"kind": "move", "name": var.name, "value": values[var.name], "jump": jumps})
+    for _ in range(n_drags):               # a drag goes one way (back at a bound)
+        var, sign = variables[rng.integers(len(variables))], rng.choice([-1.0, 1.0])
+        path = []
         for _ in range(DRAG_STEPS):
-            path.append(small(var))
-            values[var.name] = path[-1]
-        requests.append({"kind": "drag", "name": var.name, "values": path[1:], "jump": False})
+            values[var.name] = small(var, sign)
+            path.append(values[var.name])
+        requests.append({"kind": "drag", "name": var.name, "values": path, "jump": False})
     return requests
 
 
