@@ -27,6 +27,9 @@ from __future__ import annotations
 import concurrent.futures
 import dataclasses
 import math
+import os
+import struct
+import tempfile
 import threading
 import time
 from collections.abc import Mapping
@@ -62,14 +65,67 @@ from .stage import Stage, fmt
 DESIGNED_GENERATION = 0
 DESIGNED = "designed"
 POLL = 0.02                    # [s] how often a running evaluation looks for a newer request
+SETTLE_S = 0.1                 # [s] a request this soon after the one before waits until the control is still
 IDLE_S = 3600                  # [s] idle time after which the session's workers leave (back at the next move)
 SLIDER_STEPS = 100             # a real variable's slider: at least this many steps over its range
 
 PENDING, RUNNING, SHOWN, FAILED, SUPERSEDED = "pending", "running", "shown", "failed", "superseded"
 
 
+def settle_delay(previous_at: float | None, at: float, now: float, settle: float = SETTLE_S) -> float:
+    """How long a request made at ``at`` waits before it is evaluated [s]: one that came within
+    ``settle`` of the one before it (``previous_at``; None: none before) is part of a drag and
+    waits until the control has been still for ``settle``, so the positions a drag passes are
+    not planned; a move after a pause goes at once (0)."""
+    if previous_at is None or at - previous_at >= settle:
+        return 0.0
+    return max(0.0, at + settle - now)
+
+
 class _Superseded(Exception):
     """A newer request came while the cases of this one ran on the workers."""
+
+
+class _NewestRequest:
+    """The newest request's number in a small file that the workers read: cancelling a case's
+    future does not reach the cases loky has already queued for its workers (five of twelve),
+    so a worker skips a case of an older request instead of planning it."""
+
+    def __init__(self) -> None:
+        self._fd, self.path = tempfile.mkstemp(prefix="cedo-design-", suffix=".request")
+
+    def write(self, number: int) -> None:
+        os.lseek(self._fd, 0, os.SEEK_SET)      # under the session's lock: one writer
+        os.write(self._fd, struct.pack("<q", number))
+
+    def close(self) -> None:
+        os.close(self._fd)
+        Path(self.path).unlink(missing_ok=True)
+
+
+def newest_request(path: str) -> int | None:
+    """The number :class:`_NewestRequest` wrote at ``path``; None once the session has ended."""
+    try:
+        with open(path, "rb") as fh:
+            return struct.unpack("<q", fh.read(8))[0]
+    except (OSError, struct.error):
+        return None
+
+
+@dataclass(frozen=True)
+class _UnlessSuperseded:
+    """A case job of request ``request`` that a worker runs only while no newer request was made
+    (else it returns None: the session drops that request's result anyway)."""
+
+    job: Any
+    request: int
+    path: str
+
+    def __call__(self, mi: int, ti: int) -> Any:
+        newest = newest_request(self.path)
+        if newest is None or newest > self.request:
+            return None
+        return self.job(mi, ti)
 
 
 # --------------------------------------------------------------------------- what a request gave
@@ -146,6 +202,8 @@ class DesignSession(Stage):
         self._pending: tuple[int, dict] | None = None
         self._cond = threading.Condition()
         self._closing = False
+        self._newest = _NewestRequest()
+        self._times: dict[int, float] = {}          # the last two requests' numbers -> when [s, monotonic]
         self._worker = threading.Thread(target=self._evaluations, name="cedo-design-evaluations", daemon=True)
         self._worker.start()
         self._request()
@@ -268,6 +326,9 @@ class DesignSession(Stage):
     def _request(self) -> int:
         with self._cond:
             self._requested += 1
+            self._times[self._requested] = time.monotonic()
+            self._times.pop(self._requested - 2, None)
+            self._newest.write(self._requested)
             if self._pending is not None:
                 self.status[self._pending[0]] = SUPERSEDED
             self._pending = (self._requested, dict(self.values))
@@ -284,11 +345,16 @@ class DesignSession(Stage):
         """The evaluation thread: the newest request, one at a time."""
         while True:
             with self._cond:
-                while self._pending is None and not self._closing:
-                    self._cond.wait()
-                if self._closing:
-                    return
-                request, values = self._pending
+                while True:
+                    while self._pending is None and not self._closing:
+                        self._cond.wait()
+                    if self._closing:
+                        return
+                    request, values = self._pending
+                    wait = settle_delay(self._times.get(request - 1), self._times[request], time.monotonic())
+                    if wait <= 0:
+                        break
+                    self._cond.wait(wait)        # a drag: until a newer position, or the control is still
                 self._pending = None
                 self.status[request] = RUNNING
             evaluated = self._evaluate(request, values)
@@ -330,7 +396,7 @@ class DesignSession(Stage):
             def run(ks: list) -> None:
                 nonlocal scene
                 for k in ks:
-                    futures[k] = pool.submit(job, *indices[k])
+                    futures[k] = pool.submit(_UnlessSuperseded(job, request, self._newest.path), *indices[k])
                 if scene is None:
                     scene = build_scene(study, study.space.decode(x))       # to draw, while the workers plan
                 waiting = {futures[k] for k in ks}
@@ -347,7 +413,10 @@ class DesignSession(Stage):
                 run(first)
                 self._compile_first = False
             run(order[len(first):])
-            planned.extend(f.result() for f in futures)
+            results = [f.result() for f in futures]
+            if self._superseded(request) or any(r is None for r in results):     # a worker skipped a case
+                raise _Superseded
+            planned.extend(results)
             self._case_seconds = {index: case.result.seconds for index, (case, _) in zip(indices, planned, strict=True)}
             return planned
 
@@ -387,6 +456,7 @@ class DesignSession(Stage):
             self._closing = True
             self._cond.notify_all()
         self._worker.join(timeout=30)
+        self._newest.close()
         super().stop()
 
     def __enter__(self) -> DesignSession:

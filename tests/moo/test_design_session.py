@@ -5,6 +5,7 @@ archive under the folder's lock and read back by ``cedo report`` and ``cedo resu
 command line in a real subprocess, and the page in headless Chromium."""
 
 import json
+import pickle
 import re
 import shutil
 import signal
@@ -24,8 +25,17 @@ from moo.search.lock import FolderInUse
 from moo.search.problem import Evaluator
 from moo.search.results import result_from_archive
 from moo.search.run import resume, run_study
-from moo.study import evaluate_design, plan_design
-from moo.view.design import DESIGNED, DESIGNED_GENERATION, DesignSession
+from moo.study import CaseJob, evaluate_design, plan_design
+from moo.view.design import (
+    DESIGNED,
+    DESIGNED_GENERATION,
+    SETTLE_S,
+    DesignSession,
+    _NewestRequest,
+    _UnlessSuperseded,
+    newest_request,
+    settle_delay,
+)
 from tests.moo import small_study
 from tests.moo.browser import assert_renders_in_chromium, needs_chromium
 from tests.moo.trust_files import ROOT, env, one_line_error
@@ -192,6 +202,36 @@ def test_of_requests_made_while_the_session_is_busy_only_the_newest_is_evaluated
     assert evaluated == [c] and shown.request == c and shown.values["part_x"] == 0.13
     assert kinds.status[c] == "shown"
     _same_evaluation(shown.result, evaluate_design(small_study.KINDS, kinds.values, kinds.seed))
+
+
+def test_a_drag_waits_until_the_control_is_still_a_move_after_a_pause_goes_at_once():
+    """settle_delay on given times (no clock): the first request and one after a pause of at
+    least SETTLE_S go at once; one that followed the one before within SETTLE_S (a drag) waits
+    until SETTLE_S after it, and not at all once that has passed."""
+    assert settle_delay(None, 10.0, 10.0) == 0.0
+    assert settle_delay(10.0, 10.0 + 2 * SETTLE_S, 10.0 + 2 * SETTLE_S) == 0.0
+    assert settle_delay(10.0, 10.04, 10.05) == pytest.approx(SETTLE_S - 0.01)
+    assert settle_delay(10.0, 10.04, 10.04 + SETTLE_S) == 0.0
+    assert settle_delay(10.0, 10.04, 20.0) == 0.0
+
+
+def test_a_worker_skips_a_case_of_a_request_that_a_newer_one_superseded():
+    """Cancelling a future cannot reach the cases loky already queued for its workers: a worker
+    reads the newest request's number and skips (None) a case of an older request; a case of
+    the newest one is evaluate_design's; once the session has ended, every case is skipped."""
+    study = small_study.KINDS
+    x = study.space.canonical(study.space.centre())
+    newest = _NewestRequest()
+    try:
+        newest.write(3)
+        stale, current = (pickle.loads(pickle.dumps(_UnlessSuperseded(CaseJob(study, x, 1), r, newest.path)))
+                          for r in (2, 3))
+        assert newest_request(newest.path) == 3 and stale(0, 0) is None
+        _, score = current(0, 0)
+        assert score.as_dict() == evaluate_design(study, x, 1).evaluation.cases[0].as_dict()
+    finally:
+        newest.close()
+    assert newest_request(newest.path) is None and current(0, 0) is None
 
 
 # --------------------------------------------------------------------------- storing
