@@ -32,6 +32,7 @@ import struct
 import tempfile
 import threading
 import time
+import weakref
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -93,14 +94,20 @@ class _NewestRequest:
 
     def __init__(self) -> None:
         self._fd, self.path = tempfile.mkstemp(prefix="cedo-design-", suffix=".request")
+        self._close = weakref.finalize(self, _remove, self._fd, self.path)   # also a session never stopped
 
     def write(self, number: int) -> None:
-        os.lseek(self._fd, 0, os.SEEK_SET)      # under the session's lock: one writer
-        os.write(self._fd, struct.pack("<q", number))
+        if self._close.alive:                    # under the session's lock: one writer
+            os.lseek(self._fd, 0, os.SEEK_SET)
+            os.write(self._fd, struct.pack("<q", number))
 
     def close(self) -> None:
-        os.close(self._fd)
-        Path(self.path).unlink(missing_ok=True)
+        self._close()
+
+
+def _remove(fd: int, path: str) -> None:
+    os.close(fd)
+    Path(path).unlink(missing_ok=True)
 
 
 def newest_request(path: str) -> int | None:
