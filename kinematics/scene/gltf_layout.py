@@ -10,6 +10,13 @@ InputError naming the file and the entry, every count, offset or length that rea
 bytes the file holds, and more accessor data than :data:`MAX_ACCESSOR_BYTES` in all. Nothing is
 allocated from a count before it is checked. What it leaves to trimesh (a glTF 1 file, a wrong
 magic number, a mesh whose data are in range but not a surface) trimesh refuses on its own.
+
+trimesh also reads geometry it cannot decode as if it were plain: a Draco-compressed primitive
+(without the optional DracoPy) becomes placeholder zeros, meshopt-compressed views are read as
+raw floats, and quantized positions (``KHR_mesh_quantization``: normalised integers) come out
+32767 times too large. So a file whose ``extensionsRequired`` names an extension that changes
+how geometry is stored, or one cedo does not know, is refused (the glTF 2 specification asks a
+loader to refuse what it cannot honour), and so is a ``POSITION`` that is not plain floats.
 """
 
 from __future__ import annotations
@@ -28,6 +35,17 @@ from kinematics.errors import InputError, fail
 _GLB_MAGIC, _JSON_CHUNK, _BIN_CHUNK = b"glTF", 0x4E4F534A, 0x004E4942
 _COMPONENT_BYTES = {5120: 1, 5121: 1, 5122: 2, 5123: 2, 5125: 4, 5126: 4}
 _COMPONENTS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
+
+# Required extensions that change the geometry's bytes: trimesh would misread them (see above).
+_GEOMETRY_EXTENSIONS = {"KHR_draco_mesh_compression": "Draco compression",
+                        "EXT_meshopt_compression": "meshopt compression",
+                        "KHR_meshopt_compression": "meshopt compression",
+                        "KHR_mesh_quantization": "quantized vertices",
+                        "EXT_mesh_gpu_instancing": "GPU instancing"}
+# Required extensions that only change how a surface looks: geometry reads the same without them.
+_APPEARANCE_PREFIXES = ("KHR_materials_", "KHR_texture_", "EXT_texture_", "KHR_lights_", "KHR_xmp",
+                        "EXT_lights_", "KHR_animation_pointer")
+_FLOAT = 5126
 
 # All the accessors of one file together may describe at most this much data: trimesh builds
 # an array for each (a copy when it is strided, zeros when it has no buffer view), and many
@@ -85,6 +103,7 @@ def check_gltf_layout(field_name: str, path: str, raw: bytes) -> None:
     if not isinstance(tree, dict):
         raise bad(f"its JSON is a {type(tree).__name__}, expected an object")
 
+    _check_extensions(tree, bad)
     folder = Path(path).parent
     chunks = iter(bin_chunks)
     buffers = _entries(tree, "buffers", bad)
@@ -145,8 +164,29 @@ def check_gltf_layout(field_name: str, path: str, raw: bytes) -> None:
                 raise bad(f"{where}.attributes is not an object")
             for name in attributes:
                 _index(attributes, name, f"{where}.attributes", len(accessors), "accessors", bad)
+            if "POSITION" in attributes:
+                position = accessors[attributes["POSITION"]]
+                if position.get("componentType") != _FLOAT or position.get("normalized", False):
+                    raise bad(f"{where}'s POSITION (accessors[{attributes['POSITION']}]) is "
+                              f"componentType={position.get('componentType')}"
+                              f"{' normalized' if position.get('normalized') else ''}, "
+                              f"expected plain floats ({_FLOAT}); export the mesh without quantization")
             if "indices" in p:
                 _index(p, "indices", where, len(accessors), "accessors", bad)
+
+
+def _check_extensions(tree: dict, bad) -> None:
+    """Refuse a required extension that changes the geometry's bytes, or one cedo does not know."""
+    required = tree.get("extensionsRequired", [])
+    if not isinstance(required, list) or not all(isinstance(name, str) for name in required):
+        raise bad("extensionsRequired is not a list of names")
+    for name in required:
+        if name in _GEOMETRY_EXTENSIONS:
+            raise bad(f"it requires {name} ({_GEOMETRY_EXTENSIONS[name]}), which cedo's reader (trimesh) "
+                      f"does not decode; export the mesh uncompressed")
+        if not name.startswith(_APPEARANCE_PREFIXES):
+            raise bad(f"it requires the extension {name!r}, which cedo does not know; export the mesh "
+                      f"without it (extensions that only change a surface's look are fine)")
 
 
 def _entries(tree: dict, key: str, bad) -> list[dict]:

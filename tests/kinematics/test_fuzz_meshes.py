@@ -219,6 +219,12 @@ def _many_bufferless(tree):
     tree["accessors"] += [{"componentType": 5126, "type": "MAT4", "count": 2**20}] * 17
 
 
+def _requires(extension: str):
+    def edit(tree):
+        tree["extensionsUsed"] = tree["extensionsRequired"] = [extension]
+    return edit
+
+
 _HUGE = 10**9
 _GLTF_CASES = {
     # the two AssertionErrors of issue 26
@@ -261,6 +267,17 @@ _GLTF_CASES = {
     "uri_outside": (_edited(lambda t: t["buffers"][0].update(uri="../../etc/passwd")), r"outside the glTF's folder"),
     "uri_absolute": (_edited(lambda t: t["buffers"][0].update(uri="/etc/passwd")), r"outside the glTF's folder"),
     "uri_missing": (_edited(lambda t: t["buffers"][0].update(uri="nowhere.bin")), r"no such file beside"),
+    # geometry trimesh would misread: compressed, quantized, or an extension nobody knows (issue 26)
+    "draco": (_edited(_requires("KHR_draco_mesh_compression")), r"requires KHR_draco_mesh_compression \(Draco"),
+    "meshopt": (_edited(_requires("EXT_meshopt_compression")), r"requires EXT_meshopt_compression \(meshopt"),
+    "quantized": (_edited(_requires("KHR_mesh_quantization")), r"requires KHR_mesh_quantization"),
+    "unknown_extension": (_edited(_requires("VENDOR_secret_geometry")), r"extension 'VENDOR_secret_geometry'"),
+    "required_not_names": (_edited(lambda t: t.update(extensionsRequired="KHR_draco_mesh_compression")),
+                           r"extensionsRequired is not a list of names"),
+    "short_positions": (_edited(lambda t: t["accessors"][1].update(componentType=5122)),
+                        r"POSITION \(accessors\[1\]\) is componentType=5122, expected plain floats"),
+    "normalized_positions": (_edited(lambda t: t["accessors"][1].update(normalized=True)),
+                             r"componentType=5126 normalized, expected plain floats"),
     "uri_base64_short": (_edited(lambda t: t["buffers"][0].update(
         uri="data:application/octet-stream;base64," + base64.b64encode(_BIN[:100]).decode())),
         r"buffers\[0\] declares 240 bytes, the file holds 100"),
@@ -297,3 +314,12 @@ def test_a_gltf_with_its_buffer_beside_it_loads_and_a_short_one_is_refused(tmp_p
     short = re.escape(str(tmp_path / "short.gltf")) + ".*declares 240 bytes, the file holds 100"
     with pytest.raises(InputError, match=short):
         read_mesh_file("part", tmp_path / "short.gltf")
+
+
+def test_a_gltf_requiring_only_a_look_loads_as_the_box(tmp_path):
+    """A required extension that changes only how a surface looks leaves the geometry as it is."""
+    tree = json.loads(json.dumps(_TREE))
+    tree["extensionsUsed"] = tree["extensionsRequired"] = ["KHR_materials_unlit", "KHR_texture_transform"]
+    (tmp_path / "unlit.glb").write_bytes(_glb(tree, _BIN))
+    V, F = read_mesh_file("part", tmp_path / "unlit.glb")
+    assert len(F) == 12 and np.allclose(np.ptp(V, axis=0), (0.2, 0.3, 0.4))
