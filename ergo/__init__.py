@@ -8,6 +8,8 @@ Public here: the evaluation of plans (``ergo.evaluate``) and the registry of obj
 
 from kinematics.errors import InputError
 
+# evaluate is a function and a module: imported now, not lazily (kinematics.lazy), so that the
+# module never binds over the function
 from .evaluate import Case, CaseScore, Evaluation, EvaluationSettings, accommodated, aggregate, evaluate, score_case
 from .objectives import OBJECTIVES, ObjectiveSpec, spec
 

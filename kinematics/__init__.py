@@ -2,8 +2,13 @@
 agents (``planning``) and motion capture (``mocap``). Knows nothing of ergonomics or
 optimisation."""
 
-from kinematics.errors import InputError
-from kinematics.model import Anthropometry, KinematicTree, Mannequin, MDHJoint, Population, mannequin, planar_robot
+from kinematics.lazy import lazy_names
 
 __all__ = ["Anthropometry", "InputError", "KinematicTree", "MDHJoint", "Mannequin", "Population",
            "mannequin", "planar_robot"]
+
+__getattr__, __dir__ = lazy_names(__name__, {
+    "kinematics.errors": ("InputError",),
+    "kinematics.model": ("Anthropometry", "KinematicTree", "Mannequin", "MDHJoint", "Population", "mannequin",
+                         "planar_robot"),
+})

@@ -5,10 +5,13 @@ archive), ``report`` (report, plots, decision aids), ``view`` (the browser tools
 (the ``cedo`` command: the search, then the report). Arrows point down: the core imports no
 room, the search neither the report nor the viewers, the report not the viewers."""
 
-from kinematics.errors import InputError
-
-from .space import DesignSpace, Variable, VariableKind
-from .study import DesignResult, Study, Task, evaluate_design, plan_design
+from kinematics.lazy import lazy_names
 
 __all__ = ["DesignResult", "DesignSpace", "InputError", "Study", "Task", "Variable", "VariableKind",
            "evaluate_design", "plan_design"]
+
+__getattr__, __dir__ = lazy_names(__name__, {
+    "kinematics.errors": ("InputError",),
+    ".space": ("DesignSpace", "Variable", "VariableKind"),
+    ".study": ("DesignResult", "Study", "Task", "evaluate_design", "plan_design"),
+})

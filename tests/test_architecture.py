@@ -1,6 +1,7 @@
 """The house rules, read from the source: imports run one way (kinematics <- ergo <- moo <-
-studies), no first-party import hides inside a function, modules stay small, library code never
-sets the matplotlib backend, public functions are annotated and every ``# noqa`` says why."""
+studies; a package's lazy table, ``kinematics.lazy``, counts as its imports), no first-party
+import hides inside a function, modules stay small, library code never sets the matplotlib
+backend, public functions are annotated and every ``# noqa`` says why."""
 
 from __future__ import annotations
 
@@ -24,14 +25,26 @@ def _tree(path: Path) -> ast.Module:
     return ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
 
 
+def _lazy_table(node: ast.AST) -> list[str] | None:
+    """The modules of a package's lazy table, ``lazy_names(__name__, {module: names})``
+    (``kinematics.lazy``), as written; None if ``node`` is no such call."""
+    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "lazy_names":
+        return [k.value if isinstance(k, ast.Constant) else None for k in getattr(node.args[1], "keys", [None])]
+    return None
+
+
 def _imported(node: ast.AST, path: Path) -> list[str]:
-    """Top-level package names an import statement brings in (relative imports resolved)."""
+    """Top-level package names an import statement or a lazy table brings in (relative
+    imports resolved)."""
     if isinstance(node, ast.Import):
         return [a.name.split(".")[0] for a in node.names]
     if isinstance(node, ast.ImportFrom):
         if node.level:
             return [path.relative_to(ROOT).parts[0]]
         return [node.module.split(".")[0]] if node.module else []
+    table = _lazy_table(node)
+    if table:
+        return [path.relative_to(ROOT).parts[0] if m.startswith(".") else m.split(".")[0] for m in table if m]
     return []
 
 
@@ -59,6 +72,15 @@ def test_no_first_party_import_inside_a_function():
                 bad += [f"{_id(p)}:{n.lineno} in {fn.name}()" for n in ast.walk(fn)
                         if any(name in first_party for name in _imported(n, p))]
     assert not bad, "first-party imports inside functions:\n" + "\n".join(sorted(set(bad)))
+
+
+def test_lazy_tables_are_literal():
+    """A package's lazy table is a dict literal of module names, passed as written, so that the
+    import rules above (and ``test_rooms``) read it as they read import statements."""
+    calls = [(p, n) for p in _modules(*LAYERS) for n in ast.walk(_tree(p)) if _lazy_table(n) is not None]
+    assert calls, "no package uses kinematics.lazy.lazy_names"
+    bad = [f"{_id(p)}:{n.lineno}" for p, n in calls if not isinstance(n.args[1], ast.Dict) or None in _lazy_table(n)]
+    assert not bad, "lazy tables that are not a dict literal of module names:\n" + "\n".join(bad)
 
 
 def test_library_modules_are_small():

@@ -33,6 +33,25 @@ def test_every_public_name_is_importable(package):
     assert set(names) <= set(namespace)
 
 
+NAMES_AFTER_EVERY_MODULE = """
+import importlib, json, pkgutil, sys
+package = importlib.import_module(sys.argv[1])
+for info in pkgutil.walk_packages(package.__path__, package.__name__ + "."):
+    importlib.import_module(info.name)
+print(json.dumps([n for n in package.__all__ if type(getattr(package, n)).__name__ == "module"]))
+"""
+
+
+@pytest.mark.parametrize("package", PUBLIC)
+def test_a_public_name_stays_itself_when_every_module_is_loaded(package):
+    """A package's names load lazily (``kinematics.lazy``); one that is also a submodule's name
+    (``ergo.evaluate``) must not turn into that module once the module is imported."""
+    done = subprocess.run([sys.executable, "-c", NAMES_AFTER_EVERY_MODULE, package], cwd=ROOT, capture_output=True,
+                          text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout.strip().splitlines()[-1]) == [], f"{package}: public names bound to modules"
+
+
 def test_the_api_document_names_every_public_package():
     text = (ROOT / "docs" / "api.md").read_text(encoding="utf-8")
     assert all(f"`{p}`" in text for p in PUBLIC)

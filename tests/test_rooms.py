@@ -40,6 +40,14 @@ def _moo_imports(path: Path) -> list[tuple[int, str]]:
                 module = node.module or ""
             if module.split(".")[0] == "moo":
                 out += [(node.lineno, module)] + [(node.lineno, f"{module}.{a.name}") for a in node.names]
+        elif isinstance(node, ast.Call) and getattr(node.func, "id", None) == "lazy_names":
+            # a package's lazy table (kinematics.lazy): {module: names}, imported on first use
+            for key in node.args[1].keys:
+                level = len(key.value) - len(key.value.lstrip("."))
+                base = package[:len(package) - level + 1] if level else []
+                module = ".".join(base + [key.value.lstrip(".")])
+                if module.split(".")[0] == "moo":
+                    out.append((node.lineno, module))
     return out
 
 

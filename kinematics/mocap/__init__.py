@@ -17,29 +17,26 @@ A capture becomes a :class:`Demonstration` (a joint-space path of a cedo model) 
    reads the arm as the paper's planar RRR in the sagittal plane.
 """
 
-from kinematics.mocap.body_frame import BODY_FRAMES, BodyFrame, body_frame
-from kinematics.mocap.bvh import CHANNEL_NAMES, Motion, read_bvh
-from kinematics.mocap.c3d import MarkerSet, read_c3d
-from kinematics.mocap.capture import Capture
-from kinematics.mocap.demonstration import Demonstration
-from kinematics.mocap.files import UNITS, PathLike
-from kinematics.mocap.landmarks import (
-    ARM_LANDMARKS,
-    FRAME_LANDMARKS,
-    LANDMARKS,
-    OPTIONAL_ARM_LANDMARKS,
-    PLUG_IN_GAIT,
-    TRUNK_LANDMARKS,
-    require_landmarks,
-    skeleton_landmarks,
-)
-from kinematics.mocap.planar import retarget_planar, sagittal_arm
-from kinematics.mocap.retarget import RetargetedArm, arm_angles, retarget_arm, scale_arm
-from kinematics.model.human import Side
+from kinematics.lazy import lazy_names
 
-SIDES = tuple(s.value for s in Side)    # 0.1's kinematics.mocap.SIDES (deprecated: use kinematics.model.Side)
+# body_frame is a function and a module: imported now, so that the module never binds over the
+# function (kinematics.lazy)
+from kinematics.mocap.body_frame import BODY_FRAMES, BodyFrame, body_frame
 
 __all__ = ["ARM_LANDMARKS", "BODY_FRAMES", "BodyFrame", "CHANNEL_NAMES", "Capture", "Demonstration", "FRAME_LANDMARKS",
            "LANDMARKS", "MarkerSet", "Motion", "OPTIONAL_ARM_LANDMARKS", "PLUG_IN_GAIT", "PathLike", "RetargetedArm",
            "SIDES", "TRUNK_LANDMARKS", "UNITS", "arm_angles", "body_frame", "read_bvh", "read_c3d",
            "require_landmarks", "retarget_arm", "retarget_planar", "sagittal_arm", "scale_arm", "skeleton_landmarks"]
+
+__getattr__, __dir__ = lazy_names(__name__, {
+    "kinematics.mocap.bvh": ("CHANNEL_NAMES", "Motion", "read_bvh"),
+    "kinematics.mocap.c3d": ("MarkerSet", "read_c3d"),
+    "kinematics.mocap.capture": ("Capture",),
+    "kinematics.mocap.demonstration": ("Demonstration",),
+    "kinematics.mocap.files": ("UNITS", "PathLike"),
+    "kinematics.mocap.landmarks": ("ARM_LANDMARKS", "FRAME_LANDMARKS", "LANDMARKS", "OPTIONAL_ARM_LANDMARKS",
+                                   "PLUG_IN_GAIT", "SIDES", "TRUNK_LANDMARKS", "require_landmarks",
+                                   "skeleton_landmarks"),
+    "kinematics.mocap.planar": ("retarget_planar", "sagittal_arm"),
+    "kinematics.mocap.retarget": ("RetargetedArm", "arm_angles", "retarget_arm", "scale_arm"),
+})

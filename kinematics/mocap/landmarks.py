@@ -25,6 +25,7 @@ LANDMARKS = TRUNK_LANDMARKS + tuple(f"{side.value}_{name}" for side in Side
                                     for name in ARM_LANDMARKS + OPTIONAL_ARM_LANDMARKS)
 # What body_frame needs.
 FRAME_LANDMARKS = ("hips", "neck", "right_shoulder", "left_shoulder")
+SIDES = tuple(s.value for s in Side)    # 0.1's kinematics.mocap.SIDES (deprecated: use kinematics.model.Side)
 
 
 def arm_landmarks(side: Side) -> tuple[str, ...]:

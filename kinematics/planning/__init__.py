@@ -9,33 +9,26 @@ it), one per kind of agent (``step``, ``posture``, ``sampling``, ``connect``, ``
 ``operators``), ``motion`` (the agents' shared helpers), ``policy`` (which agent
 acts) and ``reference`` (a plain planner, the oracle of the tests and benchmarks)."""
 
-from kinematics.planning.connect import ConnectEscape
-from kinematics.planning.contracts import (
-    Checker,
-    Gaze,
-    Intervention,
-    InterventionEvent,
-    PlannerSettings,
-    PlannerState,
-    PlanningProblem,
-    PlanResult,
-    PlanStatus,
-    Policy,
-    Proposal,
-    Reach,
-)
-from kinematics.planning.guidance import MotionCaptureGuidance
-from kinematics.planning.objective import Objective
-from kinematics.planning.operators import Operator, OperatorView, ReplayOperator, TerminalOperator
-from kinematics.planning.policy import CooperationPolicy, default_policy
-from kinematics.planning.posture import Backtrack, PosturePerturbation
-from kinematics.planning.reach import reach_radius
-from kinematics.planning.sampling import SamplingEscape
-from kinematics.planning.soo import SOOPlanner, plan
-from kinematics.planning.step import StepEscalation
+from kinematics.lazy import lazy_names
 
 __all__ = ["Backtrack", "Checker", "ConnectEscape", "CooperationPolicy", "Gaze", "Intervention", "InterventionEvent",
            "MotionCaptureGuidance", "Objective", "Operator", "OperatorView", "PlanResult", "PlanStatus",
            "PlannerSettings", "PlannerState", "PlanningProblem", "Policy", "PosturePerturbation", "Proposal", "Reach",
            "ReplayOperator", "SOOPlanner", "SamplingEscape", "StepEscalation", "TerminalOperator", "default_policy",
            "plan", "reach_radius"]
+
+__getattr__, __dir__ = lazy_names(__name__, {
+    "kinematics.planning.connect": ("ConnectEscape",),
+    "kinematics.planning.contracts": ("Checker", "Gaze", "Intervention", "InterventionEvent", "PlannerSettings",
+                                      "PlannerState", "PlanningProblem", "PlanResult", "PlanStatus", "Policy",
+                                      "Proposal", "Reach"),
+    "kinematics.planning.guidance": ("MotionCaptureGuidance",),
+    "kinematics.planning.objective": ("Objective",),
+    "kinematics.planning.operators": ("Operator", "OperatorView", "ReplayOperator", "TerminalOperator"),
+    "kinematics.planning.policy": ("CooperationPolicy", "default_policy"),
+    "kinematics.planning.posture": ("Backtrack", "PosturePerturbation"),
+    "kinematics.planning.reach": ("reach_radius",),
+    "kinematics.planning.sampling": ("SamplingEscape",),
+    "kinematics.planning.soo": ("SOOPlanner", "plan"),
+    "kinematics.planning.step": ("StepEscalation",),
+})

@@ -2,12 +2,14 @@
 the one place where a body meets a scene, the :class:`CollisionChecker`. Knows nothing of
 planners."""
 
-from kinematics.scene.collision import CollisionChecker, CollisionReport, reference_in_collision
-from kinematics.scene.polygon import clean_polygon, convex_pieces
-from kinematics.scene.poses import pose
-from kinematics.scene.scene import POSE_TOLERANCE, Obstacle, ObstacleKind, Scene, Target
-
-KINDS = tuple(k.value for k in ObstacleKind)    # 0.1's kinematics.scene.KINDS (deprecated: use ObstacleKind)
+from kinematics.lazy import lazy_names
 
 __all__ = ["CollisionChecker", "CollisionReport", "KINDS", "Obstacle", "ObstacleKind", "POSE_TOLERANCE", "Scene",
            "Target", "clean_polygon", "convex_pieces", "pose", "reference_in_collision"]
+
+__getattr__, __dir__ = lazy_names(__name__, {
+    "kinematics.scene.collision": ("CollisionChecker", "CollisionReport", "reference_in_collision"),
+    "kinematics.scene.polygon": ("clean_polygon", "convex_pieces"),
+    "kinematics.scene.poses": ("pose",),
+    "kinematics.scene.scene": ("KINDS", "POSE_TOLERANCE", "Obstacle", "ObstacleKind", "Scene", "Target"),
+})

@@ -56,6 +56,8 @@ class ObstacleKind(str, enum.Enum):
     __format__ = str.__format__
 
 
+KINDS = tuple(k.value for k in ObstacleKind)    # 0.1's kinematics.scene.KINDS (deprecated: use ObstacleKind)
+
 # Rigid poses must be orthonormal with det +1 to this tolerance: cedo's choice, the one
 # kinematics.model.mdh uses (far above rounding of a composed pose, far below any real skew).
 POSE_TOLERANCE = 1e-9

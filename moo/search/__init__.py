@@ -5,17 +5,21 @@ the result and its folder (``results``) and finding a study (``loader``: the ``c
 entry points, a file, a module). Knows nothing of the report or the viewers: its callers
 (``moo.cli``, ``moo.report.outputs``) write the report after it."""
 
-from .archive import ARCHIVE, Archive, read_snapshot, x_key
-from .faults import DesignFailed, DesignFailure, Interrupted, RunStopped, WorkerDeaths
-from .indicators import hypervolume, natural, non_dominated
-from .loader import builtin_studies, load_study, resolve_study, study_for_folder, study_reference
-from .lock import FolderInUse, FolderLock
-from .problem import Evaluator, LayoutProblem
-from .results import StudyResult, result_from_archive, save, versions
-from .run import resume, run_study
+from kinematics.lazy import lazy_names
 
 __all__ = ["ARCHIVE", "Archive", "DesignFailed", "DesignFailure", "Evaluator", "FolderInUse", "FolderLock",
            "Interrupted", "LayoutProblem", "RunStopped", "StudyResult", "WorkerDeaths", "builtin_studies",
            "hypervolume", "load_study", "natural", "non_dominated", "read_snapshot", "resolve_study",
            "result_from_archive", "resume", "run_study", "save", "study_for_folder", "study_reference", "versions",
            "x_key"]
+
+__getattr__, __dir__ = lazy_names(__name__, {
+    ".archive": ("ARCHIVE", "Archive", "read_snapshot", "x_key"),
+    ".faults": ("DesignFailed", "DesignFailure", "Interrupted", "RunStopped", "WorkerDeaths"),
+    ".indicators": ("hypervolume", "natural", "non_dominated"),
+    ".loader": ("builtin_studies", "load_study", "resolve_study", "study_for_folder", "study_reference"),
+    ".lock": ("FolderInUse", "FolderLock"),
+    ".problem": ("Evaluator", "LayoutProblem"),
+    ".results": ("StudyResult", "result_from_archive", "save", "versions"),
+    ".run": ("resume", "run_study"),
+})

@@ -6,11 +6,15 @@ Scenes and bodies as triangle meshes are :mod:`moo.geometry`'s (the report's rep
 too). The viewers evaluate through ``moo.study.evaluate_design`` and show the designs the
 report selects (``moo.report.decision``)."""
 
-from ..geometry import Mesh, body_meshes, scene_meshes, shape_mesh, shape_poses
-from .app import Viewer, free_port
-from .design import DesignSession
-from .operator import BrowserOperator, OperatorPanel, OperatorSession, replay_case
-from .stage import Stage
+from kinematics.lazy import lazy_names
 
 __all__ = ["BrowserOperator", "DesignSession", "Mesh", "OperatorPanel", "OperatorSession", "Stage", "Viewer",
            "body_meshes", "free_port", "replay_case", "scene_meshes", "shape_mesh", "shape_poses"]
+
+__getattr__, __dir__ = lazy_names(__name__, {
+    "..geometry": ("Mesh", "body_meshes", "scene_meshes", "shape_mesh", "shape_poses"),
+    ".app": ("Viewer", "free_port"),
+    ".design": ("DesignSession",),
+    ".operator": ("BrowserOperator", "OperatorPanel", "OperatorSession", "replay_case"),
+    ".stage": ("Stage",),
+})
