@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from kinematics import draw_options
 from kinematics.errors import InputError, fail
 from kinematics.model import PAPER_LENGTHS, ArticulatedModel, Box, Capsule, PlanarRobot, Population, planar_robot
 from kinematics.planning import PlannerState, PlanResult
@@ -395,10 +396,8 @@ def show(out: str | Path, codes: Sequence[str] = ("F5", "F50", "M50", "M95")) ->
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """The options of ``cedo show`` / ``python -m kinematics.draw``."""
-    parser.add_argument("--out", default="results/show", help="folder for the PNG files (default results/show)")
-    parser.add_argument("--mannequin", nargs="+", default=["F5", "F50", "M50", "M95"], metavar="CODE",
-                        help="ANSUR II percentile codes, e.g. F5 M95 (default F5 F50 M50 M95)")
+    """The options of ``cedo show`` / ``python -m kinematics.draw`` (``kinematics.draw_options``)."""
+    draw_options.add_arguments(parser)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

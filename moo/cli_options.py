@@ -28,6 +28,16 @@ def n_jobs(text: str) -> int:
     return value
 
 
+def tcp_port(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if not 0 <= value <= 65535:
+        raise argparse.ArgumentTypeError(f"expected a TCP port 1..65535 (0: any free one), got {text!r}")
+    return value
+
+
 def add_run_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int_at_least(0), default=1, metavar="S",
                         help="the study seed; the same seed gives the same front on any number of workers (default 1)")

@@ -76,7 +76,7 @@ def test_the_shared_core_imports_no_room():
 
 def test_the_top_of_moo_holds_the_core_the_cli_and_the_old_paths_only():
     top = {p.stem for p in MOO.glob("*.py")} - {"__init__"}
-    cli = {"cli", "cli_options"}         # the command line and its option groups
+    cli = {"cli", "cli_options", "cli_run", "cli_plan", "cli_serve"}     # the command line: parser, options, commands
     assert top <= CORE | SHIMS | cli, sorted(top - CORE - SHIMS - cli)
 
 

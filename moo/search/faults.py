@@ -32,7 +32,13 @@ from ..study import Study
 from .archive import ARCHIVE, read_snapshot
 from .indicators import accessibility_range
 from .schema import check_incidents
+from .stops import Interrupted, RunStopped, raise_interrupted
 
+# RunStopped, Interrupted and raise_interrupted live in .stops (the command line catches them
+# without loading the search) and are offered here as before, by moo.faults too
+__all__ = ["ARCHIVE", "FAILED_VIOLATION", "MAX_LISTED", "DesignFailure", "design_failure", "penalty", "describe_design",
+           "WorkerDeaths", "DesignFailed", "RunStopped", "Interrupted", "raise_interrupted", "stopped", "interrupted",
+           "worker_death_detail", "incident_lines", "read_incidents", "add_to_study_json"]
 FAILED_VIOLATION = 1.0e6   # a failed design's constraint values: worse than any real violation
 MAX_LISTED = 20            # failed designs listed in the command line's summary
 
@@ -100,37 +106,6 @@ class DesignFailed(Exception):
     def __init__(self, failure: DesignFailure) -> None:
         super().__init__(f"design {describe_design(failure.design)} failed: {failure.message}")
         self.failure = failure
-
-
-class RunStopped(Exception):
-    """A run stopped before its end for a reason that is not bad input; its message says how to
-    continue. ``traceback``: the first failure's, when a design's failure stopped it."""
-
-    def __init__(self, message: str, traceback: str | None = None) -> None:
-        super().__init__(message)
-        self.traceback = traceback
-
-
-class Interrupted(KeyboardInterrupt):
-    """The run was stopped by a signal (SIGINT, SIGTERM); ``str()`` is the message for the user
-    and ``exit_status`` 128 + the signal number (130, 143)."""
-
-    def __init__(self, signum: int = signal.SIGINT, message: str = "") -> None:
-        super().__init__(message or "interrupted")
-        self.signum = int(signum)
-
-    @property
-    def exit_status(self) -> int:
-        return 128 + self.signum
-
-    @property
-    def signal_name(self) -> str:
-        return signal.Signals(self.signum).name
-
-
-def raise_interrupted(signum: int, frame: object) -> None:
-    """A signal handler that turns SIGTERM (or any signal) into :class:`Interrupted`."""
-    raise Interrupted(signum)
 
 
 def stopped(exc: Exception, out: Path | None, n_evaluations: int) -> RunStopped:

@@ -21,7 +21,6 @@ import importlib
 import importlib.util
 import sys
 import traceback
-from importlib import metadata
 from pathlib import Path
 
 from kinematics.errors import InputError, fail
@@ -30,12 +29,12 @@ from ..definition import check_same_definition
 from ..folder import check_folder
 from ..study import Study
 from .archive import ARCHIVE, read_snapshot
+from .registry import GROUP, UNREGISTERED, builtin_references, module_file
 from .schema import check_meta
 
-GROUP = "cedo.studies"     # the entry-point group of the built-in studies (pyproject.toml)
-UNREGISTERED = (f"no study is registered in the entry-point group {GROUP!r}: install cedo (pip install -e .) "
-                "so that its built-in studies are found")
-
+# the registry's names (.registry, read without importing any study) are offered here as before
+__all__ = ["ARCHIVE", "GROUP", "UNREGISTERED", "study_reference", "load_study", "builtin_references", "builtin_studies",
+           "resolve_study", "folder_meta", "module_file", "builtin_reference", "study_for_folder"]
 
 # --------------------------------------------------------------------------- the study's address
 def study_reference(study: Study) -> str | None:
@@ -139,13 +138,6 @@ def _portable(study: Study) -> Study:
 
 
 # --------------------------------------------------------------------------- by name
-def builtin_references() -> dict[str, str]:
-    """The registry: {name: reference "module:ATTR"} of every entry point in :data:`GROUP`,
-    sorted by name (nothing is imported)."""
-    found = {ep.name: ep.value for ep in metadata.entry_points(group=GROUP)}
-    return dict(sorted(found.items()))
-
-
 def builtin_studies() -> dict[str, Study]:
     """The built-in studies: {name: Study} of every reference of the registry."""
     return {name: load_study(ref) for name, ref in builtin_references().items()}
@@ -193,26 +185,6 @@ def folder_meta(out: str | Path) -> dict:
     if "seed" not in meta or "pop_size" not in config or "n_gen" not in config:
         raise fail("results folder", str(out), "its archive does not say which study it ran, and how")
     return meta
-
-
-def module_file(module: str) -> Path | None:
-    """The file of a module, found without running any of its code (``find_spec`` of a
-    top-level name runs none; the sub-modules are looked for in its folders); None if absent."""
-    top, *rest = module.split(".")
-    try:
-        spec = importlib.util.find_spec(top)
-    except (ImportError, ValueError):
-        return None
-    if spec is None:
-        return None
-    if not rest:
-        return Path(spec.origin).resolve() if spec.origin and Path(spec.origin).is_file() else None
-    for location in spec.submodule_search_locations or ():
-        where = Path(location).joinpath(*rest[:-1])
-        for candidate in (where / f"{rest[-1]}.py", where / rest[-1] / "__init__.py"):
-            if candidate.is_file():
-                return candidate.resolve()
-    return None
 
 
 def builtin_reference(ref: object, folder: Path) -> bool:
