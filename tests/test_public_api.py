@@ -5,11 +5,13 @@ the new import."""
 
 from __future__ import annotations
 
+import builtins
 import importlib
 import json
 import re
 import subprocess
 import sys
+import types
 from pathlib import Path
 
 import pytest
@@ -55,6 +57,68 @@ def test_a_public_name_stays_itself_when_every_module_is_loaded(package):
 def test_the_api_document_names_every_public_package():
     text = (ROOT / "docs" / "api.md").read_text(encoding="utf-8")
     assert all(f"`{p}`" in text for p in PUBLIC)
+
+
+def _section(text: str, heading: str) -> str:
+    start = text.index(heading + "\n")
+    end = text.find("\n#", start + len(heading))
+    return text[start:end if end != -1 else len(text)]
+
+
+@pytest.mark.parametrize("package", PUBLIC)
+def test_the_api_document_lists_every_name_of_a_package(package):
+    section = _section((ROOT / "docs" / "api.md").read_text(encoding="utf-8"), f"### `{package}`")
+    missing = [n for n in importlib.import_module(package).__all__ if f"`{n}`" not in section]
+    assert not missing, f"docs/api.md's {package} section does not name {missing}"
+
+
+CODE = re.compile(r"`([^`\s]+)`")
+NAME = re.compile(r"[A-Za-z_]\w*(\.[A-Za-z_]\w*)*")
+NOT_CODE = re.compile(r"\.(csv|json|html|md|png|py|sqlite)$|^cedo$")      # files, the command
+
+
+def _resolve(name: str, holders: list) -> object | None:
+    """``name`` as a module (its longest importable prefix, then attributes) or as an attribute
+    of one of ``holders``."""
+    parts = name.split(".")
+    if parts[0] in ("kinematics", "ergo", "moo"):
+        for n in range(len(parts), 0, -1):
+            try:
+                value = importlib.import_module(".".join(parts[:n]))
+            except ImportError:
+                continue
+            for part in parts[n:]:
+                value = getattr(value, part, None)
+            return value
+    for holder in holders:
+        value = holder
+        for part in parts:
+            value = getattr(value, part, None)
+        if value is not None:
+            return value
+    return None
+
+
+def test_the_names_of_the_modules_public_as_a_whole_exist():
+    """Each backquoted name in an entry of "Modules that are public as a whole" is a module or
+    an attribute (``DesignResult.table()``: a method) of a module named in that entry."""
+    section = _section((ROOT / "docs" / "api.md").read_text(encoding="utf-8"), "### Modules that are public as a whole")
+    entries = re.split(r"\n- ", section)[1:]
+    assert entries
+    packages = [importlib.import_module(p) for p in PUBLIC]
+    bad = []
+    for entry in entries:
+        modules: list = []
+        for code in CODE.findall(entry):
+            name = code.split("(")[0]
+            if NOT_CODE.search(code) or not NAME.fullmatch(name) or hasattr(builtins, name):
+                continue                                        # a file, a pattern, print(...)
+            value = _resolve(name, modules + packages)
+            if isinstance(value, types.ModuleType):
+                modules.append(value)
+            elif value is None:
+                bad.append(code)
+    assert not bad, f"docs/api.md names what no module it names holds: {bad}"
 
 
 RUNNER = """
