@@ -97,7 +97,7 @@ def _summary(result: StudyResult, report: Path) -> None:
     say(f"  report: {report}")
     hv = result.history[-1]["hypervolume"] if result.history else float("nan")
     say(f"front: {len(result.front)} designs of {len(result.X)} evaluated, hypervolume {hv:.4f}, "
-         f"{result.seconds:.1f} s")
+        f"{result.seconds:.1f} s")
     say(f"reach: {reach_rule(result)}")
     say(f"accommodation: {accommodation_line(result)}")
     lines = span_lines(result)
@@ -124,7 +124,7 @@ def _incidents(out: Path, debug: bool) -> None:
     if failures:
         if debug:
             say(f"traceback of the first failed design ({describe_design(failures[0]['design'])}):\n"
-                 + failures[0]["traceback"].rstrip(), file=sys.stderr)
+                + failures[0]["traceback"].rstrip(), file=sys.stderr)
         else:
             print("  (--debug prints the traceback of the first)")
 

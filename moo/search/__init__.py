@@ -1,9 +1,10 @@
 """The search: the pymoo problem over a study's design space (``problem``), the NSGA-II run and
 its resume (``run``), the SQLite archive (``archive``), the folder's lock (``lock``), what can
-go wrong and what the run does about it (``faults``), the front's indicators (``indicators``),
-the result and its folder (``results``) and finding a study (``loader``: the ``cedo.studies``
-entry points, a file, a module). Knows nothing of the report or the viewers: its callers
-(``moo.cli``, ``moo.report.outputs``) write the report after it."""
+go wrong and what the run does about it (``faults``; ``stops``: how a run stops), the front's
+indicators (``indicators``), the result and its folder (``results``) and finding a study
+(``loader``: the ``cedo.studies`` entry points, a file, a module; ``registry``: the entry points
+and the studies' descriptions, read without running a study). Knows nothing of the report or
+the viewers: its callers (``moo.cli``, ``moo.report.outputs``) write the report after it."""
 
 from kinematics.lazy import lazy_names
 

@@ -39,6 +39,7 @@ from .stops import Interrupted, RunStopped, raise_interrupted
 __all__ = ["ARCHIVE", "FAILED_VIOLATION", "MAX_LISTED", "DesignFailure", "design_failure", "penalty", "describe_design",
            "WorkerDeaths", "DesignFailed", "RunStopped", "Interrupted", "raise_interrupted", "stopped", "interrupted",
            "worker_death_detail", "incident_lines", "read_incidents", "add_to_study_json"]
+
 FAILED_VIOLATION = 1.0e6   # a failed design's constraint values: worse than any real violation
 MAX_LISTED = 20            # failed designs listed in the command line's summary
 
