@@ -40,6 +40,14 @@ def _moo_imports(path: Path) -> list[tuple[int, str]]:
                 module = node.module or ""
             if module.split(".")[0] == "moo":
                 out += [(node.lineno, module)] + [(node.lineno, f"{module}.{a.name}") for a in node.names]
+        elif isinstance(node, ast.Call) and getattr(node.func, "id", None) == "lazy_names":
+            # a package's lazy table (kinematics.lazy): {module: names}, imported on first use
+            for key in node.args[1].keys:
+                level = len(key.value) - len(key.value.lstrip("."))
+                base = package[:len(package) - level + 1] if level else []
+                module = ".".join(base + [key.value.lstrip(".")])
+                if module.split(".")[0] == "moo":
+                    out.append((node.lineno, module))
     return out
 
 
@@ -68,7 +76,7 @@ def test_the_shared_core_imports_no_room():
 
 def test_the_top_of_moo_holds_the_core_the_cli_and_the_old_paths_only():
     top = {p.stem for p in MOO.glob("*.py")} - {"__init__"}
-    cli = {"cli", "cli_options"}         # the command line and its option groups
+    cli = {"cli", "cli_options", "cli_run", "cli_plan", "cli_serve"}     # the command line: parser, options, commands
     assert top <= CORE | SHIMS | cli, sorted(top - CORE - SHIMS - cli)
 
 
