@@ -5,6 +5,7 @@ archive under the folder's lock and read back by ``cedo report`` and ``cedo resu
 command line in a real subprocess, and the page in headless Chromium."""
 
 import json
+import pickle
 import re
 import shutil
 import signal
@@ -24,8 +25,17 @@ from moo.search.lock import FolderInUse
 from moo.search.problem import Evaluator
 from moo.search.results import result_from_archive
 from moo.search.run import resume, run_study
-from moo.study import evaluate_design, plan_design
-from moo.view.design import DESIGNED, DESIGNED_GENERATION, DesignSession
+from moo.study import CaseJob, evaluate_design, plan_design
+from moo.view.design import (
+    DESIGNED,
+    DESIGNED_GENERATION,
+    SETTLE_S,
+    DesignSession,
+    _NewestRequest,
+    _UnlessSuperseded,
+    newest_request,
+    settle_delay,
+)
 from tests.moo import small_study
 from tests.moo.browser import assert_renders_in_chromium, needs_chromium
 from tests.moo.trust_files import ROOT, env, one_line_error
@@ -102,6 +112,21 @@ def test_moving_a_control_replans_and_updates_the_objectives_and_the_breakdown(k
     assert kinds.wait().values["side"] == "left" and kinds._gui["variable:side"].value == "left"
 
 
+def test_a_move_redraws_only_the_scene_nodes_that_changed(kinds):
+    """Moving the part moves its target and the robot's trace; the posts and the robot's shapes
+    stay the nodes they were (a browser is sent nothing for them)."""
+    kinds.set_values({"posts": 2, "side": "left", "part_x": 0.0})
+    kinds.wait()
+    before = dict(kinds._nodes)
+    kinds.set_value("part_x", 0.05)
+    kinds.wait()
+    kept = {name for name, (_, handle) in kinds._nodes.items() if name in before and before[name][1] is handle}
+    people = {name for name in kinds._nodes if name.startswith("/people/")}
+    assert {"/scene/post_0", "/scene/post_1"} | people <= kept and people
+    assert "/targets/part" in kinds._nodes and "/targets/part" not in kept
+    assert set(kinds._nodes) == set(before)
+
+
 def test_the_evaluation_is_the_runs_on_the_same_workers_move_after_move():
     """Three robots planned on two workers: the run's evaluation of that design and seed (the
     function a run's workers call, and the run's Evaluator), the run's trajectories."""
@@ -126,6 +151,19 @@ def test_the_evaluation_is_the_runs_on_the_same_workers_move_after_move():
         _same_evaluation(session.wait().result, evaluate_design(study, session.values, 3))
 
 
+def test_on_a_first_start_the_first_case_compiles_alone_and_the_scores_are_the_same():
+    """On a first start one worker plans the first case (compiling the kernels) before the
+    others are sent, so the workers do not compile the same kernels at once; once."""
+    study = small_study.LAYOUT
+    with DesignSession(study, seed=3, workers=2) as session:
+        session.wait()
+        session._compile_first = True                    # as numba's cache is empty on a first start
+        session.set_value("block_y", 0.25)
+        shown = session.wait()
+        assert not session._compile_first
+        _same_evaluation(shown.result, evaluate_design(study, session.values, 3))
+
+
 def test_a_newer_request_supersedes_an_older_one_whose_result_is_dropped():
     study = small_study.LAYOUT
     with DesignSession(study, workers=2) as session:
@@ -144,6 +182,56 @@ def test_a_newer_request_supersedes_an_older_one_whose_result_is_dropped():
         assert latest.values == {"triangle_1_x": 0.0, "triangle_2_x": -0.1, "block_y": 0.3} == session.values
         block = next(o for o in session.scene.obstacles if o.name == "block")
         assert block.aabb[0][1] == pytest.approx(0.3)
+
+
+def test_of_requests_made_while_the_session_is_busy_only_the_newest_is_evaluated(kinds):
+    """A drag sends positions faster than designs are evaluated: while the evaluation thread
+    cannot take a request (the test holds the session's condition, as the thread does between
+    two evaluations), each newer request supersedes the one waiting, so only the last position
+    is evaluated and shown; no timing is involved."""
+    kinds.wait()
+    evaluated, original = [], kinds._evaluate
+    kinds._evaluate = lambda request, values: (evaluated.append(request), original(request, values))[1]
+    try:
+        with kinds._cond:
+            a, b, c = (kinds.set_value("part_x", x) for x in (0.11, 0.12, 0.13))
+            assert [kinds.status[r] for r in (a, b, c)] == ["superseded", "superseded", "pending"]
+        shown = kinds.wait()
+    finally:
+        kinds._evaluate = original
+    assert evaluated == [c] and shown.request == c and shown.values["part_x"] == 0.13
+    assert kinds.status[c] == "shown"
+    _same_evaluation(shown.result, evaluate_design(small_study.KINDS, kinds.values, kinds.seed))
+
+
+def test_a_drag_waits_until_the_control_is_still_a_move_after_a_pause_goes_at_once():
+    """settle_delay on given times (no clock): the first request and one after a pause of at
+    least SETTLE_S go at once; one that followed the one before within SETTLE_S (a drag) waits
+    until SETTLE_S after it, and not at all once that has passed."""
+    assert settle_delay(None, 10.0, 10.0) == 0.0
+    assert settle_delay(10.0, 10.0 + 2 * SETTLE_S, 10.0 + 2 * SETTLE_S) == 0.0
+    assert settle_delay(10.0, 10.04, 10.05) == pytest.approx(SETTLE_S - 0.01)
+    assert settle_delay(10.0, 10.04, 10.04 + SETTLE_S) == 0.0
+    assert settle_delay(10.0, 10.04, 20.0) == 0.0
+
+
+def test_a_worker_skips_a_case_of_a_request_that_a_newer_one_superseded():
+    """Cancelling a future cannot reach the cases loky already queued for its workers: a worker
+    reads the newest request's number and skips (None) a case of an older request; a case of
+    the newest one is evaluate_design's; once the session has ended, every case is skipped."""
+    study = small_study.KINDS
+    x = study.space.canonical(study.space.centre())
+    newest = _NewestRequest()
+    try:
+        newest.write(3)
+        stale, current = (pickle.loads(pickle.dumps(_UnlessSuperseded(CaseJob(study, x, 1), r, newest.path)))
+                          for r in (2, 3))
+        assert newest_request(newest.path) == 3 and stale(0, 0) is None
+        _, score = current(0, 0)
+        assert score.as_dict() == evaluate_design(study, x, 1).evaluation.cases[0].as_dict()
+    finally:
+        newest.close()
+    assert newest_request(newest.path) is None and current(0, 0) is None
 
 
 # --------------------------------------------------------------------------- storing
