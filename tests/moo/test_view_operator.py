@@ -36,7 +36,8 @@ def server():
 
 class Session:
     """The RRR of the paper's trap (Figs. 11-12) planned in a thread, with a browser operator
-    asked first (the default policy after it) and a panel on the server."""
+    asked first (the default policy after it) and a panel on the server. The planning thread
+    starts at the first ``minimum()``, so that a test sees the panel before anything is planned."""
 
     def __init__(self, log, server=None, model=ROBOT, checker=CHECKER, start=START, terms=TERMS,
                  settings=SETTINGS, effector="tip", active=None):
@@ -48,7 +49,6 @@ class Session:
         self.args = (model, checker, start, terms)
         self.kwargs = dict(settings=settings, active=active)
         self.thread = threading.Thread(target=self._run, daemon=True)
-        self.thread.start()
 
     def _run(self):
         self.result = plan(*self.args, policy=default_policy(operator=self.operator), rng=np.random.default_rng(7),
@@ -56,6 +56,8 @@ class Session:
 
     def minimum(self):
         """The next minimum the planner waits at, drawn in the panel (None: the plan ended)."""
+        if self.thread.ident is None:
+            self.thread.start()
         while self.thread.is_alive():
             m = self.panel.wait_for_minimum(0.05)
             if m is not None:
