@@ -223,7 +223,8 @@ def _run_study(args: argparse.Namespace, study: Study, ref: str | None) -> int:
         with _backend(args) as backend:
             n_jobs = capped_n_jobs(args.n_jobs, backend)
             result = run_study(study, seed=args.seed, pop_size=pop_size, n_gen=n_gen, n_jobs=n_jobs,
-                               out=out, backend=backend, progress=_progress(args), log=_log(args), study_ref=ref,
+                               algorithm=args.algorithm, out=out, backend=backend, progress=_progress(args),
+                               log=_log(args), study_ref=ref,
                                max_worker_restarts=args.max_worker_restarts, fail_fast=args.fail_fast)
             write_plots_and_report(result)      # the search, then the report (the search knows nothing of it)
     except BaseException:

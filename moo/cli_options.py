@@ -7,6 +7,8 @@ from collections.abc import Callable
 
 from kinematics.errors import check_int
 
+from .study import ALGORITHMS
+
 
 def int_at_least(low: int) -> Callable[[str], int]:
     def parse(text: str) -> int:
@@ -34,9 +36,12 @@ def add_run_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--n-jobs", type=n_jobs, default=None, metavar="J",
                         help="parallel workers (default 2; -1: all cores; a dask cluster uses all its workers)")
     parser.add_argument("--pop-size", type=int_at_least(2), default=None, metavar="P",
-                        help="NSGA-II population size (default: the study's)")
+                        help="population size, designs a generation (default: the study's)")
     parser.add_argument("--n-gen", type=int_at_least(1), default=None, metavar="G",
                         help="number of generations (default: the study's)")
+    parser.add_argument("--algorithm", choices=ALGORITHMS, default=None,
+                        help="the search algorithm (default: the study's; pymoo's NSGA-II, NSGA-III, SMS-EMOA or "
+                             "AGE-MOEA2)")
     parser.add_argument("--quick", action="store_true",
                         help="a smoke test: the study's small population and few generations")
     parser.add_argument("--out", default=None, metavar="DIR", help="results folder (default results/STUDY_NAME)")

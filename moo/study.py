@@ -61,6 +61,9 @@ POSTURES = ("standing", "seated")
 REACH_CONSTRAINTS = ("everyone", "none")
 EVERYONE_REACHES = "everyone_reaches"       # the constraint's name in reports and G's last column
 SHARE_ACCOMMODATED = "share_accommodated"   # the same, for a share
+# The search algorithms a study may name; moo.search.algorithms builds them.
+ALGORITHMS = ("nsga2", "nsga3", "smsemoa", "agemoea2")
+DEFAULT_ALGORITHM = "nsga2"
 
 
 def check_reach_constraint(value: object) -> str | float:
@@ -195,8 +198,9 @@ class Study:
         population, where one person of 30 missing one task would make "everyone" infeasible.
         ``1.0`` is "everyone" counted in people rather than cases
     description : one line for reports
-    pop_size, n_gen : the NSGA-II settings a plain run uses
+    pop_size, n_gen : the search settings a plain run uses (designs a generation, generations)
     quick : (pop_size, n_gen) of a ``--quick`` run (a smoke test)
+    algorithm : the search algorithm, one of ``ALGORITHMS`` (``moo.search.algorithms``)
     """
 
     name: str
@@ -214,6 +218,7 @@ class Study:
     pop_size: int = 20
     n_gen: int = 10
     quick: tuple = (6, 2)
+    algorithm: str = DEFAULT_ALGORITHM
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -265,6 +270,7 @@ class Study:
             if not callable(c):
                 raise fail("constraints", c, "expected callables (design, evaluation) -> float, feasible <= 0")
         object.__setattr__(self, "reach_constraint", check_reach_constraint(self.reach_constraint))
+        check_choice("algorithm", self.algorithm, ALGORITHMS)
         if "visibility" in self.objectives and not _something_to_see(tasks, members, self.evaluation):
             # Found here, not at the first design: the objective would be undefined for every design.
             raise fail("objectives", self.objectives,

@@ -8,7 +8,7 @@ the knee's 3-D replay carries its small WebGL viewer inline (:mod:`moo.report.re
 style sheet is inline. Nothing is embedded twice. The page holds
 
 * a summary: study, description, seed, population, tasks, objectives (with their sense),
-  design variables, NSGA-II settings, evaluations, front size, hypervolume, run time, versions;
+  design variables, search settings, evaluations, front size, hypervolume, run time, versions;
 * the interactive front: every evaluated design and the front, each pair of objectives, the
   hover giving a design's variables and objectives;
 * the plots: scatter matrix, parallel coordinates, 2-D fronts, hypervolume by generation;
@@ -47,6 +47,7 @@ from ergo.objectives import spec
 from kinematics.errors import fail
 
 from ..folder import check_folder, write_file
+from ..search.algorithms import label
 from ..search.indicators import HV_REFERENCE, hypervolume, minimised
 from ..search.results import StudyResult, accommodation_line, reach_rule, result_from_archive, versions
 from ..space import VariableKind
@@ -259,9 +260,10 @@ def _summary(result: StudyResult) -> str:
         ("evaluations", esc(len(result.X))),
         ("Pareto front", esc(f"{len(result.front)} designs")),
         ("hypervolume", esc(front_hv)),
-        ("NSGA-II", esc(f"population {cfg.get('pop_size', '?')}, {generations} generations, "
-                        f"n_jobs {cfg.get('n_jobs') if cfg.get('n_jobs') is not None else 'default'}, "
-                        f"backend {cfg.get('backend') or 'loky'}")),
+        ("search", esc(f"{label(cfg.get('algorithm', 'nsga2'))}, population {cfg.get('pop_size', '?')}, "
+                       f"{generations} generations, "
+                       f"n_jobs {cfg.get('n_jobs') if cfg.get('n_jobs') is not None else 'default'}, "
+                       f"backend {cfg.get('backend') or 'loky'}")),
         ("run time", esc(f"{result.seconds:.1f} s")),
         ("aggregate over reached cases", esc(study.evaluation.aggregate)),
         ("reach", esc(reach_rule(result))),

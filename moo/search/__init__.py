@@ -1,9 +1,10 @@
-"""The search: the pymoo problem over a study's design space (``problem``), the NSGA-II run and
-its resume (``run``), the SQLite archive (``archive``), the folder's lock (``lock``), what can
-go wrong and what the run does about it (``faults``), the front's indicators (``indicators``),
-the result and its folder (``results``) and finding a study (``loader``: the ``cedo.studies``
-entry points, a file, a module). Knows nothing of the report or the viewers: its callers
-(``moo.cli``, ``moo.report.outputs``) write the report after it."""
+"""The search: the pymoo problem over a study's design space (``problem``), the algorithms by name
+(``algorithms``: NSGA-II, NSGA-III, SMS-EMOA, AGE-MOEA2), the run and its resume (``run``), the
+SQLite archive (``archive``), the folder's lock (``lock``), what can go wrong and what the run does
+about it (``faults``), the front's indicators (``indicators``), the result and its folder
+(``results``) and finding a study (``loader``: the ``cedo.studies`` entry points, a file, a module).
+Knows nothing of the report or the viewers: its callers (``moo.cli``, ``moo.report.outputs``) write
+the report after it."""
 
 from .archive import ARCHIVE, Archive, read_snapshot, x_key
 from .faults import DesignFailed, DesignFailure, Interrupted, RunStopped, WorkerDeaths

@@ -1,8 +1,9 @@
-"""Run a study with NSGA-II: archive every evaluation, checkpoint every generation, resume.
+"""Run a study's search: archive every evaluation, checkpoint every generation, resume.
 
-``run_study(study, seed, pop_size, n_gen, n_jobs, out)`` drives pymoo's NSGA-II through its
-ask-and-tell interface so that every evaluation goes through the archive. A run is a pure
-function of (study, seed, pop_size, n_gen): NSGA-II draws from its own seeded Generator and
+``run_study(study, seed, pop_size, n_gen, n_jobs, out)`` drives the study's pymoo algorithm
+(:mod:`moo.search.algorithms`) through its ask-and-tell interface so that every evaluation goes
+through the archive. A run is a pure function of (study, seed, pop_size, n_gen, algorithm): the
+algorithm draws from its own seeded Generator and
 each design's evaluation from its own SeedSequence, so the front is the same on any number
 of workers or backend. ``resume(out)`` replays the run from its archive: archived designs are
 read back, not recomputed, and the replay reaches the same final front as an uninterrupted run.
@@ -35,12 +36,13 @@ from typing import TextIO
 import numpy as np
 
 from kinematics.compiled import kernels_cached
-from kinematics.errors import InputError, check_int, fail
+from kinematics.errors import InputError, check_choice, check_int, fail
 
 from ..definition import check_same_definition, fingerprint
 from ..folder import check_folder
 from ..study import DesignResult, Study
 from ..summary import study_record
+from .algorithms import ALGORITHMS, build_algorithm
 from .archive import ARCHIVE, Archive
 from .faults import (
     DesignFailed,
@@ -116,14 +118,16 @@ def discard_empty_run(out: Path, before: tuple[bool, bool] | None) -> None:
 def run_study(study: Study, seed: int = 1, pop_size: int = 20, n_gen: int = 10, n_jobs: int | None = None,
               out: str | Path | None = None, *, backend: str | None = None, progress: bool = False,
               study_ref: str | None = None, max_worker_restarts: int = 3, fail_fast: bool = False,
-              retry_failed: bool = False, log: TextIO | None = None, _resume: bool = False) -> StudyResult:
-    """Search the study's design space with NSGA-II (Deb et al. 2002, as pymoo implements it).
+              retry_failed: bool = False, log: TextIO | None = None, algorithm: str | None = None,
+              _resume: bool = False) -> StudyResult:
+    """Search the study's design space with its algorithm (``Study.algorithm``; pymoo's, built by
+    :mod:`moo.search.algorithms`).
 
     Parameters
     ----------
     study : Study
     seed : int, the study seed (NSGA-II and every evaluation derive from it)
-    pop_size, n_gen : NSGA-II population size and number of generations
+    pop_size, n_gen : population size (designs a generation) and number of generations
     n_jobs : workers (default 2, or an enclosing joblib.parallel_config's)
     out : results folder (archive, front.csv, study.json); None keeps nothing on disk (the result
         holds every evaluated design all the same, numbered as the archive would number them)
@@ -138,6 +142,7 @@ def run_study(study: Study, seed: int = 1, pop_size: int = 20, n_gen: int = 10, 
     log : a stream for plain progress lines (``cedo run`` without a terminal): one a generation
         (evaluations, feasible designs, hypervolume, elapsed time), and a note before the first
         generation when numba's cache is cold and the kernels compile first
+    algorithm : one of ``moo.search.algorithms.ALGORITHMS``; None: the study's
 
     On a first run (numba's cache cold, ``kinematics.compiled``), the first design is evaluated
     alone, in one worker, before the others: the kernels compile once instead of once a worker
@@ -154,19 +159,18 @@ def run_study(study: Study, seed: int = 1, pop_size: int = 20, n_gen: int = 10, 
     -------
     StudyResult
     """
-    from pymoo.algorithms.moo.nsga2 import NSGA2
     from pymoo.core.evaluator import Evaluator as PymooEvaluator
-    from pymoo.operators.sampling.lhs import LHS
 
     if not isinstance(study, Study):
         raise fail("study", study, "expected a moo.study.Study")
     seed = check_int("seed", seed, low=0)
     pop_size = check_int("pop_size", pop_size, low=2)
     n_gen = check_int("n_gen", n_gen, low=1)
+    algorithm = check_choice("algorithm", study.algorithm if algorithm is None else algorithm, ALGORITHMS)
     start = time.perf_counter()
     out_path = None if out is None else Path(out)
     archive = None
-    config = {"pop_size": pop_size, "n_gen": n_gen, "n_jobs": n_jobs, "backend": backend,
+    config = {"pop_size": pop_size, "n_gen": n_gen, "algorithm": algorithm, "n_jobs": n_jobs, "backend": backend,
               "study_ref": study_ref or study_reference(study), "objectives": list(study.objectives)}
     if out_path is not None:
         if out_path.exists() and not out_path.is_dir():
@@ -179,7 +183,8 @@ def run_study(study: Study, seed: int = 1, pop_size: int = 20, n_gen: int = 10, 
             archive.close()
             raise fail("out", str(out_path),
                        "already holds a run: resume it with 'cedo resume', or choose another folder")
-        if meta and _resume and (meta.get("seed") != seed or meta.get("config", {}).get("pop_size") != pop_size):
+        if meta and _resume and (meta.get("seed") != seed or meta.get("config", {}).get("pop_size") != pop_size
+                                 or meta.get("config", {}).get("algorithm", "nsga2") != algorithm):
             archive.close()
             raise fail("out", str(out_path), "holds a run with other settings than these")
         if meta and _resume:
@@ -200,7 +205,7 @@ def run_study(study: Study, seed: int = 1, pop_size: int = 20, n_gen: int = 10, 
                           max_worker_restarts=max_worker_restarts, fail_fast=fail_fast, retry_failed=retry_failed,
                           compile_first=cold)
     problem = LayoutProblem(study, evaluator)
-    algorithm = NSGA2(pop_size=pop_size, sampling=LHS(), eliminate_duplicates=True)
+    algorithm = build_algorithm(algorithm, pop_size, len(study.objectives))
     algorithm.setup(problem, termination=("n_gen", n_gen), seed=seed, verbose=False)
     history = []
     try:
@@ -326,8 +331,10 @@ def resume(out: str | Path, *, study: Study | str | None = None, n_jobs: int | N
     with FolderLock(out, command="cedo resume", create=False):
         study, ref, meta = study_for_folder(out, study, purpose="resume")
         config = meta["config"]
+        # a run recorded before the algorithm was a setting was NSGA-II's
         return run_study(study, seed=int(meta["seed"]), pop_size=int(config["pop_size"]),
-                         n_gen=int(config["n_gen"]), n_jobs=n_jobs if n_jobs is not None else config.get("n_jobs"),
+                         algorithm=config.get("algorithm", "nsga2"), n_gen=int(config["n_gen"]),
+                         n_jobs=n_jobs if n_jobs is not None else config.get("n_jobs"),
                          backend=backend if backend is not None else config.get("backend"), out=Path(out),
                          progress=progress, study_ref=ref, max_worker_restarts=max_worker_restarts,
                          fail_fast=fail_fast, retry_failed=retry_failed, log=log, _resume=True)

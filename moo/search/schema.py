@@ -20,6 +20,7 @@ from typing import Any
 from kinematics.errors import InputError
 
 from ..folder import check_entry
+from ..study import ALGORITHMS
 from ..text import terminal_text
 
 MAX_POP_SIZE = 100_000           # a recorded pop_size beyond this is not a run cedo made
@@ -130,7 +131,7 @@ def _failing(folder: object, where: str, exc: _Bad) -> InputError:
 
 # --------------------------------------------------------------------------- the archive
 def check_meta(meta: object, folder: object) -> dict:
-    """The archive's meta: seed, config (pop_size, n_gen bounded, n_jobs, backend, study_ref)."""
+    """The archive's meta: seed, config (pop_size, n_gen bounded, algorithm, n_jobs, backend, study_ref)."""
     try:
         if not isinstance(meta, dict):
             raise _Bad(f"it is {_shown(meta)}")
@@ -143,6 +144,9 @@ def check_meta(meta: object, folder: object) -> dict:
             integer(config["pop_size"], "config.pop_size", 2, MAX_POP_SIZE)
         if "n_gen" in config:
             integer(config["n_gen"], "config.n_gen", 1, MAX_N_GEN)
+        if config.get("algorithm", ALGORITHMS[0]) not in ALGORITHMS:
+            raise _Bad(f"config.algorithm is {_shown(config.get('algorithm'))}, "
+                       f"expected one of {', '.join(ALGORITHMS)}")
         n_jobs = config.get("n_jobs")
         if n_jobs is not None and (not is_int(n_jobs) or n_jobs == 0 or not -1 <= n_jobs <= 100_000):
             raise _Bad(f"config.n_jobs is {_shown(n_jobs)}, expected a number of workers or -1")
