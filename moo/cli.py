@@ -1,6 +1,6 @@
 """The ``cedo`` command line.
 
-``cedo run [STUDY]`` searches a study's design space with NSGA-II and writes the results folder
+``cedo run [STUDY]`` searches a study's design space (its algorithm, NSGA-II by default) and writes the results folder
 (archive, front.csv, study.json, plots, report.html); ``cedo resume DIR [--study S]`` finishes a
 killed run; ``cedo report DIR [--study S]`` rebuilds the plots and the report from the archive
 alone (a results folder is data: neither imports the study it names, see ``moo.search.loader``; a run
@@ -487,8 +487,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"cedo {version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
-    run = sub.add_parser("run", help="optimise a study's design with NSGA-II; writes the results folder",
-                         description="Search a study's design space with NSGA-II; write the archive, front.csv, "
+    run = sub.add_parser("run", help="optimise a study's design with its algorithm; writes the results folder",
+                         description="Search a study's design space with its algorithm; write the archive, front.csv, "
                                      "study.json, the plots and report.html into the results folder.")
     run.add_argument("study", nargs="?", default=None, metavar="STUDY",
                      help=f"a built-in study (see 'cedo list') or a Python file defining STUDY "
@@ -651,7 +651,7 @@ def study_main(study: Study, argv: Sequence[str] | None = None) -> int:
         prog = f"python {Path(ref.rsplit(':', 1)[0]).name}"
     else:
         prog = f"python -m {ref.rsplit(':', 1)[0]}"
-    parser = _Parser(prog=prog, description=study.description or f"Run the study {study.name!r} with NSGA-II.")
+    parser = _Parser(prog=prog, description=study.description or f"Run the study {study.name!r}.")
     add_run_options(parser)
     args = parser.parse_args(argv)
     return _call(lambda a: _run_study(a, study, ref), args)

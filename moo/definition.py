@@ -24,8 +24,8 @@ study whose digest differs, naming the parts that changed. What is hashed, part 
 * ``build_scene``: the qualified name (without the module) and source code of the scene builder function
   (``inspect.getsource``; the bytecode and constants where no source can be found).
 
-Not hashed: the study's name, description and NSGA-II defaults (``pop_size``, ``n_gen``,
-``quick``; a run's own settings are checked separately), the meshes or data files a scene
+Not hashed: the study's name, description and search defaults (``pop_size``, ``n_gen``,
+``quick``, ``algorithm``; a run's own settings are checked separately), the meshes or data files a scene
 builder reads, and the code of helper functions it calls: a change there is not seen.
 """
 

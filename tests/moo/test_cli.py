@@ -142,6 +142,13 @@ def test_report_rebuilds_the_report(quick_run, tmp_path, capsys):
     assert (out / "report.html").stat().st_size > 10_000 and (out / "plots" / "parallel.png").is_file()
 
 
+def test_run_with_another_algorithm_records_and_reports_it(tiny, tmp_path):
+    out = tmp_path / "age"
+    assert main(["run", str(tiny), "--quick", "--out", str(out), "--n-jobs", "1", "--algorithm", "agemoea2"]) == 0
+    assert json.loads((out / "study.json").read_text())["config"]["algorithm"] == "agemoea2"
+    assert "<th>search</th><td>AGE-MOEA2, population 4, " in (out / "report.html").read_text()
+
+
 def test_a_user_study_file_by_path_on_two_workers(tiny, tmp_path, capsys):
     out = tmp_path / "tiny_run"
     assert main(["run", str(tiny), "--quick", "--out", str(out), "--n-jobs", "2", "--seed", "4"]) == 0
@@ -238,6 +245,7 @@ def test_a_scene_builder_that_raises_in_plan(tmp_path):
     (["run", "rrr_layout", "--seed", "-1"], ["--seed", "-1"]),
     (["run", "rrr_layout", "--pop-size", "0"], ["--pop-size", "0"]),
     (["run", "rrr_layout", "--n-jobs", "0"], ["--n-jobs"]),
+    (["run", "rrr_layout", "--algorithm", "cmaes"], ["--algorithm", "cmaes", "smsemoa"]),
     (["run", "rrr_paper"], ["rrr_paper", "STUDY"]),
     (["run", "rrr_layout", "--backend", "dask"], ["--scheduler"]),
     (["resume", "nowhere"], ["nowhere", "no such folder"]),
