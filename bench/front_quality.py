@@ -20,7 +20,8 @@ of evaluations:
   ``--factor`` (5) times the generations. Its first ``n_gen`` generations are that algorithm's
   run at the study's budget (an algorithm does not know when it will be stopped, and each
   design's evaluation depends only on the design and the seed: ``tests/moo/test_run.py``
-  checks that the two runs evaluate the same designs), so that run is not made twice.
+  checks that the two runs evaluate the same designs), so that run is not made twice (its
+  seconds are the reference's, times the share of its designs those generations evaluated).
 
 ``--evaluations E`` caps the budget: when E is below the study's ``pop_size * n_gen``, every
 algorithm runs with ``pop_size' = min(pop_size, E)`` and ``n_gen' = E // pop_size'``, random
