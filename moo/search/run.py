@@ -3,11 +3,11 @@
 ``run_study(study, seed, pop_size, n_gen, n_jobs, out)`` drives the study's pymoo algorithm
 (:mod:`moo.search.algorithms`) through its ask-and-tell interface so that every evaluation goes
 through the archive. A run is a pure function of (study, seed, pop_size, n_gen, algorithm): the
-algorithm draws from its own seeded Generator and
-each design's evaluation from its own SeedSequence, so the front is the same on any number
-of workers or backend. ``resume(out)`` replays the run from its archive: archived designs are
-read back, not recomputed, and the replay reaches the same final front as an uninterrupted run.
-The results folder is described in :mod:`moo.search.results`.
+algorithm draws from its own seeded Generator and each design's evaluation from its own
+SeedSequence, so the front is the same on any number of workers or backend. ``resume(out)``
+replays the run from its archive: archived designs are read back, not recomputed, and the
+replay reaches the same final front as an uninterrupted run. The results folder is described in
+:mod:`moo.search.results`.
 
 A run or a resume with a folder holds the folder's lock (:mod:`moo.search.lock`) for its whole life, so
 one folder has one writer. At the start a run stores in the archive's meta the study's record
@@ -126,7 +126,7 @@ def run_study(study: Study, seed: int = 1, pop_size: int = 20, n_gen: int = 10, 
     Parameters
     ----------
     study : Study
-    seed : int, the study seed (NSGA-II and every evaluation derive from it)
+    seed : int, the study seed (the algorithm and every evaluation derive from it)
     pop_size, n_gen : population size (designs a generation) and number of generations
     n_jobs : workers (default 2, or an enclosing joblib.parallel_config's)
     out : results folder (archive, front.csv, study.json); None keeps nothing on disk (the result
