@@ -101,9 +101,9 @@ STUDY = Study(
     # (a second start doubles the run's planning for few more ways found: docs/models.md,
     # "Accessibility as the number of solutions N")
     evaluation=EvaluationSettings(accessibility_attempts=2),
-    # SMS-EMOA: at this budget its front's hypervolume beat NSGA-II's, NSGA-III's and AGE-MOEA2's
-    # (bench.front_quality, docs/benchmarks.md)
-    pop_size=24, n_gen=10, quick=(4, 2), algorithm="smsemoa",
+    # NSGA-II (the default): at this budget SMS-EMOA was ahead on 3 seeds of 5 and behind on 2,
+    # a tie (bench.front_quality, docs/benchmarks.md)
+    pop_size=24, n_gen=10, quick=(4, 2),
 )
 
 
