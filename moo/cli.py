@@ -1,8 +1,8 @@
 """The ``cedo`` command line.
 
-``cedo run [STUDY]`` searches a study's design space with NSGA-II and writes the results folder
-(archive, front.csv, study.json, plots, report.html); ``cedo resume DIR [--study S]`` finishes a
-killed run; ``cedo report DIR [--study S]`` rebuilds the plots and the report from the archive
+``cedo run [STUDY]`` searches a study's design space (with its algorithm, NSGA-II by default) and
+writes the results folder (archive, front.csv, study.json, plots, report.html); ``cedo resume
+DIR [--study S]`` finishes a killed run; ``cedo report DIR [--study S]`` rebuilds the plots and the report from the archive
 alone (a results folder is data: neither imports the study it names, see ``moo.search.loader``; a run
 and a resume hold the folder's lock, ``moo.search.lock``); ``cedo list`` lists the
 built-in studies; ``cedo plan STUDY`` plans one design and draws every case, optionally with a
@@ -123,8 +123,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"cedo {version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
 
-    run = sub.add_parser("run", help="optimise a study's design with NSGA-II; writes the results folder",
-                         description="Search a study's design space with NSGA-II; write the archive, front.csv, "
+    run = sub.add_parser("run", help="optimise a study's design with its algorithm; writes the results folder",
+                         description="Search a study's design space with its algorithm; write the archive, front.csv, "
                                      "study.json, the plots and report.html into the results folder.")
     run.add_argument("study", nargs="?", default=None, metavar="STUDY",
                      help=f"a built-in study (see 'cedo list') or a Python file defining STUDY "

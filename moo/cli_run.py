@@ -145,7 +145,8 @@ def run_parsed(args: argparse.Namespace, study: Study, ref: str | None) -> int:
             with _backend(args) as backend:
                 n_jobs = capped_n_jobs(args.n_jobs, backend)
                 result = run_study(study, seed=args.seed, pop_size=pop_size, n_gen=n_gen, n_jobs=n_jobs,
-                                   out=out, backend=backend, progress=_progress(args), log=_log(args), study_ref=ref,
+                                   algorithm=args.algorithm, out=out, backend=backend, progress=_progress(args),
+                                   log=_log(args), study_ref=ref,
                                    max_worker_restarts=args.max_worker_restarts, fail_fast=args.fail_fast)
                 write_plots_and_report(result)      # the search, then the report (the search knows nothing of it)
         except BaseException:
@@ -245,7 +246,7 @@ def study_main(study: Study, argv: Sequence[str] | None = None) -> int:
         prog = f"python {Path(ref.rsplit(':', 1)[0]).name}"
     else:
         prog = f"python -m {ref.rsplit(':', 1)[0]}"
-    parser = Parser(prog=prog, description=study.description or f"Run the study {study.name!r} with NSGA-II.")
+    parser = Parser(prog=prog, description=study.description or f"Run the study {study.name!r}.")
     add_run_options(parser)
     args = parser.parse_args(argv)
     return run_command(lambda a: run_parsed(a, study, ref), args)
