@@ -1,17 +1,17 @@
 """The ``cedo`` command line.
 
 ``cedo run [STUDY]`` searches a study's design space (with its algorithm, NSGA-II by default) and
-writes the results folder (archive, front.csv, study.json, plots, report.html); ``cedo resume
-DIR [--study S]`` finishes a killed run; ``cedo report DIR [--study S]`` rebuilds the plots and the report from the archive
-alone (a results folder is data: neither imports the study it names, see ``moo.search.loader``; a run
-and a resume hold the folder's lock, ``moo.search.lock``); ``cedo list`` lists the
-built-in studies; ``cedo plan STUDY`` plans one design and draws every case, optionally with a
-human operator at the local minima (``--interactive``) or the replay of one's log
+writes the results folder (archive, front.csv, study.json, plots, report.html); ``cedo resume DIR
+[--study S]`` finishes a killed run; ``cedo report DIR [--study S]`` rebuilds the plots and the
+report from the archive alone (a results folder is data: neither imports the study it names, see
+``moo.search.loader``; a run and a resume hold the folder's lock, ``moo.search.lock``); ``cedo
+list`` lists the built-in studies; ``cedo plan STUDY`` plans one design and draws every case,
+optionally with a human operator at the local minima (``--interactive``) or the replay of one's log
 (``--replay``); ``cedo view DIR [--study S]`` serves a 3-D viewer of the front on 127.0.0.1
-(``moo.view``); ``cedo design STUDY`` serves a live design session of a study (a control per
-design variable, the design re-planned on the workers as it moves, a button storing it into a
-results folder, ``moo.view.design``); ``cedo show`` draws the models. ``study_main(STUDY)`` is the entry point of
-``python -m studies.NAME``.
+(``moo.view``); ``cedo design STUDY`` serves a live design session of a study (a control per design
+variable, the design re-planned on the workers as it moves, a button storing it into a results
+folder, ``moo.view.design``); ``cedo show`` draws the models. ``study_main(STUDY)`` is the entry
+point of ``python -m studies.NAME``.
 
 The commands live in ``moo.cli_run`` (run, resume, report), ``moo.cli_plan`` (plan, show) and
 ``moo.cli_serve`` (view, design), each imported only when its command runs: building the parser

@@ -19,10 +19,16 @@ The operators are pymoo's defaults for each (simulated binary crossover, polynom
 from __future__ import annotations
 
 from math import comb
+from typing import TYPE_CHECKING
+
+import numpy as np
 
 from kinematics.errors import check_choice
 
 from ..algorithm_names import ALGORITHMS, DEFAULT_ALGORITHM
+
+if TYPE_CHECKING:
+    from pymoo.core.algorithm import Algorithm
 
 __all__ = ["ALGORITHMS", "DEFAULT_ALGORITHM", "LABELS", "build_algorithm", "label", "reference_directions"]
 
@@ -34,7 +40,7 @@ def label(name: object) -> str:
     return LABELS.get(name, "?") if isinstance(name, str) else "?"
 
 
-def reference_directions(n_obj: int, pop_size: int):
+def reference_directions(n_obj: int, pop_size: int) -> np.ndarray:
     """Das-Dennis directions (k, n_obj) for NSGA-III: the most partitions whose k directions fit
     in the population (at least one partition)."""
     from pymoo.util.ref_dirs import get_reference_directions
@@ -45,7 +51,7 @@ def reference_directions(n_obj: int, pop_size: int):
     return get_reference_directions("das-dennis", n_obj, n_partitions=partitions)
 
 
-def build_algorithm(name: str, pop_size: int, n_obj: int):
+def build_algorithm(name: str, pop_size: int, n_obj: int) -> Algorithm:
     """A fresh pymoo algorithm ``name`` (one of ``ALGORITHMS``) with ``pop_size`` designs a
     generation, for ``n_obj`` objectives; seeded later, by ``setup``."""
     from pymoo.operators.sampling.lhs import LHS
