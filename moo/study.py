@@ -563,7 +563,7 @@ class CaseJob:
 
     def __init__(self, study: Study, x: np.ndarray, seed: int) -> None:
         self.study, self.x, self.seed = study, x, seed
-        self._payload: bytes | None = None
+        self._payload: tuple[str, bytes] | None = None      # (digest, pickled study), made once
 
     def __call__(self, mi: int, ti: int) -> tuple[Case, CaseScore]:
         scene, checkers, sights = self._design()
@@ -579,8 +579,9 @@ class CaseJob:
 
     def __reduce__(self) -> tuple:
         if self._payload is None:
-            self._payload = pickle.dumps(self.study, protocol=pickle.HIGHEST_PROTOCOL)
-        return _case_job, (hashlib.sha256(self._payload).hexdigest(), self._payload, self.x, self.seed)
+            payload = pickle.dumps(self.study, protocol=pickle.HIGHEST_PROTOCOL)
+            self._payload = (hashlib.sha256(payload).hexdigest(), payload)
+        return _case_job, (*self._payload, self.x, self.seed)
 
 
 def _case_job(digest: str, payload: bytes, x: np.ndarray, seed: int) -> CaseJob:
