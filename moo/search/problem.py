@@ -24,6 +24,7 @@ from collections.abc import Callable
 import numpy as np
 from pymoo.core.problem import Problem
 
+from kinematics.compiled import compile_planned
 from kinematics.errors import fail, is_int
 
 from ..study import Study, evaluate_design
@@ -199,7 +200,7 @@ class Evaluator:
             try:
                 if self.compile_first:
                     first = next(iter(todo))
-                    self._parallel({first: todo[first]}, known, failed)
+                    self._parallel({first: todo[first]}, known, failed, compile_beside=True)
                     todo.pop(first, None)
                     self.compile_first = False
                 self._parallel(todo, known, failed)
@@ -239,13 +240,18 @@ class Evaluator:
             self._collect([result], todo, known, failed, fail_fast=False)
         return set_aside
 
-    def _parallel(self, todo: dict, known: dict, failed: set) -> None:
+    def _parallel(self, todo: dict, known: dict, failed: set, compile_beside: bool = False) -> None:
+        """Evaluate ``todo`` on the pool; with ``compile_beside`` (the first design of a first
+        run, alone) a second worker meanwhile compiles the kernels from the other end
+        (``kinematics.compiled.compile_planned``)."""
         from contextlib import nullcontext
 
         from joblib import Parallel, delayed, parallel_config
 
         if todo:
-            jobs = (delayed(_task)(self.study, x, self.seed) for x in list(todo.values()))
+            jobs = [delayed(_task)(self.study, x, self.seed) for x in list(todo.values())]
+            if compile_beside and self._pool_size() > 1:
+                jobs.append(delayed(compile_planned)())
             # joblib 1.6's Parallel(backend="dask") passes nesting_level to its tasks and fails;
             # the same backend through parallel_config works.
             dask = self.backend == "dask"
@@ -255,9 +261,24 @@ class Evaluator:
                                     return_as="generator_unordered")
                 self._collect(parallel(jobs), todo, known, failed)
 
+    def _pool_size(self) -> int:
+        """How many worker processes ``_parallel`` runs on (1 for threads: numba compiles under
+        one lock, so a second thread cannot compile beside the first)."""
+        from joblib.parallel import get_active_backend
+
+        if self.backend == "threading":
+            return 1
+        backend, n_jobs = get_active_backend()
+        if self.n_jobs is None and "Thread" in type(backend).__name__:
+            return 1
+        n_jobs = self.n_jobs if self.n_jobs is not None else n_jobs
+        return cpu_count() if n_jobs in (None, -1) else max(int(n_jobs), 1)
+
     def _collect(self, results, todo: dict, known: dict, failed: set, *, fail_fast: bool | None = None) -> None:
         """Archive each result (or failure) as it completes; it leaves ``todo``."""
         for result in results:
+            if isinstance(result, int):     # compile_planned's count: no design
+                continue
             k = x_key(result.x)
             todo.pop(k, None)
             if isinstance(result, DesignFailure):

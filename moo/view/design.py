@@ -42,7 +42,7 @@ import numpy as np
 from joblib.executor import get_memmapping_executor
 
 from ergo.evaluate import accommodated
-from kinematics.compiled import kernels_cached
+from kinematics.compiled import compile_planned, kernels_cached
 from kinematics.errors import InputError, check_int, fail
 from kinematics.scene import Scene
 
@@ -417,6 +417,8 @@ class DesignSession(Stage):
 
             first = order[:1] if self._compile_first else []
             if first:            # numba's cache is empty: one worker compiles, the others then load its cache
+                if self.workers > 1:        # a second one compiles from the other end meanwhile
+                    pool.submit(compile_planned)
                 run(first)
                 self._compile_first = False
             run(order[len(first):])

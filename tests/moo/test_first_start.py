@@ -1,4 +1,4 @@
-"""The first start (issue 25): a cold numba cache compiles once, in one worker, with a note; a run
+"""The first start (issue 25): a cold numba cache compiles once, on two workers, with a note; a run
 without a terminal prints one line a generation; the front is the same either way."""
 
 import io
@@ -14,7 +14,7 @@ from tests.moo.small_study import STUDY
 
 def test_kernels_cached_reads_the_probe_kernels_indexes(monkeypatch, tmp_path):
     assert isinstance(compiled.kernels_cached(), bool)
-    first = compiled.PROBES[0]
+    first = compiled._probes()[0]
     monkeypatch.setattr(first._cache._cache_file, "_index_path", str(tmp_path / "absent.nbi"))
     assert compiled.kernels_cached() is False
 
@@ -36,15 +36,16 @@ def test_a_cold_cache_says_so_once_and_evaluates_the_first_design_alone(monkeypa
     calls = []
     original = Evaluator._parallel
 
-    def parallel(self, todo, known, failed):
-        calls.append(len(todo))
-        return original(self, todo, known, failed)
+    def parallel(self, todo, known, failed, compile_beside=False):
+        calls.append((len(todo), compile_beside))
+        return original(self, todo, known, failed, compile_beside)
 
     monkeypatch.setattr(Evaluator, "_parallel", parallel)
     log = io.StringIO()
     cold = run_study(STUDY, seed=3, pop_size=4, n_gen=2, n_jobs=2, out=tmp_path / "cold", log=log)
     assert log.getvalue().count("compiling cedo's kernels") == 1
-    assert calls[0] == 1 and calls[1] >= 3          # the first design alone, then the rest of generation 1
+    # the first design alone (a second worker compiling the plan beside it), then the rest of generation 1
+    assert calls[0] == (1, True) and calls[1][0] >= 3 and not calls[1][1]
     monkeypatch.setattr("moo.search.run.kernels_cached", lambda: True)
     warm = run_study(STUDY, seed=3, pop_size=4, n_gen=2, n_jobs=2, out=tmp_path / "warm", log=io.StringIO())
     assert (tmp_path / "cold" / "front.csv").read_bytes() == (tmp_path / "warm" / "front.csv").read_bytes()
