@@ -38,6 +38,7 @@ from kinematics.errors import check_choice, fail
 
 from ..folder import make_dir, write_file
 from ..search.indicators import HV_REFERENCE, non_dominated
+from ..search.problem import DEFAULT_N_JOBS, cpu_count
 from ..search.results import StudyResult
 from ..space import VariableKind
 from ..study import Study
@@ -381,7 +382,8 @@ def plot_hypervolume(result: StudyResult, path: str | Path) -> Path:
 
 # --------------------------------------------------------------------------- all of them
 def make_plots(result: StudyResult, folder: str | Path | None = None, *,
-               pairs: Sequence[tuple[str, str]] | None = None, designs: bool = True) -> list[Path]:
+               pairs: Sequence[tuple[str, str]] | None = None, designs: bool = True,
+               n_jobs: int | None = None) -> list[Path]:
     """Write every plot of a result as PNG files into ``folder``; return their paths.
 
     Parameters
@@ -394,6 +396,9 @@ def make_plots(result: StudyResult, folder: str | Path | None = None, *,
     designs : also re-plan and draw the selected designs (``select_designs``); a result read
         without the study's code (a ``StudySummary``) is never re-planned: the pictures of the
         selected designs already in ``folder`` (or in ``result.out / "plots"``) are kept
+    n_jobs : processes that re-plan and draw the design pictures while this one draws the
+        others (the run's loky workers, when they are still up); default 2, at most the CPUs;
+        1 draws everything here. The pictures are the same either way.
 
     Returns
     -------
@@ -414,6 +419,7 @@ def make_plots(result: StudyResult, folder: str | Path | None = None, *,
     else:
         folder = make_dir(folder.parent, folder.name)
     chosen = _pairs(result, pairs)
+    drawing = _start_designs(result, folder, n_jobs) if designs and isinstance(result.study, Study) else None
     paths = [plot_objectives(result, folder / "objectives.png"), plot_parallel(result, folder / "parallel.png")]
     for a, b in chosen:
         paths.append(plot_front_pair(result, a, b, folder / f"front_{a}_{b}.png"))
@@ -421,15 +427,31 @@ def make_plots(result: StudyResult, folder: str | Path | None = None, *,
     paths += plot_drivers(result, folder)
     if not isinstance(result.study, Study):
         return paths + _kept_designs(result, folder)
-    if designs:
-        for index, labels in labels_by_design(select_designs(result)).items():
-            first = plot_design(result, index, folder / f"design_{labels[0]}.png", labels=labels)
+    if drawing is not None:
+        for labels, first in drawing:
             paths.append(first)
             for label in labels[1:]:
                 copy = folder / f"design_{label}.png"
                 write_file(folder, copy.name, first.read_bytes())
                 paths.append(copy)
     return paths
+
+
+def _start_designs(result: StudyResult, folder: Path, n_jobs: int | None):
+    """(labels, picture path) of each selected design, in ``select_designs``' order: an iterator
+    whose pictures are drawn, on ``n_jobs`` worker processes, from now on while the caller draws
+    the other plots (a design's picture, re-planned and drawn, takes seconds; the others less)."""
+    chosen = list(labels_by_design(select_designs(result)).items())
+    jobs = [(plot_design, (result, index, folder / f"design_{labels[0]}.png"), {"labels": labels})
+            for index, labels in chosen]
+    n_jobs = min(DEFAULT_N_JOBS if n_jobs is None else int(n_jobs), cpu_count(), len(jobs))
+    if n_jobs <= 1:
+        return ((labels, func(*args, **kwargs)) for (_, labels), (func, args, kwargs) in zip(chosen, jobs, strict=True))
+    from joblib import Parallel
+
+    # a generator: joblib dispatches the first tasks now and keeps the order
+    drawn = Parallel(n_jobs=n_jobs, return_as="generator")(jobs)
+    return zip((labels for _, labels in chosen), drawn, strict=True)
 
 
 def _kept_designs(result: StudyResult, folder: Path) -> list[Path]:
