@@ -22,6 +22,7 @@ from .folder import check_folder, check_out
 from .report.decision import select_designs, span_lines
 from .report.designs import knee_lines
 from .report.display import rounded_check
+from .report.noise import noise_band
 from .report.outputs import write_plots_and_report
 from .report.report import REPORT, report_from_folder
 from .search.archive import ARCHIVE, Archive
@@ -105,8 +106,10 @@ def _summary(result: StudyResult, report: Path) -> None:
     for line in lines[1:]:
         say(f"  {line}")
     knee = select_designs(result).get("knee")
-    check = rounded_check(result.study, result, knee) if knee is not None and isinstance(result.study, Study) else None
-    for line in knee_lines(result, check):
+    coded = knee is not None and isinstance(result.study, Study)
+    check = rounded_check(result.study, result, knee) if coded else None
+    band = noise_band(result.study, result, knee) if coded else None
+    for line in knee_lines(result, check, band):
         say(line)
 
 

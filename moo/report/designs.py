@@ -34,6 +34,7 @@ from .display import (
     objectives_text,
     value_text,
 )
+from .noise import NoiseBand
 from .page import esc, img, table
 from .style import design_label, objective_label, sense, variable_label
 
@@ -103,9 +104,13 @@ def selected_section(result: StudyResult, files: Mapping, checks: Mapping[int, R
     return "".join(parts)
 
 
-def front_section(result: StudyResult) -> str:
+def _capital(text: str) -> str:
+    return text[:1].upper() + text[1:]
+
+
+def front_section(result: StudyResult, band: NoiseBand | None = None) -> str:
     """Every front design by number: rounded values (\u2020 on a bound), objectives, reach, people
-    accommodated, and its breakdown."""
+    accommodated, and its breakdown; the knee's noise band (``moo.report.noise``), if given."""
     study = result.study
     groups = labels_by_design(select_designs(result))
     front = sorted(int(i) for i in result.front)
@@ -132,6 +137,7 @@ def front_section(result: StudyResult) -> str:
              "bound of the design space. Objectives in their natural sense; reached: the (person, task) cases that "
              "reached; accommodated: the people all of whose tasks reached.</p>",
              table(header, rows, row_classes=classes),
+             f'<p class="noise">{esc(_capital(band.text()))}.</p>' if band is not None else "",
              "<h3>Breakdown per (mannequin, task)</h3>"
              '<p class="note">Reach: whether the plan reached the target and, if not, why (and whether the target was '
              "within the reach envelope at all). RULA: the grand score of the final (held) posture, its action level "
@@ -151,11 +157,12 @@ def front_section(result: StudyResult) -> str:
 
 
 # --------------------------------------------------------------------------- the command line
-def knee_lines(result: StudyResult, check: RoundedCheck | None) -> list[str]:
+def knee_lines(result: StudyResult, check: RoundedCheck | None, band: NoiseBand | None = None) -> list[str]:
     """What the command line says of the front after its spans: the most conflicting objectives
     and those constant on the front (``moo.report.decision``), the knee design (its number, its
     rounded values, a value on a bound marked, its objectives, the rounded design evaluated
-    again: ``check``, or that it was not), and the front's values on a bound (:func:`bound_lines`)."""
+    again: ``check``, or that it was not; its noise band: ``band``), and the front's values on a
+    bound (:func:`bound_lines`)."""
     knee = select_designs(result).get("knee")
     if knee is None:
         return []
@@ -168,4 +175,6 @@ def knee_lines(result: StudyResult, check: RoundedCheck | None) -> list[str]:
     lines = head + [f"knee design #{result.number(knee)}: {values}",
              f"  {objectives_text(result.study.objectives, result.F[knee])}",
              f"  {check.text if check is not None else 'the rounded values were not evaluated again'}"]
+    if band is not None:
+        lines.append(f"  {band.text()}")
     return lines + [f"bound: {line}" for line in bound_lines(result)]

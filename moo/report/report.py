@@ -60,6 +60,7 @@ from .designs import front_section, selected_section
 from .display import RoundedCheck, objective_text, rounded_check, value_text
 from .embed import front_html
 from .incidents import incidents_html
+from .noise import NoiseBand, noise_band
 from .page import esc, img, table
 from .plots import make_plots
 from .replay3d import make_replay, replay_html
@@ -114,6 +115,7 @@ section { background: #fff; border-radius: 8px; box-shadow: 0 1px 3px rgba(0,0,0
 h2 { font-size: 19px; margin: 4px 0 10px; border-bottom: 2px solid #1f3b57; padding-bottom: 4px; }
 h3 { font-size: 16px; margin: 18px 0 6px; }
 p.note, .note { color: var(--muted); font-size: 13px; }
+p.noise { border-left: 3px solid #c77c00; padding: 2px 0 2px 8px; font-size: 14px; }
 table { border-collapse: collapse; font-size: 13px; margin: 6px 0 10px; }
 th, td { border-bottom: 1px solid var(--line); padding: 4px 9px; text-align: left; vertical-align: top; }
 th { background: #eef2f6; font-weight: 600; }
@@ -353,10 +355,11 @@ def _replay_section(result, replay: Path | None) -> str:
 
 # --------------------------------------------------------------------------- the page
 def render_html(result: StudyResult, plots: Sequence[Path], replay: Path | None = None,
-                checks: Mapping[int, RoundedCheck] | None = None) -> str:
+                checks: Mapping[int, RoundedCheck] | None = None, band: NoiseBand | None = None) -> str:
     """The report page for a result, its PNG plots (files named as ``moo.report.plots.make_plots``
-    names them), the knee's replay file (``moo.report.replay3d.make_replay``), if any, and the
-    selected designs' rounded values evaluated again (``moo.report.display.rounded_check``, by row of X)."""
+    names them), the knee's replay file (``moo.report.replay3d.make_replay``), if any, the
+    selected designs' rounded values evaluated again (``moo.report.display.rounded_check``, by row
+    of X) and the knee's noise band (``moo.report.noise.noise_band``), if any."""
     import plotly
 
     study = result.study
@@ -388,7 +391,7 @@ def render_html(result: StudyResult, plots: Sequence[Path], replay: Path | None 
         decision_section(result, files),
         selected_section(result, files, checks or {}),
         _replay_section(result, replay),
-        front_section(result),
+        front_section(result, band),
         incidents_html(result.out),
         "</main>",
         "<footer>" + esc(f"cedo {cedo_version} \u00b7 plotly {plotly.__version__} \u00b7 written {when}") + "</footer>",
@@ -411,7 +414,8 @@ def write_report(result: StudyResult, path: str | Path | None = None, *, plots: 
 
     The knee's replay (``moo.report.replay3d.make_replay``) is written into ``plots/`` beside the
     report, or kept from there when the result has no study code. With the study's code, each
-    selected design's rounded values are evaluated again (``moo.report.display.rounded_check``).
+    selected design's rounded values are evaluated again (``moo.report.display.rounded_check``),
+    and the knee design with other planner seeds and 1 mm away (``moo.report.noise.noise_band``).
     """
     if path is None:
         if result.out is None:
@@ -428,7 +432,9 @@ def write_report(result: StudyResult, path: str | Path | None = None, *, plots: 
     replay = make_replay(result, path.parent / "plots")
     checks = ({} if not isinstance(result.study, Study) else
               {i: rounded_check(result.study, result, i) for i in labels_by_design(select_designs(result))})
-    write_file(path.parent, path.name, render_html(result, plots, replay, checks))
+    knee = select_designs(result).get("knee")
+    band = noise_band(result.study, result, knee) if knee is not None and isinstance(result.study, Study) else None
+    write_file(path.parent, path.name, render_html(result, plots, replay, checks, band))
     return path
 
 
