@@ -22,7 +22,8 @@ import numpy as np
 
 from ..search.results import StudyResult
 from ..space import DesignSpace, Variable, VariableKind
-from ..study import Study, evaluate_design
+from ..study import Study
+from .again import objectives_again
 
 # The step a designer builds to, by unit: a millimetre, a tenth of a degree.
 STEPS = {"m": 0.001, "mm": 1.0, "cm": 0.1, "deg": 0.1, "°": 0.1, "rad": 0.001, "s": 0.1, "kg": 0.1}
@@ -175,12 +176,16 @@ def _close(a: float, b: float) -> bool:
     return math.isclose(float(a), float(b), rel_tol=TOLERANCE, abs_tol=1e-9)
 
 
+def rounded_job(study: Study, result: StudyResult, index: int) -> tuple[np.ndarray, int]:
+    """(x, seed) of design ``index`` rounded (:func:`rounded_design`), the run's seed."""
+    return study.space.encode(rounded_design(study.space, result.designs[index])), result.seed
+
+
 def rounded_check(study: Study, result: StudyResult, index: int) -> RoundedCheck:
     """Design ``index`` of ``result`` rounded (:func:`rounded_design`) and evaluated again with
-    the run's seed (``moo.study.evaluate_design``), beside its own objectives."""
+    the run's seed (``moo.study.evaluate_design``; ``moo.report.again``), beside its own objectives."""
     design = rounded_design(study.space, result.designs[index])
-    again = evaluate_design(study, design, result.seed)
-    values = tuple(float(again.objectives[o]) for o in study.objectives)
+    (values,) = objectives_again(study, [rounded_job(study, result, index)], n_jobs=1)
     return RoundedCheck(design=design, objectives=tuple(study.objectives), values=values,
                         original=tuple(float(v) for v in np.asarray(result.F[index], dtype=float)))
 

@@ -21,7 +21,8 @@ import numpy as np
 
 from ..search.results import StudyResult
 from ..space import VariableKind
-from ..study import Study, evaluate_design
+from ..study import Study
+from .again import objectives_again
 from .display import objective_text, step
 
 OTHER_SEEDS = 2     # planner seeds besides the run's: seed + 1, seed + 2
@@ -80,24 +81,19 @@ def nudged(study: Study, x: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return space.canonical(y)
 
 
-def _objectives(study: Study, x: np.ndarray, seed: int) -> list[float]:
-    values = evaluate_design(study, x, seed).objectives
-    return [float(values[o]) for o in study.objectives]
-
-
-def noise_band(study: Study, result: StudyResult, index: int, n_jobs: int | None = None) -> NoiseBand:
-    """Row ``index`` of ``result`` evaluated again (module docstring), on ``n_jobs`` processes
-    (default 2, at most the CPUs; the run's loky workers when they are still up)."""
-    from joblib import Parallel, delayed
-
-    from ..search.problem import DEFAULT_N_JOBS, cpu_count
-
+def band_jobs(study: Study, result: StudyResult, index: int) -> list[tuple[np.ndarray, int]]:
+    """The (x, planner seed) that :func:`noise_band` evaluates for row ``index``."""
     x = np.asarray(result.X[index], dtype=float)
     rng = np.random.default_rng(result.seed)
     seeds = [result.seed + k for k in range(1, OTHER_SEEDS + 1)]
-    jobs = [(x, s) for s in seeds] + [(nudged(study, x, rng), result.seed) for _ in range(NUDGES)]
-    n_jobs = min(DEFAULT_N_JOBS if n_jobs is None else int(n_jobs), cpu_count(), len(jobs))
-    values = Parallel(n_jobs=n_jobs)(delayed(_objectives)(study, y, s) for y, s in jobs)
+    return [(x, s) for s in seeds] + [(nudged(study, x, rng), result.seed) for _ in range(NUDGES)]
+
+
+def noise_band(study: Study, result: StudyResult, index: int, n_jobs: int | None = None) -> NoiseBand:
+    """Row ``index`` of ``result`` evaluated again (module docstring; ``moo.report.again``), on
+    ``n_jobs`` processes (default 2, at most the CPUs; the run's loky workers when they are up)."""
+    values = objectives_again(study, band_jobs(study, result, index), n_jobs)
+    seeds = [result.seed + k for k in range(1, OTHER_SEEDS + 1)]
     V = np.vstack([np.asarray(result.F[index], dtype=float)[None, :], np.array(values)])
     front = np.asarray(result.F, dtype=float)[np.asarray(result.front, dtype=int)]
     return NoiseBand(number=result.number(index), objectives=tuple(study.objectives),

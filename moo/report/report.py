@@ -53,14 +53,15 @@ from ..search.results import StudyResult, accommodation_line, reach_rule, result
 from ..space import VariableKind
 from ..study import Study
 from ..summary import StudySummary, member_text
+from .again import objectives_again
 from .breakdown import ACTION_LEVEL_TEXT, BUDGET_FIELDS, STATUS_TEXT, breakdown_html, budget_warning
 from .decision import labels_by_design, select_designs
 from .decision_page import decision_section
 from .designs import front_section, selected_section
-from .display import RoundedCheck, objective_text, rounded_check, value_text
+from .display import RoundedCheck, objective_text, rounded_check, rounded_job, value_text
 from .embed import front_html
 from .incidents import incidents_html
-from .noise import NoiseBand, noise_band
+from .noise import NoiseBand, band_jobs, noise_band
 from .page import esc, img, table
 from .plots import make_plots
 from .replay3d import make_replay, replay_html
@@ -430,10 +431,15 @@ def write_report(result: StudyResult, path: str | Path | None = None, *, plots: 
     if plots is None:
         plots = make_plots(result, path.parent / "plots", pairs=pairs)
     replay = make_replay(result, path.parent / "plots")
-    checks = ({} if not isinstance(result.study, Study) else
-              {i: rounded_check(result.study, result, i) for i in labels_by_design(select_designs(result))})
-    knee = select_designs(result).get("knee")
-    band = noise_band(result.study, result, knee) if knee is not None and isinstance(result.study, Study) else None
+    checks, band = {}, None
+    if isinstance(result.study, Study):
+        study, selected = result.study, list(labels_by_design(select_designs(result)))
+        knee = select_designs(result).get("knee")
+        # every re-evaluation in one batch on the workers; the checks and the band then read it
+        objectives_again(study, [rounded_job(study, result, i) for i in selected]
+                         + (band_jobs(study, result, knee) if knee is not None else []))
+        checks = {i: rounded_check(study, result, i) for i in selected}
+        band = noise_band(study, result, knee) if knee is not None else None
     write_file(path.parent, path.name, render_html(result, plots, replay, checks, band))
     return path
 

@@ -75,3 +75,19 @@ def test_the_report_and_the_command_line_show_the_knee_band(result, tmp_path):
     band = noise_band(STUDY, result, knee, n_jobs=1)
     lines = knee_lines(result, None, band)
     assert any(line.strip().startswith(f"noise band of design #{result.number(knee)}") for line in lines)
+
+
+def test_a_design_evaluated_again_is_kept_for_the_next_display(result):
+    import dataclasses
+
+    from moo.report.again import objectives_again
+
+    job = (result.X[0], result.seed + 7)
+    (first,) = objectives_again(STUDY, [job], n_jobs=1)
+    direct = evaluate_design(STUDY, result.X[0], result.seed + 7).objectives
+    assert first == tuple(float(direct[o]) for o in STUDY.objectives)
+    (again,) = objectives_again(STUDY, [job], n_jobs=2)
+    assert again is first                                   # read back, not planned again
+    other = dataclasses.replace(STUDY)                      # an equal study, another object: evaluated anew
+    (anew,) = objectives_again(other, [job], n_jobs=1)
+    assert anew == first and anew is not first
