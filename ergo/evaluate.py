@@ -42,7 +42,7 @@ import numpy as np
 from kinematics.errors import check_choice, check_finite_array, check_finite_number, check_int, fail
 from kinematics.frozen import FrozenMap
 from kinematics.model import ArticulatedModel, Mannequin, PlanarRobot, Side
-from kinematics.planning import PlanResult, PlanStatus
+from kinematics.planning import PlanResult, PlanStatus, StartFit
 from kinematics.scene import CollisionChecker, Scene
 
 from . import rula
@@ -157,6 +157,9 @@ class Case:
         (``moo.attempts``); None: the single plan (N = 1 if it reached, else 0)
     clearance_m : the trajectory's clearance from the scene [m]
         (``ergo.solutions.path_clearance``); None: measured by ``score_case`` if it has a scene
+    start : the StartFit the plan started from (``kinematics.planning.start``): whether the
+        requested start was moved out of a collision, how far, and from which pair; None: the
+        plan's first posture, as requested
     """
 
     label: str
@@ -172,8 +175,11 @@ class Case:
     sight: SightTarget | None = None
     n_solutions: int | None = None
     clearance_m: float | None = None
+    start: StartFit | None = None
 
     def __post_init__(self) -> None:
+        if self.start is not None and not isinstance(self.start, StartFit):
+            raise fail("start", type(self.start).__name__, "expected a kinematics.planning.StartFit or None")
         if not isinstance(self.result, PlanResult):
             raise fail("result", self.result, "expected a PlanResult")
         object.__setattr__(self, "target", check_finite_array("target", self.target, (3,)))
@@ -216,6 +222,10 @@ class CaseScore:
     visibility_motion: float | None = None  # the weighted share seen, averaged over the motion's frames
     n_solutions: int | None = None  # N: distinct successful trajectories of the case's attempts (0..K)
     clearance_m: float | None = None  # [m] the trajectory's least FCL distance from the scene
+    start_moved_deg: float | None = None  # [deg] largest joint change moving the start out of collision
+    start_moved_joint: str | None = None  # the joint that moved most
+    start_collision: tuple | None = None  # (body part, obstacle) the requested start collided with
+    blocked_by: tuple | None = None  # (body part, obstacle): invalid_start's or no_path's (PlanResult.collision)
 
     def as_dict(self) -> dict:
         """The breakdown as JSON-ready builtins."""
@@ -384,7 +394,20 @@ def score_case(case: Case, scene: Scene | None,
         visibility_motion=None if vis is None else float(np.mean(vis[0])),
         n_solutions=int(result.status is PlanStatus.REACHED) if case.n_solutions is None else int(case.n_solutions),
         clearance_m=_clearance(case, scene, settings),
+        **_start_fields(case),
     )
+
+
+def _start_fields(case: Case) -> dict:
+    """The breakdown's start and blocking fields of a case."""
+    fit, pair = case.start, case.result.collision
+    out: dict = {"blocked_by": None if pair is None else tuple(pair)}
+    if fit is not None and fit.collision:
+        out["start_collision"] = tuple(fit.collision[0])
+        if fit.moved:
+            out["start_moved_deg"] = math.degrees(fit.displacement)
+            out["start_moved_joint"] = fit.moved_joint(case.model)
+    return out
 
 
 def _clearance(case: Case, scene: Scene | None, settings: EvaluationSettings) -> float | None:

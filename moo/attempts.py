@@ -34,13 +34,14 @@ def attempt_rng(entropy: Sequence[int], attempt: int) -> np.random.Generator:
 
 
 def seeded_start(model: ArticulatedModel, checker: CollisionChecker, active: Sequence[int], spread: float,
-                 rng: np.random.Generator) -> np.ndarray | None:
-    """A collision-free start: the home posture, its active joints perturbed uniformly in
-    +-spread [rad] and clipped to the joint limits; the first free of ``START_DRAWS`` draws
-    (all drawn at once, so the Generator's state after does not depend on which was free), or
-    None."""
+                 rng: np.random.Generator, home: np.ndarray | None = None) -> np.ndarray | None:
+    """A collision-free start: ``home`` (default the model's rest posture; the case's own start
+    in :func:`count_solutions`), its active joints perturbed uniformly in +-spread [rad] and
+    clipped to the joint limits; the first free of ``START_DRAWS`` draws (all drawn at once, so
+    the Generator's state after does not depend on which was free), or None."""
     idx = np.asarray(active, dtype=int)
-    Q = np.repeat(np.asarray(model.q_home, dtype=float)[None], START_DRAWS, axis=0)
+    home = model.q_home if home is None else home
+    Q = np.repeat(np.asarray(home, dtype=float)[None], START_DRAWS, axis=0)
     Q[:, idx] += rng.uniform(-spread, spread, size=(START_DRAWS, len(idx)))
     Q = np.clip(Q, model.tree.qlim[:, 0], model.tree.qlim[:, 1])
     k, _ = checker.first_free(model.tree.fk(Q), np.arange(START_DRAWS, dtype=np.int64))
@@ -58,7 +59,7 @@ def count_solutions(first: PlanResult, plan_from: Callable[[np.ndarray, np.rando
     paths = [first.effector_path]
     for a in range(1, attempts):
         rng = attempt_rng(entropy, a)
-        q0 = seeded_start(model, checker, active, spread, rng)
+        q0 = seeded_start(model, checker, active, spread, rng, home=first.path[0])
         result = None if q0 is None else plan_from(q0, rng)
         if result is not None and result.status is PlanStatus.REACHED:
             paths.append(result.effector_path)

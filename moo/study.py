@@ -55,6 +55,7 @@ from .algorithm_names import ALGORITHMS, DEFAULT_ALGORITHM
 from .attempts import count_solutions
 from .folder import write_file
 from .space import DesignSpace
+from .starts import case_start, check_start, check_start_joints
 
 POSTURES = ("standing", "seated")
 # Study.reach_constraint: "everyone" makes "every (person, task) case reached" a constraint
@@ -100,6 +101,8 @@ class Task:
     sight : the object the eyes must see, built in each design's scene: an
         ``ergo.sight.ScreenFace`` (a display: a box obstacle's face) or ``ergo.sight.Surface``
         (an obstacle's surface); None: the gaze point. With no ``gaze``, the eyes aim at its centre.
+    start : {joint name: angle [rad]} set on the rest posture to start from (``moo.starts``), or
+        None: the study's ``start``, else the rest posture (seated: hands on the thighs)
     """
 
     name: str
@@ -112,6 +115,7 @@ class Task:
     posture: str = "standing"
     gaze_weight: float = 0.05
     sight: object = None
+    start: object = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -133,6 +137,7 @@ class Task:
                        "expected ergo.sight.ScreenFace(obstacle), ergo.sight.Surface(obstacle) or None")
         if self.target is None and self.gaze is None and self.sight is None:
             raise fail(f"task {self.name!r}.target", None, "give a target to reach, or a gaze target to look at")
+        object.__setattr__(self, "start", check_start(f"task {self.name!r}.start", self.start))
 
 
 def _check_ref(field_name: str, ref: Any) -> Any:
@@ -201,6 +206,8 @@ class Study:
     pop_size, n_gen : the search settings a plain run uses (designs a generation, generations)
     quick : (pop_size, n_gen) of a ``--quick`` run (a smoke test)
     algorithm : the search algorithm, one of ``ALGORITHMS`` (``moo.search.algorithms``)
+    start : {joint name: angle [rad]} set on every person's rest posture to start the tasks
+        without a ``start`` of their own from (``moo.starts``); None: the rest posture
     """
 
     name: str
@@ -219,6 +226,7 @@ class Study:
     n_gen: int = 10
     quick: tuple = (6, 2)
     algorithm: str = DEFAULT_ALGORITHM
+    start: object = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -271,6 +279,10 @@ class Study:
                 raise fail("constraints", c, "expected callables (design, evaluation) -> float, feasible <= 0")
         object.__setattr__(self, "reach_constraint", check_reach_constraint(self.reach_constraint))
         check_choice("algorithm", self.algorithm, ALGORITHMS)
+        object.__setattr__(self, "start", check_start("start", self.start))
+        check_start_joints("start", self.start, members)
+        for t in tasks:
+            check_start_joints(f"task {t.name!r}.start", t.start, members)
         if "visibility" in self.objectives and not _something_to_see(tasks, members, self.evaluation):
             # Found here, not at the first design: the objective would be undefined for every design.
             raise fail("objectives", self.objectives,
@@ -446,7 +458,9 @@ def plan_case(study: Study, scene: Scene, member: ArticulatedModel, mi: int, tas
     With ``study.evaluation.accessibility_attempts`` K > 1 the case is planned K times
     (``moo.attempts``: attempt 0 as with K = 1, scored; when it reached, the others from
     seeded starts, each with a fresh policy of the study's) and the Case carries N; with
-    ``EvaluationSettings.clearance`` its clearance is measured on attempt 0's trajectory."""
+    ``EvaluationSettings.clearance`` its clearance is measured on attempt 0's trajectory. The
+    plan starts from the task's (else the study's) start, else the rest posture, moved out of
+    collision when the layout overlaps it (``moo.starts``)."""
     model = _model_for(member, task)
     sight = task_sight(scene, task, sights)
     gaze = None if task.gaze is None else _point(scene, task.gaze, f"task {task.name!r}.gaze")
@@ -467,7 +481,8 @@ def plan_case(study: Study, scene: Scene, member: ArticulatedModel, mi: int, tas
         return plan(model, checker, q0, terms, active=active, settings=study.planner,
                     policy=study.make_policy() if policy is None else policy, rng=rng)
 
-    result = plan_from(model.q_home, case_rng(seed, x, mi, ti), policy)
+    start = case_start(model, checker, task.start if task.start is not None else study.start, active)
+    result = plan_from(start.q, case_rng(seed, x, mi, ti), policy)
     n_solutions, ev = None, study.evaluation
     if ev.accessibility_attempts > 1:
         probe = _kept(checkers, "probe", lambda: probe_checker(scene))
@@ -475,7 +490,7 @@ def plan_case(study: Study, scene: Scene, member: ArticulatedModel, mi: int, tas
                                       case_entropy(seed, x, mi, ti), ev.accessibility_attempts, ev.start_spread_rad)
     return Case(label=model.label, task=task.name, model=model, result=result, effector=task.effector,
                 target=target, active=active, gaze_target=gaze, load_kg=task.load_kg, hold_s=task.hold_s,
-                sight=sight, n_solutions=n_solutions,
+                sight=sight, n_solutions=n_solutions, start=start,
                 clearance_m=path_clearance(model, checker, result.path) if ev.clearance else None)
 
 

@@ -106,8 +106,9 @@ GRIP_FRACTION = 0.40
 PALM_FRACTION = 0.60
 # Normal line of sight 15 deg below the horizontal (MIL-STD-1472H, 2020, 5.2.1.1; Grandjean 1988).
 LINE_OF_SIGHT_DOWN_DEG = 15.0
-# Rest postures keep the arms 10 deg abducted so the hands clear the thighs.
-REST_SHOULDER_ABDUCTION_DEG = 10.0
+# The rest postures (``q_home``) leave this gap between the resting hand and the thigh [m]
+# (modelling choice: just above, so the start is collision-free against the body's own capsules).
+REST_GAP = 0.01
 
 
 def joint_limits(name: str) -> tuple[float, float]:
@@ -170,8 +171,9 @@ def mannequin(anthropometry: Anthropometry, *, label: str | None = None,
     label : str, optional
         A short name (e.g. "F5"); defaults to the anthropometry's description.
     posture : {"standing", "seated"}
-        Standing: feet on the floor, legs straight. Seated: hips and knees at 90 deg, thighs
-        horizontal on a seat at popliteal height, feet on the floor, forearms forward.
+        Standing: feet on the floor, legs straight, arms hanging at the sides. Seated: hips and
+        knees at 90 deg, thighs horizontal on a seat at popliteal height, feet on the floor,
+        hands resting on the thighs (:func:`rest_arm_angles`).
 
     Returns
     -------
@@ -295,8 +297,6 @@ def mannequin(anthropometry: Anthropometry, *, label: str | None = None,
                          up(L("shoulder_height")))
 
     q_home = np.zeros(28)
-    for side in Side:
-        q_home[JOINT_NAMES.index(f"{side.value}_shoulder_abduction")] = math.radians(REST_SHOULDER_ABDUCTION_DEG)
     seat_height = 0.0
     if posture == "standing":
         base_z = hip_above_floor
@@ -307,13 +307,53 @@ def mannequin(anthropometry: Anthropometry, *, label: str | None = None,
         for side in Side:
             q_home[JOINT_NAMES.index(f"{side.value}_hip_flexion")] = math.pi / 2
             q_home[JOINT_NAMES.index(f"{side.value}_knee_flexion")] = math.pi / 2
-            q_home[JOINT_NAMES.index(f"{side.value}_elbow_flexion")] = math.pi / 2
+    for side in Side:
+        for name, angle in rest_arm_angles(a, shoulder_z, posture).items():
+            q_home[JOINT_NAMES.index(f"{side.value}_{name}")] = angle
     base = np.eye(4)
     base[2, 3] = base_z
     return Mannequin(label=label, tree=KinematicTree(tuple(joints), base), body=body,
                      effectors=FrozenMap(effectors), groups=GROUPS, q_home=frozen_array(q_home),
                      segments=tuple(segments), anthropometry=a, posture=posture,
                      seat_height=seat_height)
+
+
+def rest_arm_angles(a: Anthropometry, shoulder_z: float, posture: str) -> dict[str, float]:
+    """The arm's joint angles [rad] of the rest posture, from the person's own lengths and radii.
+
+    The arm is the straight chain of the upper arm, the forearm and the hand (wrist and forearm
+    neutral); its lowest axis point is the hand capsule's distal end, at ``ell`` = forearm + hand
+    - lower-arm radius from the elbow. ``shoulder_z`` is the shoulder joint above the hip joints
+    [m]. The clearance wanted between arm and thigh capsules is c = thigh radius + lower-arm
+    radius + ``REST_GAP``.
+
+    * standing: the arms hang at the sides, abducted just enough that the arm's axis passes the
+      top of the thigh (the hip joint) at c: with A = (shoulder width - hip width) / 2 and
+      B = ``shoulder_z``, A cos(abd) + B sin(abd) = c (0 when the shoulders are wide enough).
+    * seated: the upper arms hang, the elbows bend until the hand's distal end rests c above
+      the thigh's axis (the thighs are horizontal at the hip joints' height): cos(elbow) =
+      (``shoulder_z`` - upper arm - c) / ell; the shoulders rotate inward until that end lies
+      over the thigh's axis: sin(rotation) = A / (ell sin(elbow)).
+
+    Each angle is clipped to its joint's range. The tests check with FCL that the posture is
+    free of the body's own capsules and the hand ``REST_GAP`` above the thigh, F5 to M95.
+    """
+    L, r = a.length, a.radius
+    c = r("thigh") + r("lower_arm") + REST_GAP
+    lateral = (L("shoulder_width") - L("hip_width")) / 2
+
+    def clip(name: str, angle: float) -> float:
+        lo, hi = joint_limits(name)
+        return min(max(angle, lo), hi)
+
+    if posture == "standing":
+        abd = math.asin(min(1.0, c / math.hypot(lateral, shoulder_z))) - math.atan2(lateral, shoulder_z)
+        return {"shoulder_abduction": clip("shoulder_abduction", max(0.0, abd))}
+    ell = L("forearm") + L("hand") - r("lower_arm")
+    elbow = math.acos(min(1.0, max(0.0, (shoulder_z - L("upper_arm") - c) / ell)))
+    across = lateral / (ell * math.sin(elbow)) if elbow > 0 else 0.0
+    rotation = math.asin(min(1.0, max(-1.0, across)))
+    return {"elbow_flexion": clip("elbow_flexion", elbow), "shoulder_rotation": clip("shoulder_rotation", rotation)}
 
 
 def _segments(a, frames, local, trunk, head, arm_frames, leg_frames, neck, vertex, suprasternale_z):

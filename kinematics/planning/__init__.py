@@ -7,15 +7,16 @@ Modules: ``contracts`` (what a plan is asked and answers, what an agent sees and
 ``soo`` (the planner), ``reach`` (whether a target is within reach, the postures that reach
 it), one per kind of agent (``step``, ``posture``, ``sampling``, ``connect``, ``guidance``,
 ``operators``), ``motion`` (the agents' shared helpers), ``policy`` (which agent
-acts) and ``reference`` (a plain planner, the oracle of the tests and benchmarks)."""
+acts), ``start`` (a start moved out of collision), ``blocking`` (the pair a failed plan
+names) and ``reference`` (a plain planner, the oracle of the tests and benchmarks)."""
 
 from kinematics.lazy import lazy_names
 
 __all__ = ["Backtrack", "Checker", "ConnectEscape", "CooperationPolicy", "Gaze", "Intervention", "InterventionEvent",
            "MotionCaptureGuidance", "Objective", "Operator", "OperatorView", "PlanResult", "PlanStatus",
            "PlannerSettings", "PlannerState", "PlanningProblem", "Policy", "PosturePerturbation", "Proposal", "Reach",
-           "ReplayOperator", "SOOPlanner", "SamplingEscape", "StepEscalation", "TerminalOperator", "default_policy",
-           "plan", "reach_radius"]
+           "ReplayOperator", "SOOPlanner", "SamplingEscape", "StartFit", "StepEscalation", "TerminalOperator",
+           "default_policy", "free_start", "plan", "reach_radius"]
 
 __getattr__, __dir__ = lazy_names(__name__, {
     "kinematics.planning.connect": ("ConnectEscape",),
@@ -30,5 +31,6 @@ __getattr__, __dir__ = lazy_names(__name__, {
     "kinematics.planning.reach": ("reach_radius",),
     "kinematics.planning.sampling": ("SamplingEscape",),
     "kinematics.planning.soo": ("SOOPlanner", "plan"),
+    "kinematics.planning.start": ("StartFit", "free_start"),
     "kinematics.planning.step": ("StepEscalation",),
 })

@@ -199,6 +199,9 @@ class PlanResult:
     interventions : tuple of InterventionEvent
     seconds : float, wall time
     budget : with BUDGET_SPENT, the PlannerSettings field that ran out (one of BUDGETS)
+    collision : (body shape, obstacle) names, or None: with INVALID_START the pair the start
+        collides with; with NO_PATH the pair that blocked the closest posture the plan found
+        (``kinematics.planning.blocking``; None when no step toward the target collides there)
     """
 
     status: PlanStatus
@@ -211,6 +214,7 @@ class PlanResult:
     interventions: tuple
     seconds: float
     budget: str | None = None
+    collision: tuple[str, str] | None = None
 
     @property
     def reached(self) -> bool:
@@ -292,6 +296,11 @@ class ScreeningChecker(Checker, Protocol):
         """:meth:`check_moved` of postures Q built over the free posture's frames T0."""
         ...
 
+    def colliding_pairs(self, T: np.ndarray) -> tuple[tuple[str, str], ...]:
+        """The (body shape, obstacle) pairs in collision in one posture's frames: what a failed
+        plan names."""
+        ...
+
 
 def check_screening(checker: object) -> ScreeningChecker:
     """``checker`` if it is a :class:`ScreeningChecker` (with a :class:`SceneArrays`), else
@@ -299,7 +308,7 @@ def check_screening(checker: object) -> ScreeningChecker:
     if not isinstance(checker, ScreeningChecker) or not isinstance(checker.screen_arrays, SceneArrays):
         offered = set(dir(checker))
         missing = [name for name in ("check", "first_free", "screen_arrays", "fcl_rows_collide", "check_moved",
-                                     "check_over") if name not in offered]
+                                     "check_over", "colliding_pairs") if name not in offered]
         raise fail("checker", type(checker).__name__,
                    "expected a kinematics.planning.contracts.ScreeningChecker (e.g. kinematics.scene.CollisionChecker)"
                    + (f"; it lacks {', '.join(missing)}" if missing else "; its screen_arrays is not a SceneArrays"))

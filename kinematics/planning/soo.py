@@ -32,6 +32,7 @@ import numpy as np
 from kinematics.errors import check_finite_number, fail, is_int
 from kinematics.model import ArticulatedModel, KinematicTree
 from kinematics.model.fk_kernels import fk_batch, fk_masked, fk_over
+from kinematics.planning.blocking import blocking_pair, start_pair
 from kinematics.planning.contracts import (
     DEFAULT_SETTINGS,
     InterventionEvent,
@@ -135,6 +136,7 @@ class _Search:
         self.max_nodes = settings.node_budget(len(self.active))
         self.reach = ReachPostures(model, self.objective.terms, self.active, self.q, settings.eps, rng)
         self._start_ok: bool | None = None   # the start posture free (_start_free)
+        self.inside_start = True         # the start within the joint limits (_run sets it)
         self.spent: str | None = None    # the budget an agent ran out of at this minimum
         self.budget: str | None = None   # the budget the plan ran out of
 
@@ -472,11 +474,16 @@ class SOOPlanner:
         elif s.budget == "max_interventions" and not len(s.goal_postures()):
             status, s.budget = PlanStatus.NO_PATH, None          # no free posture reaches: more would not help
         s.close_open()
-        return self._result(s, status, start)
+        collision = None
+        if status is PlanStatus.INVALID_START and s.inside_start:
+            collision = start_pair(s.model, self.checker, s.path[0])
+        elif status is PlanStatus.NO_PATH:
+            collision = blocking_pair(s.model, self.checker, s.objective.terms, closest, s.active, s.base_dq)
+        return self._result(s, status, start, collision)
 
     def _run(self, s: _Search, problem: PlanningProblem) -> PlanStatus:
         eps = self.settings.eps
-        inside = bool(np.all((s.q >= s.lo) & (s.q <= s.hi)))
+        inside = s.inside_start = bool(np.all((s.q >= s.lo) & (s.q <= s.hi)))
         if not inside or self.checker.check(s.T[None]).in_collision[0]:
             s.n_checks += 1
             return PlanStatus.INVALID_START
@@ -528,7 +535,7 @@ class SOOPlanner:
             if not s.apply(agent, proposal):
                 return PlanStatus.ABORTED
 
-    def _result(self, s: _Search, status: PlanStatus, start: float) -> PlanResult:
+    def _result(self, s: _Search, status: PlanStatus, start: float, collision: tuple | None) -> PlanResult:
         path = s.path_array()
         first = next((t for t in s.objective.terms if isinstance(t, Reach)), None)
         eff = s.model.effector(first.effector if first else s.objective.terms[0].effector)
@@ -541,7 +548,7 @@ class SOOPlanner:
         return PlanResult(status=status, path=path, effector_path=eff.position(T),
                           distances=np.array(s.dist_path), distance=s.dist_path[-1], n_steps=len(path) - 1,
                           n_collision_checks=s.n_checks, interventions=events,
-                          seconds=time.perf_counter() - start, budget=s.budget)
+                          seconds=time.perf_counter() - start, budget=s.budget, collision=collision)
 
 
 def plan(model: ArticulatedModel, checker: ScreeningChecker, q_start: np.ndarray, terms: Sequence, *,

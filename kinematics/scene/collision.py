@@ -463,6 +463,41 @@ class CollisionChecker:
             best = min(best, d)
         return best, len(pairs)
 
+    def colliding_pairs(self, T: ArrayLike) -> tuple[tuple[str, str], ...]:
+        """The pairs in collision in one posture (frames T (n+1, 4, 4) or (1, n+1, 4, 4)), as
+        (body shape, obstacle) names, or (shape, shape) for the body's own pairs, in the order
+        of the body's shapes: what a message names. Every pair goes to FCL, with this checker's
+        margin (a failed plan asks it once; no screening)."""
+        T = np.asarray(T, dtype=float)
+        T = self._frames_of(T[None] if T.ndim == 3 else T)
+        if len(T) != 1:
+            raise fail("T", f"frames of {len(T)} postures", "expected the frames of one posture")
+        if not np.all(np.isfinite(T)):
+            raise _non_finite(T)
+        st = self._state()
+        W = np.matmul(T[0][self._frames], self._local)
+        for s, a in enumerate(st.shapes):
+            a.setRotation(W[s, :3, :3])
+            a.setTranslation(W[s, :3, 3])
+        names = [sh.name for sh in self.body.shapes]
+        pairs = [(s, o) for s in range(len(names)) for o in range(len(st.parts))]
+        out = []
+        for s, o in pairs:
+            if self._pair_hit(st, st.shapes[s], st.parts[o]):
+                item = (names[s], self.obstacles[self.part_owner[o]].name)
+                if item not in out:          # a prism's pieces: one obstacle
+                    out.append(item)
+        for i, j in self._spairs.tolist():
+            if self._pair_hit(st, st.shapes[i], st.shapes[j]):
+                out.append((names[i], names[j]))
+        return tuple(out)
+
+    def _pair_hit(self, st: _FclState, a, b) -> bool:
+        if fcl.collide(a, b, st.request, st.result) > 0:
+            st.result.contacts.clear()
+            return True
+        return self.margin > 0.0 and fcl.distance(a, b, st.drequest, st.dresult) < self.margin
+
     def _frames_of(self, T) -> np.ndarray:
         if not (isinstance(T, np.ndarray) and T.dtype == np.float64 and T.flags.c_contiguous
                 and T.ndim == 4 and T.shape[1] >= self._need and T.shape[2:] == (4, 4)):

@@ -145,7 +145,11 @@ def test_legs():
     assert p.legs_supported.tolist() == [True, False]
     s = mannequin_posture(SEATED, SEATED.q_home)
     assert s.seated and s.legs_supported.all()
-    assert deg(s.lower_arm_flexion[:, 0]) == pytest.approx([90, 90])
+    # hands resting on the thighs: the elbows bent as the rest posture bends them, in RULA's
+    # neutral lower-arm band (60-100 deg)
+    elbows = SEATED.q_home[[JOINT_NAMES.index(f"{s}_elbow_flexion") for s in ("right", "left")]]
+    assert deg(s.lower_arm_flexion[:, 0]) == pytest.approx(deg(elbows))
+    assert np.all((deg(elbows) > 60) & (deg(elbows) < 100))
 
 
 def test_vectorised_over_frames():

@@ -27,6 +27,10 @@ from tests.kinematics.plain_reference import same_path
 
 RRR = planar_robot((0.2, 0.2, 0.25))
 MAN = mannequin(Anthropometry(1.755, 84.6, "male"))
+# The cases' start: the arms hanging 10 deg abducted, the scenes drawn around it (fixed here,
+# so that the cases do not change with the rest posture, which the model derives).
+START = MAN.q_home.copy()
+START[[MAN.tree.index(f"{s}_shoulder_abduction") for s in ("right", "left")]] = math.radians(10.0)
 ACTIVE = MAN.joints(["spine", "neck", "right_arm"])
 RRR_SEEDS = range(40)
 HUMAN_SEEDS = range(20)
@@ -108,7 +112,7 @@ def human_case(seed: int) -> Case:
     mannequin, none touching its rest posture; a target in front of the body within reach; a gaze
     term in some scenes and the self-collision check in some."""
     rng = np.random.default_rng([11, seed])
-    T0 = MAN.fk(MAN.q_home)
+    T0 = MAN.fk(START)
     n_obstacles = int(rng.integers(9, 12))
     obstacles = []
     while len(obstacles) < n_obstacles:
@@ -135,7 +139,7 @@ def human_case(seed: int) -> Case:
     if rng.random() < 0.4:
         terms += (Gaze(target, weight=0.05),)
     self_collision = bool(rng.random() < 0.3)
-    return Case(seed, MAN, tuple(obstacles), MAN.q_home, terms, ACTIVE, HUMAN_SETTINGS, self_collision)
+    return Case(seed, MAN, tuple(obstacles), START, terms, ACTIVE, HUMAN_SETTINGS, self_collision)
 
 
 RRR_CASES = {res: [rrr_case(s, res) for s in RRR_SEEDS] for res in RRR_SETTINGS}
@@ -248,7 +252,7 @@ def test_mannequin_plain_soo_equals_the_reference(human_plain):
     assert share_diverging(HUMAN_CASES, human_plain, False, settings=paper_rule) > 0
     still = [j for j in range(MAN.tree.n) if j not in ACTIVE]
     for f, _ in human_plain:                                   # the inactive joints never moved
-        assert np.array_equal(f.path[:, still], np.broadcast_to(MAN.q_home[still], (len(f.path), len(still))))
+        assert np.array_equal(f.path[:, still], np.broadcast_to(START[still], (len(f.path), len(still))))
 
 
 def test_mannequin_step_escalation_equals_the_reference(human_plain):
