@@ -1,12 +1,14 @@
 """Benchmark: seconds per ``evaluate_design`` of the built-in studies, against an earlier commit.
 
 Run from the repository root:  python -m bench.evaluate [--designs 32] [--studies office maintenance]
+                               [--baseline COMMIT]
 
-For each study (office, maintenance, rrr_layout), ``--designs`` seeded random designs (uniform
+For each study (office, maintenance, rrr_layout; workstation on request), ``--designs`` seeded random designs (uniform
 in the design space, the same for both sides) are evaluated one after the other in one process
 on one core (BLAS and numba threads set to 1), after one warm-up evaluation (JIT, FCL, casadi)
 that is not timed. Figures per study: the median seconds per design, the plans evaluated (one
 per (person, task) case), the mean accessibility (so a speed-up that comes from giving up shows),
+the cases that ended ``invalid_start`` and those whose start was moved out of a collision,
 and the share of the timed seconds by phase: the greedy steps, each intervention agent by its
 name, the scoring (``ergo.evaluate.score_case``), and the rest (scene and checker builds, plan
 set-up, carrying out proposals).
@@ -49,6 +51,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 STUDIES = ("office", "maintenance", "rrr_layout")
+CHOICES = STUDIES + ("workstation",)
 BASELINE = "da686ffc92f8c338b0c38f4301baea430ce697de"
 TARGET_SPEEDUP = 4.0
 TARGET_STUDIES = ("office", "maintenance")
@@ -119,8 +122,12 @@ class Worker:
         t0 = time.perf_counter()
         result = self.evaluate(study, X[i], self.seed)
         seconds = time.perf_counter() - t0
-        return {"seconds": seconds, "plans": len(result.evaluation.cases),
-                "accessibility": float(result.evaluation.accessibility), "phases": dict(self.phases.seconds)}
+        cases = result.evaluation.cases
+        return {"seconds": seconds, "plans": len(cases),
+                "accessibility": float(result.evaluation.accessibility), "phases": dict(self.phases.seconds),
+                "invalid_start": sum(c.status == "invalid_start" for c in cases),
+                # an older commit has no start_moved_deg: no start was ever moved there
+                "start_moved": sum(getattr(c, "start_moved_deg", None) is not None for c in cases)}
 
     def serve(self) -> None:
         """Answer "study index" lines on stdin with one JSON line each."""
@@ -163,13 +170,14 @@ def summary(runs: list[dict]) -> dict:
     shares = dict(sorted(phases.items(), key=lambda kv: -kv[1]))
     shares["rest"] = 1.0 - sum(shares.values())
     return {"median_s": statistics.median(r["seconds"] for r in runs), "plans": sum(r["plans"] for r in runs),
-            "accessibility": float(np.mean([r["accessibility"] for r in runs])), "phases": shares}
+            "accessibility": float(np.mean([r["accessibility"] for r in runs])), "phases": shares,
+            "invalid_start": sum(r["invalid_start"] for r in runs), "start_moved": sum(r["start_moved"] for r in runs)}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--designs", type=int, default=32, help="random designs per study")
-    parser.add_argument("--studies", nargs="+", default=list(STUDIES), choices=STUDIES)
+    parser.add_argument("--studies", nargs="+", default=list(STUDIES), choices=CHOICES)
     parser.add_argument("--seed", type=int, default=1, help="seed of the designs and of the evaluations")
     parser.add_argument("--baseline", default=BASELINE, help="the commit to compare with")
     parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
@@ -203,12 +211,13 @@ def main() -> None:
 
     out: dict = {"designs": args.designs, "seed": args.seed, "baseline": args.baseline[:10]}
     print(f"{'study':>12} {'plans':>6} {'median [s]':>11} {'baseline [s]':>13} {'speed-up':>9} {'paired':>7} "
-          f"{'access.':>8} {'base access.':>13}")
+          f"{'access.':>8} {'base access.':>13} {'invalid start':>14} {'base':>5} {'moved':>6} {'base':>5}")
     for name in args.studies:
         a, b = now[name], then[name]
         ratio = b["median_s"] / a["median_s"]
         print(f"{name:>12} {a['plans']:6d} {a['median_s']:11.3f} {b['median_s']:13.3f} {ratio:9.2f} "
-              f"{paired[name]:7.2f} {a['accessibility']:8.2f} {b['accessibility']:13.2f}")
+              f"{paired[name]:7.2f} {a['accessibility']:8.2f} {b['accessibility']:13.2f} {a['invalid_start']:14d} "
+              f"{b['invalid_start']:5d} {a['start_moved']:6d} {b['start_moved']:5d}")
         for side, r in (("now", a), ("baseline", b)):
             print(f"{'':>12} {side:>8}: " + ", ".join(f"{k} {v:.0%}" for k, v in r["phases"].items()))
         out[name] = {"median_s": round(a["median_s"], 4), "baseline_median_s": round(b["median_s"], 4),
@@ -216,6 +225,8 @@ def main() -> None:
                      "plans": a["plans"], "baseline_plans": b["plans"],
                      "accessibility": round(a["accessibility"], 3),
                      "baseline_accessibility": round(b["accessibility"], 3),
+                     "invalid_start": a["invalid_start"], "baseline_invalid_start": b["invalid_start"],
+                     "start_moved": a["start_moved"], "baseline_start_moved": b["start_moved"],
                      "phases": {k: round(v, 3) for k, v in a["phases"].items()},
                      "baseline_phases": {k: round(v, 3) for k, v in b["phases"].items()}}
     print(f"median seconds per evaluate_design over {args.designs} seeded random designs per study, one core, "

@@ -404,6 +404,8 @@ def _start_fields(case: Case) -> dict:
     out: dict = {"blocked_by": None if pair is None else tuple(pair)}
     if fit is not None and fit.collision:
         out["start_collision"] = tuple(fit.collision[0])
+        if not fit.fits:          # the pair that keeps the person from fitting, not the planner's first
+            out["blocked_by"] = tuple(fit.collision[0])
         if fit.moved:
             out["start_moved_deg"] = math.degrees(fit.displacement)
             out["start_moved_joint"] = fit.moved_joint(case.model)

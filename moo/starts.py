@@ -52,7 +52,7 @@ def check_start_joints(field_name: str, start: tuple | None, members: Sequence[A
         for name, angle in start:
             if name not in tree.names:
                 raise fail(field_name, name, "allowed joint names: " + ", ".join(tree.names))
-            lo, hi = tree.qlim[tree.index(name)]
+            lo, hi = tree.qlim[tree.index(name)] + 0.0        # + 0.0: no "-0" in the message
             if not lo <= angle <= hi:
                 raise fail(f"{field_name}[{name!r}]", angle,
                            f"allowed: {lo:.4f} to {hi:.4f} rad ({math.degrees(lo):.0f} to {math.degrees(hi):.0f} deg)")

@@ -7,17 +7,18 @@ popliteal height. A small user wants a low desk, the keyboard and the mouse clos
 screen low; a tall one sits higher, reaches farther and looks from higher up, so the same
 layout cannot be best for both, and the front shows what each choice costs whom.
 
-Population: ANSUR II F5, F50, M50 and M95, seated (thighs level on a chair at popliteal
-height, feet on the floor; their hands at rest lie 0.59 to 0.73 m above the floor, their
-eyes 1.05 to 1.29 m). Scene: a desk whose front edge is 0.55 m ahead of the sitter's hip joints (the
-largest forearms at rest clear it), a keyboard, a mouse and a screen on a stand, as in
-``studies.office`` (no touch task: a desk screen is looked at, not touched). Design: the
-desk's height, the keyboard's and the mouse's places, the screen's distance, height and tilt.
-Tasks: put the right hand on the keyboard's home row (held 10 min), take the mouse (held
-2 min, 0.1 kg) and watch the screen (10 min). Objectives: accessibility (the cases reached, of
-12), visibility of the screen, RULA, fatigue. Constraint: at least three of the four people
-fit (every task of theirs reached, ``reach_constraint=0.75``), so the front shows both the
-layouts that fit everyone and what a layout that leaves one person out would gain.
+Population: ANSUR II F5, F50, M50 and M95, seated (thighs level on a chair at popliteal height,
+feet on the floor, hands resting on the thighs: the tops of their hands 0.59 to 0.74 m above the
+floor and at most 0.47 m ahead of the hips, their eyes 1.05 to 1.29 m). Scene: a desk whose
+front edge is 0.55 m ahead of the sitter's hip joints (the largest resting hands clear it), a
+keyboard, a mouse and a screen on a stand, as in ``studies.office`` (no touch task: a desk
+screen is looked at, not touched). Design: the desk's height, the keyboard's and the mouse's
+places, the screen's distance, height and tilt. Tasks: put the right hand on the keyboard's home
+row (held 10 min), take the mouse (held 2 min, 0.1 kg) and watch the screen (10 min).
+Objectives: accessibility (the cases reached, of 12), visibility of the screen, RULA, fatigue.
+Constraint: at least three of the four people fit (every task of theirs reached,
+``reach_constraint=0.75``), so the front shows both the layouts that fit everyone and what a
+layout that leaves one person out would gain.
 
 Run: python -m studies.workstation --seed 1 [--quick]
 """

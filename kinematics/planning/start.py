@@ -43,7 +43,8 @@ class StartFit:
 
     q : (n,) float, the posture to plan from [rad]
     requested : (n,) float, the start asked for (the rest posture, or a study's or task's)
-    collision : the (body shape, obstacle) pairs the requested start collides with; () when free
+    collision : the (body shape, obstacle) pairs the requested start collides with; () when free.
+        When the person does not fit, the pairs no allowed joint can free come first
     fits : whether q is collision-free (the requested start, or one moved out of collision);
         False: no free start within the search, q is the requested start
     """
@@ -86,22 +87,24 @@ def _directions(k: int) -> np.ndarray:
     return np.concatenate(rows)
 
 
-def _movable(model: ArticulatedModel, pairs: Sequence[tuple[str, str]], allowed: Sequence[int]) -> np.ndarray | None:
-    """The allowed joints that carry a shape of a colliding pair (sorted); None when some pair
-    has no such joint (a thigh through a desk top): no allowed move can free it."""
+def _movable(model: ArticulatedModel, pairs: Sequence[tuple[str, str]],
+             allowed: Sequence[int]) -> tuple[np.ndarray, tuple]:
+    """The allowed joints that carry a shape of a colliding pair (sorted), and the pairs that
+    no such joint moves (a thigh through a desk top): no allowed move can free those."""
     names = {s.name: s for s in model.body.shapes}
     mask = np.zeros(model.tree.n, dtype=bool)
     mask[np.asarray(list(allowed), dtype=np.int64)] = True
     movable = np.zeros(model.tree.n, dtype=bool)
+    stuck = []
     for pair in pairs:
         carry = np.zeros(model.tree.n, dtype=bool)
         for name in pair:
             if name in names:
                 carry |= model.tree.ancestors[names[name].frame] & mask
         if not carry.any():
-            return None
+            stuck.append(pair)
         movable |= carry
-    return np.flatnonzero(movable)
+    return np.flatnonzero(movable), tuple(stuck)
 
 
 def free_start(model: ArticulatedModel, checker: ScreeningChecker, q: np.ndarray,
@@ -125,8 +128,9 @@ def free_start(model: ArticulatedModel, checker: ScreeningChecker, q: np.ndarray
     if not checker.check(T0).in_collision[0]:
         return StartFit(q=frozen_array(q), requested=frozen_array(q))
     pairs = checker.colliding_pairs(T0)
-    joints = _movable(model, pairs, allowed)
-    if joints is None:
+    joints, stuck = _movable(model, pairs, allowed)
+    if stuck:          # named first: what makes the person not fit
+        pairs = stuck + tuple(p for p in pairs if p not in stuck)
         return StartFit(q=frozen_array(q), requested=frozen_array(q), collision=pairs, fits=False)
     span = (hi - lo)[joints]
     U = _directions(len(joints)) * span              # radians per unit share of the ranges

@@ -15,7 +15,7 @@ from .page import esc, table
 STATUS_TEXT = {
     "reached": "reached",
     "out_of_reach": "the target is outside the reach envelope",
-    "invalid_start": "the person does not fit: the start posture collides or is outside the joint limits",
+    "invalid_start": "the person does not fit: no start posture within reach of the upper body's joints is free",
     "budget_spent": "the planner's budget ran out",
     "no_path": "no path found, though the target is within reach",
     "aborted": "aborted by the operator",
@@ -33,6 +33,33 @@ def _interventions_text(events) -> str:
     return f"{len(events)}: " + ", ".join(parts)
 
 
+def _pair(pair) -> str | None:
+    """A (body part, obstacle) pair as words, None when there is none (or it is malformed)."""
+    if not isinstance(pair, (list, tuple)) or len(pair) != 2:
+        return None
+    return f"{pair[0]} against {pair[1]}"
+
+
+def _start_text(c: dict) -> str:
+    """'; start moved ...' when the requested start collided and was moved, else ''."""
+    deg = c.get("start_moved_deg")
+    if not isinstance(deg, (int, float)) or not math.isfinite(deg):
+        return ""
+    text = f"; start moved {deg:.0f}\u00b0"
+    if c.get("start_moved_joint"):
+        text += f" (most: {c['start_moved_joint']})"
+    pair = _pair(c.get("start_collision"))
+    return text + (f" out of a collision, {pair}" if pair else " out of a collision")
+
+
+def _blocked_text(c: dict) -> str:
+    """'; ... against ...' naming the pair of an invalid_start or a no_path, else ''."""
+    pair = _pair(c.get("blocked_by"))
+    if pair is None:
+        return ""
+    return f"; it collides: {pair}" if c.get("status") == "invalid_start" else f"; blocked by {pair}"
+
+
 def _reach_cell(c: dict) -> tuple[str, str]:
     status = c.get("status", "?")
     steps = c.get("n_steps")
@@ -43,11 +70,11 @@ def _reach_cell(c: dict) -> tuple[str, str]:
             text += f"; {n} distinct solutions"
         if c.get("clearance_m") is not None and math.isfinite(c["clearance_m"]):
             text += f"; clearance {c['clearance_m']:.3f} m"
-        return "good", esc(text)
+        return "good", esc(text + _start_text(c))
     why = STATUS_TEXT.get(status, status)
     if c.get("budget"):
         why += f" ({c['budget']})"
-    text = f"\u2718 not reached: {why}"
+    text = f"\u2718 not reached: {why}" + _blocked_text(c) + _start_text(c)
     short = _short(c)
     if short is not None:
         text += f"; {short:.3f} m short where the plan ended"
@@ -129,8 +156,12 @@ def _breakdown_summary(cases: list) -> str:
             short = _short(c)
             items.append(f"{c.get('label')} / {c.get('task')} did not reach: "
                          f"{STATUS_TEXT.get(c.get('status'), c.get('status'))}"
-                         + (f" ({c['budget']})" if c.get("budget") else "")
+                         + (f" ({c['budget']})" if c.get("budget") else "") + _blocked_text(c)
                          + (f", {short:.3f} m short." if short is not None else "."))
+    moved = [c for c in cases if _start_text(c)]
+    if moved:
+        items.append("Starts moved out of a collision with the layout: "
+                     + ", ".join(f"{c.get('label')} / {c.get('task')}" for c in moved) + ".")
     unseen = [c for c in cases if c.get("visible") is False]
     if unseen:
         items.append("Target not seen by: " + ", ".join(f"{c.get('label')} / {c.get('task')}" for c in unseen) + ".")
