@@ -90,4 +90,5 @@ def test_the_moved_start_is_the_same_here_twice_and_on_two_workers():
     assert rows[0]["start_moved_deg"] is not None and rows[0] == rows[1] == rows[2]
     case, _ = evaluate_case(study, x, 1, 0, 0)
     other, _ = evaluate_case(study, x, 1, 0, 0)
-    assert np.array_equal(case.result.path[0], other.result.path[0]) and np.array_equal(case.start.q, case.result.path[0])
+    assert np.array_equal(case.result.path[0], other.result.path[0])
+    assert np.array_equal(case.start.q, case.result.path[0])
