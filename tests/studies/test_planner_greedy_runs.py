@@ -32,8 +32,10 @@ DESIGNS = 3
 
 
 def _designs() -> np.ndarray:
+    """Designs whose plans end every way, backtracking (a tabu set) included: seed 4 since the
+    rest postures are derived (seed 7's plans no longer backtracked)."""
     space = STUDY.space
-    return space.xl + np.random.default_rng(7).random((DESIGNS, len(space))) * (space.xu - space.xl)
+    return space.xl + np.random.default_rng(4).random((DESIGNS, len(space))) * (space.xu - space.xl)
 
 
 def _plain_descend(self, eps: float) -> int:
