@@ -233,7 +233,8 @@ def main() -> None:
           f"measured side by side with {args.baseline[:10]}; phases: share of the timed seconds.")
     met = [out[s]["speedup"] >= TARGET_SPEEDUP for s in TARGET_STUDIES if s in out]
     ok = bool(met) and all(met)
-    print(f"target: {', '.join(TARGET_STUDIES)} >= {TARGET_SPEEDUP:g}x: " + ("met" if ok else "NOT MET"))
+    print(f"target: {', '.join(TARGET_STUDIES)} >= {TARGET_SPEEDUP:g}x: "
+          + (("met" if ok else "NOT MET") if met else "not measured (neither study was asked for)"))
     out["targets_met"] = ok
     print(json.dumps(out))
 
