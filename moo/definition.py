@@ -9,7 +9,7 @@ study whose digest differs, naming the parts that changed. What is hashed, part 
   mannequin its anthropometry (stature, mass, sex, measured lengths) and posture, for a planar
   robot its link lengths;
 * ``tasks``: every field of every Task (name, effector, target, gaze, sight, load, hold, active
-  joints, posture, gaze weight);
+  joints, posture, gaze weight, start: the task's own, else the study's ``start``);
 * ``planner``: every field of the PlannerSettings;
 * ``policy``: "default", None, or the qualified name and source code of the study's policy
   factory;
@@ -134,7 +134,8 @@ def definition(study: Study) -> dict:
     return {
         "space": space,
         "population": [_member(m) for m in study.members],
-        "tasks": [_data(t) for t in study.tasks],
+        "tasks": [_data(t if t.start is not None else dataclasses.replace(t, start=study.start))
+                  for t in study.tasks],
         "planner": _data(study.planner),
         "policy": policy,
         "evaluation": _evaluation(study),

@@ -11,6 +11,7 @@ import pytest
 from joblib.executor import get_memmapping_executor
 
 from kinematics import InputError
+from moo.definition import changed_parts, fingerprint
 from moo.report.breakdown import breakdown_html
 from moo.study import evaluate_case, evaluate_design
 from tests.moo import keyboard_study as kb
@@ -92,3 +93,11 @@ def test_the_moved_start_is_the_same_here_twice_and_on_two_workers():
     other, _ = evaluate_case(study, x, 1, 0, 0)
     assert np.array_equal(case.result.path[0], other.result.path[0])
     assert np.array_equal(case.start.q, case.result.path[0])
+
+
+def test_a_start_is_part_of_the_studys_definition():
+    study = kb.study("F5")
+    recorded = fingerprint(study)
+    assert changed_parts(recorded, dataclasses.replace(study, start={"right_elbow_flexion": 1.0})) == ["tasks"]
+    assert changed_parts(recorded, kb.study("F5", start={"right_elbow_flexion": 1.0})) == ["tasks"]
+    assert changed_parts(recorded, study) == []
