@@ -17,6 +17,7 @@ import numpy as np
 
 from kinematics.errors import check_finite_number, fail
 from kinematics.model import ArticulatedModel, Mannequin
+from kinematics.planning.contracts import ScreeningChecker
 from kinematics.planning.start import StartFit, free_start
 
 # The joints a colliding start may move: the upper body (the legs sit or stand as the posture
@@ -73,6 +74,7 @@ def start_joints(model: ArticulatedModel, active: Sequence[int]) -> tuple:
     return tuple(active)
 
 
-def case_start(model: ArticulatedModel, checker, start: tuple | None, active: Sequence[int]) -> StartFit:
+def case_start(model: ArticulatedModel, checker: ScreeningChecker, start: tuple | None,
+               active: Sequence[int]) -> StartFit:
     """The start of one case: the requested start, moved out of collision if it must be."""
     return free_start(model, checker, requested_start(model, start), start_joints(model, active))

@@ -21,8 +21,10 @@ SHIMS = {"run", "problem", "archive", "lock", "faults", "indicators", "results",
          "decision_page", "drivers", "page", "style", "embed", "replay3d", "outputs"}
 # folder (writing into a results folder) and text (escaping per context): the search, the report
 # and the view all need them, so they sit where every room may import them (issue 26);
-# algorithm_names: the search algorithms' names, for the study and the parser alike
-CORE = {"space", "study", "algorithm_names", "attempts", "definition", "summary", "geometry", "folder", "text"}
+# algorithm_names: the search algorithms' names, for the study and the parser alike; starts: a
+# case's start posture, part of the study's evaluation
+CORE = {"space", "study", "algorithm_names", "attempts", "definition", "summary", "geometry", "folder", "text",
+        "starts"}
 
 
 def _moo_imports(path: Path) -> list[tuple[int, str]]:
