@@ -1,9 +1,10 @@
 """Multi-objective optimisation of layouts, in rooms: the shared core at the top (``space``: the
 design space; ``study``: ``Study``, ``Task`` and ``evaluate_design``, the one evaluation path;
 ``starts``: a case's start posture; ``attempts``, ``definition``, ``summary``, ``geometry``),
-``search`` (pymoo, the run, the archive), ``report`` (report, plots, decision aids), ``view`` (the browser tools) and ``cli``
-(the ``cedo`` command: the search, then the report). Arrows point down: the core imports no
-room, the search neither the report nor the viewers, the report not the viewers."""
+``search`` (pymoo, the run, the archive), ``report`` (report, plots, decision aids), ``view``
+(the browser tools) and ``cli`` (the ``cedo`` command: the search, then the report). Arrows
+point down: the core imports no room, the search neither the report nor the viewers, the report
+not the viewers."""
 
 from kinematics.lazy import lazy_names
 
