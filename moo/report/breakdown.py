@@ -15,7 +15,7 @@ from .page import esc, table
 STATUS_TEXT = {
     "reached": "reached",
     "out_of_reach": "the target is outside the reach envelope",
-    "invalid_start": "the person does not fit: no start posture within reach of the upper body's joints is free",
+    "invalid_start": "the person does not fit: no move of the upper body's joints frees the start posture",
     "budget_spent": "the planner's budget ran out",
     "no_path": "no path found, though the target is within reach",
     "aborted": "aborted by the operator",
