@@ -33,11 +33,13 @@ def _run_main_job(out: Path) -> None:
 
 
 def _report(folder: Path, n_jobs: int) -> float:
+    from moo.report.again import forget
     from moo.report.plots import make_plots
     from moo.report.report import write_report
     from moo.search.loader import load_study
     from moo.search.results import result_from_archive
 
+    forget()        # each side evaluates its designs again, as a report of its own would
     start = time.perf_counter()
     result = result_from_archive(load_study("studies.workstation"), folder)
     write_report(result, plots=make_plots(result, n_jobs=n_jobs))

@@ -50,3 +50,8 @@ def objectives_again(study: Study, jobs: Sequence[tuple[np.ndarray, int]], n_job
     while len(_kept) > KEEP:
         _kept.popitem(last=False)
     return got
+
+
+def forget() -> None:
+    """Drop every kept evaluation (a benchmark that times the report again)."""
+    _kept.clear()
