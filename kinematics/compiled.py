@@ -26,17 +26,17 @@ import json
 import os
 from pathlib import Path
 
+from kinematics.model.fk_kernels import fk_batch
+from kinematics.planning.connect_kernels import connect_run
+from kinematics.planning.greedy_kernels import greedy_run
+from kinematics.planning.walk_kernels import walk_tries
+from kinematics.scene.collision_kernels import screen_many
+
 PLAN = Path(__file__).with_name("compiled_kernels.json")
 PACKAGES = ("kinematics", "ergo", "moo")     # the modules whose kernels the plan holds
 
 
 def _probes() -> tuple:
-    from kinematics.model.fk_kernels import fk_batch
-    from kinematics.planning.connect_kernels import connect_run
-    from kinematics.planning.greedy_kernels import greedy_run
-    from kinematics.planning.walk_kernels import walk_tries
-    from kinematics.scene.collision_kernels import screen_many
-
     # The largest kernels of a design's evaluation: if their cache indexes exist, so do the others'.
     return greedy_run, screen_many, walk_tries, connect_run, fk_batch
 
@@ -53,7 +53,7 @@ def kernels_cached() -> bool:
 
 
 # ----------------------------------------------------------------------------- signatures as JSON
-def encode_type(t) -> object:
+def encode_type(t: object) -> object:
     """A numba type of a kernel's argument as JSON: a scalar's name, a literal's value, an
     array's dtype, ndim, layout and read-only flag, a named tuple's class and items."""
     from numba.core import types
@@ -70,7 +70,7 @@ def encode_type(t) -> object:
     raise TypeError(f"no JSON form for the numba type {t!r}")
 
 
-def decode_type(data: object):
+def decode_type(data: object) -> object:
     """The numba type that :func:`encode_type` wrote."""
     from numba.core import types
 

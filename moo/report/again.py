@@ -16,6 +16,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..search.problem import DEFAULT_N_JOBS, cpu_count
 from ..study import Study, evaluate_design
 
 KEEP = 64       # evaluations kept, the newest
@@ -31,8 +32,6 @@ def objectives_again(study: Study, jobs: Sequence[tuple[np.ndarray, int]], n_job
     """The objectives (study order) of each (design x, planner seed) of ``jobs``, those not kept
     evaluated on ``n_jobs`` processes (default 2, at most the CPUs; 1: here)."""
     from joblib import Parallel, delayed
-
-    from ..search.problem import DEFAULT_N_JOBS, cpu_count
 
     xs = [study.space.canonical(np.asarray(x, dtype=float)) for x, _ in jobs]
     keys = [(id(study), x.tobytes(), int(seed)) for x, (_, seed) in zip(xs, jobs, strict=True)]

@@ -20,6 +20,9 @@ from pathlib import Path
 
 from kinematics.compiled import PACKAGES, PLAN, encode_type
 
+from ..study import evaluate_design
+from .loader import resolve_study
+
 RECORDED_STUDIES = ("workstation", "maintenance")
 
 
@@ -28,9 +31,6 @@ def observed_signatures(studies: tuple[str, ...] = RECORDED_STUDIES) -> list[tup
     signature that compiled meanwhile, in the order the compiles began (with an empty cache,
     the order the evaluation first calls them; with a warm one, nothing compiles)."""
     from numba.core import event
-
-    from ..study import evaluate_design
-    from .loader import resolve_study
 
     seen: dict[tuple, None] = {}
 
