@@ -29,11 +29,12 @@ from the plan's Generator.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
 from kinematics.errors import check_finite_number, check_int
+from kinematics.model import ArticulatedModel
 from kinematics.planning.connect_kernels import (
     CHECKS,
     IT,
@@ -62,7 +63,7 @@ from kinematics.planning.connect_kernels import (
     new_state,
     scan_segment,
 )
-from kinematics.planning.contracts import PlannerState, Proposal
+from kinematics.planning.contracts import PlannerState, Proposal, ScreeningChecker
 from kinematics.planning.motion import interpolate
 from kinematics.scene.collision_kernels import NON_FINITE, PROVEN_HIT
 
@@ -257,6 +258,12 @@ class ConnectEscape:
         """The search of one proposal (the tests' plain reference replaces it)."""
         return _Search(state, res)
 
+    def shortcut(self, path: np.ndarray, leads_free: Callable[[np.ndarray, np.ndarray], bool],
+                 rng: np.random.Generator) -> np.ndarray:
+        """The path with ``shortcuts`` seeded attempts to join two of its waypoints straight
+        (where ``leads_free`` says the segment is free): :meth:`_shortcut`."""
+        return self._shortcut(path, leads_free, rng)
+
     def _shortcut(self, path: np.ndarray, leads_free: Callable[[np.ndarray, np.ndarray], bool],
                   rng: np.random.Generator) -> np.ndarray:
         """Seeded random shortcutting: join two random waypoints when the segment is free.
@@ -362,3 +369,46 @@ class _Search:
         if code == RUN_JOINED:
             return (int(st[JOIN_START]), int(st[JOIN_GOAL])), False
         return None, timed_out
+
+
+class _Between:
+    """What a search between two given postures reads of a plan: the model, its checker, the
+    joints that move, the posture the others keep, the Generator; no time limit."""
+
+    def __init__(self, model: ArticulatedModel, checker: ScreeningChecker, active: np.ndarray, q: np.ndarray,
+                 rng: np.random.Generator) -> None:
+        self.model, self.checker, self.active, self.q, self.rng = model, checker, active, q, rng
+        self.checks = 0
+
+    def out_of_time(self) -> bool:
+        return False
+
+    def count_checks(self, n: int) -> None:
+        self.checks += int(n)
+
+
+def connect_postures(model: ArticulatedModel, checker: ScreeningChecker, active: Sequence[int], a: np.ndarray,
+                     b: np.ndarray, *, step: float,
+                     resolution: float, rng: np.random.Generator, max_nodes: int = 2000,
+                     extend: float = 6.0, shortcuts: int = 60) -> np.ndarray | None:
+    """A collision-free way from posture a to posture b (both free, the same but for the
+    ``active`` joints) by RRT-Connect in the active joints' space, shortcut as the escape agent's
+    paths are: the postures after a, b last, no joint moving more than ``step`` at once, every
+    motion between them checked at ``resolution`` [rad]; None when ``max_nodes`` extensions do
+    not join the trees. All draws come from ``rng``."""
+    act = np.asarray(sorted(int(j) for j in active), dtype=np.int64)
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    state = _Between(model, checker, act, a.copy(), rng)
+    search = _Search(state, min(step, resolution))
+    lo, hi = model.tree.qlim[act, 0], model.tree.qlim[act, 1]
+    start, goal = _Tree(a[act][None]), _Tree(b[act][None])
+    joined, _ = search.connect(start, goal, lo, hi, extend * step, max_nodes)
+    if joined is None:
+        return None
+    path = np.vstack([start.branch(joined[0])[::-1], goal.branch(joined[1])[1:]])
+    path = ConnectEscape(shortcuts=shortcuts).shortcut(path, search.leads_free, rng)
+    out = [q for p, r in zip(path[:-1], path[1:], strict=True) for q in interpolate(p, r, step)]
+    Q = np.repeat(a[None], len(out), axis=0)
+    Q[:, act] = out
+    Q[-1] = b
+    return Q

@@ -463,6 +463,20 @@ class CollisionChecker:
             best = min(best, d)
         return best, len(pairs)
 
+    def fcl_parts(self) -> list:
+        """This process's FCL objects of the obstacle parts, in :attr:`part_owner` order (only
+        read: they are the checker's own)."""
+        return self._state().parts
+
+    def posed_shape(self, T: np.ndarray, s: int) -> fcl.CollisionObject:
+        """The FCL object of body shape ``s`` placed in the posture of frames T (n+1, 4, 4): the
+        checker's own, moved (valid until the checker is next used)."""
+        W = T[self._frames[s]] @ self._local[s]
+        a = self._state().shapes[s]
+        a.setRotation(W[:3, :3])
+        a.setTranslation(W[:3, 3])
+        return a
+
     def colliding_pairs(self, T: ArrayLike) -> tuple[tuple[str, str], ...]:
         """The pairs in collision in one posture (frames T (n+1, 4, 4) or (1, n+1, 4, 4)), as
         (body shape, obstacle) names, or (shape, shape) for the body's own pairs, in the order
