@@ -2,7 +2,7 @@
 
 Run from the repository root:
     python -m bench.robustness [--studies workstation maintenance] [--designs 12] [--seeds 1 2 3]
-                               [--nudges 3] [--sample-seed 0] [--n-jobs 2]
+                               [--nudges 3] [--sample-seed 0] [--n-jobs 2] [--held both]
 
 Per study, ``--designs`` designs: the design space's centre and seeded uniform random designs.
 Each is evaluated (``moo.study.evaluate_design``, as a run evaluates it) with every planner seed
@@ -14,7 +14,10 @@ its bounds. Per objective:
 - the seed spread of a design: max - min over the planner seeds;
 - the 1 mm spread of a design: max - min over the design and its nudged copies (planner seed 1);
 
-and each spread as a share of the range, the median and the largest over the designs. Issue 23
+and each spread as a share of the range, the median and the largest over the designs. With
+``--held both`` (the default) each study is measured twice on the same designs and nudges: scored
+in the planner's end posture (``EvaluationSettings(predict_posture=False)``, as before issue 23)
+and in the predicted held posture (``ergo.held_posture``, the default), side by side. Issue 23
 asks for a seed spread of at most 5 % and a 1 mm spread of at most 10 % of the range, on the main
 job and on maintenance. The figures are counts and scores, not times: a busy machine changes how
 long this takes (about a minute a study on 2 cores), not what it prints. Ends with one JSON line.
@@ -51,13 +54,17 @@ def _shares(spreads: np.ndarray, span: float) -> tuple[float, float] | None:
 
 
 def measure(reference: str, n_designs: int, seeds: list[int], n_nudges: int, sample_seed: int,
-            n_jobs: int) -> dict:
+            n_jobs: int, predict_posture: bool = True) -> dict:
+    import dataclasses
+
     from joblib import Parallel, delayed
 
     from moo.report.noise import nudged
     from moo.search.loader import resolve_study
 
     study, _ = resolve_study(reference)
+    study = dataclasses.replace(study, evaluation=dataclasses.replace(study.evaluation,
+                                                                      predict_posture=predict_posture))
     rng = np.random.default_rng(sample_seed)
     X = _designs(study.space, n_designs, rng)
     nudges = np.array([[nudged(study, x, rng) for _ in range(n_nudges)] for x in X])
@@ -67,7 +74,8 @@ def measure(reference: str, n_designs: int, seeds: list[int], n_nudges: int, sam
     by_seed = V[: len(X) * len(seeds)].reshape(len(X), len(seeds), -1)         # (designs, seeds, objectives)
     by_nudge = V[len(X) * len(seeds):].reshape(len(X), n_nudges, -1)
     nudge_set = np.concatenate([by_seed[:, :1], by_nudge], axis=1)
-    out = {"study": reference, "designs": n_designs, "seeds": seeds, "nudges": n_nudges, "objectives": {}}
+    out = {"study": reference, "held": "predicted" if predict_posture else "planner's end", "designs": n_designs,
+           "seeds": seeds, "nudges": n_nudges, "objectives": {}}
     for j, name in enumerate(study.objectives):
         span = float(np.ptp(by_seed[:, 0, j]))
         seed_spread = np.ptp(by_seed[:, :, j], axis=1)
@@ -91,12 +99,15 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--nudges", type=int, default=3)
     parser.add_argument("--sample-seed", type=int, default=0)
     parser.add_argument("--n-jobs", type=int, default=2)
+    parser.add_argument("--held", choices=["both", "predicted", "planner"], default="both",
+                        help="score the predicted held posture, the planner's end, or both side by side")
     args = parser.parse_args(argv)
     results = []
-    for reference in args.studies:
-        r = measure(reference, args.designs, args.seeds, args.nudges, args.sample_seed, args.n_jobs)
+    modes = {"both": (False, True), "predicted": (True,), "planner": (False,)}[args.held]
+    for reference, predict in [(r, p) for r in args.studies for p in modes]:
+        r = measure(reference, args.designs, args.seeds, args.nudges, args.sample_seed, args.n_jobs, predict)
         results.append(r)
-        print(f"{reference}: {args.designs} designs, planner seeds {args.seeds}, "
+        print(f"{reference} ({r['held']}): {args.designs} designs, planner seeds {args.seeds}, "
               f"{args.nudges} nudges of 1 mm / 0.1 deg")
         for name, o in r["objectives"].items():
             print(f"  {name:14s} range {o['range']:8.4g}   seed spread {_text(o['seed_share'])}   "

@@ -4,7 +4,8 @@ from its plans. Knows nothing of optimisation.
 
 Public here: the evaluation of plans (``ergo.evaluate``) and the registry of objectives
 (``ergo.objectives``); the models have their modules (``ergo.rula``, ``ergo.fatigue``,
-``ergo.posture``, ``ergo.statics``, ``ergo.visibility``, ``ergo.accessibility``)."""
+``ergo.posture``, ``ergo.statics``, ``ergo.visibility``, ``ergo.accessibility``,
+``ergo.held_posture``: the posture a case is scored in)."""
 
 from kinematics.errors import InputError
 

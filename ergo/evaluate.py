@@ -48,6 +48,7 @@ from kinematics.scene import CollisionChecker, Scene
 from . import rula
 from .accessibility import reach_margin
 from .fatigue import MA_2009_K_PER_S, fatigue_over_trajectory, planar_fatigue_over_trajectory
+from .held_posture import HeldPosture
 from .objectives import NAMES as OBJECTIVES
 from .objectives import spec
 from .posture import Posture, mannequin_posture, planar_arm_posture
@@ -97,6 +98,9 @@ class EvaluationSettings:
         reached, else 0
     start_spread_rad : [rad] > 0, each active joint of a seeded start is the home posture's
         plus a uniform draw in +-this, clipped to its limits (0.3 rad, about 17 deg)
+    predict_posture : score each reached mannequin case in its held posture, the most
+        comfortable collision-free posture that does the task (``ergo.held_posture``), reached
+        from the plan's path; False scores the posture where the planner stopped
     clearance : measure each case's clearance, the least FCL distance from the scene over its
         path (``ergo.solutions.path_clearance``), into its breakdown. Off by default: FCL's
         distance queries against mesh obstacles cost as much as the planning (a maintenance
@@ -120,6 +124,7 @@ class EvaluationSettings:
     accessibility_attempts: int = 1
     start_spread_rad: float = 0.3
     clearance: bool = False
+    predict_posture: bool = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "accessibility_attempts",
@@ -136,7 +141,7 @@ class EvaluationSettings:
         if not isinstance(self.seated_trunk_supported, (bool, np.bool_)):
             raise fail("seated_trunk_supported", self.seated_trunk_supported, "expected True or False")
         object.__setattr__(self, "seated_trunk_supported", bool(self.seated_trunk_supported))
-        for name in ("self_occlusion", "clearance"):
+        for name in ("self_occlusion", "clearance", "predict_posture"):
             if not isinstance(getattr(self, name), (bool, np.bool_)):
                 raise fail(name, getattr(self, name), "expected True or False")
             object.__setattr__(self, name, bool(getattr(self, name)))
@@ -160,6 +165,8 @@ class Case:
     start : the StartFit the plan started from (``kinematics.planning.start``): whether the
         requested start was moved out of a collision, how far, and from which pair; None: the
         plan's first posture, as requested
+    held : the HeldPosture of a reached mannequin case (``ergo.held_posture``): the posture
+        scored, the plan's path leading to it; None: not predicted, the planner's end
     """
 
     label: str
@@ -176,8 +183,11 @@ class Case:
     n_solutions: int | None = None
     clearance_m: float | None = None
     start: StartFit | None = None
+    held: HeldPosture | None = None
 
     def __post_init__(self) -> None:
+        if self.held is not None and not isinstance(self.held, HeldPosture):
+            raise fail("held", type(self.held).__name__, "expected an ergo.held_posture.HeldPosture or None")
         if self.start is not None and not isinstance(self.start, StartFit):
             raise fail("start", type(self.start).__name__, "expected a kinematics.planning.StartFit or None")
         if not isinstance(self.result, PlanResult):
@@ -226,6 +236,9 @@ class CaseScore:
     start_moved_joint: str | None = None  # the joint that moved most
     start_collision: tuple | None = None  # (body part, obstacle) the requested start collided with
     blocked_by: tuple | None = None  # (body part, obstacle): invalid_start's or no_path's (PlanResult.collision)
+    held_posture: str | None = None  # "predicted", or why the planner's end was kept (HeldPosture.why)
+    discomfort: float | None = None  # discomfort of the posture scored (ergo.held_posture)
+    planner_discomfort: float | None = None  # and of the planner's end
 
     def as_dict(self) -> dict:
         """The breakdown as JSON-ready builtins."""
@@ -272,7 +285,7 @@ class Evaluation:
 
 
 TABLE_COLUMNS = ("person", "task", "status", "reached", "short_m", "rula", "rula_driver", "fatigue",
-                 "fatigue_joint", "visibility", "interventions")
+                 "fatigue_joint", "visibility", "held_posture", "interventions")
 
 
 def case_row(c: CaseScore) -> dict:
@@ -280,7 +293,7 @@ def case_row(c: CaseScore) -> dict:
     return {"person": c.label, "task": c.task, "status": c.status, "reached": c.reached,
             "short_m": None if c.reached else c.short_m, "rula": c.rula, "rula_driver": c.rula_driver,
             "fatigue": c.fatigue, "fatigue_joint": c.fatigue_joint, "visibility": c.visibility,
-            "interventions": len(c.interventions)}
+            "held_posture": c.held_posture, "interventions": len(c.interventions)}
 
 
 def _short(v: object) -> str:
@@ -394,8 +407,16 @@ def score_case(case: Case, scene: Scene | None,
         visibility_motion=None if vis is None else float(np.mean(vis[0])),
         n_solutions=int(result.status is PlanStatus.REACHED) if case.n_solutions is None else int(case.n_solutions),
         clearance_m=_clearance(case, scene, settings),
-        **_start_fields(case),
+        **_start_fields(case), **_held_fields(case),
     )
+
+
+def _held_fields(case: Case) -> dict:
+    """The breakdown's held-posture fields of a case (none when it was not predicted)."""
+    h = case.held
+    if h is None:
+        return {}
+    return {"held_posture": h.why, "discomfort": float(h.discomfort), "planner_discomfort": float(h.planner_discomfort)}
 
 
 def _start_fields(case: Case) -> dict:

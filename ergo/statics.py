@@ -25,12 +25,12 @@ from kinematics.model.body import world_points
 
 __all__ = [
     "DEFAULT_AGE_YEARS", "G", "HARBO_AGE_RANGE", "HARBO_ISOMETRIC", "NECK_NM", "STATIC_JOINTS",
-    "TRUNK_EXTENSION_NM", "JointStrength", "JointTorques", "joint_strength", "joint_torques",
+    "TRUNK_EXTENSION_NM", "JointStrength", "JointTorques", "carried_segments", "joint_strength", "joint_torques",
     "planar_joint_torques",
 ]
 
 G = 9.81  # standard gravity [m/s^2] (rounded; 9.80665 by definition)
-# What joint_torques reads of each mannequin (_items), weakly by mannequin.
+# What joint_torques reads of each mannequin (carried_segments), weakly by mannequin.
 # The checked gravity vectors (_gravity), by the bits of g and the direction.
 _GRAVITY: dict = {}
 
@@ -268,7 +268,7 @@ def joint_torques(mannequin: Mannequin, Q: ArrayLike, load_kg: float = 0.0, hand
     load_kg = check_finite_number("load_kg", load_kg, low=0.0)
     gv = _gravity(g, gravity_direction)
     T = mannequin.tree.frames(mannequin.tree.check_q(Q, "Q"), frames)
-    item_frames, local, masses, joints = _items(mannequin)
+    item_frames, local, masses, joints = carried_segments(mannequin)
     forces = masses[:, None] * gv                  # each segment's mass_kg * gv, as before
     if load_kg > 0:
         eff = mannequin.effector(f"{side.value}_hand")
@@ -279,7 +279,7 @@ def joint_torques(mannequin: Mannequin, Q: ArrayLike, load_kg: float = 0.0, hand
     return _torques(T, joints, mannequin.tree.ancestors, item_frames, points, forces, STATIC_JOINTS)
 
 
-def _items(mannequin: Mannequin) -> tuple:
+def carried_segments(mannequin: Mannequin) -> tuple:
     """The frames (K,), centres of mass in them (K, 3) [m] and masses (K,) [kg] of the segments
     some joint of :data:`STATIC_JOINTS` carries, and those joints' frames (J,): kept by the mannequin,
     as they never change (built for every case of every design otherwise). The legs,

@@ -78,3 +78,13 @@ def case_start(model: ArticulatedModel, checker: ScreeningChecker, start: tuple 
                active: Sequence[int]) -> StartFit:
     """The start of one case: the requested start, moved out of collision if it must be."""
     return free_start(model, checker, requested_start(model, start), start_joints(model, active))
+
+
+def held_joints(model: ArticulatedModel, active: Sequence[int], fit: StartFit) -> tuple:
+    """The joints a held posture is predicted over: the task's, and the whole of each body
+    group (e.g. the idle arm) the free start moved, which would otherwise be scored where the
+    start pushed it out of the layout rather than where the person would rest it."""
+    moved = set(np.flatnonzero(fit.q != fit.requested).tolist())
+    groups = getattr(model, "groups", {})
+    extra = [j for g in START_GROUPS if g in groups and moved & set(groups[g]) for j in groups[g]]
+    return tuple(sorted(set(active) | set(extra)))

@@ -36,6 +36,7 @@ from ergo.evaluate import (
     aggregate,
     score_case,
 )
+from ergo.held_posture import predict_held_posture, rerouted
 from ergo.sight import SIGHT_SPECS, SightTarget
 from ergo.solutions import path_clearance, probe_checker
 from kinematics.errors import (
@@ -49,13 +50,14 @@ from kinematics.errors import (
 )
 from kinematics.model import ArticulatedModel, Mannequin
 from kinematics.planning import Gaze, PlannerSettings, Reach, default_policy, plan
+from kinematics.planning.objective import Objective
 from kinematics.scene import CollisionChecker, Scene
 
 from .algorithm_names import ALGORITHMS, DEFAULT_ALGORITHM
 from .attempts import count_solutions
 from .folder import write_file
 from .space import DesignSpace
-from .starts import case_start, check_start, check_start_joints
+from .starts import case_start, check_start, check_start_joints, held_joints
 
 POSTURES = ("standing", "seated")
 # Study.reach_constraint: "everyone" makes "every (person, task) case reached" a constraint
@@ -396,6 +398,9 @@ def case_entropy(seed: int, x: np.ndarray, mannequin: int, task: int) -> list[in
     return [int(seed), *design_entropy(x), mannequin, task]
 
 
+HELD_WAY_STREAM = 1    # the held posture's way draws from its own stream of the case's entropy
+
+
 def case_rng(seed: int, x: np.ndarray, mannequin: int, task: int) -> np.random.Generator:
     """The Generator of one (design, mannequin, task): independent of workers and order."""
     return np.random.default_rng(np.random.SeedSequence(case_entropy(seed, x, mannequin, task)))
@@ -482,15 +487,26 @@ def plan_case(study: Study, scene: Scene, member: ArticulatedModel, mi: int, tas
                     policy=study.make_policy() if policy is None else policy, rng=rng)
 
     start = case_start(model, checker, task.start if task.start is not None else study.start, active)
-    result = plan_from(start.q, case_rng(seed, x, mi, ti), policy)
+    planned = plan_from(start.q, case_rng(seed, x, mi, ti), policy)
     n_solutions, ev = None, study.evaluation
     if ev.accessibility_attempts > 1:
         probe = _kept(checkers, "probe", lambda: probe_checker(scene))
-        n_solutions = count_solutions(result, plan_from, model, checker, probe, active,
+        n_solutions = count_solutions(planned, plan_from, model, checker, probe, active,
                                       case_entropy(seed, x, mi, ti), ev.accessibility_attempts, ev.start_spread_rad)
+    result, held = planned, None
+    if ev.predict_posture and planned.reached and isinstance(model, Mannequin):
+        hand = f"{'left' if task.effector.startswith('left') else 'right'}_hand"
+        joints = held_joints(model, active, start)
+        way_rng = np.random.default_rng([*case_entropy(seed, x, mi, ti), HELD_WAY_STREAM])
+        held, way = predict_held_posture(model, checker, terms, joints, planned.path, eps=study.planner.eps,
+                                            step=study.planner.step, load_kg=task.load_kg, hand=hand,
+                                            idle=[j for j in joints if j not in active],
+                                            resolution=study.planner.motion_resolution,
+                                            rng=way_rng)
+        result = rerouted(planned, model, Objective(model, terms), way)
     return Case(label=model.label, task=task.name, model=model, result=result, effector=task.effector,
                 target=target, active=active, gaze_target=gaze, load_kg=task.load_kg, hold_s=task.hold_s,
-                sight=sight, n_solutions=n_solutions, start=start,
+                sight=sight, n_solutions=n_solutions, start=start, held=held,
                 clearance_m=path_clearance(model, checker, result.path) if ev.clearance else None)
 
 

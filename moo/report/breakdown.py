@@ -52,6 +52,22 @@ def _start_text(c: dict) -> str:
     return text + (f" out of a collision, {pair}" if pair else " out of a collision")
 
 
+HELD_TEXT = {"no better posture": "no more comfortable posture verified",
+             "way blocked": "no way to a more comfortable one found"}
+
+
+def _held_text(c: dict) -> str:
+    """'; held posture predicted (discomfort a -> b)' or why the planner's end was scored, from
+    the breakdown's held fields (checked: a received folder may hold anything); '' without them."""
+    why, after, before = c.get("held_posture"), c.get("discomfort"), c.get("planner_discomfort")
+    numbers = all(isinstance(v, (int, float)) and math.isfinite(v) for v in (after, before))
+    if why == "predicted" and numbers:
+        return f"; held posture predicted (discomfort {before:.3g} \u2192 {after:.3g})"
+    if why in HELD_TEXT:
+        return f"; scored where the planner stopped: {HELD_TEXT[why]}"
+    return ""
+
+
 def _blocked_text(c: dict) -> str:
     """'; ... against ...' naming the pair of an invalid_start or a no_path, else ''."""
     pair = _pair(c.get("blocked_by"))
@@ -70,7 +86,7 @@ def _reach_cell(c: dict) -> tuple[str, str]:
             text += f"; {n} distinct solutions"
         if c.get("clearance_m") is not None and math.isfinite(c["clearance_m"]):
             text += f"; clearance {c['clearance_m']:.3f} m"
-        return "good", esc(text + _start_text(c))
+        return "good", esc(text + _start_text(c) + _held_text(c))
     why = STATUS_TEXT.get(status, status)
     if c.get("budget"):
         why += f" ({c['budget']})"

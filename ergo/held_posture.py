@@ -1,0 +1,439 @@
+"""The held posture: the most comfortable posture that does the task, collision-free.
+
+The greedy planner answers whether a person can get to the target, and how; where it stops is
+an accident of its steps and its seed. The posture a person holds is predicted instead, as
+Jack, Santos and IPS IMMA do it: by optimisation (Marler, Rahmatalla, Shanahan & Abdel-Malek
+2005, SAE 2005-01-2680; Yang, Marler, Kim, Arora & Abdel-Malek 2004, "Multi-objective
+optimization for upper body posture prediction"). Over the task's active joints q (and any
+group the free start moved) within their limits it minimises the discomfort
+
+    f(q) = sum_a ((q_a - qN_a) / (hi_a - lo_a))^2  +  sum_c (|M_c(q)| / S_c)^2
+
+- joint displacement from a neutral posture qN, as a share of each joint's range (Marler et
+  al.'s term); the neutral posture is RULA's best band for every joint (:data:`NEUTRAL_DEG`);
+- the static moment |M_c| of gravity and the held load at the shoulders, elbows, trunk and
+  neck over that joint's strength S_c (``ergo.statics``: the same moments and strengths as the
+  fatigue model), so a posture that holds the arm far out costs what it costs the muscles;
+
+subject to
+
+- the task done: the planner's objective D (reach and gaze terms, ``kinematics.planning``) at
+  most ``REACH_SHARE`` of its threshold eps, so the predicted posture reaches as the plan did;
+  where the task looks is the gaze term's part of D;
+- no collision: each body shape moved by the active joints is held apart from each obstacle
+  part near it by a separating plane that is itself a variable of the problem, so the optimiser
+  chooses it (``ergo.separation``; a mesh's piece nearest the body is held apart as if it were
+  convex). The pairs are found again at the answer, and the problem re-solved (``ROUNDS``)
+  until they stay the same.
+
+The problem is a casadi ``nlpsol`` (IPOPT) built once per process for each mannequin and task
+shape (which terms, which joints, which hand). It is solved from the neutral posture (joints the
+task does not use, e.g. an arm the free start moved, from where the start put them), first with
+the wrists held straight, so the answer does not depend on where the plan happened to stop; from
+the planner's end only when those solves fail. The answer must verify: numpy's kinematics give
+D <= eps, FCL finds it collision-free. The plan then goes along its own path to the earliest of
+a few of its postures from which a straight joint-space move to the held posture, in steps no
+larger than the planner's, is collision-free (the idle joints moving first or last, if need
+be), else from its end by RRT-Connect (``kinematics.planning.connect.connect_postures``, on its
+own seeded Generator). When no verified posture is more comfortable than the planner's end, or
+no way to it is found, the planner's end is kept and the breakdown says why: the prediction is
+never worse.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import pickle
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+import casadi as ca
+import numpy as np
+
+from ergo.separation import SUPPORT_POINTS, Pairs, near_pairs
+from ergo.statics import STATIC_JOINTS, G, carried_segments, joint_strength
+from kinematics.errors import fail, frozen_array
+from kinematics.model import Mannequin
+from kinematics.model.ik import symbolic_fk
+from kinematics.planning import Gaze, PlanResult, Reach
+from kinematics.planning.connect import connect_postures
+from kinematics.planning.motion import interpolate
+from kinematics.planning.objective import Objective
+from kinematics.scene.collision import CollisionChecker
+
+__all__ = ["NEUTRAL_DEG", "HeldPosture", "discomfort", "neutral_posture", "predict_held_posture", "rerouted"]
+
+# The neutral posture [deg] where it is not 0 (0: upright trunk and neck, arms hanging, wrists
+# straight: the centre of RULA's best band for each). Lower arm: RULA's best band is 60-100 deg
+# of elbow flexion (McAtamney & Corlett 1993, Applied Ergonomics 24(2):91-99), centre 80.
+# Neck: RULA's best band is 0-10 deg of flexion, centre 5 (its extension scores 4).
+NEUTRAL_DEG = {"right_elbow_flexion": 80.0, "left_elbow_flexion": 80.0, "neck_flexion": 5.0}
+STRAIGHT_WRIST = ("wrist_flexion", "wrist_deviation")   # held straight when the task allows
+REACH_SHARE = 0.9        # solve to 0.9 eps: numpy's D of the answer stays within eps
+PLANE_RANGE_M = 0.15     # obstacle parts nearer a moving shape than this are held apart from it
+PLANE_CLEARANCE_M = 0.002  # by at least this much
+CONVEX_SLOTS = 8         # the nearest parts, each with its own plane variables
+KEPT_PROBLEMS = 64       # problems kept per process (a study has a few per person)
+_PROBLEMS: dict = {}     # by the mannequin's content and the task's shape, oldest first
+_OFFSET_BOUND = 100.0    # |c| [m]: keeps an unused plane's offset bounded
+ROUNDS = 4               # solves at most, each with the parts near the previous answer
+WAY_TRIES = 12           # path postures tried as the place to leave the plan for the held one
+SHORTCUT_TRIES = 8       # later postures tried for each straight move of the shortcut path
+# |e| and the gaze angle have a kink at 0, where an answer that gives the whole of eps to one
+# term lies, and IPOPT crawls there: they are rounded off, sqrt(|e|^2 + r^2) and the angle of
+# the sine sqrt(sin^2 + s^2), which only overstates D (by at most r and s).
+ROUND_REACH_M = 0.002
+ROUND_GAZE_RAD = 0.02
+# The monotone barrier from mu 1e-2: the adaptive one (kinematics.model.ik's) crawled on reach
+# and gaze together (20 of 34 maintenance solves converged in 150 iterations; monotone 33 of 34).
+_IPOPT = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 150,
+          "ipopt.tol": 1e-6, "ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-2,
+          "ipopt.bound_push": 1e-2, "ipopt.bound_frac": 1e-2}
+
+
+@dataclass(frozen=True, eq=False)
+class HeldPosture:
+    """The held posture of a case and how it was found.
+
+    q : (n,) float, the posture scored [rad]
+    predicted : whether it is the prediction (False: the planner's end, kept)
+    discomfort : f at q
+    planner_discomfort : f at the planner's end
+    why : "predicted", or why the planner's end was kept: "no better posture" (no solve gave a
+        verified posture of lower discomfort), "way blocked" (no way to it was found)
+    """
+
+    q: np.ndarray
+    predicted: bool
+    discomfort: float
+    planner_discomfort: float
+    why: str
+
+
+def neutral_posture(model: Mannequin) -> np.ndarray:
+    """qN (n,): :data:`NEUTRAL_DEG`, else 0, within the joint limits; the legs at the rest posture."""
+    q = np.zeros(model.tree.n)
+    legs = [j for g in ("right_leg", "left_leg") if g in model.groups for j in model.groups[g]]
+    q[legs] = np.asarray(model.q_home)[legs]
+    for name, deg in NEUTRAL_DEG.items():
+        q[model.tree.index(name)] = math.radians(deg)
+    lim = model.tree.qlim
+    return np.clip(q, lim[:, 0], lim[:, 1])
+
+
+class _Problem:
+    """The posture-prediction NLP of one mannequin and task shape, built once.
+
+    Variables: the active joints, then per convex slot a plane (n (3), c). Parameters: the
+    fixed joints' values, per term its target (3) and weight, eps, the load [kg], per convex
+    slot (shape one-hot (S), on, support points (3 x SUPPORT_POINTS), rounding). A slot that
+    is off holds for any posture."""
+
+    def __init__(self, model: Mannequin, kinds: tuple, active: tuple, hand: str) -> None:
+        tree = model.tree
+        self.active = active
+        self.fixed = tuple(j for j in range(tree.n) if j not in active)
+        qa = ca.SX.sym("q", len(active))
+        q_fixed = ca.SX.sym("q_fixed", len(self.fixed))
+        targets = ca.SX.sym("targets", 3, len(kinds))
+        weights = ca.SX.sym("weights", len(kinds))
+        eps = ca.SX.sym("eps")
+        load = ca.SX.sym("load_kg")
+        q = [None] * tree.n
+        for i, j in enumerate(active):
+            q[j] = qa[i]
+        for i, j in enumerate(self.fixed):
+            q[j] = q_fixed[i]
+        T = symbolic_fk(tree, q)
+
+        def point(frame, offset):
+            return ca.mtimes(T[frame][:3, :3], ca.DM(offset)) + T[frame][:3, 3]
+
+        D = 0
+        for i, (kind, name) in enumerate(kinds):
+            e = model.effector(name)
+            p = point(e.frame, e.offset)
+            if kind == "reach":
+                D += weights[i] * ca.sqrt(ca.sumsqr(p - targets[:, i]) + ROUND_REACH_M ** 2)
+            else:       # gaze: the angle between the line of sight and the target's direction
+                d = ca.mtimes(T[e.frame][:3, :3], ca.DM(e.direction))
+                v = targets[:, i] - p
+                sine = ca.sumsqr(ca.cross(d, v)) + ROUND_GAZE_RAD ** 2 * ca.sumsqr(v)
+                D += weights[i] * ca.atan2(ca.sqrt(sine), ca.dot(d, v))
+        f = self._discomfort(model, T, point, qa, load, hand)
+        # every shape the active joints move, as its axis ends (2 x 3) and radius
+        moving = tree.ancestors[:, list(active)].any(axis=1)
+        self.shapes = tuple(s for s, sh in enumerate(model.body.shapes) if moving[sh.frame])
+        S = len(self.shapes)
+        ends = [(point(model.body.shapes[s].frame, model.body.shapes[s].p0),
+                 point(model.body.shapes[s].frame, model.body.shapes[s].p1), model.body.shapes[s].radius)
+                for s in self.shapes]
+        g, lbg = [D - REACH_SHARE * eps], [-np.inf]
+        x, lbx, ubx = [qa], list(tree.qlim[list(active), 0]), list(tree.qlim[list(active), 1])
+        convex = ca.SX.sym("convex", S + 2 + 3 * SUPPORT_POINTS, CONVEX_SLOTS)
+
+        def selected(one_hot):
+            a = sum((one_hot[k] * e[0] for k, e in enumerate(ends)), ca.DM.zeros(3))
+            b = sum((one_hot[k] * e[1] for k, e in enumerate(ends)), ca.DM.zeros(3))
+            return a, b, sum(one_hot[k] * e[2] for k, e in enumerate(ends))
+
+        for slot in range(CONVEX_SLOTS):
+            col = convex[:, slot]
+            a, b, r = selected(col[:S])
+            on, V, rho = col[S], ca.reshape(col[S + 1:S + 1 + 3 * SUPPORT_POINTS], 3, SUPPORT_POINTS), col[-1]
+            n, c = ca.SX.sym(f"n{slot}", 3), ca.SX.sym(f"c{slot}")
+            x += [n, c]
+            lbx += [-1.0] * 3 + [-_OFFSET_BOUND]
+            ubx += [1.0] * 3 + [_OFFSET_BOUND]
+            g += [on * (ca.dot(n, a) + r - c), on * (ca.dot(n, b) + r - c)]
+            g += [on * (c + PLANE_CLEARANCE_M + rho - ca.dot(n, V[:, i])) for i in range(SUPPORT_POINTS)]
+            g.append(ca.sumsqr(n) - 1.0)
+            lbg += [-np.inf] * (3 + SUPPORT_POINTS)
+        p = ca.vertcat(q_fixed, ca.vec(targets), weights, eps, load, ca.vec(convex))
+        self.solver = ca.nlpsol("held_posture", "ipopt",
+                                {"x": ca.vertcat(*x), "p": p, "f": f, "g": ca.vertcat(*g)}, _IPOPT)
+        self.f = ca.Function("discomfort", [qa, q_fixed, load], [f])
+        self.lbx, self.ubx, self.lbg = np.array(lbx), np.array(ubx), np.array(lbg)
+
+    def _discomfort(self, model, T, point, qa, load, hand):
+        tree = model.tree
+        neutral = neutral_posture(model)[list(self.active)]
+        span = np.diff(tree.qlim[list(self.active)], axis=1)[:, 0]
+        f = ca.sumsqr((qa - ca.DM(neutral)) / ca.DM(span))
+        frames, com, masses, joints = carried_segments(model)
+        eff = model.effector(hand)
+        down = ca.DM([0.0, 0.0, -G])
+        weights = [(int(fr), point(int(fr), c), float(m)) for fr, c, m in zip(frames, com, masses, strict=True)]
+        for name, jf in zip(STATIC_JOINTS, joints, strict=True):
+            centre, z = T[int(jf)][:3, 3], T[int(jf)][:3, 2]
+            M = ca.DM.zeros(3)
+            for fr, at, m in weights:
+                if tree.ancestors[fr, int(jf) - 1]:
+                    M = M + ca.cross(at - centre, m * down)
+            if tree.ancestors[eff.frame, int(jf) - 1]:
+                M = M + ca.cross(point(eff.frame, eff.offset) - centre, load * down)
+            s = joint_strength(name, model.anthropometry)
+            strength = ca.if_else(ca.dot(M, z) >= 0, s.resist_flexing_nm, s.resist_extending_nm)
+            f += ca.sumsqr(M) / strength ** 2
+        return f
+
+    def slots(self, pairs: Pairs) -> tuple[np.ndarray, np.ndarray]:
+        """The slot parameters of ``pairs`` (rows, CONVEX_SLOTS) and the planes' warm start
+        (4 * CONVEX_SLOTS,): the nearest pairs fill the slots, the rest are off."""
+        S = len(self.shapes)
+        convex = np.zeros((S + 2 + 3 * SUPPORT_POINTS, CONVEX_SLOTS))
+        planes = np.tile([0.0, 0.0, 1.0, 0.0], CONVEX_SLOTS)
+        for slot, (s, _, n, mid, V, rho) in enumerate(pairs.items[:CONVEX_SLOTS]):
+            V = np.vstack([V, np.repeat(V[:1], SUPPORT_POINTS - len(V), axis=0)])
+            convex[self.shapes.index(s), slot] = 1.0
+            convex[S, slot] = 1.0
+            convex[S + 1:S + 1 + 3 * SUPPORT_POINTS, slot] = V.T.ravel(order="F")
+            convex[-1, slot] = rho
+            planes[4 * slot:4 * slot + 4] = [*n, float(n @ mid)]
+        return convex, planes
+
+    def parameters(self, q_ref: np.ndarray, terms: Sequence, eps: float, load_kg: float,
+                   convex: np.ndarray) -> np.ndarray:
+        targets = np.array([t.target for t in terms], dtype=float).T
+        weights = np.array([t.weight for t in terms], dtype=float)
+        return np.concatenate([q_ref[list(self.fixed)], targets.ravel(order="F"), weights, [eps, load_kg],
+                               convex.ravel(order="F")])
+
+    def discomfort(self, q: np.ndarray, load_kg: float) -> float:
+        return float(self.f(q[list(self.active)], q[list(self.fixed)], load_kg))
+
+    def solve(self, start: np.ndarray, planes: np.ndarray, p: np.ndarray) -> np.ndarray | None:
+        """The active joints' solution from posture ``start`` (n,) and planes ``planes``, or
+        None when IPOPT failed."""
+        k = len(self.active)
+        x0 = np.concatenate([np.clip(start[list(self.active)], self.lbx[:k], self.ubx[:k]), planes])
+        sol = self.solver(x0=x0, p=p, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=0.0)
+        if self.solver.stats()["return_status"] not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
+            return None
+        return np.asarray(sol["x"], dtype=float).ravel()[:k]
+
+
+def _digest(model: Mannequin) -> str:
+    """What the problem reads of a mannequin (its kinematics, shapes, segments, person), as a
+    digest kept by the mannequin: equal for the copies a worker receives."""
+    def build() -> str:
+        shapes = [(sh.name, sh.frame, sh.p0.tobytes(), sh.p1.tobytes(), sh.radius) for sh in model.body.shapes]
+        content = (model.label, model.tree, model.effectors, model.groups, model.q_home.tobytes(),
+                   model.segments, model.anthropometry, model.posture, shapes)
+        # protocol 4: protocol 5 pickles an array by its write flag, which a copy does not keep
+        return hashlib.sha256(pickle.dumps(content, protocol=4)).hexdigest()
+    return model.derived("ergo.held_posture.digest", build)
+
+
+def _problem(model: Mannequin, terms: Sequence, active: tuple, hand: str) -> _Problem:
+    """The problem of a mannequin and task shape, built once per process: a worker receives a
+    fresh copy of the study's people with every design, and a build costs ~0.1 s."""
+    kinds = tuple(("gaze" if isinstance(t, Gaze) else "reach", t.effector) for t in terms)
+    key = (_digest(model), kinds, active, hand)
+    got = _PROBLEMS.get(key)
+    if got is None:
+        while len(_PROBLEMS) >= KEPT_PROBLEMS:
+            _PROBLEMS.pop(next(iter(_PROBLEMS)))
+        got = _PROBLEMS[key] = _Problem(model, kinds, active, hand)
+    return got
+
+
+def _segment(q0: np.ndarray, q1: np.ndarray, step: float) -> np.ndarray:
+    """Postures from q0 (excluded) to q1 (included), no joint moving more than ``step`` at once."""
+    out = interpolate(q0, q1, step)
+    out[-1] = q1                    # exactly: the posture scored is the one predicted
+    return out
+
+
+def _way(model, checker: CollisionChecker, path: np.ndarray, q: np.ndarray, step: float,
+         idle: Sequence[int] = ()) -> tuple[int, np.ndarray] | None:
+    """Where to leave the plan's path for q, and the move from there: (k, postures after
+    path[k]), the earliest of WAY_TRIES evenly spaced path postures (its start first: the way
+    is then the plan's seed's only where it must be) from which a straight move is
+    collision-free, or with ``idle`` joints (those the task does not use) a move of them first
+    and then of the rest, or the other way round; None when none is."""
+    M = len(path)
+    idle = list(idle)
+    for k in np.unique(np.linspace(0, M - 1, min(M, WAY_TRIES)).round().astype(int)):
+        a = path[k]
+        stops = [[q]]
+        if idle:
+            idle_first, task_first = q.copy(), a.copy()
+            idle_first[[j for j in range(len(q)) if j not in idle]] = a[[j for j in range(len(q)) if j not in idle]]
+            task_first[idle] = a[idle]
+            task_first[[j for j in range(len(q)) if j not in idle]] = q[[j for j in range(len(q)) if j not in idle]]
+            stops += [[idle_first, q], [task_first, q]]
+        for via in stops:
+            seg = np.vstack([_segment(p0, p1, step) for p0, p1 in zip([a, *via[:-1]], via, strict=True)])
+            if not checker.check(model.fk(seg)).in_collision.any():
+                return int(k), seg
+    return None
+
+
+def _shortcut(model, checker: CollisionChecker, path: np.ndarray, step: float) -> np.ndarray:
+    """The path with its detours cut, the same every time: from each posture, a straight move to
+    the farthest of SHORTCUT_TRIES later postures (its end first) that is collision-free, in
+    steps of at most ``step``; a person moves straight where they can, and the motion's share
+    of the scores should not be the planner's wandering."""
+    out, i, M = [path[:1]], 0, len(path)
+    while i < M - 1:
+        later = np.unique(np.linspace(i + 1, M - 1, min(M - 1 - i, SHORTCUT_TRIES)).round().astype(int))[::-1]
+        for j in later:
+            seg = _segment(path[i], path[j], step) if j > i + 1 else path[j:j + 1]
+            if j == i + 1 or not checker.check(model.fk(seg)).in_collision.any():
+                out.append(seg)
+                i = int(j)
+                break
+    return np.vstack(out)
+
+
+def _solved(problem: _Problem, model, objective, checker, terms, q_end, start, eps, load_kg) -> np.ndarray | None:
+    """The verified solution from ``start`` (which also holds the joints the problem does not
+    move), the parts held apart those near the planner's end or the start; then, up to ROUNDS
+    solves, those near the answer too, until an answer is collision-free and its near parts
+    are those it was held apart from. None when a solve fails or an answer does not reach."""
+    active = list(problem.active)
+    pairs = near_pairs(checker, model.fk(np.stack([q_end, start])), problem.shapes, PLANE_RANGE_M)
+    q, got = start, None
+    for _ in range(ROUNDS):
+        convex, planes = problem.slots(pairs)
+        x = problem.solve(q, planes, problem.parameters(start, terms, eps, load_kg, convex))
+        if x is None:
+            return got
+        trial = start.copy()
+        trial[active] = x
+        T = model.fk(trial[None])
+        if objective.distances(T)[0] > eps:
+            return got
+        again = near_pairs(checker, T, problem.shapes, PLANE_RANGE_M)
+        if checker.check(T).in_collision[0]:        # held apart from a part it was not: add it
+            pairs = near_pairs(checker, model.fk(np.stack([q_end, start, trial])), problem.shapes, PLANE_RANGE_M)
+            continue
+        got = q = trial
+        if again.key == pairs.key:
+            break
+        pairs = again
+    return got
+
+
+def predict_held_posture(model: Mannequin, checker: CollisionChecker, terms: Sequence, active: Sequence[int],
+                         path: np.ndarray, *, eps: float, step: float, load_kg: float = 0.0,
+                         hand: str = "right_hand", idle: Sequence[int] = (), resolution: float | None = None,
+                         rng: np.random.Generator | None = None) -> tuple[HeldPosture, np.ndarray]:
+    """The held posture of a reached case and the way to it.
+
+    Parameters
+    ----------
+    model : Mannequin; checker : its CollisionChecker in the design's scene
+    terms : the plan's Reach / Gaze terms; active : the joints to predict
+    path : (M, n) the plan's path; its end reached, and every posture is collision-free [rad]
+    eps : the planner's threshold on D [m]; step : its joint step [rad]
+    load_kg : the load in ``hand`` (an effector name) [kg]
+    idle : those of ``active`` the task does not use (e.g. the other arm, moved by a free
+        start): the way may move them apart from the others
+    resolution : the planner's motion resolution [rad] (default ``step``); rng : the
+        Generator of the RRT-Connect that joins the planner's end to the held posture when no
+        straight move does (``kinematics.planning.connect.connect_postures``); None: no search
+
+    Returns
+    -------
+    (HeldPosture, way): ``way`` (M', n) the trajectory to score, from the plan's start to the
+    held posture, no joint moving more than ``step`` at once (the plan's own moves excepted),
+    its detours cut (:func:`_shortcut`); ``path`` itself when the planner's end is kept.
+    """
+    if not isinstance(model, Mannequin):
+        raise fail("model", type(model).__name__, "posture prediction needs a Mannequin")
+    active = tuple(sorted(int(j) for j in active))
+    path = np.asarray(path, dtype=float)
+    q_end = path[-1]
+    resolution = step if resolution is None else resolution
+    full = _problem(model, terms, active, hand)
+    objective = Objective(model, terms)
+    before = full.discomfort(q_end, load_kg)
+    # From the neutral posture: where the answer comes from does not depend on the plan (the
+    # idle joints from where the start put them, on the same side of the layout). First with
+    # straight wrists (RULA scores a wrist 1 only when it is straight: who can do the task with
+    # straight wrists does), then with every joint, then from the planner's end.
+    task = [j for j in active if j not in set(idle)]
+    neutral = q_end.copy()
+    neutral[task] = neutral_posture(model)[task]
+    straight = tuple(j for j in active if not model.tree.names[j].endswith(STRAIGHT_WRIST))
+    tries = [(_problem(model, terms, straight, hand), neutral)] if straight != active else []
+    best = None
+    for problem, start in (*tries, (full, neutral), (full, q_end)):
+        best = _solved(problem, model, objective, checker, terms, q_end, start, eps, load_kg)
+        if best is not None:
+            break
+    if best is None or full.discomfort(best, load_kg) >= before:
+        return HeldPosture(frozen_array(q_end), False, before, before, "no better posture"), path
+    way = _way(model, checker, path, best, step, idle)
+    if way is None and rng is not None:
+        joined = connect_postures(model, checker, active, q_end, best, step=step, resolution=resolution, rng=rng)
+        way = None if joined is None else (len(path) - 1, joined)
+    if way is None:
+        return HeldPosture(frozen_array(q_end), False, before, before, "way blocked"), path
+    k, tail = way
+    direct = _shortcut(model, checker, np.vstack([path[:k + 1], tail]), step)
+    return HeldPosture(frozen_array(best), True, full.discomfort(best, load_kg), before, "predicted"), direct
+
+
+def rerouted(result: PlanResult, model: Mannequin, objective: Objective, path: np.ndarray) -> PlanResult:
+    """The plan along ``path`` (the held posture's way, from the same start): path, effector
+    path (the one ``result.effector_path`` follows, the first reach term's effector), D and step
+    count; the plan itself when ``path`` is its own."""
+    if path is result.path or (path.shape == result.path.shape and np.array_equal(path, result.path)):
+        return result
+    terms = objective.terms
+    first = next((t for t in terms if isinstance(t, Reach)), terms[0])
+    T = model.fk(path)
+    D = objective.distances(T)
+    return replace(result, path=path, effector_path=model.effector(first.effector).position(T), distances=D,
+                   distance=float(D[-1]), n_steps=len(path) - 1)
+
+
+def discomfort(model: Mannequin, q: np.ndarray, active: Sequence[int], *, load_kg: float = 0.0,
+               hand: str = "right_hand") -> float:
+    """The discomfort f of posture q (n,) over the joints ``active`` (see the module notes)."""
+    active = tuple(sorted(int(j) for j in active))
+    return _problem(model, (Reach(hand, np.zeros(3)),), active, hand).discomfort(np.asarray(q, float), load_kg)

@@ -1,0 +1,142 @@
+"""Which obstacle parts a posture-prediction problem must keep the body clear of, and how.
+
+A capsule (segment a-b, radius r) and a convex part are apart exactly when some plane separates
+them: a unit normal n and an offset c with n.a + r <= c, n.b + r <= c and n.v - rho >= c for
+every support point v of the part (its vertices; rho its rounding: a sphere's or a capsule's
+radius). ``ergo.held_posture`` makes (n, c) variables of its problem for the nearest convex
+parts, so the optimiser chooses the plane, and the answer does not depend on the posture the
+pairs were found at (a plane fixed at one posture lets a forearm on a desk edge stop wherever it
+touched). A mesh is not convex: the piece of it nearest the body is held apart as if it were
+(:func:`near_pairs`), and the answer is checked by FCL.
+
+Support points [m], world frame: a box's 8 corners; a prism piece's vertices; a cylinder's
+circumscribed regular ``CYLINDER_SIDES``-gon prism (it contains the cylinder: a little
+conservative, by at most r (1 / cos(pi / sides) - 1)); a sphere's centre, a capsule's two cap
+centres, with their radius.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import fcl
+import numpy as np
+
+from kinematics.scene import ObstacleKind
+from kinematics.scene.collision import CollisionChecker
+from kinematics.scene.polygon import extrude
+
+__all__ = ["CYLINDER_SIDES", "SUPPORT_POINTS", "Pairs", "near_pairs", "part_supports"]
+
+SUPPORT_POINTS = 16      # support points per part in the problem (fewer are padded by repeats)
+CYLINDER_SIDES = 8       # sides of the polygon a cylinder is held apart as (8: 8 % larger radius)
+
+
+def _world(pose: np.ndarray, P: np.ndarray) -> np.ndarray:
+    return P @ pose[:3, :3].T + pose[:3, 3]
+
+
+def _obstacle_supports(o) -> list:
+    """Per FCL part of obstacle o, (points (k, 3), rounding [m]) or None (a mesh: not convex)."""
+    g, pose = o.geometry, np.asarray(o.pose)
+    match o.kind:
+        case ObstacleKind.BOX:
+            h = np.asarray(g["size"], float) / 2
+            corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * h
+            return [(_world(pose, corners), 0.0)]
+        case ObstacleKind.SPHERE:
+            return [(pose[:3, 3][None].copy(), float(g["radius"]))]
+        case ObstacleKind.CAPSULE:
+            half = float(g["length"]) / 2
+            return [(_world(pose, np.array([[0, 0, -half], [0, 0, half]], float)), float(g["radius"]))]
+        case ObstacleKind.CYLINDER:
+            k = CYLINDER_SIDES
+            R = float(g["radius"]) / math.cos(math.pi / k)
+            ring = np.array([[R * math.cos(2 * math.pi * i / k), R * math.sin(2 * math.pi * i / k)] for i in range(k)])
+            half = float(g["height"]) / 2
+            return [(_world(pose, extrude(ring, -half, half)), 0.0)]
+        case ObstacleKind.PRISM:
+            z0, z1 = float(g["z"][0]), float(g["z"][1])
+            return [(_world(pose, extrude(np.asarray(g["polygon"])[ring], z0, z1)), 0.0) for ring in g["pieces"]]
+    return [None]
+
+
+def part_supports(checker: CollisionChecker) -> tuple:
+    """Per FCL part of the checker (``checker.part_owner`` order), its support points and
+    rounding, or None; kept by the scene for its set of obstacles."""
+    key = ("ergo.separation.supports", tuple(id(o) for o in checker.obstacles))
+
+    def build() -> tuple:
+        out = []
+        for o in checker.obstacles:
+            for item in _obstacle_supports(o):
+                if item is not None and len(item[0]) > SUPPORT_POINTS:
+                    item = None                  # too many points for the problem: a fixed plane
+                out.append(item)
+        return tuple(out)
+    got = checker.scene.derived(key, build)
+    if len(got) != len(checker.part_owner):
+        raise RuntimeError("support points do not match the checker's parts")  # pragma: no cover
+    return got
+
+
+@dataclass(frozen=True)
+class Pairs:
+    """The (shape, part) pairs near one posture, nearest first: tuples of (shape, part, normal
+    from the shape to the part (3,), a point between them (3,), the part's support points
+    (k, 3), their rounding [m])."""
+
+    items: tuple
+
+    @property
+    def key(self) -> tuple:
+        """Which pairs and supports: two postures with the same key give the same problem."""
+        return tuple((s, o, V.tobytes()) for s, o, _, _, V, _ in self.items)
+
+
+def _segment_distances(V: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distances (k,) of points V (k, 3) from the segment a-b."""
+    d = b - a
+    t = np.clip((V - a) @ d / max(float(d @ d), 1e-18), 0.0, 1.0)
+    return np.linalg.norm(V - (a + t[:, None] * d), axis=1)
+
+
+def _mesh_vertices(o) -> np.ndarray:
+    """A mesh obstacle's vertices in the world frame, kept by the obstacle."""
+    return o.derived(("ergo.separation.world_vertices",),
+                     lambda: _world(np.asarray(o.pose), np.asarray(o.geometry["vertices"], float)))
+
+
+def near_pairs(checker: CollisionChecker, Ts: np.ndarray, shapes: tuple, within: float) -> Pairs:
+    """The pairs of ``shapes`` (body shape indices) and the checker's parts closer than ``within``
+    [m] in any of the postures of frames Ts (K, n+1, 4, 4), colliding ones included, nearest
+    first (each pair once, as it is in the posture where it is nearest).
+
+    A mesh part's support points are its SUPPORT_POINTS vertices nearest the shape's axis: the
+    piece of it near the body, held apart as if it were convex (where the body sits in a
+    hollow of the mesh, that problem has no solution, and the planner's end is kept)."""
+    parts = checker.fcl_parts()
+    supports = part_supports(checker)
+    request = fcl.DistanceRequest()
+    nearest: dict = {}
+    for T in Ts:
+        for s in shapes:
+            a = checker.posed_shape(T, s)
+            shape = checker.body.shapes[s]
+            ends = _world(T[shape.frame], np.array([shape.p0, shape.p1]))
+            for o, part in enumerate(parts):
+                d = max(0.0, fcl.distance(a, part, request, fcl.DistanceResult()))
+                if d >= within or ((s, o) in nearest and nearest[s, o][0] <= d):
+                    continue
+                if supports[o] is not None:
+                    V, rho = supports[o]
+                else:
+                    V_all = _mesh_vertices(checker.obstacles[checker.part_owner[o]])
+                    V, rho = V_all[np.argsort(_segment_distances(V_all, *ends), kind="stable")[:SUPPORT_POINTS]], 0.0
+                centre = ends.mean(axis=0)
+                gap = V.mean(axis=0) - centre
+                n = gap / max(float(np.linalg.norm(gap)), 1e-12)
+                nearest[s, o] = (d, s, o, n, (centre + V.mean(axis=0)) / 2, V, rho)
+    found = sorted(nearest.values(), key=lambda item: (item[0], item[1], item[2]))
+    return Pairs(tuple(item[1:] for item in found))

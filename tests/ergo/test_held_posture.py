@@ -1,0 +1,150 @@
+"""The held posture (``ergo.held_posture``): a reached case is scored in the most comfortable
+collision-free posture that does the task, whatever the planner's seed; the plan's path leads
+there; its discomfort's load term is the statics' own moments; and the layout the guidelines
+recommend is the one cedo ranks first."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from ergo.evaluate import EvaluationSettings
+from ergo.held_posture import NEUTRAL_DEG, discomfort, neutral_posture
+from ergo.statics import STATIC_JOINTS, joint_strength, joint_torques
+from kinematics.planning import Reach
+from kinematics.planning.objective import Objective
+from kinematics.scene import CollisionChecker
+from moo.report.breakdown import breakdown_html
+from moo.study import build_scene, evaluate_case
+from tests.moo import keyboard_study as kb
+
+
+def _x(study, design):
+    return study.space.canonical(study.space.encode(design))
+
+
+def _far(label: str) -> dict:
+    """The guideline keyboard pushed 25 cm away: typing at arm's length."""
+    g = kb.guideline(label)
+    return {**g, "desk_edge": g["desk_edge"] + 0.25, "keyboard_x": g["keyboard_x"] + 0.25}
+
+
+def _high(label: str) -> dict:
+    """The guideline keyboard raised 25 cm above the elbow."""
+    return {**kb.guideline(label), "keys_z": kb.guideline(label)["keys_z"] + 0.25}
+
+
+def _typing(label: str, design: dict, seed: int, **evaluation):
+    study = kb.study(label)
+    if evaluation:
+        study = dataclasses.replace(study, evaluation=dataclasses.replace(study.evaluation, **evaluation))
+    x = _x(study, design)
+    case, score = evaluate_case(study, x, seed, 0, 0)
+    return study, x, case, score
+
+
+@pytest.mark.parametrize("label", ["F5", "M95"])
+def test_the_held_posture_reaches_is_free_and_more_comfortable_than_the_planners_end(label):
+    study, x, case, score = _typing(label, kb.guideline(label), 1)
+    assert score.status == "reached" and score.held_posture == "predicted", score
+    assert score.discomfort < score.planner_discomfort
+    q = case.result.path[-1]
+    assert np.array_equal(q, case.held.q)
+    model = case.model
+    T = model.fk(case.result.path)
+    objective = Objective(model, [Reach("right_hand", case.target)])
+    assert objective.distances(T[-1:])[0] <= study.planner.eps
+    # the whole way there is collision-free, from the plan's start, in moves no larger than the
+    # planner's step (or the planner's own moves, which its escape agents may make longer)
+    checker = CollisionChecker(build_scene(study, study.space.decode(x)), model.body)
+    assert not checker.check(T).in_collision.any()
+    *_, plain, _ = _typing(label, kb.guideline(label), 1, predict_posture=False)
+    assert np.array_equal(case.result.path[0], plain.result.path[0])
+    longest = max(study.planner.step, np.abs(np.diff(plain.result.path, axis=0)).max())
+    assert np.abs(np.diff(case.result.path, axis=0)).max() <= longest + 1e-12
+    assert case.result.n_steps == len(case.result.path) - 1 == len(case.result.distances) - 1
+    # the legs, which neither the task nor the start moved, stay
+    legs = model.joints(["right_leg", "left_leg"])
+    assert np.array_equal(q[list(legs)], case.result.path[0][list(legs)])
+
+
+def test_the_held_posture_does_not_depend_on_the_planners_seed():
+    held = [_typing("M95", kb.guideline("M95"), seed) for seed in (1, 2, 3)]
+    qs = np.array([case.held.q for _, _, case, _ in held])
+    assert all(score.held_posture == "predicted" for *_, score in held)
+    assert np.abs(qs - qs[0]).max() < 1e-4              # IPOPT's tolerance, not the planner's step
+    assert len({score.rula for *_, score in held}) == 1
+    fatigue = [score.fatigue for *_, score in held]     # only the way there differs
+    assert max(fatigue) - min(fatigue) < 0.01
+
+
+def test_the_same_case_twice_gives_the_same_held_posture_bitwise():
+    _, _, a, _ = _typing("F5", kb.guideline("F5"), 2)
+    _, _, b, _ = _typing("F5", kb.guideline("F5"), 2)
+    assert np.array_equal(a.held.q, b.held.q) and np.array_equal(a.result.path, b.result.path)
+
+
+def test_without_prediction_the_planners_end_is_scored():
+    _, _, case, score = _typing("F5", kb.guideline("F5"), 1, predict_posture=False)
+    assert case.held is None and score.held_posture is None and score.discomfort is None
+    _, _, predicted, _ = _typing("F5", kb.guideline("F5"), 1)
+    assert not np.array_equal(case.result.path[-1], predicted.result.path[-1])
+
+
+def test_predict_posture_must_be_a_bool():
+    with pytest.raises(Exception, match="predict_posture"):
+        EvaluationSettings(predict_posture="yes")
+
+
+def test_the_neutral_posture_is_rulas_best_band():
+    m = kb.person("M50")
+    q = neutral_posture(m)
+    for name, deg in NEUTRAL_DEG.items():
+        assert q[m.tree.index(name)] == pytest.approx(np.radians(deg))
+    # RULA's lower arm scores 1 at 60-100 deg, its neck 1 at 0-10 deg of flexion (McAtamney &
+    # Corlett 1993): the neutral posture lies inside both bands
+    assert 60 <= NEUTRAL_DEG["right_elbow_flexion"] <= 100 and 0 < NEUTRAL_DEG["neck_flexion"] < 10
+    assert np.all(q >= m.tree.qlim[:, 0]) and np.all(q <= m.tree.qlim[:, 1])
+
+
+def test_the_discomforts_load_term_is_the_statics_moments_over_strength():
+    """The casadi discomfort against numpy: displacement from neutral over range, plus each static
+    joint's moment (ergo.statics.joint_torques, the fatigue model's) over its strength."""
+    m = kb.person("F50")
+    rng = np.random.default_rng(3)
+    active = m.joints(["spine", "right_arm"])
+    lim = m.tree.qlim
+    for _ in range(5):
+        q = m.q_home.copy()
+        q[list(active)] = rng.uniform(lim[list(active), 0], lim[list(active), 1])
+        load = float(rng.uniform(0, 5))
+        tq = joint_torques(m, q[None], load_kg=load, hand="right")
+        strength = [joint_strength(j, m.anthropometry) for j in STATIC_JOINTS]
+        s = np.array([st.resist_flexing_nm if ax >= 0 else st.resist_extending_nm
+                      for st, ax in zip(strength, tq.axial[0], strict=True)])
+        span = lim[list(active), 1] - lim[list(active), 0]
+        expected = np.sum(((q - neutral_posture(m))[list(active)] / span) ** 2) + np.sum((tq.magnitude[0] / s) ** 2)
+        assert discomfort(m, q, active, load_kg=load) == pytest.approx(expected, rel=1e-9)
+
+
+@pytest.mark.parametrize("label", ["F5", "M95"])
+@pytest.mark.parametrize("worse", [_far, _high], ids=["at_arms_length", "25cm_above_the_elbow"])
+def test_the_guideline_keyboard_ranks_first_on_every_seed(label, worse):
+    """ANSI/HFES 100-2007 (sec. 6) and ISO 9241-5 (4.3): the keyboard at seated elbow height
+    within forearm reach, against one at arm's length or 25 cm above the elbow."""
+    for seed in range(1, 6):
+        *_, good = _typing(label, kb.guideline(label), seed)
+        *_, bad = _typing(label, worse(label), seed)
+        assert good.status == bad.status == "reached"
+        assert good.rula <= bad.rula, (seed, good.rula, bad.rula)
+        assert good.fatigue < bad.fatigue, (seed, good.fatigue, bad.fatigue)
+
+
+def test_the_breakdown_says_how_the_scored_posture_was_found():
+    *_, score = _typing("F5", kb.guideline("F5"), 1)
+    html = breakdown_html([score.as_dict()])
+    assert "held posture predicted (discomfort" in html
+    row = {**score.as_dict(), "held_posture": "way blocked"}
+    assert "scored where the planner stopped: no way to a more comfortable one found" in breakdown_html([row])
+    hostile = {**score.as_dict(), "held_posture": "<script>x</script>", "discomfort": "NaN"}
+    assert "<script>" not in breakdown_html([hostile]) and "held posture" not in breakdown_html([hostile])
