@@ -21,10 +21,10 @@ subject to
   most ``REACH_SHARE`` of its threshold eps, so the predicted posture reaches as the plan did;
   where the task looks is the gaze term's part of D;
 - no collision: each body shape moved by the active joints is held apart from each obstacle
-  part near it by a separating plane that is itself a variable of the problem, so the optimiser
-  chooses it (``ergo.separation``; a mesh's piece nearest the body is held apart as if it were
-  convex). The pairs are found again at the answer, and the problem re-solved (``ROUNDS``)
-  until they stay the same.
+  part near it (the nearest 8, or 16: ``SLOT_SIZES``) by a separating plane that is itself a
+  variable of the problem, so the optimiser chooses it (``ergo.separation``; a mesh's piece
+  nearest the body is held apart as if it were convex). The pairs are found again at the
+  answer, and the problem re-solved (``ROUNDS``) until they stay the same.
 
 The problem is a casadi ``nlpsol`` (IPOPT) built once per process for each mannequin and task
 shape (which terms, which joints, which hand). It is solved from the neutral posture (joints the
@@ -73,7 +73,8 @@ STRAIGHT_WRIST = ("wrist_flexion", "wrist_deviation")   # held straight when the
 REACH_SHARE = 0.9        # solve to 0.9 eps: numpy's D of the answer stays within eps
 PLANE_RANGE_M = 0.15     # obstacle parts nearer a moving shape than this are held apart from it
 PLANE_CLEARANCE_M = 0.002  # by at least this much
-CONVEX_SLOTS = 8         # the nearest parts, each with its own plane variables
+SLOT_SIZES = (8, 16)     # the nearest parts, each with its own plane variables: a problem of
+                         # 8 slots, or of 16 when more parts are near (a cramped bay)
 KEPT_PROBLEMS = 64       # problems kept per process (a study has a few per person)
 _PROBLEMS: dict = {}     # by the mannequin's content and the task's shape, oldest first
 _OFFSET_BOUND = 100.0    # |c| [m]: keeps an unused plane's offset bounded
@@ -130,8 +131,9 @@ class _Problem:
     slot (shape one-hot (S), on, support points (3 x SUPPORT_POINTS), rounding). A slot that
     is off holds for any posture."""
 
-    def __init__(self, model: Mannequin, kinds: tuple, active: tuple, hand: str) -> None:
+    def __init__(self, model: Mannequin, kinds: tuple, active: tuple, hand: str, n_slots: int) -> None:
         tree = model.tree
+        self.n_slots = n_slots
         self.active = active
         self.fixed = tuple(j for j in range(tree.n) if j not in active)
         qa = ca.SX.sym("q", len(active))
@@ -171,14 +173,14 @@ class _Problem:
                 for s in self.shapes]
         g, lbg = [D - REACH_SHARE * eps], [-np.inf]
         x, lbx, ubx = [qa], list(tree.qlim[list(active), 0]), list(tree.qlim[list(active), 1])
-        convex = ca.SX.sym("convex", S + 2 + 3 * SUPPORT_POINTS, CONVEX_SLOTS)
+        convex = ca.SX.sym("convex", S + 2 + 3 * SUPPORT_POINTS, n_slots)
 
         def selected(one_hot):
             a = sum((one_hot[k] * e[0] for k, e in enumerate(ends)), ca.DM.zeros(3))
             b = sum((one_hot[k] * e[1] for k, e in enumerate(ends)), ca.DM.zeros(3))
             return a, b, sum(one_hot[k] * e[2] for k, e in enumerate(ends))
 
-        for slot in range(CONVEX_SLOTS):
+        for slot in range(n_slots):
             col = convex[:, slot]
             a, b, r = selected(col[:S])
             on, V, rho = col[S], ca.reshape(col[S + 1:S + 1 + 3 * SUPPORT_POINTS], 3, SUPPORT_POINTS), col[-1]
@@ -219,12 +221,12 @@ class _Problem:
         return f
 
     def slots(self, pairs: Pairs) -> tuple[np.ndarray, np.ndarray]:
-        """The slot parameters of ``pairs`` (rows, CONVEX_SLOTS) and the planes' warm start
-        (4 * CONVEX_SLOTS,): the nearest pairs fill the slots, the rest are off."""
+        """The slot parameters of ``pairs`` (rows, n_slots) and the planes' warm start
+        (4 * n_slots,): the nearest pairs fill the slots, the rest are off."""
         S = len(self.shapes)
-        convex = np.zeros((S + 2 + 3 * SUPPORT_POINTS, CONVEX_SLOTS))
-        planes = np.tile([0.0, 0.0, 1.0, 0.0], CONVEX_SLOTS)
-        for slot, (s, _, n, mid, V, rho) in enumerate(pairs.items[:CONVEX_SLOTS]):
+        convex = np.zeros((S + 2 + 3 * SUPPORT_POINTS, self.n_slots))
+        planes = np.tile([0.0, 0.0, 1.0, 0.0], self.n_slots)
+        for slot, (s, _, n, mid, V, rho) in enumerate(pairs.items[:self.n_slots]):
             V = np.vstack([V, np.repeat(V[:1], SUPPORT_POINTS - len(V), axis=0)])
             convex[self.shapes.index(s), slot] = 1.0
             convex[S, slot] = 1.0
@@ -266,16 +268,18 @@ def _digest(model: Mannequin) -> str:
     return model.derived("ergo.held_posture.digest", build)
 
 
-def _problem(model: Mannequin, terms: Sequence, active: tuple, hand: str) -> _Problem:
+def _problem(model: Mannequin, terms: Sequence, active: tuple, hand: str, n_pairs: int = 0) -> _Problem:
     """The problem of a mannequin and task shape, built once per process: a worker receives a
-    fresh copy of the study's people with every design, and a build costs ~0.1 s."""
+    fresh copy of the study's people with every design, and a build costs ~0.1 s. Its slots:
+    the fewest of SLOT_SIZES that hold ``n_pairs`` (the most there are, if none does)."""
     kinds = tuple(("gaze" if isinstance(t, Gaze) else "reach", t.effector) for t in terms)
-    key = (_digest(model), kinds, active, hand)
+    n_slots = next((n for n in SLOT_SIZES if n >= n_pairs), SLOT_SIZES[-1])
+    key = (_digest(model), kinds, active, hand, n_slots)
     got = _PROBLEMS.get(key)
     if got is None:
         while len(_PROBLEMS) >= KEPT_PROBLEMS:
             _PROBLEMS.pop(next(iter(_PROBLEMS)))
-        got = _PROBLEMS[key] = _Problem(model, kinds, active, hand)
+        got = _PROBLEMS[key] = _Problem(model, kinds, active, hand, n_slots)
     return got
 
 
@@ -328,17 +332,21 @@ def _shortcut(model, checker: CollisionChecker, path: np.ndarray, step: float) -
     return np.vstack(out)
 
 
-def _solved(problem: _Problem, model, objective, checker, terms, q_end, start, eps, load_kg) -> np.ndarray | None:
+def _solved(problem: _Problem, model, objective, checker, terms, q_end, start, eps, load_kg, hand) -> np.ndarray | None:
     """The verified solution from ``start`` (which also holds the joints the problem does not
-    move), the parts held apart those near the planner's end or the start; then, up to ROUNDS
-    solves, those near the answer too, until an answer is collision-free and its near parts
-    are those it was held apart from. None when a solve fails or an answer does not reach."""
+    move), the parts held apart those near the start (not the plan's end: the answer from the
+    neutral posture is then the plan's seed's in nothing); then, up to ROUNDS solves, those
+    near a colliding answer too, or those near the answer, until an answer is collision-free and its near parts
+    are those it was held apart from. None when a solve fails or an answer does not reach.
+    Each solve takes the problem with enough slots for its parts."""
     active = list(problem.active)
-    pairs = near_pairs(checker, model.fk(np.stack([q_end, start])), problem.shapes, PLANE_RANGE_M)
+    seen = [start]            # the postures whose near parts are held apart: from the start only,
+    pairs = near_pairs(checker, model.fk(np.stack(seen)), problem.shapes, PLANE_RANGE_M)   # not the plan
     q, got = start, None
     for _ in range(ROUNDS):
-        convex, planes = problem.slots(pairs)
-        x = problem.solve(q, planes, problem.parameters(start, terms, eps, load_kg, convex))
+        sized = _problem(model, terms, problem.active, hand, len(pairs.items))
+        convex, planes = sized.slots(pairs)
+        x = sized.solve(q, planes, sized.parameters(start, terms, eps, load_kg, convex))
         if x is None:
             return got
         trial = start.copy()
@@ -348,7 +356,8 @@ def _solved(problem: _Problem, model, objective, checker, terms, q_end, start, e
             return got
         again = near_pairs(checker, T, problem.shapes, PLANE_RANGE_M)
         if checker.check(T).in_collision[0]:        # held apart from a part it was not: add it
-            pairs = near_pairs(checker, model.fk(np.stack([q_end, start, trial])), problem.shapes, PLANE_RANGE_M)
+            seen.append(trial)
+            pairs = near_pairs(checker, model.fk(np.stack(seen)), problem.shapes, PLANE_RANGE_M)
             continue
         got = q = trial
         if again.key == pairs.key:
@@ -402,7 +411,7 @@ def predict_held_posture(model: Mannequin, checker: CollisionChecker, terms: Seq
     tries = [(_problem(model, terms, straight, hand), neutral)] if straight != active else []
     best = None
     for problem, start in (*tries, (full, neutral), (full, q_end)):
-        best = _solved(problem, model, objective, checker, terms, q_end, start, eps, load_kg)
+        best = _solved(problem, model, objective, checker, terms, q_end, start, eps, load_kg, hand)
         if best is not None:
             break
     if best is None or full.discomfort(best, load_kg) >= before:

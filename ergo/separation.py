@@ -31,6 +31,8 @@ __all__ = ["CYLINDER_SIDES", "SUPPORT_POINTS", "Pairs", "near_pairs", "part_supp
 
 SUPPORT_POINTS = 16      # support points per part in the problem (fewer are padded by repeats)
 CYLINDER_SIDES = 8       # sides of the polygon a cylinder is held apart as (8: 8 % larger radius)
+MESH_SPACING_M = 0.02    # a mesh's surface points at most this far apart on each triangle
+MESH_GRID_MAX = 40       # but no finer than 40 steps along a triangle's longest edge
 
 
 def _world(pose: np.ndarray, P: np.ndarray) -> np.ndarray:
@@ -102,10 +104,24 @@ def _segment_distances(V: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarra
     return np.linalg.norm(V - (a + t[:, None] * d), axis=1)
 
 
-def _mesh_vertices(o) -> np.ndarray:
-    """A mesh obstacle's vertices in the world frame, kept by the obstacle."""
-    return o.derived(("ergo.separation.world_vertices",),
-                     lambda: _world(np.asarray(o.pose), np.asarray(o.geometry["vertices"], float)))
+def _mesh_points(o) -> np.ndarray:
+    """Points covering a mesh obstacle's surface, in the world frame, kept by the obstacle: its
+    vertices and, on each triangle, a barycentric grid at most MESH_SPACING_M apart (a long
+    triangle's vertices are far from the body that touches its middle)."""
+    def build() -> np.ndarray:
+        V = _world(np.asarray(o.pose), np.asarray(o.geometry["vertices"], float))
+        F = np.asarray(o.geometry["faces"], np.int64)
+        out = [V]
+        for a, b, c in V[F]:
+            edge = max(np.linalg.norm(b - a), np.linalg.norm(c - b), np.linalg.norm(a - c))
+            n = min(MESH_GRID_MAX, max(1, math.ceil(edge / MESH_SPACING_M)))
+            if n > 1:
+                i, j = np.meshgrid(np.arange(n + 1), np.arange(n + 1), indexing="ij")
+                keep = (i + j) <= n
+                u, v = i[keep] / n, j[keep] / n
+                out.append(a + u[:, None] * (b - a) + v[:, None] * (c - a))
+        return np.unique(np.concatenate(out).round(9), axis=0)
+    return o.derived(("ergo.separation.surface_points",), build)
 
 
 def near_pairs(checker: CollisionChecker, Ts: np.ndarray, shapes: tuple, within: float) -> Pairs:
@@ -113,8 +129,8 @@ def near_pairs(checker: CollisionChecker, Ts: np.ndarray, shapes: tuple, within:
     [m] in any of the postures of frames Ts (K, n+1, 4, 4), colliding ones included, nearest
     first (each pair once, as it is in the posture where it is nearest).
 
-    A mesh part's support points are its SUPPORT_POINTS vertices nearest the shape's axis: the
-    piece of it near the body, held apart as if it were convex (where the body sits in a
+    A mesh part's support points are its SUPPORT_POINTS surface points (:func:`_mesh_points`)
+    nearest the shape's axis: the piece of it near the body, held apart as if it were convex (where the body sits in a
     hollow of the mesh, that problem has no solution, and the planner's end is kept)."""
     parts = checker.fcl_parts()
     supports = part_supports(checker)
@@ -132,7 +148,7 @@ def near_pairs(checker: CollisionChecker, Ts: np.ndarray, shapes: tuple, within:
                 if supports[o] is not None:
                     V, rho = supports[o]
                 else:
-                    V_all = _mesh_vertices(checker.obstacles[checker.part_owner[o]])
+                    V_all = _mesh_points(checker.obstacles[checker.part_owner[o]])
                     V, rho = V_all[np.argsort(_segment_distances(V_all, *ends), kind="stable")[:SUPPORT_POINTS]], 0.0
                 centre = ends.mean(axis=0)
                 gap = V.mean(axis=0) - centre
