@@ -263,8 +263,9 @@ def test_a_session_driven_over_the_websocket_as_a_browser_drives_it(server, tmp_
         m = s.minimum()
         point = np.array([-0.12, 0.36, 0.0])
         client.drag(s.panel._nodes["gizmo"], point)                 # released: IK moves the arm there
-        until(lambda: s.panel.draft is not None and np.linalg.norm(s.panel.hand() - point) < 1e-3)
-        assert s.panel.message.startswith("previewed posture")
+        # the draft is set before the panel says so (viser's thread): wait for both
+        until(lambda: s.panel.draft is not None and np.linalg.norm(s.panel.hand() - point) < 1e-3
+              and s.panel.message.startswith("previewed posture"))
         client.click(s.panel._gui["apply_posture"])
         until(lambda: log.exists() and decisions(log))
         assert decisions(log)[0].startswith("posture q1=") and s.panel.minimum is not m
