@@ -10,7 +10,8 @@ group the free start moved) within their limits it minimises the discomfort
     f(q) = sum_a ((q_a - qN_a) / (hi_a - lo_a))^2  +  sum_c (|M_c(q)| / S_c)^2
 
 - joint displacement from a neutral posture qN, as a share of each joint's range (Marler et
-  al.'s term); the neutral posture is RULA's best band for every joint (:data:`NEUTRAL_DEG`);
+  al.'s term; the trunk's and neck's side-bend and twist over ``TWIST_SPAN_DEG``); the neutral
+  posture is RULA's best band for every joint (:data:`NEUTRAL_DEG`);
 - the static moment |M_c| of gravity and the held load at the shoulders, elbows, trunk and
   neck over that joint's strength S_c (``ergo.statics``: the same moments and strengths as the
   fatigue model), so a posture that holds the arm far out costs what it costs the muscles;
@@ -70,6 +71,8 @@ __all__ = ["NEUTRAL_DEG", "HeldPosture", "discomfort", "neutral_posture", "predi
 # Neck: RULA's best band is 0-10 deg of flexion, centre 5 (its extension scores 4).
 NEUTRAL_DEG = {"right_elbow_flexion": 80.0, "left_elbow_flexion": 80.0, "neck_flexion": 5.0}
 STRAIGHT_WRIST = ("wrist_flexion", "wrist_deviation")   # held straight when the task allows
+TWIST_JOINTS = ("spine_lateral_bend", "spine_rotation", "neck_lateral_bend", "neck_rotation")
+TWIST_SPAN_DEG = 20.0    # their displacement unit: twice RULA's 10 deg flag (cedo's choice)
 REACH_SHARE = 0.9        # solve to 0.9 eps: numpy's D of the answer stays within eps
 PLANE_RANGE_M = 0.15     # obstacle parts nearer a moving shape than this are held apart from it
 PLANE_CLEARANCE_M = 0.002  # by at least this much
@@ -110,6 +113,17 @@ class HeldPosture:
     discomfort: float
     planner_discomfort: float
     why: str
+
+
+def displacement_spans(model: Mannequin) -> np.ndarray:
+    """(n,) [rad]: what one unit of each joint's displacement is, its range (Marler et al.),
+    but :data:`TWIST_SPAN_DEG` for the trunk's and neck's side-bend and twist, which RULA counts
+    from 10 deg on (``EvaluationSettings.flag_threshold_deg``): over their wide ranges, a person
+    who twists 20 deg to save a few newton-metres would otherwise be the comfortable one."""
+    span = np.diff(model.tree.qlim, axis=1)[:, 0].copy()
+    for name in TWIST_JOINTS:
+        span[model.tree.index(name)] = math.radians(TWIST_SPAN_DEG)
+    return span
 
 
 def neutral_posture(model: Mannequin) -> np.ndarray:
@@ -201,7 +215,7 @@ class _Problem:
     def _discomfort(self, model, T, point, qa, load, hand):
         tree = model.tree
         neutral = neutral_posture(model)[list(self.active)]
-        span = np.diff(tree.qlim[list(self.active)], axis=1)[:, 0]
+        span = displacement_spans(model)[list(self.active)]
         f = ca.sumsqr((qa - ca.DM(neutral)) / ca.DM(span))
         frames, com, masses, joints = carried_segments(model)
         eff = model.effector(hand)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from ergo.evaluate import EvaluationSettings
-from ergo.held_posture import NEUTRAL_DEG, discomfort, neutral_posture
+from ergo.held_posture import NEUTRAL_DEG, TWIST_JOINTS, discomfort, displacement_spans, neutral_posture
 from ergo.statics import STATIC_JOINTS, joint_strength, joint_torques
 from kinematics.planning import Reach
 from kinematics.planning.objective import Objective
@@ -108,8 +108,9 @@ def test_the_neutral_posture_is_rulas_best_band():
 
 
 def test_the_discomforts_load_term_is_the_statics_moments_over_strength():
-    """The casadi discomfort against numpy: displacement from neutral over range, plus each static
-    joint's moment (ergo.statics.joint_torques, the fatigue model's) over its strength."""
+    """The casadi discomfort against numpy: displacement from neutral over range (the trunk's and
+    neck's twist and side-bend over 20 deg), plus each static joint's moment
+    (ergo.statics.joint_torques, the fatigue model's) over its strength."""
     m = kb.person("F50")
     rng = np.random.default_rng(3)
     active = m.joints(["spine", "right_arm"])
@@ -123,6 +124,9 @@ def test_the_discomforts_load_term_is_the_statics_moments_over_strength():
         s = np.array([st.resist_flexing_nm if ax >= 0 else st.resist_extending_nm
                       for st, ax in zip(strength, tq.axial[0], strict=True)])
         span = lim[list(active), 1] - lim[list(active), 0]
+        twists = [i for i, j in enumerate(active) if m.tree.names[j] in TWIST_JOINTS]
+        span[twists] = np.radians(20.0)
+        assert np.array_equal(displacement_spans(m)[list(active)], span)
         expected = np.sum(((q - neutral_posture(m))[list(active)] / span) ** 2) + np.sum((tq.magnitude[0] / s) ** 2)
         assert discomfort(m, q, active, load_kg=load) == pytest.approx(expected, rel=1e-9)
 
