@@ -76,6 +76,7 @@ TWIST_SPAN_DEG = 20.0    # their displacement unit: twice RULA's 10 deg flag (ce
 REACH_SHARE = 0.9        # solve to 0.9 eps: numpy's D of the answer stays within eps
 PLANE_RANGE_M = 0.15     # obstacle parts nearer a moving shape than this are held apart from it
 PLANE_CLEARANCE_M = 0.002  # by at least this much
+CLOSE_M = 0.004          # an answer this close to a part it was not held apart from is solved again
 SLOT_SIZES = (8, 16)     # the nearest parts, each with its own plane variables: a problem of
                          # 8 slots, or of 16 when more parts are near (a cramped bay)
 KEPT_PROBLEMS = 64       # problems kept per process (a study has a few per person)
@@ -374,7 +375,9 @@ def _solved(problem: _Problem, model, objective, checker, terms, q_end, start, e
             pairs = near_pairs(checker, model.fk(np.stack(seen)), problem.shapes, PLANE_RANGE_M)
             continue
         got = q = trial
-        if again.key == pairs.key:
+        # done when every part the answer comes close to was held apart from it (the others'
+        # planes could not have moved it: a KKT point of the problem with all of them)
+        if again.within(CLOSE_M) <= pairs.pairs:
             break
         pairs = again
     return got

@@ -85,16 +85,21 @@ def part_supports(checker: CollisionChecker) -> tuple:
 
 @dataclass(frozen=True)
 class Pairs:
-    """The (shape, part) pairs near one posture, nearest first: tuples of (shape, part, normal
-    from the shape to the part (3,), a point between them (3,), the part's support points
-    (k, 3), their rounding [m])."""
+    """The (shape, part) pairs near one posture, nearest first: ``items`` tuples of (shape,
+    part, normal from the shape to the part (3,), a point between them (3,), the part's support
+    points (k, 3), their rounding [m]); ``gaps`` their FCL distances [m] (0: in contact)."""
 
     items: tuple
+    gaps: tuple = ()
+
+    def within(self, gap: float) -> set:
+        """The (shape, part) pairs closer than ``gap`` [m]."""
+        return {(s, o) for (s, o, *_), d in zip(self.items, self.gaps, strict=True) if d < gap}
 
     @property
-    def key(self) -> tuple:
-        """Which pairs and supports: two postures with the same key give the same problem."""
-        return tuple((s, o, V.tobytes()) for s, o, _, _, V, _ in self.items)
+    def pairs(self) -> set:
+        """Every (shape, part) pair."""
+        return {(s, o) for s, o, *_ in self.items}
 
 
 def _segment_distances(V: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -155,4 +160,4 @@ def near_pairs(checker: CollisionChecker, Ts: np.ndarray, shapes: tuple, within:
                 n = gap / max(float(np.linalg.norm(gap)), 1e-12)
                 nearest[s, o] = (d, s, o, n, (centre + V.mean(axis=0)) / 2, V, rho)
     found = sorted(nearest.values(), key=lambda item: (item[0], item[1], item[2]))
-    return Pairs(tuple(item[1:] for item in found))
+    return Pairs(tuple(item[1:] for item in found), tuple(item[0] for item in found))
