@@ -318,10 +318,10 @@ def _way(model, checker: CollisionChecker, path: np.ndarray, q: np.ndarray, step
         a = path[k]
         stops = [[q]]
         if idle:
-            idle_first, task_first = q.copy(), a.copy()
-            idle_first[[j for j in range(len(q)) if j not in idle]] = a[[j for j in range(len(q)) if j not in idle]]
-            task_first[idle] = a[idle]
-            task_first[[j for j in range(len(q)) if j not in idle]] = q[[j for j in range(len(q)) if j not in idle]]
+            idle_first = a.copy()
+            idle_first[idle] = q[idle]            # the idle joints move first, then the rest
+            task_first = q.copy()
+            task_first[idle] = a[idle]            # or the other way round
             stops += [[idle_first, q], [task_first, q]]
         for via in stops:
             seg = np.vstack([_segment(p0, p1, step) for p0, p1 in zip([a, *via[:-1]], via, strict=True)])
@@ -349,14 +349,14 @@ def _shortcut(model, checker: CollisionChecker, path: np.ndarray, step: float) -
 
 def _solved(problem: _Problem, model, objective, checker, terms, q_end, start, eps, load_kg, hand) -> np.ndarray | None:
     """The verified solution from ``start`` (which also holds the joints the problem does not
-    move), the parts held apart those near the start (not the plan's end: the answer from the
-    neutral posture is then the plan's seed's in nothing); then, up to ROUNDS solves, those
-    near a colliding answer too, or those near the answer, until an answer is collision-free and its near parts
-    are those it was held apart from. None when a solve fails or an answer does not reach.
-    Each solve takes the problem with enough slots for its parts."""
+    move), or None when a solve fails or an answer does not reach. The parts held apart are
+    first those near the start (not the plan's end: an answer from the neutral posture then
+    owes nothing to the plan's seed); an answer that collides adds the parts near it, one that
+    does not is solved again with the parts near it, up to ROUNDS solves, until every part close
+    to the answer was held apart from it. Each solve takes the problem with enough slots."""
     active = list(problem.active)
-    seen = [start]            # the postures whose near parts are held apart: from the start only,
-    pairs = near_pairs(checker, model.fk(np.stack(seen)), problem.shapes, PLANE_RANGE_M)   # not the plan
+    seen = [start]            # the postures whose near parts are held apart
+    pairs = near_pairs(checker, model.fk(np.stack(seen)), problem.shapes, PLANE_RANGE_M)
     q, got = start, None
     for _ in range(ROUNDS):
         sized = _problem(model, terms, problem.active, hand, len(pairs.items))
