@@ -32,13 +32,14 @@ shape (which terms, which joints, which hand). It is solved from the neutral pos
 task does not use, e.g. an arm the free start moved, from where the start put them), first with
 the wrists held straight, so the answer does not depend on where the plan happened to stop; from
 the planner's end only when those solves fail. The answer must verify: numpy's kinematics give
-D <= eps, FCL finds it collision-free. The plan then goes along its own path to the earliest of
-a few of its postures from which a straight joint-space move to the held posture, in steps no
-larger than the planner's, is collision-free (the idle joints moving first or last, if need
-be), else from its end by RRT-Connect (``kinematics.planning.connect.connect_postures``, on its
-own seeded Generator). When no verified posture is more comfortable than the planner's end, or
-no way to it is found, the planner's end is kept and the breakdown says why: the prediction is
-never worse.
+D <= eps, FCL finds it collision-free. The way there starts where the plan starts: a straight
+joint-space move to the held posture, in steps no larger than the planner's (the idle joints
+moving first or last, if need be), else RRT-Connect (``kinematics.planning.connect.
+connect_postures``) on a Generator that no planner seed or design moves, so the motion scored
+is the planner's in nothing; only when both fail does it leave the plan's own path at a later
+posture, or its end. Its detours are then cut. When no verified posture is more comfortable
+than the planner's end, or no way to it is found, the planner's end is kept and the breakdown
+says why: the prediction is never worse.
 """
 
 from __future__ import annotations
@@ -305,28 +306,52 @@ def _segment(q0: np.ndarray, q1: np.ndarray, step: float) -> np.ndarray:
     return out
 
 
-def _way(model, checker: CollisionChecker, path: np.ndarray, q: np.ndarray, step: float,
-         idle: Sequence[int] = ()) -> tuple[int, np.ndarray] | None:
-    """Where to leave the plan's path for q, and the move from there: (k, postures after
-    path[k]), the earliest of WAY_TRIES evenly spaced path postures (its start first: the way
-    is then the plan's seed's only where it must be) from which a straight move is
-    collision-free, or with ``idle`` joints (those the task does not use) a move of them first
-    and then of the rest, or the other way round; None when none is."""
-    M = len(path)
+def _straight(model, checker: CollisionChecker, a: np.ndarray, q: np.ndarray, step: float,
+              idle: Sequence[int] = ()) -> np.ndarray | None:
+    """A collision-free move from a to q (the postures after a), straight, or with ``idle``
+    joints (those the task does not use) moving first and then the rest, or the other way
+    round; None when none is free."""
     idle = list(idle)
-    for k in np.unique(np.linspace(0, M - 1, min(M, WAY_TRIES)).round().astype(int)):
-        a = path[k]
-        stops = [[q]]
-        if idle:
-            idle_first = a.copy()
-            idle_first[idle] = q[idle]            # the idle joints move first, then the rest
-            task_first = q.copy()
-            task_first[idle] = a[idle]            # or the other way round
-            stops += [[idle_first, q], [task_first, q]]
-        for via in stops:
-            seg = np.vstack([_segment(p0, p1, step) for p0, p1 in zip([a, *via[:-1]], via, strict=True)])
-            if not checker.check(model.fk(seg)).in_collision.any():
-                return int(k), seg
+    stops = [[q]]
+    if idle:
+        idle_first = a.copy()
+        idle_first[idle] = q[idle]            # the idle joints move first, then the rest
+        task_first = q.copy()
+        task_first[idle] = a[idle]            # or the other way round
+        stops += [[idle_first, q], [task_first, q]]
+    for via in stops:
+        seg = np.vstack([_segment(p0, p1, step) for p0, p1 in zip([a, *via[:-1]], via, strict=True)])
+        if not checker.check(model.fk(seg)).in_collision.any():
+            return seg
+    return None
+
+
+def _way(model, checker: CollisionChecker, path: np.ndarray, q: np.ndarray, step: float, active: Sequence[int],
+         idle: Sequence[int], resolution: float, start_rng: np.random.Generator | None,
+         rng: np.random.Generator | None) -> tuple[int, np.ndarray] | None:
+    """Where to leave the plan's path for q, and the move from there: (k, postures after
+    path[k]), moving the ``active`` joints. From the plan's start first, so that the way owes
+    nothing to the planner's seed: a straight move (:func:`_straight`), else RRT-Connect on
+    ``start_rng`` (a stream of its own, the same for every seed and for a nudged design, so a
+    search in a scene moved by 1 mm draws the same samples). Then from the earliest of WAY_TRIES evenly
+    spaced path postures with a straight move, then RRT-Connect from the plan's end on ``rng``.
+    None when none is found."""
+    seg = _straight(model, checker, path[0], q, step, idle)
+    if seg is not None:
+        return 0, seg
+    if start_rng is not None:
+        joined = connect_postures(model, checker, active, path[0], q, step=step, resolution=resolution, rng=start_rng)
+        if joined is not None:
+            return 0, joined
+    M = len(path)
+    for k in np.unique(np.linspace(0, M - 1, min(M, WAY_TRIES)).round().astype(int))[1:]:
+        seg = _straight(model, checker, path[k], q, step, idle)
+        if seg is not None:
+            return int(k), seg
+    if rng is not None:
+        joined = connect_postures(model, checker, active, path[-1], q, step=step, resolution=resolution, rng=rng)
+        if joined is not None:
+            return M - 1, joined
     return None
 
 
@@ -386,6 +411,7 @@ def _solved(problem: _Problem, model, objective, checker, terms, q_end, start, e
 def predict_held_posture(model: Mannequin, checker: CollisionChecker, terms: Sequence, active: Sequence[int],
                          path: np.ndarray, *, eps: float, step: float, load_kg: float = 0.0,
                          hand: str = "right_hand", idle: Sequence[int] = (), resolution: float | None = None,
+                         start_rng: np.random.Generator | None = None,
                          rng: np.random.Generator | None = None) -> tuple[HeldPosture, np.ndarray]:
     """The held posture of a reached case and the way to it.
 
@@ -398,9 +424,10 @@ def predict_held_posture(model: Mannequin, checker: CollisionChecker, terms: Seq
     load_kg : the load in ``hand`` (an effector name) [kg]
     idle : those of ``active`` the task does not use (e.g. the other arm, moved by a free
         start): the way may move them apart from the others
-    resolution : the planner's motion resolution [rad] (default ``step``); rng : the
-        Generator of the RRT-Connect that joins the planner's end to the held posture when no
-        straight move does (``kinematics.planning.connect.connect_postures``); None: no search
+    resolution : the planner's motion resolution [rad] (default ``step``)
+    start_rng, rng : the Generators of the RRT-Connect searches (``kinematics.planning.connect.
+        connect_postures``) from the plan's start (give it a stream that is not the planner
+        seed's) and from its end, when no straight move does; None: no such search
 
     Returns
     -------
@@ -433,10 +460,7 @@ def predict_held_posture(model: Mannequin, checker: CollisionChecker, terms: Seq
             break
     if best is None or full.discomfort(best, load_kg) >= before:
         return HeldPosture(frozen_array(q_end), False, before, before, "no better posture"), path
-    way = _way(model, checker, path, best, step, idle)
-    if way is None and rng is not None:
-        joined = connect_postures(model, checker, active, q_end, best, step=step, resolution=resolution, rng=rng)
-        way = None if joined is None else (len(path) - 1, joined)
+    way = _way(model, checker, path, best, step, active, idle, resolution, start_rng, rng)
     if way is None:
         return HeldPosture(frozen_array(q_end), False, before, before, "way blocked"), path
     k, tail = way

@@ -398,7 +398,9 @@ def case_entropy(seed: int, x: np.ndarray, mannequin: int, task: int) -> list[in
     return [int(seed), *design_entropy(x), mannequin, task]
 
 
-HELD_WAY_STREAM = 1    # the held posture's way draws from its own stream of the case's entropy
+# The held posture's way draws from streams of its own: from the plan's start, one that is the
+# same for every seed and design (so neither moves the way), from its end, one of the case's.
+HELD_WAY_STREAM = 1
 
 
 def case_rng(seed: int, x: np.ndarray, mannequin: int, task: int) -> np.random.Generator:
@@ -502,7 +504,7 @@ def plan_case(study: Study, scene: Scene, member: ArticulatedModel, mi: int, tas
                                             step=study.planner.step, load_kg=task.load_kg, hand=hand,
                                             idle=[j for j in joints if j not in active],
                                             resolution=study.planner.motion_resolution,
-                                            rng=way_rng)
+                                            start_rng=np.random.default_rng([HELD_WAY_STREAM, mi, ti]), rng=way_rng)
         result = rerouted(planned, model, Objective(model, terms), way)
     return Case(label=model.label, task=task.name, model=model, result=result, effector=task.effector,
                 target=target, active=active, gaze_target=gaze, load_kg=task.load_kg, hold_s=task.hold_s,

@@ -74,8 +74,11 @@ def test_the_held_posture_does_not_depend_on_the_planners_seed():
     assert all(score.held_posture == "predicted" for *_, score in held)
     assert np.abs(qs - qs[0]).max() < 1e-4              # IPOPT's tolerance, not the planner's step
     assert len({score.rula for *_, score in held}) == 1
-    fatigue = [score.fatigue for *_, score in held]     # only the way there differs
-    assert max(fatigue) - min(fatigue) < 0.01
+    # and the way there starts where the plan starts, on a stream no planner seed moves: the
+    # trajectory scored, and so every score, is the same whatever the seed
+    paths = [case.result.path for _, _, case, _ in held]
+    assert all(np.array_equal(paths[0], p) for p in paths)
+    assert len({(score.fatigue, score.rula) for *_, score in held}) == 1
 
 
 def test_the_same_case_twice_gives_the_same_held_posture_bitwise():
