@@ -467,7 +467,10 @@ def plan_case(study: Study, scene: Scene, member: ArticulatedModel, mi: int, tas
     seeded starts, each with a fresh policy of the study's) and the Case carries N; with
     ``EvaluationSettings.clearance`` its clearance is measured on attempt 0's trajectory. The
     plan starts from the task's (else the study's) start, else the rest posture, moved out of
-    collision when the layout overlaps it (``moo.starts``)."""
+    collision when the layout overlaps it (``moo.starts``). With
+    ``EvaluationSettings.predict_posture`` a reached mannequin case ends in its predicted held
+    posture (``ergo.held_posture``): the Case's result is the plan rerouted there, its ``held``
+    how the posture was found; N is counted on the planner's own plans."""
     model = _model_for(member, task)
     sight = task_sight(scene, task, sights)
     gaze = None if task.gaze is None else _point(scene, task.gaze, f"task {task.name!r}.gaze")
@@ -501,10 +504,10 @@ def plan_case(study: Study, scene: Scene, member: ArticulatedModel, mi: int, tas
         joints = held_joints(model, active, start)
         way_rng = np.random.default_rng([*case_entropy(seed, x, mi, ti), HELD_WAY_STREAM])
         held, way = predict_held_posture(model, checker, terms, joints, planned.path, eps=study.planner.eps,
-                                            step=study.planner.step, load_kg=task.load_kg, hand=hand,
-                                            idle=[j for j in joints if j not in active],
-                                            resolution=study.planner.motion_resolution,
-                                            start_rng=np.random.default_rng([HELD_WAY_STREAM, mi, ti]), rng=way_rng)
+                                         step=study.planner.step, load_kg=task.load_kg, hand=hand,
+                                         idle=[j for j in joints if j not in active],
+                                         resolution=study.planner.motion_resolution,
+                                         start_rng=np.random.default_rng([HELD_WAY_STREAM, mi, ti]), rng=way_rng)
         result = rerouted(planned, model, Objective(model, terms), way)
     return Case(label=model.label, task=task.name, model=model, result=result, effector=task.effector,
                 target=target, active=active, gaze_target=gaze, load_kg=task.load_kg, hold_s=task.hold_s,
