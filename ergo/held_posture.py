@@ -103,7 +103,6 @@ class HeldPosture:
     """The held posture of a case and how it was found.
 
     q : (n,) float, the posture scored [rad]
-    predicted : whether it is the prediction (False: the planner's end, kept)
     discomfort : f at q
     planner_discomfort : f at the planner's end
     why : "predicted", or why the planner's end was kept: "no better posture" (no solve gave a
@@ -111,10 +110,14 @@ class HeldPosture:
     """
 
     q: np.ndarray
-    predicted: bool
     discomfort: float
     planner_discomfort: float
     why: str
+
+    @property
+    def predicted(self) -> bool:
+        """Whether q is the prediction (False: the planner's end, kept)."""
+        return self.why == "predicted"
 
 
 def displacement_spans(model: Mannequin) -> np.ndarray:
@@ -394,12 +397,12 @@ def _solved(problem: _Problem, model, objective, checker, terms, q_end, start, e
         T = model.fk(trial[None])
         if objective.distances(T)[0] > eps:
             return got
-        again = near_pairs(checker, T, problem.shapes, PLANE_RANGE_M)
         if checker.check(T).in_collision[0]:        # held apart from a part it was not: add it
             seen.append(trial)
             pairs = near_pairs(checker, model.fk(np.stack(seen)), problem.shapes, PLANE_RANGE_M)
             continue
         got = q = trial
+        again = near_pairs(checker, T, problem.shapes, PLANE_RANGE_M)
         # done when every part the answer comes close to was held apart from it (the others'
         # planes could not have moved it: a KKT point of the problem with all of them)
         if again.within(CLOSE_M) <= pairs.pairs:
@@ -458,14 +461,15 @@ def predict_held_posture(model: Mannequin, checker: CollisionChecker, terms: Seq
         best = _solved(problem, model, objective, checker, terms, q_end, start, eps, load_kg, hand)
         if best is not None:
             break
-    if best is None or full.discomfort(best, load_kg) >= before:
-        return HeldPosture(frozen_array(q_end), False, before, before, "no better posture"), path
+    after = math.inf if best is None else full.discomfort(best, load_kg)
+    if after >= before:
+        return HeldPosture(frozen_array(q_end), before, before, "no better posture"), path
     way = _way(model, checker, path, best, step, active, idle, resolution, start_rng, rng)
     if way is None:
-        return HeldPosture(frozen_array(q_end), False, before, before, "way blocked"), path
+        return HeldPosture(frozen_array(q_end), before, before, "way blocked"), path
     k, tail = way
     direct = _shortcut(model, checker, np.vstack([path[:k + 1], tail]), step)
-    return HeldPosture(frozen_array(best), True, full.discomfort(best, load_kg), before, "predicted"), direct
+    return HeldPosture(frozen_array(best), after, before, "predicted"), direct
 
 
 def rerouted(result: PlanResult, model: Mannequin, objective: Objective, path: np.ndarray) -> PlanResult:

@@ -114,8 +114,8 @@ def _mesh_points(o) -> np.ndarray:
     vertices and, on each triangle, a barycentric grid at most MESH_SPACING_M apart (a long
     triangle's vertices are far from the body that touches its middle)."""
     def build() -> np.ndarray:
-        V = _world(np.asarray(o.pose), np.asarray(o.geometry["vertices"], float))
-        F = np.asarray(o.geometry["faces"], np.int64)
+        mesh = o.mesh()                           # the obstacle's own world placement
+        V, F = np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64)
         out = [V]
         for a, b, c in V[F]:
             edge = max(np.linalg.norm(b - a), np.linalg.norm(c - b), np.linalg.norm(a - c))

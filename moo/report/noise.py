@@ -92,8 +92,9 @@ def band_jobs(study: Study, result: StudyResult, index: int) -> list[tuple[np.nd
 def noise_band(study: Study, result: StudyResult, index: int, n_jobs: int | None = None) -> NoiseBand:
     """Row ``index`` of ``result`` evaluated again (module docstring; ``moo.report.again``), on
     ``n_jobs`` processes (default 2, at most the CPUs; the run's loky workers when they are up)."""
-    values = objectives_again(study, band_jobs(study, result, index), n_jobs)
-    seeds = [result.seed + k for k in range(1, OTHER_SEEDS + 1)]
+    jobs = band_jobs(study, result, index)
+    values = objectives_again(study, jobs, n_jobs)
+    seeds = [s for _, s in jobs[:OTHER_SEEDS]]
     V = np.vstack([np.asarray(result.F[index], dtype=float)[None, :], np.array(values)])
     front = np.asarray(result.F, dtype=float)[np.asarray(result.front, dtype=int)]
     return NoiseBand(number=result.number(index), objectives=tuple(study.objectives),
