@@ -375,7 +375,7 @@ def _shortcut(model, checker: CollisionChecker, path: np.ndarray, step: float) -
     return np.vstack(out)
 
 
-def _solved(problem: _Problem, model, objective, checker, terms, q_end, start, eps, load_kg, hand) -> np.ndarray | None:
+def _solved(problem: _Problem, model, objective, checker, terms, start, eps, load_kg, hand) -> np.ndarray | None:
     """The verified solution from ``start`` (which also holds the joints the problem does not
     move), or None when a solve fails or an answer does not reach. The parts held apart are
     first those near the start (not the plan's end: an answer from the neutral posture then
@@ -458,7 +458,7 @@ def predict_held_posture(model: Mannequin, checker: CollisionChecker, terms: Seq
     tries = [(_problem(model, terms, straight, hand), neutral)] if straight != active else []
     best = None
     for problem, start in (*tries, (full, neutral), (full, q_end)):
-        best = _solved(problem, model, objective, checker, terms, q_end, start, eps, load_kg, hand)
+        best = _solved(problem, model, objective, checker, terms, start, eps, load_kg, hand)
         if best is not None:
             break
     after = math.inf if best is None else full.discomfort(best, load_kg)
