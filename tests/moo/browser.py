@@ -55,15 +55,22 @@ def render(url: str, tmp_path: Path, attempts: int = 1, budget_ms: int = 15000,
     in a CI run beside other test processes)."""
     from PIL import Image
 
-    flags = ["--headless=new", "--no-sandbox", "--use-gl=swiftshader", "--enable-unsafe-swiftshader",
-             f"--virtual-time-budget={budget_ms}", "--window-size=1000,700", f"--user-data-dir={tmp_path / 'profile'}"]
-    for _ in range(attempts):
-        dom = run_chromium([CHROMIUM, *flags, "--dump-dom", url])
+    def flags(budget: int) -> list[str]:
+        return ["--headless=new", "--no-sandbox", "--use-gl=swiftshader", "--enable-unsafe-swiftshader",
+                f"--virtual-time-budget={budget}", "--window-size=1000,700", f"--user-data-dir={tmp_path / 'profile'}"]
+
+    for attempt in range(attempts):
+        # a retry doubles the budget and first waits in real time: what was missing arrives over
+        # the websocket in real time, which the virtual-time budget does not wait for (all three
+        # attempts at one budget missed the operator panel in one CI run)
+        if attempt:
+            time.sleep(2.0 * attempt)
+        dom = run_chromium([CHROMIUM, *flags(budget_ms * min(2, 1 + attempt)), "--dump-dom", url])
         if all(text in dom.stdout for text in dom_has):
             break
     shot = tmp_path / "page.png"
     for _ in range(attempts):
-        run_chromium([CHROMIUM, *flags, f"--screenshot={shot}", url], cwd=tmp_path, text=False)
+        run_chromium([CHROMIUM, *flags(budget_ms), f"--screenshot={shot}", url], cwd=tmp_path, text=False)
         pixels = np.asarray(Image.open(shot).convert("RGB"))
         if len(np.unique(pixels.reshape(-1, 3)[::97], axis=0)) > 1:
             break

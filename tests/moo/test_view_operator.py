@@ -361,7 +361,7 @@ def test_the_operator_panel_renders_in_headless_chromium(server, tmp_path):
     s.minimum()
     try:
         texts = ("Operator", "Apply step", "Apply posture", "Hand over to the agents", "q2")
-        dom, pixels = render(f"http://127.0.0.1:{server.get_port()}/", tmp_path, attempts=3, dom_has=texts)
+        dom, pixels = render(f"http://127.0.0.1:{server.get_port()}/", tmp_path, attempts=4, dom_has=texts)
         for text in texts:
             assert text in dom, text
         assert len(np.unique(pixels.reshape(-1, 3), axis=0)) > 50        # a rendered scene and panel, not blank
