@@ -3,6 +3,7 @@
 Run from the repository root:
     python -m bench.robustness [--studies workstation maintenance] [--designs 12] [--seeds 1 2 3]
                                [--nudges 3] [--sample-seed 0] [--n-jobs 2] [--held both]
+                               [--attempts K]
 
 Per study, ``--designs`` designs: the design space's centre and seeded uniform random designs.
 Each is evaluated (``moo.study.evaluate_design``, as a run evaluates it) with every planner seed
@@ -19,7 +20,8 @@ and each spread as a share of the range, the median and the largest over the des
 in the planner's end posture (``EvaluationSettings(predict_posture=False)``, as before issue 23)
 and in the predicted held posture (``ergo.held_posture``, the default), side by side. Issue 23
 asks for a seed spread of at most 5 % and a 1 mm spread of at most 10 % of the range, on the main
-job and on maintenance. The figures are counts and scores, not times: a busy machine changes how
+job and on maintenance. ``--attempts`` sets the plans per case of accessibility for every study
+(1: the cases reached). The figures are counts and scores, not times: a busy machine changes how
 long this takes (about a minute a study on 2 cores), not what it prints. Ends with one JSON line.
 """
 
@@ -54,7 +56,7 @@ def _shares(spreads: np.ndarray, span: float) -> tuple[float, float] | None:
 
 
 def measure(reference: str, n_designs: int, seeds: list[int], n_nudges: int, sample_seed: int,
-            n_jobs: int, predict_posture: bool = True) -> dict:
+            n_jobs: int, predict_posture: bool = True, attempts: int | None = None) -> dict:
     import dataclasses
 
     from joblib import Parallel, delayed
@@ -63,8 +65,10 @@ def measure(reference: str, n_designs: int, seeds: list[int], n_nudges: int, sam
     from moo.search.loader import resolve_study
 
     study, _ = resolve_study(reference)
-    study = dataclasses.replace(study, evaluation=dataclasses.replace(study.evaluation,
-                                                                      predict_posture=predict_posture))
+    ev = dataclasses.replace(study.evaluation, predict_posture=predict_posture)
+    if attempts is not None:
+        ev = dataclasses.replace(ev, accessibility_attempts=attempts)
+    study = dataclasses.replace(study, evaluation=ev)
     rng = np.random.default_rng(sample_seed)
     X = _designs(study.space, n_designs, rng)
     nudges = np.array([[nudged(study, x, rng) for _ in range(n_nudges)] for x in X])
@@ -75,6 +79,7 @@ def measure(reference: str, n_designs: int, seeds: list[int], n_nudges: int, sam
     by_nudge = V[len(X) * len(seeds):].reshape(len(X), n_nudges, -1)
     nudge_set = np.concatenate([by_seed[:, :1], by_nudge], axis=1)
     out = {"study": reference, "held": "predicted" if predict_posture else "planner's end", "designs": n_designs,
+           "attempts": ev.accessibility_attempts,
            "seeds": seeds, "nudges": n_nudges, "objectives": {}}
     for j, name in enumerate(study.objectives):
         span = float(np.ptp(by_seed[:, 0, j]))
@@ -101,13 +106,17 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--n-jobs", type=int, default=2)
     parser.add_argument("--held", choices=["both", "predicted", "planner"], default="both",
                         help="score the predicted held posture, the planner's end, or both side by side")
+    parser.add_argument("--attempts", type=int, default=None,
+                        help="plans per case for accessibility (EvaluationSettings.accessibility_attempts; "
+                             "default: the study's)")
     args = parser.parse_args(argv)
     results = []
     modes = {"both": (False, True), "predicted": (True,), "planner": (False,)}[args.held]
     for reference, predict in [(r, p) for r in args.studies for p in modes]:
-        r = measure(reference, args.designs, args.seeds, args.nudges, args.sample_seed, args.n_jobs, predict)
+        r = measure(reference, args.designs, args.seeds, args.nudges, args.sample_seed, args.n_jobs, predict,
+                    args.attempts)
         results.append(r)
-        print(f"{reference} ({r['held']}): {args.designs} designs, planner seeds {args.seeds}, "
+        print(f"{reference} ({r['held']}, K = {r['attempts']}): {args.designs} designs, planner seeds {args.seeds}, "
               f"{args.nudges} nudges of 1 mm / 0.1 deg")
         for name, o in r["objectives"].items():
             print(f"  {name:14s} range {o['range']:8.4g}   seed spread {_text(o['seed_share'])}   "

@@ -238,7 +238,8 @@ class CaseScore:
     blocked_by: tuple | None = None  # (body part, obstacle): invalid_start's or no_path's (PlanResult.collision)
     held_posture: str | None = None  # "predicted", or why the planner's end was kept (HeldPosture.why)
     discomfort: float | None = None  # discomfort of the posture scored (ergo.held_posture)
-    planner_discomfort: float | None = None  # and of the planner's end
+    planner_discomfort: float | None = None  # and of the planner's end (None: it stopped short)
+    planner_reached: bool | None = None  # the planner's own plan reached (False: the held posture's way did)
 
     def as_dict(self) -> dict:
         """The breakdown as JSON-ready builtins."""
@@ -416,7 +417,9 @@ def _held_fields(case: Case) -> dict:
     h = case.held
     if h is None:
         return {}
-    return {"held_posture": h.why, "discomfort": float(h.discomfort), "planner_discomfort": float(h.planner_discomfort)}
+    before = float(h.planner_discomfort)
+    return {"held_posture": h.why, "discomfort": float(h.discomfort),
+            "planner_discomfort": before if math.isfinite(before) else None, "planner_reached": bool(h.planner_reached)}
 
 
 def _start_fields(case: Case) -> dict:

@@ -39,7 +39,9 @@ connect_postures``) on a Generator that no planner seed or design moves, so the 
 is the planner's in nothing; only when both fail does it leave the plan's own path at a later
 posture, or its end. Its detours are then cut. When no verified posture is more comfortable
 than the planner's end, or no way to it is found, the planner's end is kept and the breakdown
-says why: the prediction is never worse.
+says why: the prediction is never worse. A plan that stopped short of the task (a local minimum,
+a spent budget) is given the same prediction, from the neutral posture only: when a verified
+posture and a way to it are found, the case reaches along that way.
 """
 
 from __future__ import annotations
@@ -58,7 +60,7 @@ from ergo.statics import STATIC_JOINTS, G, carried_segments, joint_strength
 from kinematics.errors import fail, frozen_array
 from kinematics.model import Mannequin
 from kinematics.model.ik import symbolic_fk
-from kinematics.planning import Gaze, PlanResult, Reach
+from kinematics.planning import Gaze, PlanResult, PlanStatus, Reach
 from kinematics.planning.connect import connect_postures
 from kinematics.planning.motion import interpolate
 from kinematics.planning.objective import Objective
@@ -104,15 +106,18 @@ class HeldPosture:
 
     q : (n,) float, the posture scored [rad]
     discomfort : f at q
-    planner_discomfort : f at the planner's end
+    planner_discomfort : f at the planner's end (+inf when the planner stopped short of the task)
     why : "predicted", or why the planner's end was kept: "no better posture" (no solve gave a
         verified posture of lower discomfort), "way blocked" (no way to it was found)
+    planner_reached : whether the planner's own plan reached (False: it stopped short, and the
+        case reaches only by the predicted posture and the way found to it)
     """
 
     q: np.ndarray
     discomfort: float
     planner_discomfort: float
     why: str
+    planner_reached: bool = True
 
     @property
     def predicted(self) -> bool:
@@ -415,14 +420,15 @@ def predict_held_posture(model: Mannequin, checker: CollisionChecker, terms: Seq
                          path: np.ndarray, *, eps: float, step: float, load_kg: float = 0.0,
                          hand: str = "right_hand", idle: Sequence[int] = (), resolution: float | None = None,
                          start_rng: np.random.Generator | None = None,
-                         rng: np.random.Generator | None = None) -> tuple[HeldPosture, np.ndarray]:
-    """The held posture of a reached case and the way to it.
+                         rng: np.random.Generator | None = None,
+                         reached: bool = True) -> tuple[HeldPosture, np.ndarray]:
+    """The held posture of a case and the way to it.
 
     Parameters
     ----------
     model : Mannequin; checker : its CollisionChecker in the design's scene
     terms : the plan's Reach / Gaze terms; active : the joints to predict
-    path : (M, n) the plan's path; its end reached, and every posture is collision-free [rad]
+    path : (M, n) the plan's path, every posture collision-free [rad]
     eps : the planner's threshold on D [m]; step : its joint step [rad]
     load_kg : the load in ``hand`` (an effector name) [kg]
     idle : those of ``active`` the task does not use (e.g. the other arm, moved by a free
@@ -431,6 +437,10 @@ def predict_held_posture(model: Mannequin, checker: CollisionChecker, terms: Seq
     start_rng, rng : the Generators of the RRT-Connect searches (``kinematics.planning.connect.
         connect_postures``) from the plan's start (give it a stream that is not the planner
         seed's) and from its end, when no straight move does; None: no such search
+    reached : whether the path's end does the task. When not (the greedy planner stopped at a
+        local minimum or ran out of budget), the planner's end is never kept: the case reaches
+        only when a predicted posture and a way to it are found (``why`` "predicted"), which
+        makes who reaches less a matter of the planner's seed
 
     Returns
     -------
@@ -446,44 +456,49 @@ def predict_held_posture(model: Mannequin, checker: CollisionChecker, terms: Seq
     resolution = step if resolution is None else resolution
     full = _problem(model, terms, active, hand)
     objective = Objective(model, terms)
-    before = full.discomfort(q_end, load_kg)
+    before = full.discomfort(q_end, load_kg) if reached else math.inf
     # From the neutral posture: where the answer comes from does not depend on the plan (the
     # idle joints from where the start put them, on the same side of the layout). First with
     # straight wrists (RULA scores a wrist 1 only when it is straight: who can do the task with
-    # straight wrists does), then with every joint, then from the planner's end.
+    # straight wrists does), then with every joint, then from the planner's end if it reached.
     task = [j for j in active if j not in set(idle)]
     neutral = q_end.copy()
     neutral[task] = neutral_posture(model)[task]
     straight = tuple(j for j in active if not model.tree.names[j].endswith(STRAIGHT_WRIST))
     tries = [(_problem(model, terms, straight, hand), neutral)] if straight != active else []
     best = None
-    for problem, start in (*tries, (full, neutral), (full, q_end)):
+    # from the end of a plan that stopped short only a solve from a seed's accident would start
+    # there: who reaches would again depend on the seed
+    ends = [(full, q_end)] if reached else []
+    for problem, start in (*tries, (full, neutral), *ends):
         best = _solved(problem, model, objective, checker, terms, start, eps, load_kg, hand)
         if best is not None:
             break
     after = math.inf if best is None else full.discomfort(best, load_kg)
-    if after >= before:
-        return HeldPosture(frozen_array(q_end), before, before, "no better posture"), path
+    if best is None or after >= before:
+        return HeldPosture(frozen_array(q_end), before, before, "no better posture", reached), path
     way = _way(model, checker, path, best, step, active, idle, resolution, start_rng, rng)
     if way is None:
-        return HeldPosture(frozen_array(q_end), before, before, "way blocked"), path
+        return HeldPosture(frozen_array(q_end), before, before, "way blocked", reached), path
     k, tail = way
     direct = _shortcut(model, checker, np.vstack([path[:k + 1], tail]), step)
-    return HeldPosture(frozen_array(best), after, before, "predicted"), direct
+    return HeldPosture(frozen_array(best), after, before, "predicted", reached), direct
 
 
 def rerouted(result: PlanResult, model: Mannequin, objective: Objective, path: np.ndarray) -> PlanResult:
-    """The plan along ``path`` (the held posture's way, from the same start): path, effector
-    path (the one ``result.effector_path`` follows, the first reach term's effector), D and step
-    count; the plan itself when ``path`` is its own."""
+    """The plan along ``path`` (the held posture's way, from the same start), reached: path,
+    effector path (the one ``result.effector_path`` follows, the first reach term's effector), D
+    and step count; the plan itself when ``path`` is its own. A plan that stopped short and
+    reaches by the way keeps its steps' record (interventions, checks, seconds)."""
     if path is result.path or (path.shape == result.path.shape and np.array_equal(path, result.path)):
         return result
     terms = objective.terms
     first = next((t for t in terms if isinstance(t, Reach)), terms[0])
     T = model.fk(path)
     D = objective.distances(T)
-    return replace(result, path=path, effector_path=model.effector(first.effector).position(T), distances=D,
-                   distance=float(D[-1]), n_steps=len(path) - 1)
+    return replace(result, status=PlanStatus.REACHED, path=path, distances=D, distance=float(D[-1]),
+                   effector_path=model.effector(first.effector).position(T), n_steps=len(path) - 1,
+                   budget=None, collision=None)
 
 
 def discomfort(model: Mannequin, q: np.ndarray, active: Sequence[int], *, load_kg: float = 0.0,

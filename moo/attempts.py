@@ -1,17 +1,17 @@
 """Planning one (person, task) case from K start postures, for accessibility as the number N
 of distinct solutions (``ergo.solutions``).
 
-Attempt 0 is the case's ordinary plan: from the home posture with the case's own Generator, so
-``EvaluationSettings.accessibility_attempts = 1`` is exactly the single plan, and it is always
-the plan scored (RULA, fatigue, visibility, the status). Only when it reached are attempts
-1..K-1 made: each starts from the home posture with the task's active joints perturbed, each
-by a uniform draw in +-``start_spread_rad``, clipped to its limits; a start in collision is
-drawn again, at most :data:`START_DRAWS` times, and an attempt with no free start counts as
-not successful. A case its ordinary plan does not reach has N = 0: who reaches is decided by
-one plan per case whatever K, and the extra plans go where there is a way in to count (they
-also cost least there: a plan that fails spends its whole budget). Attempt a's Generator is
-``SeedSequence((case entropy..., a))``: the starts and the plans depend only on (seed, design,
-person, task, attempt), never on the workers.
+Attempt 0 is the trajectory the case is scored on (``moo.study.plan_case``: the way to the
+predicted held posture, or the plan itself), so ``EvaluationSettings.accessibility_attempts = 1``
+is exactly the count of cases reached. Only when it reached are attempts 1..K-1 made: each
+starts from the case's start posture with the task's active joints perturbed, each by a uniform
+draw in +-``start_spread_rad``, clipped to its limits; a start in collision is drawn again, at
+most :data:`START_DRAWS` times, and an attempt with no free start counts as not successful. A
+case not reached has N = 0: who reaches is decided by one plan per case whatever K, and the
+extra plans go where there is a way in to count (they also cost least there: a plan that fails
+spends its whole budget). Attempt a's Generator is ``SeedSequence((entropy..., a))``; the caller
+gives an entropy that no planner seed or design moves (``moo.study.ATTEMPT_STREAM``, person,
+task), so N counts the design's ways in, not a seed's draws, never depending on the workers.
 """
 
 from __future__ import annotations
@@ -51,8 +51,8 @@ def seeded_start(model: ArticulatedModel, checker: CollisionChecker, active: Seq
 def count_solutions(first: PlanResult, plan_from: Callable[[np.ndarray, np.random.Generator], PlanResult],
                     model: ArticulatedModel, checker: CollisionChecker, probe: CollisionChecker,
                     active: Sequence[int], entropy: Sequence[int], attempts: int, spread: float) -> int:
-    """N over K attempts: ``first`` is attempt 0 (already planned); attempts 1..K-1 are made
-    only when it reached (module docstring). ``plan_from(q_start, rng)`` plans the case from a
+    """N over K attempts: ``first`` is attempt 0 (the trajectory scored); attempts 1..K-1 are
+    made only when it reached (module docstring). ``plan_from(q_start, rng)`` plans the case from a
     start posture with a Generator; ``probe`` is the scene's ``ergo.solutions.probe_checker``."""
     if first.status is not PlanStatus.REACHED:
         return 0

@@ -49,7 +49,7 @@ from kinematics.errors import (
     is_int,
 )
 from kinematics.model import ArticulatedModel, Mannequin
-from kinematics.planning import Gaze, PlannerSettings, Reach, default_policy, plan
+from kinematics.planning import Gaze, PlannerSettings, PlanStatus, Reach, default_policy, plan
 from kinematics.planning.objective import Objective
 from kinematics.scene import CollisionChecker, Scene
 
@@ -401,6 +401,13 @@ def case_entropy(seed: int, x: np.ndarray, mannequin: int, task: int) -> list[in
 # The held posture's way draws from streams of its own: from the plan's start, one that is the
 # same for every seed and design (so neither moves the way), from its end, one of the case's.
 HELD_WAY_STREAM = 1
+# A plan that ends so may still reach by the predicted posture and a way to it (ergo.held_posture):
+# the greedy planner stopped at a local minimum or ran out of budget, not at the person's reach.
+SHORT_OF_TASK = (PlanStatus.NO_PATH, PlanStatus.BUDGET_SPENT)
+# The extra plans of accessibility's N (moo.attempts) draw from a stream of their own, the same
+# for every seed and design: N then counts the design's ways in, not the draws of a seed, and a
+# design moved by 1 mm is searched with the same samples.
+ATTEMPT_STREAM = 2
 
 
 def case_rng(seed: int, x: np.ndarray, mannequin: int, task: int) -> np.random.Generator:
@@ -462,15 +469,15 @@ def plan_case(study: Study, scene: Scene, member: ArticulatedModel, mi: int, tas
     """Plan one (mannequin, task) in a built scene; returns the ergo Case. ``checkers`` and
     ``sights`` keep the collision checkers and the objects to see of a design across its cases.
 
-    With ``study.evaluation.accessibility_attempts`` K > 1 the case is planned K times
-    (``moo.attempts``: attempt 0 as with K = 1, scored; when it reached, the others from
-    seeded starts, each with a fresh policy of the study's) and the Case carries N; with
-    ``EvaluationSettings.clearance`` its clearance is measured on attempt 0's trajectory. The
-    plan starts from the task's (else the study's) start, else the rest posture, moved out of
-    collision when the layout overlaps it (``moo.starts``). With
-    ``EvaluationSettings.predict_posture`` a reached mannequin case ends in its predicted held
-    posture (``ergo.held_posture``): the Case's result is the plan rerouted there, its ``held``
-    how the posture was found; N is counted on the planner's own plans."""
+    The plan starts from the task's (else the study's) start, else the rest posture, moved out
+    of collision when the layout overlaps it (``moo.starts``). With
+    ``EvaluationSettings.predict_posture`` a mannequin case the planner reached, or stopped
+    short on (:data:`SHORT_OF_TASK`), ends in its predicted held posture (``ergo.held_posture``):
+    the Case's result is the plan rerouted there (reached), its ``held`` how the posture was
+    found. With ``study.evaluation.accessibility_attempts`` K > 1 the Case carries N
+    (``moo.attempts``): attempt 0 is the trajectory scored; when it reached, K - 1 more plans
+    from seeded starts on :data:`ATTEMPT_STREAM`, each with a fresh policy of the study's. With
+    ``EvaluationSettings.clearance`` its clearance is measured on the trajectory scored."""
     model = _model_for(member, task)
     sight = task_sight(scene, task, sights)
     gaze = None if task.gaze is None else _point(scene, task.gaze, f"task {task.name!r}.gaze")
@@ -493,13 +500,9 @@ def plan_case(study: Study, scene: Scene, member: ArticulatedModel, mi: int, tas
 
     start = case_start(model, checker, task.start if task.start is not None else study.start, active)
     planned = plan_from(start.q, case_rng(seed, x, mi, ti), policy)
-    n_solutions, ev = None, study.evaluation
-    if ev.accessibility_attempts > 1:
-        probe = _kept(checkers, "probe", lambda: probe_checker(scene))
-        n_solutions = count_solutions(planned, plan_from, model, checker, probe, active,
-                                      case_entropy(seed, x, mi, ti), ev.accessibility_attempts, ev.start_spread_rad)
+    ev = study.evaluation
     result, held = planned, None
-    if ev.predict_posture and planned.reached and isinstance(model, Mannequin):
+    if ev.predict_posture and (planned.reached or planned.status in SHORT_OF_TASK) and isinstance(model, Mannequin):
         hand = f"{'left' if task.effector.startswith('left') else 'right'}_hand"
         joints = held_joints(model, active, start)
         way_rng = np.random.default_rng([*case_entropy(seed, x, mi, ti), HELD_WAY_STREAM])
@@ -507,8 +510,17 @@ def plan_case(study: Study, scene: Scene, member: ArticulatedModel, mi: int, tas
                                          step=study.planner.step, load_kg=task.load_kg, hand=hand,
                                          idle=[j for j in joints if j not in active],
                                          resolution=study.planner.motion_resolution,
-                                         start_rng=np.random.default_rng([HELD_WAY_STREAM, mi, ti]), rng=way_rng)
-        result = rerouted(planned, model, Objective(model, terms), way)
+                                         start_rng=np.random.default_rng([HELD_WAY_STREAM, mi, ti]), rng=way_rng,
+                                         reached=planned.reached)
+        if held.predicted or planned.reached:
+            result = rerouted(planned, model, Objective(model, terms), way)
+        else:                 # the planner stopped short, and no posture or way was found either
+            held = None
+    n_solutions = None
+    if ev.accessibility_attempts > 1:
+        probe = _kept(checkers, "probe", lambda: probe_checker(scene))
+        n_solutions = count_solutions(result, plan_from, model, checker, probe, active, [ATTEMPT_STREAM, mi, ti],
+                                      ev.accessibility_attempts, ev.start_spread_rad)
     return Case(label=model.label, task=task.name, model=model, result=result, effector=task.effector,
                 target=target, active=active, gaze_target=gaze, load_kg=task.load_kg, hold_s=task.hold_s,
                 sight=sight, n_solutions=n_solutions, start=start, held=held,

@@ -98,9 +98,10 @@ STUDY = Study(
     # what cost in posture and sight, is the trade-off the front shows.
     reach_constraint=0.75,
     planner=PlannerSettings(step=0.04, eps=0.02, max_steps=400, max_interventions=20),
-    # The paper's accessibility: N ways in per case, from the ordinary plan and one seeded start
-    # (a second start doubles the run's planning for few more ways found: docs/models.md,
-    # "Accessibility as the number of solutions N")
+    # The paper's accessibility: N ways in per case, from the trajectory scored and one seeded
+    # start. With one plan per case (the default) everyone reaches on every front design, and
+    # accessibility is constant on the front (docs/models.md, "Accessibility as the number of
+    # solutions N")
     evaluation=EvaluationSettings(accessibility_attempts=2),
     # NSGA-II (the default): at this budget SMS-EMOA was ahead on 3 seeds of 5 and behind on 2,
     # a tie (bench.front_quality, docs/benchmarks.md)

@@ -56,11 +56,17 @@ HELD_TEXT = {"no better posture": "no more comfortable posture verified",
              "way blocked": "no way to a more comfortable one found"}
 
 
+def _finite(v: object) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
 def _held_text(c: dict) -> str:
     """'; held posture predicted (discomfort a -> b)' or why the planner's end was scored, from
     the breakdown's held fields (checked: a received folder may hold anything); '' without them."""
     why, after, before = c.get("held_posture"), c.get("discomfort"), c.get("planner_discomfort")
-    numbers = all(isinstance(v, (int, float)) and math.isfinite(v) for v in (after, before))
+    numbers = _finite(after) and _finite(before)
+    if why == "predicted" and c.get("planner_reached") is False and _finite(after):
+        return f"; the planner stopped short, reached by the way to the predicted held posture (discomfort {after:.3g})"
     if why == "predicted" and numbers:
         return f"; held posture predicted (discomfort {before:.3g} \u2192 {after:.3g})"
     if why in HELD_TEXT:

@@ -94,6 +94,30 @@ def test_without_prediction_the_planners_end_is_scored():
     assert not np.array_equal(case.result.path[-1], predicted.result.path[-1])
 
 
+@pytest.mark.parametrize("label", ["F5", "M95"])
+def test_a_plan_that_stops_short_reaches_by_the_way_to_the_held_posture(label):
+    # a planner given 3 steps runs out of budget short of the keyboard; the predicted posture and
+    # the way found to it from the plan's start reach, and the breakdown says the planner did not
+    planner = dataclasses.replace(kb.study(label).planner, max_steps=3)
+    study = dataclasses.replace(kb.study(label), planner=planner)
+    x = _x(study, kb.guideline(label))
+    plain = dataclasses.replace(study, evaluation=dataclasses.replace(study.evaluation, predict_posture=False))
+    _, short = evaluate_case(plain, x, 1, 0, 0)
+    assert short.status == "budget_spent" and short.budget == "max_steps"
+    case, score = evaluate_case(study, x, 1, 0, 0)
+    assert score.status == "reached" and score.budget is None and score.held_posture == "predicted"
+    assert score.planner_reached is False and score.planner_discomfort is None and score.rula is not None
+    T = case.model.fk(case.result.path)
+    assert Objective(case.model, [Reach("right_hand", case.target)]).distances(T[-1:])[0] <= study.planner.eps
+    checker = CollisionChecker(build_scene(study, study.space.decode(x)), case.model.body)
+    assert not checker.check(T).in_collision.any()
+    assert "the planner stopped short, reached by the way to the predicted held posture" in \
+        breakdown_html([score.as_dict()])
+    # the planner that reaches on its own says so
+    *_, reached = _typing(label, kb.guideline(label), 1)
+    assert reached.planner_reached is True and reached.planner_discomfort > reached.discomfort
+
+
 def test_predict_posture_must_be_a_bool():
     with pytest.raises(Exception, match="predict_posture"):
         EvaluationSettings(predict_posture="yes")

@@ -87,12 +87,21 @@ def test_local_minima_resolved_by_the_default_policy(centre):
     resolved = [c for c in result.evaluation.cases
                 if c.reached and c.interventions and any(helped for _, helped in c.interventions)]
     assert resolved, [c.as_dict() for c in result.evaluation.cases]
-    # plain SOO (no policy) stops at a local minimum in those same cases
+    # plain SOO (no policy) stops at a local minimum in those same cases (the planner's own
+    # verdict, without the held posture's way in)
     plain = dataclasses.replace(maintenance.STUDY, policy=None)
-    _, cases = plan_design(plain, x, seed=1, members=sorted({c.label for c in resolved}))
+    unrescued = dataclasses.replace(plain, evaluation=dataclasses.replace(plain.evaluation, predict_posture=False))
+    members = sorted({c.label for c in resolved})
+    _, cases = plan_design(unrescued, x, seed=1, members=members)
     status = {(c.label, c.task): c.result.status for c in cases}
     for c in resolved:
         assert status[(c.label, c.task)] is PlanStatus.NO_PATH, (c.label, c.task)
+    # with it, the way to the predicted held posture reaches where plain SOO stopped short
+    _, cases = plan_design(plain, x, seed=1, members=members)
+    held = {(c.label, c.task): c for c in cases}
+    for c in resolved:
+        case = held[(c.label, c.task)]
+        assert case.result.reached and case.held.predicted and not case.held.planner_reached, (c.label, c.task)
 
 
 @pytest.mark.slow

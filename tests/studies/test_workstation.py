@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from moo.cli import DEFAULT_STUDY
-from moo.study import evaluate_design
+from moo.report.noise import nudged
+from moo.study import evaluate_design, plan_design
 from moo.view.design import DesignSession
 from studies.workstation import DESK_FRONT, STUDY, shared_desk
 
@@ -113,3 +114,22 @@ def test_cedo_design_shows_evaluate_designs_scores_for_the_main_job_move_after_m
         back = session.wait(timeout=600)
         _same_result(back.result, shown.result)
         assert back.request > shown.request and again.values["desk_height"] == 0.70
+
+
+# A workstation design (bench.robustness's sample, --sample-seed 0) where the F50's typing has a
+# second way in: planned once with the way to the held posture, once from a perturbed start
+TWO_WAYS = np.array([0.7486, 0.1712, 0.1871, -0.1884, 0.3295, 0.3483, 2.1004])
+
+
+def _workstation_n(x: np.ndarray, seed: int) -> int:
+    _, (case,) = plan_design(STUDY, x, seed, members=["F50"], tasks=["type"])
+    return case.n_solutions
+
+
+def test_n_is_the_designs_not_the_seeds_nor_a_millimetres():
+    # attempt 0 is the way to the held posture, the others draw from a stream no seed or design
+    # moves (moo.study.ATTEMPT_STREAM): the same N on every seed and 1 mm away
+    x = STUDY.space.canonical(TWO_WAYS)
+    rng = np.random.default_rng(5)
+    assert [_workstation_n(x, s) for s in (1, 2, 3)] == [2, 2, 2]
+    assert [_workstation_n(nudged(STUDY, x, rng), 1) for _ in range(2)] == [2, 2]
