@@ -13,7 +13,7 @@ plan's status and interventions.
   with one attempt (the default), the number of cases whose plan reached its target;
 * accommodation: the share of people accommodated, a person (a case label) being accommodated
   when every one of their tasks reached (the ergonomist's "does it fit 90 % of our users?");
-* visibility: the mean, over the cases with something to see, of each case's graded
+* visibility: the mean, over the reached cases with something to see, of each case's graded
   visibility (:func:`case_visibility`): the weighted share of the object's surface the eyes see
   (``ergo.visibility.object_visibility``), over the task's time: the motion's frames and the
   held posture, each second counting alike;
@@ -22,11 +22,12 @@ plan's status and interventions.
 * fatigue: the fatigue index 1 - min residual capacity, averaged over the cases that reached
   (or the worst of them).
 
-Posture and fatigue mean something only where the task was done: an unreached case ends in
-whatever posture the planner gave up in, so it is scored and shown in its breakdown but left
-out of the design's RULA and fatigue. A design where no case reached has no posture to score:
-its RULA and fatigue are the worst ends of their natural ranges (:data:`UNREACHED`: RULA 7,
-fatigue 1, as ``ergo.objectives`` gives them), the values a failed design gets, so it can never
+Posture, fatigue and sight mean something only where the task was done: an unreached case
+ends in whatever posture the planner gave up in, after a way that depends on its seed, so it is
+scored and shown in its breakdown but left out of the design's visibility, RULA and fatigue. A
+design where no case reached has no posture to score: its visibility, RULA and fatigue are the
+worst ends of their natural ranges (:data:`UNREACHED`: visibility 0, RULA 7, fatigue 1, as
+``ergo.objectives`` gives them), the values a failed design gets, so it can never
 be best on posture and no NaN reaches a plot or a hypervolume. (The optimiser also makes
 "everyone reaches" a constraint by default: ``moo.study.Study.reach_constraint``.)
 """
@@ -59,9 +60,11 @@ from .visual_field import eye_rotation_weight
 
 AGGREGATES = ("mean", "worst")
 # The objectives computed over the reached cases only, and what they are when no case reached:
-# the worst end of each one's natural range (ergo.objectives).
+# the worst end of each one's natural range (ergo.objectives). Visibility too: what the eyes
+# saw on a way that did not get there is the planner's wandering, not the design's.
 POSTURE_OBJECTIVES = ("rula", "fatigue")
-UNREACHED = FrozenMap({n: spec(n).low if spec(n).maximised else spec(n).high for n in POSTURE_OBJECTIVES})
+REACHED_OBJECTIVES = ("visibility", *POSTURE_OBJECTIVES)
+UNREACHED = FrozenMap({n: spec(n).low if spec(n).maximised else spec(n).high for n in REACHED_OBJECTIVES})
 
 
 @dataclass(frozen=True)
@@ -500,15 +503,16 @@ def mean_solutions(scores: Sequence[CaseScore]) -> float:
 def aggregate(scores: Sequence[CaseScore], how: str = "mean") -> Evaluation:
     """The objectives from case scores: accessibility is the sum of the cases' N, the distinct
     successful trajectories (with one attempt per case, the number of reached cases), accommodation is
-    the share of people (labels) all of whose cases reached, visibility is over the cases with
-    something to see, RULA and fatigue over the reached cases only
-    (:data:`UNREACHED` when none reached); every case stays in ``cases``."""
+    the share of people (labels) all of whose cases reached, visibility over the reached cases
+    with something to see, RULA and fatigue over the reached cases (:data:`UNREACHED` when none
+    reached; visibility NaN when no case has anything to see); every case stays in ``cases``."""
     check_choice("aggregate", how, AGGREGATES)
     scores = tuple(scores)
     if not scores:
         raise fail("cases", scores, "a design needs at least one (mannequin, task) case")
-    seen = [c.visibility for c in scores if c.visibility is not None]
     reached = [c for c in scores if c.reached]
+    seen = [c.visibility for c in reached if c.visibility is not None]
+    to_see = any(c.visibility is not None for c in scores)
 
     def pick(name: str) -> float:
         if not reached:
@@ -523,7 +527,7 @@ def aggregate(scores: Sequence[CaseScore], how: str = "mean") -> Evaluation:
     return Evaluation(
         accessibility=float(sum(solutions(c) for c in scores)),
         accommodation=fitted / people,
-        visibility=float(np.mean(seen)) if seen else float("nan"),
+        visibility=float(np.mean(seen)) if seen else float(UNREACHED["visibility"]) if to_see else float("nan"),
         rula=pick("rula"),
         fatigue=pick("fatigue"),
         cases=scores,

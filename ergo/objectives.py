@@ -74,9 +74,9 @@ OBJECTIVES = FrozenMap({
         "share of people accommodated (every task reached), 0-1",
         "the share of the population accommodated: people all of whose tasks reached their target"),
     "visibility": ObjectiveSpec(
-        "visibility", Sense.MAX, 0.0, 1.0, "share seen", "share of the object seen, 0-1, mean over cases",
+        "visibility", Sense.MAX, 0.0, 1.0, "share seen", "share of the object seen, 0-1, mean over reached cases",
         "the weighted share of the object's surface the eyes see (in the visual field, not hidden by the "
-        "scene or the body), over the motion and the hold, averaged over the cases with something to see"),
+        "scene or the body), over the motion and the hold, averaged over the reached cases with something to see"),
     "rula": ObjectiveSpec(
         "rula", Sense.MIN, 1.0, 7.0, "score 1-7", "RULA grand score 1-7, {aggregate} over reached cases",
         "the RULA grand score of the held posture, over the cases that reached (McAtamney & Corlett 1993)"),

@@ -16,9 +16,8 @@ study whose digest differs, naming the parts that changed. What is hashed, part 
 * ``evaluation``: every field of the EvaluationSettings; with one attempt per case
   (``accessibility_attempts=1``) without the attempts' settings (``ATTEMPT_FIELDS``), which
   then change nothing, so an archive made before they existed still resumes; never
-  ``clearance``, which adds to the breakdown only (``REPORT_FIELDS``); and the versions of the
-  held posture's and the attempts' behaviour when they are used (``HELD_POSTURE_VERSION``,
-  ``ATTEMPTS_VERSION``);
+  ``clearance``, which adds to the breakdown only (``REPORT_FIELDS``); and the version of how
+  a design is evaluated (``EVALUATION_VERSION``);
 * ``objectives``: their names, in order;
 * ``constraints``: each constraint function's qualified name and source code;
 * ``reach_constraint``: the study's reach constraint setting ("everyone", "none" or a share of
@@ -70,23 +69,18 @@ ATTEMPT_FIELDS = ("accessibility_attempts", "start_spread_rad")
 REPORT_FIELDS = ("clearance",)
 
 
-# Changes of how a case is evaluated that no setting names, so that an archive evaluated before
-# one is refused for resuming. The held posture's 2: a plan that stops short reaches by the way
-# to the held posture. The attempts' 2: attempt 0 is the trajectory scored, and the others draw
-# from moo.study.ATTEMPT_STREAM.
-HELD_POSTURE_VERSION = 2
-ATTEMPTS_VERSION = 2
+# Changes of how a design is evaluated that no setting names, so that an archive evaluated
+# before one is refused for resuming. 2: a plan that stops short reaches by the way to the held
+# posture; with K > 1 attempt 0 is the trajectory scored and the others draw from
+# moo.study.ATTEMPT_STREAM; visibility is over the reached cases.
+EVALUATION_VERSION = 2
 
 
 def _evaluation(study: Study) -> dict:
     data = {k: v for k, v in _data(study.evaluation).items() if k not in REPORT_FIELDS}
     if study.evaluation.accessibility_attempts == 1:
         data = {k: v for k, v in data.items() if k not in ATTEMPT_FIELDS}
-    else:
-        data["attempts_version"] = ATTEMPTS_VERSION
-    if study.evaluation.predict_posture:
-        data["held_posture_version"] = HELD_POSTURE_VERSION
-    return data
+    return {**data, "version": EVALUATION_VERSION}
 
 
 def code_text(func: Callable) -> dict:

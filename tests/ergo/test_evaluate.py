@@ -1,5 +1,6 @@
 """From plans to the four objectives and the breakdown a designer reads."""
 
+import dataclasses
 import json
 import math
 
@@ -87,7 +88,7 @@ def test_an_unreached_case_counts_against_accessibility():
     near = score_case(reach_case(np.array([0.45, -0.25, 1.15]), scene), scene)
     assert far.status == "out_of_reach" and not far.reached and far.reach_margin < 0
     e = aggregate([near, far])
-    assert e.accessibility == 1.0 and e.visibility == pytest.approx(0.5 * (near.visibility + far.visibility))
+    assert e.accessibility == 1.0 and e.visibility == near.visibility
     # Posture and fatigue over the reached case only; the unreached one stays in the breakdown.
     assert e.rula == near.rula and e.fatigue == near.fatigue and e.cases == (near, far)
     assert aggregate([near, far], "worst").rula == near.rula
@@ -129,6 +130,18 @@ def test_accommodation_is_the_share_of_people_with_every_task_reached():
     everyone = aggregate([scored(3, 0.2, True, label) for label in ("P", "Q", "R")])
     assert everyone.accommodation == 1.0 and everyone.objectives(["accommodation"]) == {"accommodation": 1.0}
     assert (spec("accommodation").low, spec("accommodation").high, spec("accommodation").maximised) == (0.0, 1.0, True)
+
+
+def test_visibility_is_over_the_reached_cases_with_something_to_see():
+    # what the eyes saw on a way that did not get there is the planner's wandering: a case that
+    # gave up where the screen filled the view (1.0) does not lift the design's visibility
+    def seen(share, reached):
+        return dataclasses.replace(scored(3, 0.2, reached), visibility=share)
+
+    assert aggregate([seen(0.4, True), seen(1.0, False), seen(0.6, True)]).visibility == pytest.approx(0.5)
+    assert aggregate([seen(0.4, True), scored(3, 0.2, True)]).visibility == 0.4      # nothing to see: left out
+    assert aggregate([seen(1.0, False), scored(3, 0.2, True)]).visibility == UNREACHED["visibility"] == 0.0
+    assert math.isnan(aggregate([scored(3, 0.2, True), scored(1, 0.0, False)]).visibility)
 
 
 @pytest.mark.parametrize("how", ["mean", "worst"])
