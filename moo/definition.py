@@ -72,7 +72,8 @@ REPORT_FIELDS = ("clearance",)
 # Changes of how a design is evaluated that no setting names, so that an archive evaluated
 # before one is refused for resuming. 2: a plan that stops short reaches by the way to the held
 # posture; with K > 1 attempt 0 is the trajectory scored and the others draw from
-# moo.study.ATTEMPT_STREAM; visibility is over the reached cases.
+# moo.study.ATTEMPT_STREAM; visibility is over the reached cases; a case's random stream is the
+# same for every design (moo.study.case_entropy).
 EVALUATION_VERSION = 2
 
 

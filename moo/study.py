@@ -394,8 +394,10 @@ def design_entropy(x: np.ndarray) -> list[int]:
 
 
 def case_entropy(seed: int, x: np.ndarray, mannequin: int, task: int) -> list[int]:
-    """The SeedSequence entropy of one (design, mannequin, task)."""
-    return [int(seed), *design_entropy(x), mannequin, task]
+    """The SeedSequence entropy of one (mannequin, task) under a seed, the same for every design
+    ``x`` (common random numbers: two designs differ in their scores because they differ, and a
+    design moved by 1 mm is planned with the same draws; docs/guide.md)."""
+    return [int(seed), mannequin, task]
 
 
 # The held posture's way draws from streams of its own: from the plan's start, one that is the
@@ -411,7 +413,8 @@ ATTEMPT_STREAM = 2
 
 
 def case_rng(seed: int, x: np.ndarray, mannequin: int, task: int) -> np.random.Generator:
-    """The Generator of one (design, mannequin, task): independent of workers and order."""
+    """The Generator of one (mannequin, task) of design ``x`` under a seed (:func:`case_entropy`:
+    the same for every design): independent of workers and order."""
     return np.random.default_rng(np.random.SeedSequence(case_entropy(seed, x, mannequin, task)))
 
 
