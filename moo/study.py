@@ -3,9 +3,9 @@ is evaluated. The pure core of the optimiser: no pymoo and no joblib here.
 
 ``evaluate_design(study, x, seed)`` builds the scene of design x, plans every (mannequin, task)
 with the study's planner and policy, and scores the plans with ``ergo.evaluate``. Its random
-numbers come from ``SeedSequence((seed, x as integers, mannequin index, task index))``, so a
-result depends on nothing but (study, x, seed): not on the number of workers, the backend or
-the order of evaluation.
+numbers come from ``SeedSequence((seed, mannequin index, task index))``, the same for every
+design (:func:`case_entropy`), so a result depends on nothing but (study, x, seed): not on the
+number of workers, the backend or the order of evaluation.
 """
 
 from __future__ import annotations
