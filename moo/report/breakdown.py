@@ -40,10 +40,15 @@ def _pair(pair) -> str | None:
     return f"{pair[0]} against {pair[1]}"
 
 
+def _finite(v: object) -> bool:
+    """Whether a value read from a received breakdown is a finite number (not a bool)."""
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
 def _start_text(c: dict) -> str:
     """'; start moved ...' when the requested start collided and was moved, else ''."""
     deg = c.get("start_moved_deg")
-    if not isinstance(deg, (int, float)) or not math.isfinite(deg):
+    if not _finite(deg):
         return ""
     text = f"; start moved {deg:.0f}\u00b0"
     if c.get("start_moved_joint"):
@@ -54,10 +59,6 @@ def _start_text(c: dict) -> str:
 
 HELD_TEXT = {"no better posture": "no more comfortable posture verified",
              "way blocked": "no way to a more comfortable one found"}
-
-
-def _finite(v: object) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
 
 
 def _held_text(c: dict) -> str:
@@ -90,7 +91,7 @@ def _reach_cell(c: dict) -> tuple[str, str]:
         n = c.get("n_solutions")
         if n is not None and n != 1:      # several attempts per case (K > 1) found more ways in
             text += f"; {n} distinct solutions"
-        if c.get("clearance_m") is not None and math.isfinite(c["clearance_m"]):
+        if _finite(c.get("clearance_m")):
             text += f"; clearance {c['clearance_m']:.3f} m"
         return "good", esc(text + _start_text(c) + _held_text(c))
     why = STATUS_TEXT.get(status, status)
@@ -101,7 +102,7 @@ def _reach_cell(c: dict) -> tuple[str, str]:
     if short is not None:
         text += f"; {short:.3f} m short where the plan ended"
     margin = c.get("reach_margin")
-    if margin is not None and math.isfinite(margin):
+    if _finite(margin):
         text += (f"; target beyond the reach envelope by {-margin:.3f} m" if margin < 0
                  else f"; target within the reach envelope (margin {margin:.3f} m)")
     return "bad", esc(text)
@@ -203,7 +204,7 @@ def _breakdown_summary(cases: list) -> str:
 def _short(c: dict) -> float | None:
     """How far the effector ended from the target [m] (older archives: D at the end)."""
     short = c.get("short_m", c.get("distance"))
-    return float(short) if short is not None and math.isfinite(short) else None
+    return float(short) if _finite(short) else None
 
 
 def budget_warning(cases: list) -> str:
