@@ -235,15 +235,11 @@ class ConnectEscape:
         head = start.branch(joined[0])[::-1]        # from a trajectory posture: walk back to it first
         root = int(np.flatnonzero((trail == head[0]).all(axis=1))[0])
         path = np.vstack([trail[:root], head, goal.branch(joined[1])[1:]])
-        path = self._shortcut(path, search.leads_free, state.rng)
+        path = self.shortcut(path, search.leads_free, state.rng)
         # Postures a greedy step (dq) apart, as the greedy planner's own: the trajectory's frames
         # (and the time the ergonomic scores give its motion) do not depend on which agent
         # moved; the planner checks the motions between them at its motion resolution.
-        out = []
-        for p, q in zip(path[:-1], path[1:], strict=True):
-            out.extend(interpolate(p, q, state.dq))
-        Q = np.repeat(state.q[None], len(out), axis=0)
-        Q[:, act] = out
+        Q = _stepped(path, state.q, act, state.dq)
         Q = Q[:state.reachable_prefix(Q)]      # a tree edge walked backward is sampled anew
         if not len(Q):
             return None
@@ -260,13 +256,8 @@ class ConnectEscape:
 
     def shortcut(self, path: np.ndarray, leads_free: Callable[[np.ndarray, np.ndarray], bool],
                  rng: np.random.Generator) -> np.ndarray:
-        """The path with ``shortcuts`` seeded attempts to join two of its waypoints straight
-        (where ``leads_free`` says the segment is free): :meth:`_shortcut`."""
-        return self._shortcut(path, leads_free, rng)
-
-    def _shortcut(self, path: np.ndarray, leads_free: Callable[[np.ndarray, np.ndarray], bool],
-                  rng: np.random.Generator) -> np.ndarray:
-        """Seeded random shortcutting: join two random waypoints when the segment is free.
+        """Seeded random shortcutting, ``shortcuts`` attempts: join two random waypoints when
+        ``leads_free`` says the segment between them is free.
 
         The pair of each attempt is ``np.sort(rng.choice(n, 2, replace=False))``; below
         _CHOICE_FLOYD waypoints it is drawn by :class:`ShortcutPairs`, the same values and Generator
@@ -407,8 +398,15 @@ def connect_postures(model: ArticulatedModel, checker: ScreeningChecker, active:
         return None
     path = np.vstack([start.branch(joined[0])[::-1], goal.branch(joined[1])[1:]])
     path = ConnectEscape(shortcuts=shortcuts).shortcut(path, search.leads_free, rng)
-    out = [q for p, r in zip(path[:-1], path[1:], strict=True) for q in interpolate(p, r, step)]
-    Q = np.repeat(a[None], len(out), axis=0)
-    Q[:, act] = out
+    Q = _stepped(path, a, act, step)
     Q[-1] = b
+    return Q
+
+
+def _stepped(path: np.ndarray, q: np.ndarray, act: np.ndarray, step: float) -> np.ndarray:
+    """The full postures (the others' joints at q) along waypoints ``path`` of the active joints
+    ``act``, no joint moving more than ``step`` at once, the first waypoint left out."""
+    out = [p for p0, p1 in zip(path[:-1], path[1:], strict=True) for p in interpolate(p0, p1, step)]
+    Q = np.repeat(q[None], len(out), axis=0)
+    Q[:, act] = out
     return Q
