@@ -475,7 +475,7 @@ def predict_held_posture(model: Mannequin, checker: CollisionChecker, terms: Seq
         if best is not None:
             break
     after = math.inf if best is None else full.discomfort(best, load_kg)
-    if best is None or after >= before:
+    if after >= before:                 # no solve found one (inf), or not a better one
         return HeldPosture(frozen_array(q_end), before, before, "no better posture", reached), path
     way = _way(model, checker, path, best, step, active, idle, resolution, start_rng, rng)
     if way is None:
