@@ -347,7 +347,8 @@ def _rula_input(p: Posture, s: EvaluationSettings, side: Side, load_kg: float, h
     )
 
 
-def _side(effector: str) -> Side:
+def effector_side(effector: str) -> Side:
+    """The body side an effector name belongs to ("left_..." the left, any other the right)."""
     return Side.LEFT if effector.startswith("left") else Side.RIGHT
 
 
@@ -355,7 +356,7 @@ def score_case(case: Case, scene: Scene | None,
                settings: EvaluationSettings = EvaluationSettings()) -> CaseScore:
     """Read one case's trajectory: RULA, fatigue, visibility, reach margin, status."""
     model, path, result = case.model, case.result.path, case.result
-    side = _side(case.effector)
+    side = effector_side(case.effector)
     dt = settings.step_time_s
     # The trajectory's forward kinematics, once: posture, statics, sight and the end point read it.
     T = model.fk(path)

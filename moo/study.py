@@ -34,6 +34,7 @@ from ergo.evaluate import (
     EvaluationSettings,
     accommodated,
     aggregate,
+    effector_side,
     score_case,
 )
 from ergo.held_posture import predict_held_posture, rerouted
@@ -506,7 +507,7 @@ def plan_case(study: Study, scene: Scene, member: ArticulatedModel, mi: int, tas
     ev = study.evaluation
     result, held = planned, None
     if ev.predict_posture and (planned.reached or planned.status in SHORT_OF_TASK) and isinstance(model, Mannequin):
-        hand = f"{'left' if task.effector.startswith('left') else 'right'}_hand"
+        hand = f"{effector_side(task.effector).value}_hand"
         joints = held_joints(model, active, start)
         way_rng = np.random.default_rng([*case_entropy(seed, x, mi, ti), HELD_WAY_STREAM])
         held, way = predict_held_posture(model, checker, terms, joints, planned.path, eps=study.planner.eps,
