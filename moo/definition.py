@@ -73,8 +73,9 @@ REPORT_FIELDS = ("clearance",)
 # before one is refused for resuming. 2: a plan that stops short reaches by the way to the held
 # posture; with K > 1 attempt 0 is the trajectory scored and the others draw from
 # moo.study.ATTEMPT_STREAM; visibility is over the reached cases; a case's random stream is the
-# same for every design (moo.study.case_entropy).
-EVALUATION_VERSION = 2
+# same for every design (moo.study.case_entropy). 3: the hand is flat, sized from ANSUR II
+# (kinematics.model.hand), and the forearm's capsule ends at the wrist.
+EVALUATION_VERSION = 3
 
 
 def _evaluation(study: Study) -> dict:

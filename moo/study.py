@@ -41,7 +41,6 @@ from ergo.held_posture import predict_held_posture, rerouted
 from ergo.sight import SIGHT_SPECS, SightTarget
 from ergo.solutions import path_clearance, probe_checker
 from kinematics.errors import (
-    InputError,
     check_choice,
     check_finite_array,
     check_finite_number,
@@ -56,6 +55,7 @@ from kinematics.scene import CollisionChecker, Scene
 
 from .algorithm_names import ALGORITHMS, DEFAULT_ALGORITHM
 from .attempts import count_solutions
+from .design_scene import build_scene, reach_point, scene_point
 from .folder import write_file
 from .space import DesignSpace
 from .starts import case_start, check_start, check_start_joints, held_joints
@@ -166,12 +166,6 @@ def _check_active(field_name: str, active: Any) -> tuple:
     if not items or not (names or indices) or len(set(items)) != len(items):
         raise fail(field_name, items, allowed)
     return items if names else tuple(int(a) for a in items)
-
-
-def _point(scene: Scene, ref, what: str) -> np.ndarray:
-    if isinstance(ref, str):
-        return scene.target(ref).position
-    return check_finite_array(what, ref, (3,))
 
 
 @dataclass(frozen=True)
@@ -484,13 +478,13 @@ def plan_case(study: Study, scene: Scene, member: ArticulatedModel, mi: int, tas
     ``EvaluationSettings.clearance`` its clearance is measured on the trajectory scored."""
     model = _model_for(member, task)
     sight = task_sight(scene, task, sights)
-    gaze = None if task.gaze is None else _point(scene, task.gaze, f"task {task.name!r}.gaze")
+    gaze = None if task.gaze is None else scene_point(scene, task.gaze, f"task {task.name!r}.gaze")
     if gaze is None and sight is not None:
         gaze = sight.centre
     if task.target is None:           # a task of looking: the eyes' line of sight is the objective
         target, terms = gaze, [Gaze(gaze, effector=task.effector, weight=task.gaze_weight)]
     else:
-        target = _point(scene, task.target, f"task {task.name!r}.target")
+        target = reach_point(scene, task.target, model, f"task {task.name!r}.target")
         terms = [Reach(task.effector, target)]
         if gaze is not None:
             terms.append(Gaze(gaze, weight=task.gaze_weight))
@@ -529,20 +523,6 @@ def plan_case(study: Study, scene: Scene, member: ArticulatedModel, mi: int, tas
                 target=target, active=active, gaze_target=gaze, load_kg=task.load_kg, hold_s=task.hold_s,
                 sight=sight, n_solutions=n_solutions, start=start, held=held,
                 clearance_m=path_clearance(model, checker, result.path) if ev.clearance else None)
-
-
-def build_scene(study: Study, design: dict) -> Scene:
-    """The study's scene for a design; a builder's own failure becomes an InputError naming it."""
-    name = getattr(study.build_scene, "__name__", repr(study.build_scene))
-    try:
-        scene = study.build_scene(design)
-    except InputError:
-        raise
-    except Exception as exc:      # the user's code: say whose and what, keep the cause chained
-        raise InputError(f"build_scene={name}: raised {type(exc).__name__}: {exc}") from exc
-    if not isinstance(scene, Scene):
-        raise fail("build_scene", name, f"must return a kinematics.scene.Scene, not {type(scene).__name__}")
-    return scene
 
 
 def plan_design(study: Study, x: np.ndarray | Sequence[float], seed: int, *, members: Sequence[str] | None = None,

@@ -56,10 +56,8 @@ FILTER_Y = -0.12        # the filter's axis, a little to the person's right [m]
 FILTER_Z = 1.20
 FILTER_R = 0.045        # canister radius and length [m]
 FILTER_L = 0.14
-# A target is the grip centre (mid-palm) when the fingertips touch the part: the capsule hand
-# reaches 0.6 hand lengths (10-12 cm) beyond the grip centre.
-GRIP_GAP = 0.12         # the grip, in front of the canister's end cap [m]
-KNOB_GAP = 0.12         # the grip, in front of the latch knob [m]
+# The hand reaches the filter and the latch with its fingertips (contacts, Scene.add_contact):
+# each person's grip centre stands off the part by their own hand (kinematics.model.hand).
 LATCH_DEPTH = 0.025     # the latch knob stands this far proud of the panel [m]
 PIPE_R = 0.022
 PIPE_GAP = 0.06         # the pipe's axis behind the panel's back face [m]
@@ -203,9 +201,9 @@ def maintenance_bay(design: dict) -> Scene:
     # The bracket is bolted to the right wall, its shelf pointing into the bay (+y).
     s.add_mesh_file("bracket", BRACKET_FILE, _pose(back + 0.04, WALL_Y, design["bracket_z"]), scale=0.001)
 
-    s.add_target("filter", (face - GRIP_GAP, FILTER_Y, FILTER_Z))     # the grip, in front of the face
+    s.add_contact("filter", (face, FILTER_Y, FILTER_Z), (-1.0, 0.0, 0.0), touch="fingertip")
     s.add_target("filter_face", (face, FILTER_Y, FILTER_Z))           # what the eyes must see
-    s.add_target("latch", (front - LATCH_DEPTH - KNOB_GAP, latch[1], latch[2]))
+    s.add_contact("latch", (front - LATCH_DEPTH, latch[1], latch[2]), (-1.0, 0.0, 0.0), touch="fingertip")
     s.add_target("latch_face", (front - LATCH_DEPTH, latch[1], latch[2]))
     return s
 

@@ -25,7 +25,7 @@ DESK_DEPTH = 0.80
 DESK_WIDTH = 1.40
 TOP = 0.03                # desk top thickness [m]
 SCREEN = (0.02, 0.55, 0.33)   # screen depth, width, height [m]
-TOUCH_OFFSET = 0.08       # the grip point stands off the screen by the fingers' length [m]
+TOUCH_ABOVE = 0.06        # the touched point above the screen's centre, along its face [m]
 # What the eyes must see: the screen's face (its -x side faces the sitter), its text 3.5 mm high
 # (a study setting: 12-13 px capitals at a 0.28 mm pixel pitch), read best 0.50-0.75 m away
 # (characters of 24 to 16 arcmin; ergo.visual_field).
@@ -47,7 +47,7 @@ def workstation(design: dict) -> Scene:
     s.add_box("keyboard", (0.16, 0.45, 0.03), pose(DESK_FRONT + 0.17, -0.05, h + 0.015))
     mx, my = design["mouse_x"], design["mouse_y"]
     s.add_box("mouse", (0.10, 0.06, 0.035), pose(DESK_FRONT + mx, my, h + 0.0175))
-    s.add_target("mouse", (DESK_FRONT + mx, my, h + 0.035 + 0.045))          # the palm over the mouse
+    s.add_contact("mouse", (DESK_FRONT + mx, my, h + 0.035))                # the palm on the mouse
     tilt = math.radians(design["screen_tilt"])
     centre = np.array([DESK_FRONT + design["screen_distance"], -0.05, h + design["screen_height"]])
     s.add_box("screen", SCREEN, pose(*centre, pitch=tilt))                   # its top tilted away
@@ -56,7 +56,8 @@ def workstation(design: dict) -> Scene:
               pose(centre[0] + 0.05, -0.05, h + (design["screen_height"] - SCREEN[2] / 2) / 2))
     face = centre + normal * SCREEN[0] / 2
     s.add_target("screen_centre", face)
-    s.add_target("screen_touch", face + normal * TOUCH_OFFSET + [0.0, 0.0, 0.06])
+    up = np.array([math.sin(tilt), 0.0, math.cos(tilt)])                    # up the tilted face
+    s.add_contact("screen_touch", face + TOUCH_ABOVE * up, normal, touch="fingertip")
     return s
 
 

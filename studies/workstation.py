@@ -41,13 +41,12 @@ DESK_FRONT = 0.55          # the desk's front edge ahead of the sitter's hip joi
 DESK_DEPTH = 0.80
 DESK_WIDTH = 1.40
 KEYBOARD = (0.16, 0.45, 0.03)   # depth, width, height [m]
-PALM = 0.045               # the grip centre above a key or the mouse: the palm's half thickness [m]
 HOME_ROW_Y = -0.12         # the right hand's home row, right of the keyboard's centre line [m]
 
 
 def shared_desk(design: dict) -> Scene:
     """The desk, the keyboard, the mouse and the screen of one design, in front of a seated
-    person at the origin; targets ``keys`` and ``mouse`` (grip centres) and ``screen_centre``
+    person at the origin; targets ``keys`` and ``mouse`` (where the palm rests) and ``screen_centre``
     (what the eyes look at)."""
     s = Scene("shared workstation")
     h = design["desk_height"]
@@ -55,10 +54,10 @@ def shared_desk(design: dict) -> Scene:
     s.add_box("modesty_panel", (0.02, DESK_WIDTH, 0.35), pose(DESK_FRONT + DESK_DEPTH - 0.05, -0.1, h - TOP - 0.175))
     kx = DESK_FRONT + design["keyboard_x"]
     s.add_box("keyboard", KEYBOARD, pose(kx, -0.05, h + KEYBOARD[2] / 2))
-    s.add_target("keys", (kx, HOME_ROW_Y, h + KEYBOARD[2] + PALM))
+    s.add_contact("keys", (kx, HOME_ROW_Y, h + KEYBOARD[2]))          # the palm on the home row
     mx, my = design["mouse_x"], design["mouse_y"]
     s.add_box("mouse", (0.10, 0.06, 0.035), pose(DESK_FRONT + mx, my, h + 0.0175))
-    s.add_target("mouse", (DESK_FRONT + mx, my, h + 0.035 + PALM))
+    s.add_contact("mouse", (DESK_FRONT + mx, my, h + 0.035))          # the palm on the mouse
     tilt = math.radians(design["screen_tilt"])
     stand = design["screen_height"] - SCREEN[2] / 2
     centre = np.array([DESK_FRONT + design["screen_distance"], -0.05, h + design["screen_height"]])

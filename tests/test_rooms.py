@@ -23,8 +23,8 @@ SHIMS = {"run", "problem", "archive", "lock", "faults", "indicators", "results",
 # and the view all need them, so they sit where every room may import them (issue 26);
 # algorithm_names: the search algorithms' names, for the study and the parser alike; starts: a
 # case's start posture, part of the study's evaluation
-CORE = {"space", "study", "algorithm_names", "attempts", "definition", "summary", "geometry", "folder", "text",
-        "starts"}
+CORE = {"space", "study", "design_scene", "algorithm_names", "attempts", "definition", "summary", "geometry", "folder",
+        "text", "starts"}
 
 
 def _moo_imports(path: Path) -> list[tuple[int, str]]:

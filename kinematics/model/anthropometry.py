@@ -2,7 +2,8 @@
 
 Segment lengths and landmark heights: Drillis & Contini 1966, via Winter 2009, Fig. 4.1.
 Segment masses and centres of mass: de Leva 1996, Table 4. Capsule radii: ANSUR II (Gordon et
-al. 2014), scaled by the Rohrer index so heavier people of a stature are wider. Populations of
+al. 2014), scaled by the Rohrer index so heavier people of a stature are wider. The hand's
+breadth and thickness: ANSUR II medians as fractions of stature. Populations of
 people live in :mod:`kinematics.model.population`.
 """
 
@@ -37,8 +38,18 @@ DRILLIS_CONTINI = MappingProxyType({
     "eye_height": 0.936,
 })
 
+# The hand's breadth and thickness as fractions of stature, (female, male): the ANSUR II median
+# over subjects (Gordon et al. 2014) of handbreadth / stature, and of t / stature where t is the
+# thickness of a stadium (a rectangle with half-disc ends) of the measured hand circumference C
+# and breadth B: C = 2 (B - t) + pi t, so t = (C - 2 B) / (pi - 2) (26.3 / 31.5 mm median; the
+# survey measures no thickness). Both are measured around the metacarpals.
+HAND_RATIO = MappingProxyType({
+    "hand_breadth": (0.0480, 0.0502),
+    "hand_thickness": (0.0161, 0.0177),
+})
+
 # The names a user may override with measured lengths [m].
-LENGTH_NAMES = tuple(DRILLIS_CONTINI)
+LENGTH_NAMES = tuple(DRILLIS_CONTINI) + tuple(HAND_RATIO)
 
 SEGMENTS = ("head", "trunk", "upper_arm", "forearm", "hand", "thigh", "shank", "foot")
 
@@ -126,10 +137,13 @@ class Anthropometry:
         return SEXES.index(self.sex)
 
     def length(self, name: str) -> float:
-        """A segment length or landmark height [m]: the measured value if given, else D&C."""
+        """A segment length, landmark height or hand size [m]: the measured value if given, else
+        Drillis & Contini's fraction of stature (the hand's breadth and thickness: ``HAND_RATIO``)."""
         check_choice("length name", name, LENGTH_NAMES)
         if name in self.lengths:
             return self.lengths[name]
+        if name in HAND_RATIO:
+            return HAND_RATIO[name][self._sex_index] * self.stature_m
         return DRILLIS_CONTINI[name] * self.stature_m
 
     def segment_mass(self, segment: str) -> float:

@@ -30,6 +30,7 @@ from kinematics.errors import check_choice, check_finite_number, fail, frozen_ar
 from kinematics.frozen import FrozenMap
 from kinematics.model.anthropometry import Anthropometry
 from kinematics.model.body import ArticulatedModel, Body, Capsule, Effector, Segment
+from kinematics.model.hand import GRIP_FRACTION, PALM_FRACTION, hand_capsules
 from kinematics.model.mdh import KinematicTree, MDHJoint
 
 POSTURES = ("standing", "seated")
@@ -100,10 +101,6 @@ RANGE_OF_MOTION_DEG = FrozenMap({
 LUMBAR_ABOVE_HIP = 0.035   # the spine's pivot (about L5/S1) above the hip-joint line
 EYE_FORWARD = 0.046        # the eyes ahead of the neck's axis
 HEAD_FORWARD = 0.020       # the head capsule's axis ahead of the neck's axis
-# The grip centre and the third metacarpal head as fractions of hand length from the wrist:
-# ANSUR II medians give palm length / hand length = 0.60 for both sexes (Gordon et al. 2014).
-GRIP_FRACTION = 0.40
-PALM_FRACTION = 0.60
 # Normal line of sight 15 deg below the horizontal (MIL-STD-1472H, 2020, 5.2.1.1; Grandjean 1988).
 LINE_OF_SIGHT_DOWN_DEG = 15.0
 # The rest postures (``q_home``) leave this gap between the resting hand and the thigh [m]
@@ -178,9 +175,10 @@ def mannequin(anthropometry: Anthropometry, *, label: str | None = None,
     Returns
     -------
     Mannequin
-        ``tree`` (28 joints), ``body`` (10 parts: head, torso, upper arms, lower arms with
-        hands, thighs, shanks), ``effectors`` (``right_hand``, ``left_hand`` at the grip centre,
-        ``eyes`` with a line of sight), ``groups``, ``q_home`` (the rest posture), ``segments``
+        ``tree`` (28 joints), ``body`` (10 parts: head, torso, upper arms, lower arms, each a
+        forearm and a flat hand of three capsules (``kinematics.model.hand``), thighs,
+        shanks), ``effectors`` (``right_hand``, ``left_hand`` at the grip centre, ``eyes`` with
+        a line of sight), ``groups``, ``q_home`` (the rest posture), ``segments``
         (de Leva masses and centres of mass).
     """
     if not isinstance(anthropometry, Anthropometry):
@@ -268,13 +266,14 @@ def mannequin(anthropometry: Anthropometry, *, label: str | None = None,
     ]
     for side in Side:
         upper, fore, hand, shoulder, elbow, wrist = arm_frames[side]
-        fingertip = wrist - [0.0, 0.0, L("hand")]
         shapes += [
             capsule(f"{side.value}_upper_arm", upper, shoulder, elbow, r("upper_arm")),
-            capsule(f"{side.value}_forearm", fore, elbow, wrist, r("lower_arm"), part=f"{side.value}_lower_arm"),
-            capsule(f"{side.value}_hand", hand, wrist, fingertip - [0, 0, -r("lower_arm")], r("lower_arm"),
+            # The forearm's cap ends at the wrist, so it does not thicken the hand.
+            capsule(f"{side.value}_forearm", fore, elbow, wrist + [0, 0, r("lower_arm")], r("lower_arm"),
                     part=f"{side.value}_lower_arm"),
         ]
+        shapes += [capsule(name, hand, p0, p1, radius, part=f"{side.value}_lower_arm")
+                   for name, p0, p1, radius in hand_capsules(a, side.value, wrist)]
     for side in Side:
         thigh, shank, hip, knee, ankle = leg_frames[side]
         shapes += [capsule(f"{side.value}_thigh", thigh, hip, knee, r("thigh")),
@@ -322,24 +321,24 @@ def rest_arm_angles(a: Anthropometry, shoulder_z: float, posture: str) -> dict[s
     """The arm's joint angles [rad] of the rest posture, from the person's own lengths and radii.
 
     The arm is the straight chain of the upper arm, the forearm and the hand (wrist and forearm
-    neutral); its lowest axis point is the hand capsule's distal end, at ``ell`` = forearm + hand
-    - lower-arm radius from the elbow. ``shoulder_z`` is the shoulder joint above the hip joints
-    [m]. The clearance wanted between arm and thigh capsules is c = thigh radius + lower-arm
-    radius + ``REST_GAP``.
+    neutral); the hand's axis ends at ``ell`` = forearm + hand - hand thickness / 2 from the
+    elbow. ``shoulder_z`` is the shoulder joint above the hip joints [m].
 
     * standing: the arms hang at the sides, abducted just enough that the arm's axis passes the
-      top of the thigh (the hip joint) at c: with A = (shoulder width - hip width) / 2 and
+      top of the thigh (the hip joint) at c = thigh radius + forearm radius + ``REST_GAP``
+      (the forearm passes the hip): with A = (shoulder width - hip width) / 2 and
       B = ``shoulder_z``, A cos(abd) + B sin(abd) = c (0 when the shoulders are wide enough).
-    * seated: the upper arms hang, the elbows bend until the hand's distal end rests c above
-      the thigh's axis (the thighs are horizontal at the hip joints' height): cos(elbow) =
-      (``shoulder_z`` - upper arm - c) / ell; the shoulders rotate inward until that end lies
-      over the thigh's axis: sin(rotation) = A / (ell sin(elbow)).
+    * seated: the upper arms hang, the elbows bend until the hand rests on the thigh (the
+      thighs are horizontal at the hip joints' height). The hand rests thumb up, so its lowest
+      point is the ulnar capsule's tip, w = (breadth - thickness) / 2 behind and below the
+      axis end: with c = thigh radius + thickness / 2 + ``REST_GAP`` above the thigh's axis,
+      ell cos(elbow) + w sin(elbow) = ``shoulder_z`` - upper arm - c. The shoulders rotate
+      inward until the axis end lies over the thigh's axis: sin(rotation) = A / (ell sin(elbow)).
 
     Each angle is clipped to its joint's range. The tests check with FCL that the posture is
     free of the body's own capsules and the hand ``REST_GAP`` above the thigh, F5 to M95.
     """
     L, r = a.length, a.radius
-    c = r("thigh") + r("lower_arm") + REST_GAP
     lateral = (L("shoulder_width") - L("hip_width")) / 2
 
     def clip(name: str, angle: float) -> float:
@@ -347,10 +346,16 @@ def rest_arm_angles(a: Anthropometry, shoulder_z: float, posture: str) -> dict[s
         return min(max(angle, lo), hi)
 
     if posture == "standing":
+        c = r("thigh") + r("lower_arm") + REST_GAP
         abd = math.asin(min(1.0, c / math.hypot(lateral, shoulder_z))) - math.atan2(lateral, shoulder_z)
         return {"shoulder_abduction": clip("shoulder_abduction", max(0.0, abd))}
-    ell = L("forearm") + L("hand") - r("lower_arm")
-    elbow = math.acos(min(1.0, max(0.0, (shoulder_z - L("upper_arm") - c) / ell)))
+    t = L("hand_thickness")
+    ell, w = L("forearm") + L("hand") - t / 2, (L("hand_breadth") - t) / 2
+    c = r("thigh") + t / 2 + REST_GAP
+    # ell cos(e) + w sin(e) = R cos(e - phi), R = hypot(ell, w), phi = atan2(w, ell)
+    reach = math.hypot(ell, w)
+    drop = min(1.0, max(-1.0, (shoulder_z - L("upper_arm") - c) / reach))
+    elbow = max(0.0, math.atan2(w, ell) + math.acos(drop))
     across = lateral / (ell * math.sin(elbow)) if elbow > 0 else 0.0
     rotation = math.asin(min(1.0, max(-1.0, across)))
     return {"elbow_flexion": clip("elbow_flexion", elbow), "shoulder_rotation": clip("shoulder_rotation", rotation)}

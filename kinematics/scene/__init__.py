@@ -4,12 +4,12 @@ planners."""
 
 from kinematics.lazy import lazy_names
 
-__all__ = ["CollisionChecker", "CollisionReport", "KINDS", "Obstacle", "ObstacleKind", "POSE_TOLERANCE", "Scene",
-           "Target", "clean_polygon", "convex_pieces", "pose", "reference_in_collision"]
+__all__ = ["CollisionChecker", "CollisionReport", "Contact", "KINDS", "Obstacle", "ObstacleKind", "POSE_TOLERANCE",
+           "Scene", "Target", "clean_polygon", "convex_pieces", "pose", "reference_in_collision"]
 
 __getattr__, __dir__ = lazy_names(__name__, {
     "kinematics.scene.collision": ("CollisionChecker", "CollisionReport", "reference_in_collision"),
     "kinematics.scene.polygon": ("clean_polygon", "convex_pieces"),
     "kinematics.scene.poses": ("pose",),
-    "kinematics.scene.scene": ("KINDS", "POSE_TOLERANCE", "Obstacle", "ObstacleKind", "Scene", "Target"),
+    "kinematics.scene.scene": ("Contact", "KINDS", "POSE_TOLERANCE", "Obstacle", "ObstacleKind", "Scene", "Target"),
 })

@@ -35,8 +35,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from kinematics.errors import check_finite_array, check_finite_number, fail, frozen_array
+from kinematics.errors import check_choice, check_finite_array, check_finite_number, fail, frozen_array
 from kinematics.frozen import DerivedCache, FrozenMap
+from kinematics.model.hand import TOUCHES
 from kinematics.scene.meshes import mesh_arrays, read_mesh_file
 from kinematics.scene.polygon import clean_polygon, convex_pieces, convex_prism_faces, ear_clip, extrude, prism_mesh
 
@@ -113,16 +114,31 @@ def _transform_points(pose: np.ndarray, points: np.ndarray) -> np.ndarray:
 
 # --------------------------------------------------------------------------- data
 @dataclass(frozen=True, eq=False)
+class Contact:
+    """How a hand meets a surface at a target (:meth:`Scene.add_contact`).
+
+    normal : (3,) float, the surface's outward unit normal at the target
+    touch : "palm" or "fingertip" (``kinematics.model.hand.TOUCHES``), the part of the hand on it
+    """
+
+    normal: np.ndarray
+    touch: str
+
+
+@dataclass(frozen=True, eq=False)
 class Target:
     """A named point to reach or look at, optionally with a frame.
 
     position : (3,) float, world position [m]
     rotation : (3, 3) float or None, world orientation of the target frame
+    contact : Contact or None; when given, ``position`` is a point on a surface, and a hand's
+        grip centre goes to its own standoff off it (``kinematics.model.hand.grip_standoff``)
     """
 
     name: str
     position: np.ndarray
     rotation: np.ndarray | None = None
+    contact: Contact | None = None
 
     @property
     def pose(self) -> np.ndarray:
@@ -496,6 +512,34 @@ class Scene(DerivedCache):
                 raise fail(f"target {name!r}.rotation", f"array of shape {Rin.shape}", "expected (3, 3) or (4, 4)")
             R = _check_rotation(f"target {name!r}.rotation", R)
         self._targets[name] = Target(name, frozen_array(p), None if R is None else frozen_array(R))
+        return self
+
+    def add_contact(self, name: str, point: ArrayLike, normal: ArrayLike = (0.0, 0.0, 1.0), *,
+                    touch: str = "palm") -> Scene:
+        """A named target on a surface the hand touches: where the palm or a fingertip goes.
+
+        The grip centre is placed off the surface for each person, by their own hand
+        (``kinematics.model.hand.grip_standoff``): the palm's half thickness, or the grip
+        centre to the fingertip, plus a few millimetres. So the study gives where the hand
+        touches, not a palm offset.
+
+        Parameters
+        ----------
+        name : str, unique among targets
+        point : (3,) float, the point touched on the surface [m]
+        normal : (3,) float, the surface's outward normal there (normalised here); default up,
+            a hand resting on a top face
+        touch : "palm" (flat on it: a mouse, keys, a box's side) or "fingertip" (pointing into
+            it: a button, a touch screen)
+        """
+        name = _check_name("target name", name, self._targets, "target")
+        p = check_finite_array(f"target {name!r}.point", point, (3,))
+        n = check_finite_array(f"target {name!r}.normal", normal, (3,))
+        if np.linalg.norm(n) < 1e-9:
+            raise fail(f"target {name!r}.normal", n.tolist(), "expected a non-zero direction")
+        check_choice(f"target {name!r}.touch", touch, TOUCHES)
+        contact = Contact(frozen_array(n / np.linalg.norm(n)), touch)
+        self._targets[name] = Target(name, frozen_array(p), None, contact)
         return self
 
     def target(self, name: str) -> Target:

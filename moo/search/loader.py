@@ -26,6 +26,7 @@ from pathlib import Path
 from kinematics.errors import InputError, fail
 
 from ..definition import check_same_definition
+from ..design_scene import check_targets
 from ..folder import check_folder
 from ..study import Study
 from .archive import ARCHIVE, read_snapshot
@@ -87,6 +88,7 @@ def load_study(reference: str) -> Study:
     study = getattr(module, attr, None)
     if not isinstance(study, Study):
         raise fail("study", reference, f"does not define a moo.study.Study named {attr}")
+    check_targets(study)
     return _portable(study) if target.endswith(".py") else study
 
 

@@ -39,6 +39,7 @@ from kinematics.compiled import kernels_cached
 from kinematics.errors import InputError, check_choice, check_int, fail
 
 from ..definition import check_same_definition, fingerprint
+from ..design_scene import check_targets
 from ..folder import check_folder
 from ..study import DesignResult, Study
 from ..summary import study_record
@@ -163,6 +164,7 @@ def run_study(study: Study, seed: int = 1, pop_size: int = 20, n_gen: int = 10, 
 
     if not isinstance(study, Study):
         raise fail("study", study, "expected a moo.study.Study")
+    check_targets(study)
     seed = check_int("seed", seed, low=0)
     pop_size = check_int("pop_size", pop_size, low=2)
     n_gen = check_int("n_gen", n_gen, low=1)

@@ -43,7 +43,9 @@ def _typing(label: str, design: dict, seed: int, **evaluation):
     return study, x, case, score
 
 
-@pytest.mark.parametrize("label", ["F5", "M95"])
+# M50 and M95: the planner reaches the guideline keys on its own on seed 1 (F5's plan stops short
+# of the palm's place on the keys on seed 1, and is reached by the held posture's way)
+@pytest.mark.parametrize("label", ["M50", "M95"])
 def test_the_held_posture_reaches_is_free_and_more_comfortable_than_the_planners_end(label):
     study, x, case, score = _typing(label, kb.guideline(label), 1)
     assert score.status == "reached" and score.held_posture == "predicted", score
@@ -113,8 +115,8 @@ def test_a_plan_that_stops_short_reaches_by_the_way_to_the_held_posture(label):
     assert not checker.check(T).in_collision.any()
     assert "the planner stopped short, reached by the way to the predicted held posture" in \
         breakdown_html([score.as_dict()])
-    # the planner that reaches on its own says so
-    *_, reached = _typing(label, kb.guideline(label), 1)
+    # the planner that reaches on its own says so (M50's, on seed 1)
+    *_, reached = _typing("M50", kb.guideline("M50"), 1)
     assert reached.planner_reached is True and reached.planner_discomfort > reached.discomfort
 
 
@@ -172,7 +174,7 @@ def test_the_guideline_keyboard_ranks_first_on_every_seed(label, worse):
 
 
 def test_the_breakdown_says_how_the_scored_posture_was_found():
-    *_, score = _typing("F5", kb.guideline("F5"), 1)
+    *_, score = _typing("M50", kb.guideline("M50"), 1)
     html = breakdown_html([score.as_dict()])
     assert "held posture predicted (discomfort" in html
     row = {**score.as_dict(), "held_posture": "way blocked"}

@@ -136,19 +136,23 @@ def test_an_object_off_the_line_of_sight_or_above_eye_level_is_seen_less():
 
 def test_a_hand_raised_in_front_of_the_eyes_hides_the_screen():
     """Self-occlusion on the real mannequin: the forearm and hand capsules of the collision
-    model, posed by the frame's kinematics."""
+    model, posed by the frame's kinematics. The hand is flat: its palm turned to the eyes hides
+    the screen, its edge (the thumb-forward forearm) far less."""
     T = M50.fk(M50.q_home[None])
     eye, los = M50.effector("eyes").position(T)[0], M50.effector("eyes").world_direction(T)[0]
     t = rectangle_target(eye + 0.6 * los, -los, 0.25, 0.15, grid=(10, 6), display=True, character_height=0.0035)
     raised = M50.q_home.copy()
     for name, deg in (("right_shoulder_flexion", 80), ("right_elbow_flexion", 120), ("right_shoulder_rotation", 45)):
         raised[JOINT_NAMES.index(name)] = math.radians(deg)
-    Q = np.stack([M50.q_home, raised])
+    palm_on = raised.copy()
+    palm_on[JOINT_NAMES.index("right_forearm_pronation")] = math.radians(80)
+    Q = np.stack([M50.q_home, palm_on, raised])
     v = model_object_visibility(M50, Q, t, None)
     assert v.per_frame[0] == pytest.approx(1.0) and v.per_frame[1] < 0.2
     assert v.occluded_body[1].mean() > 0.8 and not v.occluded_body[0].any() and not v.occluded_scene.any()
+    assert v.per_frame[2] > v.per_frame[1] + 0.5                     # edge-on, the thin hand hides little
     blind = model_object_visibility(M50, Q, t, None, self_occlusion=False)
-    assert blind.per_frame.tolist() == pytest.approx([1.0, 1.0])
+    assert blind.per_frame.tolist() == pytest.approx([1.0, 1.0, 1.0])
 
 
 def test_the_hand_around_what_it_grips_does_not_hide_it():

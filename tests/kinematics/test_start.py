@@ -32,13 +32,19 @@ def test_the_rest_posture_lies_just_clear_of_the_body_for_every_size(person, pos
     T = m.fk(m.q_home[None])
     report = CollisionChecker(Scene("empty"), m.body, self_collision=True).check(T, distance=True)
     assert not report.in_collision[0]
-    assert report.min_distance[0] == pytest.approx(REST_GAP, abs=1e-3)     # just above, not floating
     hip = T[0, m.tree.index("right_hip_flexion") + 1, :3, 3]
     _, hand_end = _segment(m, T[0], "right_hand")
-    if posture == "seated":      # the hand's end rests on the thigh: over its axis, the gap above its top
-        lift = m.anthropometry.radius("thigh") + m.anthropometry.radius("lower_arm") + REST_GAP
+    _, knee = _segment(m, T[0], "right_thigh")
+    if posture == "seated" and hand_end[0] > knee[0]:
+        # a long hand overhangs the knee, where the thigh's cap falls away: clear, by a little more
+        assert REST_GAP <= report.min_distance[0] < REST_GAP + 5e-3
+    else:
+        assert report.min_distance[0] == pytest.approx(REST_GAP, abs=1e-3)     # just above, not floating
+    if posture == "seated":      # the hand rests on the thigh, thumb up: over its axis, the gap above its top
+        _, ulnar_end = _segment(m, T[0], "right_hand_ulnar")
+        lift = m.anthropometry.radius("thigh") + m.anthropometry.length("hand_thickness") / 2 + REST_GAP
         assert hand_end[1] == pytest.approx(hip[1], abs=1e-6)
-        assert hand_end[2] - hip[2] == pytest.approx(lift, abs=1e-6)
+        assert ulnar_end[2] - hip[2] == pytest.approx(lift, abs=1e-6)
         assert 0 < hand_end[0] - hip[0] < m.anthropometry.length("thigh") + m.anthropometry.radius("thigh")
     else:                        # hanging at the side, below the hips
         assert hand_end[2] < hip[2] and abs(hand_end[1]) > abs(hip[1])
@@ -59,7 +65,8 @@ def test_a_start_in_collision_moves_to_a_free_posture_nearby_and_says_from_what(
     checker = CollisionChecker(scene, person.body)
     upper = person.joints(["spine", "neck", "right_arm", "left_arm"])
     fit = free_start(person, checker, person.q_home, upper)
-    assert fit.fits and fit.moved and fit.collision[0] == ("right_hand", "slab")
+    assert fit.fits and fit.moved and fit.collision[0][1] == "slab"
+    assert fit.collision[0][0] in {"right_hand", "right_hand_radial", "right_hand_ulnar"}   # a hand's capsule
     assert not checker.check(person.fk(fit.q[None])).in_collision[0]
     assert np.array_equal(fit.requested, person.q_home)
     assert 0 < fit.displacement < np.radians(45)

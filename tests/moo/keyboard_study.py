@@ -27,13 +27,13 @@ def _pose(x: float, y: float, z: float) -> np.ndarray:
 
 def keyboard_desk(design: dict) -> Scene:
     """The desk (top face at ``keys_z`` less the keyboard), the keyboard, and the target
-    ``keys``, the grip centre ``palm`` above the right hand's keys."""
+    ``keys``, where the palm rests on the right hand's keys."""
     s = Scene("guideline keyboard")
     top = design["keys_z"] - KEYBOARD[2]
     edge = design["desk_edge"]
     s.add_box("desk_top", (0.8, 1.4, TOP), _pose(edge + 0.4, 0.0, top - TOP / 2))
     s.add_box("keyboard", KEYBOARD, _pose(design["keyboard_x"], -0.05, top + KEYBOARD[2] / 2))
-    s.add_target("keys", (design["keyboard_x"], design["keys_y"], design["keys_z"] + design["palm"]))
+    s.add_contact("keys", (design["keyboard_x"], design["keys_y"], design["keys_z"]))
     return s
 
 
@@ -50,7 +50,7 @@ def guideline(label: str) -> dict:
     elbow = m.fk(m.q_home[None])[0, m.tree.index("right_elbow_flexion") + 1, :3, 3]   # the upper arm hangs
     edge = elbow[0] + a.radius("torso") + 0.05
     return {"keys_z": float(elbow[2]), "desk_edge": float(edge), "keyboard_x": float(edge + KEYBOARD[0] / 2 + 0.02),
-            "keys_y": float(elbow[1]), "palm": a.radius("lower_arm") + 0.01}
+            "keys_y": float(elbow[1])}
 
 
 def through_the_desk(label: str) -> dict:
@@ -64,8 +64,7 @@ def study(label: str, **task) -> Study:
     return Study(
         name=f"keyboard_{label}",
         space=DesignSpace([Variable("keys_z", 0.4, 1.0), Variable("desk_edge", 0.0, 0.5),
-                           Variable("keyboard_x", 0.0, 0.8), Variable("keys_y", -0.4, 0.0),
-                           Variable("palm", 0.0, 0.1)]),
+                           Variable("keyboard_x", 0.0, 0.8), Variable("keys_y", -0.4, 0.0)]),
         build_scene=keyboard_desk,
         population=Population.ansur_percentiles([label], posture="seated"),
         tasks=[Task("type", effector="right_hand", target="keys", active=("spine", "right_arm"), hold_s=600.0,

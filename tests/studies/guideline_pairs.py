@@ -19,6 +19,7 @@ import math
 import numpy as np
 
 from kinematics.model import Population
+from kinematics.model.hand import grip_standoff
 from kinematics.planning import PlannerSettings
 from kinematics.scene import Scene
 from moo.space import DesignSpace, Variable
@@ -73,7 +74,7 @@ def part_scene(design: dict) -> Scene:
     """A 10 x 10 x 10 cm part to hold at (x, y, z), on nothing: the shelf's height is the part's."""
     s = Scene("guideline part")
     s.add_box("part", (0.1, 0.1, 0.1), pose(design["x"], design["y"], design["z"]))
-    s.add_target("grip", (design["x"] - 0.05 - design["palm"], design["y"], design["z"]))
+    s.add_contact("grip", (design["x"] - 0.05, design["y"], design["z"]), (-1.0, 0.0, 0.0))   # the palm on its side
     return s
 
 
@@ -87,8 +88,7 @@ def shelf_design(label: str, good: bool) -> dict:
     else:                           # overhead, at 0.8 of the arm's reach, 60 deg above horizontal
         reach = 0.8 * (a.length("upper_arm") + a.length("forearm") + a.length("hand"))
         x, z = shoulder[0] + reach * math.cos(math.radians(60)), shoulder[2] + reach * math.sin(math.radians(60))
-    return {"x": float(x + 0.05 + a.radius("lower_arm")), "y": float(shoulder[1]), "z": float(z),
-            "palm": float(a.radius("lower_arm"))}
+    return {"x": float(x + 0.05 + grip_standoff(a, "palm")), "y": float(shoulder[1]), "z": float(z)}
 
 
 def lift_design(label: str, good: bool) -> dict:
@@ -97,14 +97,13 @@ def lift_design(label: str, good: bool) -> dict:
     shoulder = _point(m, "right_shoulder_flexion")
     hand = _point(m, "", "right_hand")                # the hanging hand: knuckle height
     x = shoulder[0] + 0.35 * a.length("upper_arm") + (0.0 if good else 0.25)
-    return {"x": float(x + 0.05 + a.radius("lower_arm")), "y": float(shoulder[1]), "z": float(hand[2] + 0.15),
-            "palm": float(a.radius("lower_arm"))}
+    return {"x": float(x + 0.05 + grip_standoff(a, "palm")), "y": float(shoulder[1]), "z": float(hand[2] + 0.15)}
 
 
 def part_study(label: str, load_kg: float, hold_s: float) -> Study:
     return Study(
         name=f"part_{label}", space=DesignSpace([Variable("x", -0.5, 1.5), Variable("y", -1.0, 1.0),
-                                                 Variable("z", 0.0, 2.5), Variable("palm", 0.0, 0.2)]),
+                                                 Variable("z", 0.0, 2.5)]),
         build_scene=part_scene, population=Population.ansur_percentiles([label], posture="standing"),
         tasks=[Task("hold", effector="right_hand", target="grip", active=("spine", "right_arm"),
                     load_kg=load_kg, hold_s=hold_s, posture="standing")],

@@ -12,7 +12,9 @@ import numpy as np
 import pytest
 import trimesh
 
+from kinematics.model.hand import grip_standoff
 from kinematics.planning import PlanStatus
+from moo.design_scene import reach_point
 from moo.study import evaluate_design, plan_design
 from studies import maintenance
 
@@ -64,10 +66,13 @@ def test_the_centre_scene_has_every_obstacle_and_target():
     for o in scene.obstacles:
         if o.name.startswith("panel"):
             assert not np.all((o.aabb[0] <= centre) & (centre <= o.aabb[1])), o.name
-    # the grip stands off the filter's face, behind the panel
-    grip, face = scene.target("filter").position, scene.target("filter_face").position
-    assert face[0] - grip[0] == pytest.approx(maintenance.GRIP_GAP)
-    assert grip[0] > maintenance.PANEL_X
+    # the fingertips touch the filter's face; every grip centre stands off it behind the panel
+    touch, face = scene.target("filter"), scene.target("filter_face").position
+    assert np.array_equal(touch.position, face) and touch.contact.touch == "fingertip"
+    for m in maintenance.STUDY.members:
+        grip = reach_point(scene, "filter", m, "filter")
+        assert face[0] - grip[0] == pytest.approx(grip_standoff(m.anthropometry, "fingertip"))
+        assert grip[0] > maintenance.PANEL_X
 
 
 def test_evaluate_the_centre_design(centre):

@@ -25,7 +25,10 @@ def test_the_workstation_scene_follows_the_design():
     # tilted back: the screen's top edge is farther from the sitter than its bottom edge
     z_axis = screen.pose[:3, 2]
     assert z_axis[0] == pytest.approx(math.sin(math.radians(design["screen_tilt"])))
-    assert scene.target("screen_touch").position[0] < scene.target("screen_centre").position[0]
+    # the fingertip touches the screen's face above its centre, the grip centre stands off it
+    touch, centre = scene.target("screen_touch"), scene.target("screen_centre").position
+    assert touch.contact.touch == "fingertip" and touch.position[2] > centre[2]
+    assert touch.contact.normal[0] < 0 and (touch.position - centre) @ touch.contact.normal == pytest.approx(0.0)
 
 
 def test_one_design_is_evaluated_for_both_women_and_three_tasks():

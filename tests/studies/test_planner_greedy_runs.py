@@ -32,10 +32,11 @@ DESIGNS = 3
 
 
 def _designs() -> np.ndarray:
-    """Designs whose plans end every way, backtracking (a tabu set) included: seed 4 since the
-    rest postures are derived (seed 7's plans no longer backtracked)."""
+    """Designs whose plans end every way, backtracking (a tabu set) included: seed 5 since the
+    hand is flat (seed 4's plans no longer backtracked, as seed 7's stopped when the rest
+    postures were derived)."""
     space = STUDY.space
-    return space.xl + np.random.default_rng(4).random((DESIGNS, len(space))) * (space.xu - space.xl)
+    return space.xl + np.random.default_rng(5).random((DESIGNS, len(space))) * (space.xu - space.xl)
 
 
 def _plain_descend(self, eps: float) -> int:

@@ -34,8 +34,9 @@ def test_the_scene_builds_at_the_corners_of_the_design_space(corner):
     assert set(scene.targets) == {"keys", "mouse", "screen_centre"}
     assert scene.obstacle("desk_top").aabb[1][2] == pytest.approx(design["desk_height"])
     keyboard = scene.obstacle("keyboard").aabb
-    keys = scene.target("keys").position
-    assert keys[2] > keyboard[1][2] and keyboard[0][0] < keys[0] < keyboard[1][0]
+    keys = scene.target("keys")             # where the palm rests: on the keyboard's top
+    assert keys.position[2] == pytest.approx(keyboard[1][2]) and keyboard[0][0] < keys.position[0] < keyboard[1][0]
+    assert keys.contact.touch == "palm" and keys.contact.normal.tolist() == [0.0, 0.0, 1.0]
     assert scene.target("mouse").position[0] == pytest.approx(DESK_FRONT + design["mouse_x"])
     assert scene.target("screen_centre").position[2] == pytest.approx(
         design["desk_height"] + design["screen_height"], abs=0.01)
@@ -116,13 +117,14 @@ def test_cedo_design_shows_evaluate_designs_scores_for_the_main_job_move_after_m
         assert back.request > shown.request and again.values["desk_height"] == 0.70
 
 
-# A workstation design (bench.robustness's sample, --sample-seed 0) where the F50's typing has a
-# second way in: planned once with the way to the held posture, once from a perturbed start
-TWO_WAYS = np.array([0.7486, 0.1712, 0.1871, -0.1884, 0.3295, 0.3483, 2.1004])
+# A workstation design (bench.robustness's sample, --sample-seed 0, its 12th) where the M95's
+# mouse has a second way in: planned once with the way to the held posture, once from a
+# perturbed start
+TWO_WAYS = np.array([0.8488, 0.3362, 0.211, -0.2348, 0.4241, 0.3229, 19.6446])
 
 
 def _workstation_n(x: np.ndarray, seed: int) -> int:
-    _, (case,) = plan_design(STUDY, x, seed, members=["F50"], tasks=["type"])
+    _, (case,) = plan_design(STUDY, x, seed, members=["M95"], tasks=["take_mouse"])
     return case.n_solutions
 
 
