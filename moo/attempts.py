@@ -10,7 +10,7 @@ most :data:`START_DRAWS` times, and an attempt with no free start counts as not 
 case not reached has N = 0: who reaches is decided by one plan per case whatever K, and the
 extra plans go where there is a way in to count (they also cost least there: a plan that fails
 spends its whole budget). Attempt a's Generator is ``SeedSequence((entropy..., a))``; the caller
-gives an entropy that no planner seed or design moves (``moo.study.ATTEMPT_STREAM``, person,
+gives an entropy that no planner seed or design moves (``moo.study.ATTEMPT_STREAM``, 0, person,
 task), so N counts the design's ways in, not a seed's draws, never depending on the workers.
 """
 

@@ -74,7 +74,8 @@ REPORT_FIELDS = ("clearance",)
 # posture; with K > 1 attempt 0 is the trajectory scored and the others draw from
 # moo.study.ATTEMPT_STREAM; visibility is over the reached cases; a case's random stream is the
 # same for every design (moo.study.case_entropy). 3: the hand is flat, sized from ANSUR II
-# (kinematics.model.hand), and the forearm's capsule ends at the wrist.
+# (kinematics.model.hand), and the forearm's capsule ends at the wrist; each random stream of a
+# case names its purpose first (moo.study.PLAN_STREAM, ...), so no two purposes share one.
 EVALUATION_VERSION = 3
 
 

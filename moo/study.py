@@ -3,9 +3,9 @@ is evaluated. The pure core of the optimiser: no pymoo and no joblib here.
 
 ``evaluate_design(study, x, seed)`` builds the scene of design x, plans every (mannequin, task)
 with the study's planner and policy, and scores the plans with ``ergo.evaluate``. Its random
-numbers come from ``SeedSequence((seed, mannequin index, task index))``, the same for every
-design (:func:`case_entropy`), so a result depends on nothing but (study, x, seed): not on the
-number of workers, the backend or the order of evaluation.
+numbers come from ``SeedSequence((stream, seed, mannequin index, task index))`` (the same for
+every design: :func:`case_entropy`), so a result depends on nothing but (study, x, seed): not on
+the number of workers, the backend or the order of evaluation.
 """
 
 from __future__ import annotations
@@ -389,22 +389,21 @@ def design_entropy(x: np.ndarray) -> list[int]:
 
 
 def case_entropy(seed: int, x: np.ndarray, mannequin: int, task: int) -> list[int]:
-    """The SeedSequence entropy of one (mannequin, task) under a seed, the same for every design
-    ``x`` (common random numbers: two designs differ in their scores because they differ, and a
-    design moved by 1 mm is planned with the same draws; docs/guide.md)."""
-    return [int(seed), mannequin, task]
+    """The SeedSequence entropy of one (mannequin, task)'s plan under a seed, the same for every
+    design ``x`` (common random numbers: two designs differ in their scores because they differ,
+    and a design moved by 1 mm is planned with the same draws; docs/guide.md)."""
+    return [PLAN_STREAM, int(seed), mannequin, task]
 
 
-# The held posture's way draws from streams of its own: from the plan's start, one that is the
-# same for every seed and design (so neither moves the way), from its end, one of the case's.
-HELD_WAY_STREAM = 1
+# Every stream of a case is (stream, seed, mannequin, task[, attempt]), the stream first, so no
+# two share one (numpy pads a short entropy with zeros: one must not be another's prefix). The
+# plan's; the held posture's way from the plan's end (seeded) and from its start (seed 0: no seed
+# or design moves it); the extra plans of accessibility's N (moo.attempts, seed 0: N counts the
+# design's ways in, not a seed's draws, and a design moved by 1 mm is searched with the same samples).
+PLAN_STREAM, HELD_WAY_STREAM, HELD_START_STREAM, ATTEMPT_STREAM = 0, 1, 2, 3
 # A plan that ends so may still reach by the predicted posture and a way to it (ergo.held_posture):
 # the greedy planner stopped at a local minimum or ran out of budget, not at the person's reach.
 SHORT_OF_TASK = (PlanStatus.NO_PATH, PlanStatus.BUDGET_SPENT)
-# The extra plans of accessibility's N (moo.attempts) draw from a stream of their own, the same
-# for every seed and design: N then counts the design's ways in, not the draws of a seed, and a
-# design moved by 1 mm is searched with the same samples.
-ATTEMPT_STREAM = 2
 
 
 def case_rng(seed: int, x: np.ndarray, mannequin: int, task: int) -> np.random.Generator:
@@ -503,12 +502,12 @@ def plan_case(study: Study, scene: Scene, member: ArticulatedModel, mi: int, tas
     if ev.predict_posture and (planned.reached or planned.status in SHORT_OF_TASK) and isinstance(model, Mannequin):
         hand = f"{effector_side(task.effector).value}_hand"
         joints = held_joints(model, active, start)
-        way_rng = np.random.default_rng([*case_entropy(seed, x, mi, ti), HELD_WAY_STREAM])
+        way_rng = np.random.default_rng([HELD_WAY_STREAM, int(seed), mi, ti])
         held, way = predict_held_posture(model, checker, terms, joints, planned.path, eps=study.planner.eps,
                                          step=study.planner.step, load_kg=task.load_kg, hand=hand,
                                          idle=[j for j in joints if j not in active],
                                          resolution=study.planner.motion_resolution,
-                                         start_rng=np.random.default_rng([HELD_WAY_STREAM, mi, ti]), rng=way_rng,
+                                         start_rng=np.random.default_rng([HELD_START_STREAM, 0, mi, ti]), rng=way_rng,
                                          reached=planned.reached)
         if held.predicted or planned.reached:
             result = rerouted(planned, model, Objective(model, terms), way)
@@ -517,7 +516,7 @@ def plan_case(study: Study, scene: Scene, member: ArticulatedModel, mi: int, tas
     n_solutions = None
     if ev.accessibility_attempts > 1:
         probe = _kept(checkers, "probe", lambda: probe_checker(scene))
-        n_solutions = count_solutions(result, plan_from, model, checker, probe, active, [ATTEMPT_STREAM, mi, ti],
+        n_solutions = count_solutions(result, plan_from, model, checker, probe, active, [ATTEMPT_STREAM, 0, mi, ti],
                                       ev.accessibility_attempts, ev.start_spread_rad)
     return Case(label=model.label, task=task.name, model=model, result=result, effector=task.effector,
                 target=target, active=active, gaze_target=gaze, load_kg=task.load_kg, hold_s=task.hold_s,

@@ -117,14 +117,16 @@ def test_cedo_design_shows_evaluate_designs_scores_for_the_main_job_move_after_m
         assert back.request > shown.request and again.values["desk_height"] == 0.70
 
 
-# A workstation design (bench.robustness's sample, --sample-seed 0, its 12th) where the M95's
-# mouse has a second way in: planned once with the way to the held posture, once from a
-# perturbed start
-TWO_WAYS = np.array([0.8488, 0.3362, 0.211, -0.2348, 0.4241, 0.3229, 19.6446])
+# A workstation design (bench.robustness's sample, --sample-seed 0, its 7th) where the F50's
+# reach to the mouse has a second way in: planned once with the way to the held posture, once
+# from a perturbed start. (Of the sample's 12 designs, 5 cases have N = 2 on seed 1; this one
+# keeps it on seeds 2-3 and both nudges, the others lose it on a nudge: N is not yet stable
+# everywhere, see docs/models.md.)
+TWO_WAYS = np.array([0.7486, 0.1712, 0.1871, -0.1884, 0.3295, 0.3483, 2.1004])
 
 
 def _workstation_n(x: np.ndarray, seed: int) -> int:
-    _, (case,) = plan_design(STUDY, x, seed, members=["M95"], tasks=["take_mouse"])
+    _, (case,) = plan_design(STUDY, x, seed, members=["F50"], tasks=["take_mouse"])
     return case.n_solutions
 
 
