@@ -109,8 +109,10 @@ class HeldPosture:
     planner_discomfort : f at the planner's end (+inf when the planner stopped short of the task)
     why : "predicted", or why the planner's end was kept: "no better posture" (no solve gave a
         verified posture of lower discomfort), "way blocked" (no way to it was found)
-    planner_reached : whether the planner's own plan reached (False: it stopped short, and the
-        case reaches only by the predicted posture and the way found to it)
+    planner_reached : whether the planner's own plan reached where it was sent (False: it
+        stopped short, and the case reaches only by the predicted posture and the way found to
+        it); a plan sent to a palm contact's approach (``moo.design_scene.approach_point``)
+        reaches without doing the task, so its ``planner_discomfort`` is +inf
     """
 
     q: np.ndarray

@@ -37,11 +37,13 @@ from kinematics.errors import check_finite_array, fail
 from kinematics.model import ArticulatedModel, Body, Capsule
 from kinematics.scene import CollisionChecker, Scene
 
-# The probe is a sphere well inside a hand (so a gap the hand went through is open to it);
+# The probe is a sphere well inside a hand (so a gap the hand went through is open to it): half
+# the thinnest hand's half thickness (F1: 10.5 mm, kinematics.model.hand), so a leash between two
+# paths that both hover over a surface the palm rests on is not blocked by that surface;
 # samples 2 radii apart cover a leash, so an obstacle that crosses it meets a sphere.
-PROBE_RADIUS = 0.01           # [m]
+PROBE_RADIUS = 0.005          # [m]
 PROBE_SPACING = 2 * PROBE_RADIUS
-MOST_POINTS = 200             # at most this many points per resampled path (a 4 m path is sampled every 2 cm)
+MOST_POINTS = 200             # at most this many points per resampled path (a 2 m path is sampled every 1 cm)
 CLEARANCE_POSTURES = 20       # at most this many postures per path go to FCL's distance queries (speed)
 
 

@@ -17,13 +17,13 @@ import numpy as np
 
 from kinematics.errors import InputError, check_finite_array, fail
 from kinematics.model import ArticulatedModel, Mannequin
-from kinematics.model.hand import grip_standoff, hand_clearance
+from kinematics.model.hand import approach_standoff, grip_standoff, hand_clearance
 from kinematics.scene import Scene
 
 if TYPE_CHECKING:
     from moo.study import Study
 
-__all__ = ["build_scene", "check_targets", "reach_point", "scene_point"]
+__all__ = ["approach_point", "build_scene", "check_targets", "reach_point", "scene_point"]
 
 
 def build_scene(study: Study, design: dict) -> Scene:
@@ -56,6 +56,18 @@ def reach_point(scene: Scene, ref: Any, model: ArticulatedModel, what: str) -> n
     if contact is None or not isinstance(model, Mannequin):
         return p
     return p + grip_standoff(model.anthropometry, contact.touch) * np.asarray(contact.normal)
+
+
+def approach_point(scene: Scene, ref: Any, model: ArticulatedModel, what: str) -> np.ndarray:
+    """Where the planner takes a task's effector for this person [m]: a palm contact's point
+    moved off its surface by the person's approach standoff (half the hand's breadth: the palm
+    flat or the hand on its edge both fit, so a planner that does not steer the hand's roll gets
+    there), else :func:`reach_point`. The held posture then lays the palm on it."""
+    contact = scene.target(ref).contact if isinstance(ref, str) else None
+    if contact is None or not isinstance(model, Mannequin):
+        return reach_point(scene, ref, model, what)
+    standoff = approach_standoff(model.anthropometry, contact.touch)
+    return scene.target(ref).position + standoff * np.asarray(contact.normal)
 
 
 def _inside(scene: Scene, point: np.ndarray, radius: float) -> str | None:

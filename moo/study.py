@@ -18,7 +18,7 @@ import pickle
 import threading
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -55,7 +55,7 @@ from kinematics.scene import CollisionChecker, Scene
 
 from .algorithm_names import ALGORITHMS, DEFAULT_ALGORITHM
 from .attempts import count_solutions
-from .design_scene import build_scene, reach_point, scene_point
+from .design_scene import approach_point, build_scene, reach_point, scene_point
 from .folder import write_file
 from .space import DesignSpace
 from .starts import case_start, check_start, check_start_joints, held_joints
@@ -482,17 +482,20 @@ def plan_case(study: Study, scene: Scene, member: ArticulatedModel, mi: int, tas
         gaze = sight.centre
     if task.target is None:           # a task of looking: the eyes' line of sight is the objective
         target, terms = gaze, [Gaze(gaze, effector=task.effector, weight=task.gaze_weight)]
+        plan_terms = terms
     else:
         target = reach_point(scene, task.target, model, f"task {task.name!r}.target")
-        terms = [Reach(task.effector, target)]
-        if gaze is not None:
-            terms.append(Gaze(gaze, weight=task.gaze_weight))
+        # the planner goes to the approach (a palm contact's, where any roll of the hand fits);
+        # the held posture and the scores to the target itself
+        approach = approach_point(scene, task.target, model, f"task {task.name!r}.target")
+        looking = [] if gaze is None else [Gaze(gaze, weight=task.gaze_weight)]
+        terms, plan_terms = [Reach(task.effector, target), *looking], [Reach(task.effector, approach), *looking]
     key = (mi, model.posture if isinstance(model, Mannequin) else "")
     checker = _kept(checkers, key, lambda: CollisionChecker(scene, model.body))
     active = _active(model, task)
 
     def plan_from(q0: np.ndarray, rng: np.random.Generator, policy: Any = None) -> Any:
-        return plan(model, checker, q0, terms, active=active, settings=study.planner,
+        return plan(model, checker, q0, plan_terms, active=active, settings=study.planner,
                     policy=study.make_policy() if policy is None else policy, rng=rng)
 
     start = case_start(model, checker, task.start if task.start is not None else study.start, active)
@@ -503,14 +506,19 @@ def plan_case(study: Study, scene: Scene, member: ArticulatedModel, mi: int, tas
         hand = f"{effector_side(task.effector).value}_hand"
         joints = held_joints(model, active, start)
         way_rng = np.random.default_rng([HELD_WAY_STREAM, int(seed), mi, ti])
+        scored = Objective(model, terms)
+        # a plan that reached a palm contact's approach does not yet do the task: its end is no
+        # posture to keep over the prediction
+        does_task = planned.reached and scored.distances(model.fk(planned.path[-1:]))[0] <= study.planner.eps
         held, way = predict_held_posture(model, checker, terms, joints, planned.path, eps=study.planner.eps,
                                          step=study.planner.step, load_kg=task.load_kg, hand=hand,
                                          idle=[j for j in joints if j not in active],
                                          resolution=study.planner.motion_resolution,
                                          start_rng=np.random.default_rng([HELD_START_STREAM, 0, mi, ti]), rng=way_rng,
-                                         reached=planned.reached)
+                                         reached=does_task)
+        held = replace(held, planner_reached=planned.reached)
         if held.predicted or planned.reached:
-            result = rerouted(planned, model, Objective(model, terms), way)
+            result = rerouted(planned, model, scored, way)
         else:                 # the planner stopped short, and no posture or way was found either
             held = None
     n_solutions = None

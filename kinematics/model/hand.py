@@ -15,8 +15,8 @@ import numpy as np
 from kinematics.errors import check_choice
 from kinematics.model.anthropometry import Anthropometry
 
-__all__ = ["CONTACT_GAP", "GRIP_FRACTION", "PALM_FRACTION", "TOUCHES", "grip_standoff", "hand_capsules",
-           "hand_clearance"]
+__all__ = ["CONTACT_GAP", "GRIP_FRACTION", "PALM_FRACTION", "TOUCHES", "approach_standoff", "grip_standoff",
+           "hand_capsules", "hand_clearance"]
 
 # The grip centre and the third metacarpal head as fractions of hand length from the wrist:
 # ANSUR II medians give palm length / hand length = 0.60 for both sexes (Gordon et al. 2014).
@@ -68,3 +68,14 @@ def grip_standoff(a: Anthropometry, touch: str) -> float:
     if touch == "palm":
         return hand_clearance(a) + CONTACT_GAP
     return (1.0 - GRIP_FRACTION) * a.length("hand") + CONTACT_GAP
+
+
+def approach_standoff(a: Anthropometry, touch: str) -> float:
+    """How far [m] the grip centre stands off the surface on the way to a contact, where the
+    hand fits whatever its roll: half the hand's breadth plus ``CONTACT_GAP`` for "palm" (the
+    palm flat or the hand on its edge), :func:`grip_standoff` for "fingertip" (at 0.6 of the
+    hand's length off, any hand not pointing into the surface fits)."""
+    check_choice("touch", touch, TOUCHES)
+    if touch == "palm":
+        return a.length("hand_breadth") / 2 + CONTACT_GAP
+    return grip_standoff(a, touch)

@@ -70,6 +70,9 @@ def _held_text(c: dict) -> str:
         return f"; the planner stopped short, reached by the way to the predicted held posture (discomfort {after:.3g})"
     if why == "predicted" and numbers:
         return f"; held posture predicted (discomfort {before:.3g} \u2192 {after:.3g})"
+    if why == "predicted" and c.get("planner_reached") is True and _finite(after):
+        return (f"; the planner reached the approach to the contact, the held posture lays the palm on it "
+                f"(discomfort {after:.3g})")
     if why in HELD_TEXT:
         return f"; scored where the planner stopped: {HELD_TEXT[why]}"
     return ""

@@ -43,13 +43,13 @@ def _typing(label: str, design: dict, seed: int, **evaluation):
     return study, x, case, score
 
 
-# M50 and M95: the planner reaches the guideline keys on its own on seed 1 (F5's plan stops short
-# of the palm's place on the keys on seed 1, and is reached by the held posture's way)
-@pytest.mark.parametrize("label", ["M50", "M95"])
-def test_the_held_posture_reaches_is_free_and_more_comfortable_than_the_planners_end(label):
+@pytest.mark.parametrize("label", ["F5", "M95"])
+def test_the_held_posture_reaches_is_free_and_lays_the_palm_on_the_keys(label):
     study, x, case, score = _typing(label, kb.guideline(label), 1)
     assert score.status == "reached" and score.held_posture == "predicted", score
-    assert score.discomfort < score.planner_discomfort
+    # the planner reached the palm contact's approach (half the hand's breadth off the keys),
+    # where its end does not yet do the task: no discomfort of its to compare
+    assert score.planner_reached is True and score.planner_discomfort is None
     q = case.result.path[-1]
     assert np.array_equal(q, case.held.q)
     model = case.model
@@ -115,9 +115,9 @@ def test_a_plan_that_stops_short_reaches_by_the_way_to_the_held_posture(label):
     assert not checker.check(T).in_collision.any()
     assert "the planner stopped short, reached by the way to the predicted held posture" in \
         breakdown_html([score.as_dict()])
-    # the planner that reaches on its own says so (M50's, on seed 1)
-    *_, reached = _typing("M50", kb.guideline("M50"), 1)
-    assert reached.planner_reached is True and reached.planner_discomfort > reached.discomfort
+    # the planner that reaches on its own says so
+    *_, reached = _typing(label, kb.guideline(label), 1)
+    assert reached.planner_reached is True
 
 
 def test_predict_posture_must_be_a_bool():
@@ -176,7 +176,9 @@ def test_the_guideline_keyboard_ranks_first_on_every_seed(label, worse):
 def test_the_breakdown_says_how_the_scored_posture_was_found():
     *_, score = _typing("M50", kb.guideline("M50"), 1)
     html = breakdown_html([score.as_dict()])
-    assert "held posture predicted (discomfort" in html
+    assert "the planner reached the approach to the contact, the held posture lays the palm on it (discomfort" in html
+    row = {**score.as_dict(), "planner_discomfort": 0.9}             # a grasp point the planner's end reached
+    assert "held posture predicted (discomfort 0.9 \u2192" in breakdown_html([row])
     row = {**score.as_dict(), "held_posture": "way blocked"}
     assert "scored where the planner stopped: no way to a more comfortable one found" in breakdown_html([row])
     hostile = {**score.as_dict(), "held_posture": "<script>x</script>", "discomfort": "NaN"}

@@ -139,3 +139,14 @@ def test_the_command_line_says_so_in_one_line(tmp_path):
     assert len(lines) == 1 and lines[0].startswith("error:") and "Traceback" not in out.stderr
     assert "take_mouse" in lines[0] and "add_contact" in lines[0]
     assert not (tmp_path / "r").exists()
+
+
+def test_a_grasp_point_the_planner_reaches_is_held_more_comfortably_than_its_end():
+    # a point target: the planner goes to the point itself, so its end does the task, and the
+    # held posture is kept only when it is more comfortable
+    result = evaluate_design(study(over_the_mouse), {"mouse_x": 0.6}, 1)
+    for c in result.evaluation.cases:
+        assert c.reached and c.planner_reached is True
+        if c.held_posture == "predicted":
+            assert c.discomfort < c.planner_discomfort
+    assert any(c.held_posture == "predicted" for c in result.evaluation.cases)
