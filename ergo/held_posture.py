@@ -127,6 +127,24 @@ class HeldPosture:
         return self.why == "predicted"
 
 
+def covered_shapes(shapes: Sequence) -> frozenset[int]:
+    """Indices of the capsules that lie in the convex hull of two others: the same frame and
+    radius, each end the midpoint of theirs (the flat hand's middle capsule,
+    ``kinematics.model.hand``). A plane that holds both others off an obstacle holds it off
+    too (its ends are their ends' averages, and the plane's distance is linear), so the
+    posture problem needs no plane of its own for it; FCL still checks it."""
+    out = set()
+    capsules = [(k, s) for k, s in enumerate(shapes) if hasattr(s, "p0")]
+    for k, s in capsules:
+        for i, a in capsules:
+            for j, b in capsules:
+                if i < j and k not in (i, j) and a.frame == b.frame == s.frame and a.radius == b.radius == s.radius \
+                        and np.allclose((a.p0 + b.p0) / 2, s.p0, atol=1e-12) \
+                        and np.allclose((a.p1 + b.p1) / 2, s.p1, atol=1e-12):
+                    out.add(k)
+    return frozenset(out)
+
+
 def displacement_spans(model: Mannequin) -> np.ndarray:
     """(n,) [rad]: what one unit of each joint's displacement is, its range (Marler et al.),
     but :data:`TWIST_SPAN_DEG` for the trunk's and neck's side-bend and twist, which RULA counts
@@ -190,9 +208,11 @@ class _Problem:
                 sine = ca.sumsqr(ca.cross(d, v)) + ROUND_GAZE_RAD ** 2 * ca.sumsqr(v)
                 D += weights[i] * ca.atan2(ca.sqrt(sine), ca.dot(d, v))
         f = self._discomfort(model, T, point, qa, load, hand)
-        # every shape the active joints move, as its axis ends (2 x 3) and radius
+        # every shape the active joints move, as its axis ends (2 x 3) and radius; a shape in the
+        # hull of two others (the flat hand's middle capsule) is held apart with them
         moving = tree.ancestors[:, list(active)].any(axis=1)
-        self.shapes = tuple(s for s, sh in enumerate(model.body.shapes) if moving[sh.frame])
+        covered = covered_shapes(model.body.shapes)
+        self.shapes = tuple(s for s, sh in enumerate(model.body.shapes) if moving[sh.frame] and s not in covered)
         S = len(self.shapes)
         ends = [(point(model.body.shapes[s].frame, model.body.shapes[s].p0),
                  point(model.body.shapes[s].frame, model.body.shapes[s].p1), model.body.shapes[s].radius)

@@ -9,7 +9,14 @@ import numpy as np
 import pytest
 
 from ergo.evaluate import EvaluationSettings
-from ergo.held_posture import NEUTRAL_DEG, TWIST_JOINTS, discomfort, displacement_spans, neutral_posture
+from ergo.held_posture import (
+    NEUTRAL_DEG,
+    TWIST_JOINTS,
+    covered_shapes,
+    discomfort,
+    displacement_spans,
+    neutral_posture,
+)
 from ergo.statics import STATIC_JOINTS, joint_strength, joint_torques
 from kinematics.planning import Reach
 from kinematics.planning.objective import Objective
@@ -183,3 +190,20 @@ def test_the_breakdown_says_how_the_scored_posture_was_found():
     assert "scored where the planner stopped: no way to a more comfortable one found" in breakdown_html([row])
     hostile = {**score.as_dict(), "held_posture": "<script>x</script>", "discomfort": "NaN"}
     assert "<script>" not in breakdown_html([hostile]) and "held posture" not in breakdown_html([hostile])
+
+
+def test_the_hands_middle_capsule_needs_no_plane_of_its_own():
+    # the posture problem holds the radial and ulnar capsules apart; the middle one lies in their
+    # hull in every posture (its ends are the averages of theirs), so any plane that holds both
+    # off an obstacle holds it off too
+    m = kb.person("M95")
+    shapes = m.body.shapes
+    covered = covered_shapes(shapes)
+    assert sorted(shapes[k].name for k in covered) == ["left_hand", "right_hand"]
+    rng = np.random.default_rng(2)
+    Q = rng.uniform(m.tree.qlim[:, 0], m.tree.qlim[:, 1], (20, m.tree.n))
+    T = m.fk(Q)
+    ends = {s.name: [T[:, s.frame, :3, :3] @ p + T[:, s.frame, :3, 3] for p in (s.p0, s.p1)] for s in shapes}
+    for e in (0, 1):
+        middle = (ends["right_hand_radial"][e] + ends["right_hand_ulnar"][e]) / 2
+        assert np.abs(middle - ends["right_hand"][e]).max() < 1e-12

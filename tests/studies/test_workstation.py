@@ -116,13 +116,13 @@ def test_cedo_design_shows_evaluate_designs_scores_for_the_main_job_move_after_m
         assert back.request > shown.request and again.values["desk_height"] == 0.70
 
 
-# A workstation design (bench.robustness's sample, --sample-seed 1, its 7th) where the F5's typing
+# A workstation design (bench.robustness's sample, --sample-seed 1, its 8th) where the F5's typing
 # has a second way in: planned once with the way to the held posture, once from a perturbed
-# start. N is the same on every planner seed. It is not yet the same 1 mm away: of the 4 cases
+# start. N is the same on every planner seed. It is not yet the same 1 mm away: of the 5 cases
 # with N = 2 in two samples of 12 designs, none keeps it on both of two nudges (the second plan
 # takes another route, and whether that is another way is a borderline probe), so issue 23's
 # "N the same under a 1 mm rounding" stays open (docs/models.md).
-TWO_WAYS = np.array([0.7482, 0.1502, 0.344, -0.3217, 0.4288, 0.3833, 3.6981])
+TWO_WAYS = np.array([0.8049, 0.2645, 0.3255, -0.4329, 0.5308, 0.2317, 2.0388])
 
 
 def _workstation_n(x: np.ndarray, seed: int) -> int:
