@@ -459,10 +459,12 @@ def predict_held_posture(model: Mannequin, checker: CollisionChecker, terms: Seq
     start_rng, rng : the Generators of the RRT-Connect searches (``kinematics.planning.connect.
         connect_postures``) from the plan's start (give it a stream that is not the planner
         seed's) and from its end, when no straight move does; None: no such search
-    reached : whether the path's end does the task. When not (the greedy planner stopped at a
-        local minimum or ran out of budget), the planner's end is never kept: the case reaches
-        only when a predicted posture and a way to it are found (``why`` "predicted"), which
-        makes who reaches less a matter of the planner's seed
+    reached : whether the plan reached where it was sent (recorded as ``planner_reached``).
+        When its end does not do the task (``terms`` not within eps there: the greedy planner
+        stopped at a local minimum or ran out of budget, or reached a palm contact's approach),
+        the planner's end is never kept: the case reaches only when a predicted posture and a
+        way to it are found (``why`` "predicted"), which makes who reaches less a matter of the
+        planner's seed
 
     Returns
     -------
@@ -478,11 +480,12 @@ def predict_held_posture(model: Mannequin, checker: CollisionChecker, terms: Seq
     resolution = step if resolution is None else resolution
     full = _problem(model, terms, active, hand)
     objective = Objective(model, terms)
-    before = full.discomfort(q_end, load_kg) if reached else math.inf
+    does_task = reached and objective.distances(model.fk(q_end[None]))[0] <= eps
+    before = full.discomfort(q_end, load_kg) if does_task else math.inf
     # From the neutral posture: where the answer comes from does not depend on the plan (the
     # idle joints from where the start put them, on the same side of the layout). First with
     # straight wrists (RULA scores a wrist 1 only when it is straight: who can do the task with
-    # straight wrists does), then with every joint, then from the planner's end if it reached.
+    # straight wrists does), then with every joint, then from the planner's end if it does the task.
     task = [j for j in active if j not in set(idle)]
     neutral = q_end.copy()
     neutral[task] = neutral_posture(model)[task]
@@ -491,7 +494,7 @@ def predict_held_posture(model: Mannequin, checker: CollisionChecker, terms: Seq
     best = None
     # from the end of a plan that stopped short only a solve from a seed's accident would start
     # there: who reaches would again depend on the seed
-    ends = [(full, q_end)] if reached else []
+    ends = [(full, q_end)] if does_task else []
     for problem, start in (*tries, (full, neutral), *ends):
         best = _solved(problem, model, objective, checker, terms, start, eps, load_kg, hand)
         if best is not None:

@@ -18,7 +18,7 @@ import pickle
 import threading
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -506,19 +506,14 @@ def plan_case(study: Study, scene: Scene, member: ArticulatedModel, mi: int, tas
         hand = f"{effector_side(task.effector).value}_hand"
         joints = held_joints(model, active, start)
         way_rng = np.random.default_rng([HELD_WAY_STREAM, int(seed), mi, ti])
-        scored = Objective(model, terms)
-        # a plan that reached a palm contact's approach does not yet do the task: its end is no
-        # posture to keep over the prediction
-        does_task = planned.reached and scored.distances(model.fk(planned.path[-1:]))[0] <= study.planner.eps
         held, way = predict_held_posture(model, checker, terms, joints, planned.path, eps=study.planner.eps,
                                          step=study.planner.step, load_kg=task.load_kg, hand=hand,
                                          idle=[j for j in joints if j not in active],
                                          resolution=study.planner.motion_resolution,
                                          start_rng=np.random.default_rng([HELD_START_STREAM, 0, mi, ti]), rng=way_rng,
-                                         reached=does_task)
-        held = replace(held, planner_reached=planned.reached)
+                                         reached=planned.reached)
         if held.predicted or planned.reached:
-            result = rerouted(planned, model, scored, way)
+            result = rerouted(planned, model, Objective(model, terms), way)
         else:                 # the planner stopped short, and no posture or way was found either
             held = None
     n_solutions = None
