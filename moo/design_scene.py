@@ -10,13 +10,14 @@ the study's mistake, an InputError when the study is loaded or run (:func:`check
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import fcl
 import numpy as np
 
 from kinematics.errors import InputError, check_finite_array, fail
-from kinematics.model import ArticulatedModel, Mannequin
+from kinematics.model import Anthropometry, ArticulatedModel, Mannequin
 from kinematics.model.hand import approach_standoff, grip_standoff, hand_clearance
 from kinematics.scene import Scene
 
@@ -48,26 +49,30 @@ def scene_point(scene: Scene, ref: Any, what: str) -> np.ndarray:
     return check_finite_array(what, ref, (3,))
 
 
-def reach_point(scene: Scene, ref: Any, model: ArticulatedModel, what: str) -> np.ndarray:
-    """Where a task's effector must go for this person [m]: a contact target's point moved off
-    its surface by the person's grip standoff (a mannequin's hand), else the point itself."""
+def _off_surface(scene: Scene, ref: Any, model: ArticulatedModel, what: str,
+                 standoff: Callable[[Anthropometry, str], float]) -> np.ndarray:
+    """A contact target's point moved off its surface by ``standoff(anthropometry, touch)`` for
+    a mannequin; any other target, or a robot, the point itself."""
     p = scene_point(scene, ref, what)
     contact = scene.target(ref).contact if isinstance(ref, str) else None
     if contact is None or not isinstance(model, Mannequin):
         return p
-    return p + grip_standoff(model.anthropometry, contact.touch) * np.asarray(contact.normal)
+    return p + standoff(model.anthropometry, contact.touch) * np.asarray(contact.normal)
+
+
+def reach_point(scene: Scene, ref: Any, model: ArticulatedModel, what: str) -> np.ndarray:
+    """Where a task's effector must go for this person [m]: a contact target's point moved off
+    its surface by the person's grip standoff (a mannequin's hand), else the point itself."""
+    return _off_surface(scene, ref, model, what, grip_standoff)
 
 
 def approach_point(scene: Scene, ref: Any, model: ArticulatedModel, what: str) -> np.ndarray:
     """Where the planner takes a task's effector for this person [m]: a palm contact's point
     moved off its surface by the person's approach standoff (half the hand's breadth: the palm
     flat or the hand on its edge both fit, so a planner that does not steer the hand's roll gets
-    there), else :func:`reach_point`. The held posture then lays the palm on it."""
-    contact = scene.target(ref).contact if isinstance(ref, str) else None
-    if contact is None or not isinstance(model, Mannequin):
-        return reach_point(scene, ref, model, what)
-    standoff = approach_standoff(model.anthropometry, contact.touch)
-    return scene.target(ref).position + standoff * np.asarray(contact.normal)
+    there; a fingertip contact's is its grip standoff), else the point itself. The held posture
+    then lays the palm on it."""
+    return _off_surface(scene, ref, model, what, approach_standoff)
 
 
 def _inside(scene: Scene, point: np.ndarray, radius: float) -> str | None:
