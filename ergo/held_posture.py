@@ -24,8 +24,9 @@ subject to
 - no collision: each body shape moved by the active joints is held apart from each obstacle
   part near it (the nearest 8, or 16: ``SLOT_SIZES``) by a separating plane that is itself a
   variable of the problem, so the optimiser chooses it (``ergo.separation``; a mesh's piece
-  nearest the body is held apart as if it were convex). The pairs are found again at the
-  answer, and the problem re-solved (``ROUNDS``) until they stay the same.
+  nearest the body is held apart as if it were convex). The parts near the start and those
+  round each reach target (held apart from the arm that goes there) come first; the pairs are
+  found again at the answer, and the problem re-solved (``ROUNDS``) until they stay the same.
 
 The problem is a casadi ``nlpsol`` (IPOPT) built once per process for each mannequin and task
 shape (which terms, which joints, which hand). It is solved from the neutral posture (joints the
@@ -82,7 +83,11 @@ PLANE_CLEARANCE_M = 0.002  # by at least this much
 CLOSE_M = 0.004          # an answer this close to a part it was not held apart from is solved again
 SLOT_SIZES = (8, 16)     # the nearest parts, each with its own plane variables: a problem of
                          # 8 slots, or of 16 when more parts are near (a cramped bay)
-KEPT_PROBLEMS = 64       # problems kept per process (a study has a few per person)
+POINT_SIZES = (8, SUPPORT_POINTS)  # support points per slot: 8 holds a box's corners, 16
+                         # a mesh piece or a cylinder's prism; IPOPT's time grows with the rows,
+                         # and a box padded to 16 doubled them for nothing (0.64 -> 0.36 s per
+                         # workstation design)
+KEPT_PROBLEMS = 128      # problems kept per process (a study has a few per person and task, ~6 MB each)
 _PROBLEMS: dict = {}     # by the mannequin's content and the task's shape, oldest first
 _OFFSET_BOUND = 100.0    # |c| [m]: keeps an unused plane's offset bounded
 ROUNDS = 4               # solves at most, each with the parts near the previous answer
@@ -95,7 +100,7 @@ ROUND_REACH_M = 0.002
 ROUND_GAZE_RAD = 0.02
 # The monotone barrier from mu 1e-2: the adaptive one (kinematics.model.ik's) crawled on reach
 # and gaze together (20 of 34 maintenance solves converged in 150 iterations; monotone 33 of 34).
-_IPOPT = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 150,
+_IPOPT = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 100,
           "ipopt.tol": 1e-6, "ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-2,
           "ipopt.bound_push": 1e-2, "ipopt.bound_frac": 1e-2}
 
@@ -172,12 +177,13 @@ class _Problem:
 
     Variables: the active joints, then per convex slot a plane (n (3), c). Parameters: the
     fixed joints' values, per term its target (3) and weight, eps, the load [kg], per convex
-    slot (shape one-hot (S), on, support points (3 x SUPPORT_POINTS), rounding). A slot that
-    is off holds for any posture."""
+    slot (shape one-hot (S), on, support points (3 x n_points), rounding). A slot that is off
+    holds for any posture."""
 
-    def __init__(self, model: Mannequin, kinds: tuple, active: tuple, hand: str, n_slots: int) -> None:
+    def __init__(self, model: Mannequin, kinds: tuple, active: tuple, hand: str, n_slots: int,
+                 n_points: int) -> None:
         tree = model.tree
-        self.n_slots = n_slots
+        self.n_slots, self.n_points = n_slots, n_points
         self.active = active
         self.fixed = tuple(j for j in range(tree.n) if j not in active)
         qa = ca.SX.sym("q", len(active))
@@ -219,7 +225,7 @@ class _Problem:
                 for s in self.shapes]
         g, lbg = [D - REACH_SHARE * eps], [-np.inf]
         x, lbx, ubx = [qa], list(tree.qlim[list(active), 0]), list(tree.qlim[list(active), 1])
-        convex = ca.SX.sym("convex", S + 2 + 3 * SUPPORT_POINTS, n_slots)
+        convex = ca.SX.sym("convex", S + 2 + 3 * n_points, n_slots)
 
         def selected(one_hot):
             a = sum((one_hot[k] * e[0] for k, e in enumerate(ends)), ca.DM.zeros(3))
@@ -229,15 +235,15 @@ class _Problem:
         for slot in range(n_slots):
             col = convex[:, slot]
             a, b, r = selected(col[:S])
-            on, V, rho = col[S], ca.reshape(col[S + 1:S + 1 + 3 * SUPPORT_POINTS], 3, SUPPORT_POINTS), col[-1]
+            on, V, rho = col[S], ca.reshape(col[S + 1:S + 1 + 3 * n_points], 3, n_points), col[-1]
             n, c = ca.SX.sym(f"n{slot}", 3), ca.SX.sym(f"c{slot}")
             x += [n, c]
             lbx += [-1.0] * 3 + [-_OFFSET_BOUND]
             ubx += [1.0] * 3 + [_OFFSET_BOUND]
             g += [on * (ca.dot(n, a) + r - c), on * (ca.dot(n, b) + r - c)]
-            g += [on * (c + PLANE_CLEARANCE_M + rho - ca.dot(n, V[:, i])) for i in range(SUPPORT_POINTS)]
+            g += [on * (c + PLANE_CLEARANCE_M + rho - ca.dot(n, V[:, i])) for i in range(n_points)]
             g.append(ca.sumsqr(n) - 1.0)
-            lbg += [-np.inf] * (3 + SUPPORT_POINTS)
+            lbg += [-np.inf] * (3 + n_points)
         p = ca.vertcat(q_fixed, ca.vec(targets), weights, eps, load, ca.vec(convex))
         self.solver = ca.nlpsol("held_posture", "ipopt",
                                 {"x": ca.vertcat(*x), "p": p, "f": f, "g": ca.vertcat(*g)}, _IPOPT)
@@ -270,13 +276,16 @@ class _Problem:
         """The slot parameters of ``pairs`` (rows, n_slots) and the planes' warm start
         (4 * n_slots,): the nearest pairs fill the slots, the rest are off."""
         S = len(self.shapes)
-        convex = np.zeros((S + 2 + 3 * SUPPORT_POINTS, self.n_slots))
+        k = self.n_points
+        convex = np.zeros((S + 2 + 3 * k, self.n_slots))
         planes = np.tile([0.0, 0.0, 1.0, 0.0], self.n_slots)
         for slot, (s, _, n, mid, V, rho) in enumerate(pairs.items[:self.n_slots]):
-            V = np.vstack([V, np.repeat(V[:1], SUPPORT_POINTS - len(V), axis=0)])
+            if len(V) > k:
+                raise ValueError(f"{len(V)} support points for a problem of {k}")  # pragma: no cover
+            V = np.vstack([V, np.repeat(V[:1], k - len(V), axis=0)])     # a repeat adds nothing
             convex[self.shapes.index(s), slot] = 1.0
             convex[S, slot] = 1.0
-            convex[S + 1:S + 1 + 3 * SUPPORT_POINTS, slot] = V.T.ravel(order="F")
+            convex[S + 1:S + 1 + 3 * k, slot] = V.T.ravel(order="F")
             convex[-1, slot] = rho
             planes[4 * slot:4 * slot + 4] = [*n, float(n @ mid)]
         return convex, planes
@@ -314,18 +323,26 @@ def _digest(model: Mannequin) -> str:
     return model.derived("ergo.held_posture.digest", build)
 
 
-def _problem(model: Mannequin, terms: Sequence, active: tuple, hand: str, n_pairs: int = 0) -> _Problem:
+def _fewest(sizes: tuple, n: int) -> int:
+    """The smallest of ``sizes`` that holds n, else the largest."""
+    return next((k for k in sizes if k >= n), sizes[-1])
+
+
+def _problem(model: Mannequin, terms: Sequence, active: tuple, hand: str, pairs: Pairs | None = None) -> _Problem:
     """The problem of a mannequin and task shape, built once per process: a worker receives a
-    fresh copy of the study's people with every design, and a build costs ~0.1 s. Its slots:
-    the fewest of SLOT_SIZES that hold ``n_pairs`` (the most there are, if none does)."""
+    fresh copy of the study's people with every design, and a build costs ~0.1 s. Sized for
+    ``pairs``: the fewest of SLOT_SIZES that hold them (the most there are, if none does), and
+    of POINT_SIZES that hold the support points of those that fill the slots."""
     kinds = tuple(("gaze" if isinstance(t, Gaze) else "reach", t.effector) for t in terms)
-    n_slots = next((n for n in SLOT_SIZES if n >= n_pairs), SLOT_SIZES[-1])
-    key = (_digest(model), kinds, active, hand, n_slots)
+    items = () if pairs is None else pairs.items
+    n_slots = _fewest(SLOT_SIZES, len(items))
+    n_points = _fewest(POINT_SIZES, max((len(item[4]) for item in items[:n_slots]), default=0))
+    key = (_digest(model), kinds, active, hand, n_slots, n_points)
     got = _PROBLEMS.get(key)
     if got is None:
         while len(_PROBLEMS) >= KEPT_PROBLEMS:
             _PROBLEMS.pop(next(iter(_PROBLEMS)))
-        got = _PROBLEMS[key] = _Problem(model, kinds, active, hand, n_slots)
+        got = _PROBLEMS[key] = _Problem(model, kinds, active, hand, n_slots, n_points)
     return got
 
 
@@ -402,19 +419,36 @@ def _shortcut(model, checker: CollisionChecker, path: np.ndarray, step: float) -
     return np.vstack(out)
 
 
+def _target_shapes(model: Mannequin, problem: _Problem, terms: Sequence) -> list:
+    """Per reach term, (its target, the problem's shapes on the chain to its effector: those no
+    joint moves without moving the effector, e.g. the hand, forearm and upper arm, which are
+    the ones that come near what is round the target)."""
+    moves = model.tree.ancestors           # (frame, joint): the joint moves the frame
+    out = []
+    for t in terms:
+        if isinstance(t, Reach):
+            hand = moves[model.effector(t.effector).frame]
+            chain = [s for s in problem.shapes if not (moves[model.body.shapes[s].frame] & ~hand).any()]
+            out.append((t.target, chain))
+    return out
+
+
 def _solved(problem: _Problem, model, objective, checker, terms, start, eps, load_kg, hand) -> np.ndarray | None:
     """The verified solution from ``start`` (which also holds the joints the problem does not
     move), or None when a solve fails or an answer does not reach. The parts held apart are
     first those near the start (not the plan's end: an answer from the neutral posture then
-    owes nothing to the plan's seed); an answer that collides adds the parts near it, one that
+    owes nothing to the plan's seed) and those round each reach target, held apart from the arm
+    that goes there (:func:`_target_shapes`: else the first answer would meet the desk it
+    reaches over, and be solved again); an answer that collides adds the parts near it, one that
     does not is solved again with the parts near it, up to ROUNDS solves, until every part close
     to the answer was held apart from it. Each solve takes the problem with enough slots."""
     active = list(problem.active)
     seen = [start]            # the postures whose near parts are held apart
-    pairs = near_pairs(checker, model.fk(np.stack(seen)), problem.shapes, PLANE_RANGE_M)
+    targets = _target_shapes(model, problem, terms)
+    pairs = near_pairs(checker, model.fk(np.stack(seen)), problem.shapes, PLANE_RANGE_M, targets)
     q, got = start, None
     for _ in range(ROUNDS):
-        sized = _problem(model, terms, problem.active, hand, len(pairs.items))
+        sized = _problem(model, terms, problem.active, hand, pairs)
         convex, planes = sized.slots(pairs)
         x = sized.solve(q, planes, sized.parameters(start, terms, eps, load_kg, convex))
         if x is None:
@@ -426,7 +460,7 @@ def _solved(problem: _Problem, model, objective, checker, terms, start, eps, loa
             return got
         if checker.check(T).in_collision[0]:        # held apart from a part it was not: add it
             seen.append(trial)
-            pairs = near_pairs(checker, model.fk(np.stack(seen)), problem.shapes, PLANE_RANGE_M)
+            pairs = near_pairs(checker, model.fk(np.stack(seen)), problem.shapes, PLANE_RANGE_M, targets)
             continue
         got = q = trial
         again = near_pairs(checker, T, problem.shapes, PLANE_RANGE_M)

@@ -18,6 +18,7 @@ centres, with their radius.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import fcl
@@ -129,10 +130,37 @@ def _mesh_points(o) -> np.ndarray:
     return o.derived(("ergo.separation.surface_points",), build)
 
 
-def near_pairs(checker: CollisionChecker, Ts: np.ndarray, shapes: tuple, within: float) -> Pairs:
+def _supports_near(checker: CollisionChecker, supports: tuple, o: int, ends: np.ndarray) -> tuple:
+    """Part o's support points and rounding as held apart from the segment ``ends`` (2, 3): a
+    mesh's SUPPORT_POINTS surface points nearest the segment."""
+    if supports[o] is not None:
+        return supports[o]
+    V_all = _mesh_points(checker.obstacles[checker.part_owner[o]])
+    return V_all[np.argsort(_segment_distances(V_all, *ends), kind="stable")[:SUPPORT_POINTS]], 0.0
+
+
+def _sorted_pairs(nearest: dict) -> Pairs:
+    found = sorted(nearest.values(), key=lambda item: (item[0], item[1], item[2]))
+    return Pairs(tuple(item[1:] for item in found), tuple(item[0] for item in found))
+
+
+def _keep(nearest: dict, s: int, o: int, d: float, ends: np.ndarray, V: np.ndarray, rho: float) -> None:
+    """Record pair (s, o) at distance d, its plane's guess from the segment ``ends`` to V."""
+    centre = ends.mean(axis=0)
+    gap = V.mean(axis=0) - centre
+    n = gap / max(float(np.linalg.norm(gap)), 1e-12)
+    nearest[s, o] = (d, s, o, n, (centre + V.mean(axis=0)) / 2, V, rho)
+
+
+def near_pairs(checker: CollisionChecker, Ts: np.ndarray, shapes: tuple, within: float,
+               targets: Sequence = ()) -> Pairs:
     """The pairs of ``shapes`` (body shape indices) and the checker's parts closer than ``within``
     [m] in any of the postures of frames Ts (K, n+1, 4, 4), colliding ones included, nearest
     first (each pair once, as it is in the posture where it is nearest).
+
+    ``targets``: (point (3,), shapes) where shapes will be, e.g. the hand's at a reach target: each
+    part closer than ``within`` to the point is paired with them too, at the point's distance
+    (the parts round a target are then held apart before an answer first goes there).
 
     A mesh part's support points are its SUPPORT_POINTS surface points (:func:`_mesh_points`)
     nearest the shape's axis: the piece of it near the body, held apart as if it were convex (where the body sits in a
@@ -150,14 +178,17 @@ def near_pairs(checker: CollisionChecker, Ts: np.ndarray, shapes: tuple, within:
                 d = max(0.0, fcl.distance(a, part, request, fcl.DistanceResult()))
                 if d >= within or ((s, o) in nearest and nearest[s, o][0] <= d):
                     continue
-                if supports[o] is not None:
-                    V, rho = supports[o]
-                else:
-                    V_all = _mesh_points(checker.obstacles[checker.part_owner[o]])
-                    V, rho = V_all[np.argsort(_segment_distances(V_all, *ends), kind="stable")[:SUPPORT_POINTS]], 0.0
-                centre = ends.mean(axis=0)
-                gap = V.mean(axis=0) - centre
-                n = gap / max(float(np.linalg.norm(gap)), 1e-12)
-                nearest[s, o] = (d, s, o, n, (centre + V.mean(axis=0)) / 2, V, rho)
-    found = sorted(nearest.values(), key=lambda item: (item[0], item[1], item[2]))
-    return Pairs(tuple(item[1:] for item in found), tuple(item[0] for item in found))
+                _keep(nearest, s, o, d, ends, *_supports_near(checker, supports, o, ends))
+    for point, near_shapes in targets:
+        point = np.asarray(point, float)
+        probe = fcl.CollisionObject(fcl.Sphere(1e-6), fcl.Transform(point))
+        ends = np.array([point, point])
+        for o, part in enumerate(parts):
+            d = max(0.0, fcl.distance(probe, part, request, fcl.DistanceResult()))
+            if d >= within:
+                continue
+            V, rho = _supports_near(checker, supports, o, ends)
+            for s in near_shapes:
+                if (s, o) not in nearest or nearest[s, o][0] > d:
+                    _keep(nearest, s, o, d, ends, V, rho)
+    return _sorted_pairs(nearest)

@@ -76,7 +76,10 @@ REPORT_FIELDS = ("clearance",)
 # same for every design (moo.study.case_entropy). 3: the hand is flat, sized from ANSUR II
 # (kinematics.model.hand), and the forearm's capsule ends at the wrist; each random stream of a
 # case names its purpose first (moo.study.PLAN_STREAM, ...), so no two purposes share one.
-EVALUATION_VERSION = 3
+# 4: the held posture's first solve holds the arm apart from the parts round its target, and a
+# box's slot has its 8 corners (ergo.held_posture.POINT_SIZES): IPOPT's answers move within its
+# tolerance, and a case may find another posture.
+EVALUATION_VERSION = 4
 
 
 def _evaluation(study: Study) -> dict:

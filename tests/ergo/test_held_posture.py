@@ -8,6 +8,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+import ergo.held_posture as hp
 from ergo.evaluate import EvaluationSettings
 from ergo.held_posture import (
     NEUTRAL_DEG,
@@ -17,6 +18,7 @@ from ergo.held_posture import (
     displacement_spans,
     neutral_posture,
 )
+from ergo.separation import SUPPORT_POINTS, near_pairs
 from ergo.statics import STATIC_JOINTS, joint_strength, joint_torques
 from kinematics.planning import Reach
 from kinematics.planning.objective import Objective
@@ -207,3 +209,55 @@ def test_the_hands_middle_capsule_needs_no_plane_of_its_own():
     for e in (0, 1):
         middle = (ends["right_hand_radial"][e] + ends["right_hand_ulnar"][e]) / 2
         assert np.abs(middle - ends["right_hand"][e]).max() < 1e-12
+
+
+def _keys_problem(label: str):
+    """The typing case's model, checker, reach term and task joints, and its answer's near pairs."""
+    study, x, case, score = _typing(label, kb.guideline(label), 1)
+    checker = CollisionChecker(build_scene(study, study.space.decode(x)), case.model.body)
+    terms = [Reach("right_hand", case.target)]
+    active = tuple(sorted(case.active))
+    shapes = hp._problem(case.model, terms, active, "right_hand").shapes
+    pairs = near_pairs(checker, case.model.fk(case.held.q[None]), shapes, hp.PLANE_RANGE_M)
+    return study, case, checker, terms, active, pairs
+
+
+def test_a_box_is_held_apart_by_its_8_corners_not_padded_to_16():
+    # IPOPT's time grows with the problem's rows: the keyboard, desk and chair are boxes, so
+    # their problem has 8 support points a slot; the answer is the one of the 16-point problem
+    # that repeats a corner 8 times (a repeated row holds nothing more)
+    study, case, checker, terms, active, pairs = _keys_problem("F5")
+    assert pairs.items and max(len(item[4]) for item in pairs.items) == 8
+    small = hp._problem(case.model, terms, active, "right_hand", pairs)
+    assert small.n_points == 8 and SUPPORT_POINTS == 16
+    big = hp._Problem(case.model, (("reach", "right_hand"),), active, "right_hand", small.n_slots, SUPPORT_POINTS)
+    start = case.result.path[0].copy()
+    start[list(active)] = hp.neutral_posture(case.model)[list(active)]
+    answers = []
+    for problem in (small, big):
+        convex, planes = problem.slots(pairs)
+        answers.append(problem.solve(start, planes, problem.parameters(start, terms, study.planner.eps, 0.0, convex)))
+    assert answers[0] is not None and answers[1] is not None
+    assert np.abs(answers[0] - answers[1]).max() < 1e-4          # IPOPT's tolerance [rad]
+
+
+def test_the_parts_round_the_target_are_held_apart_from_the_arm_in_the_first_solve():
+    # the shapes paired with the parts round a reach target before an answer goes there: those
+    # no joint moves without moving the hand (hand, forearm, upper arm and the trunk's), not
+    # the head or the other arm
+    _, case, checker, terms, active, _ = _keys_problem("M95")
+    problem = hp._problem(case.model, terms, active, "right_hand")
+    (target, chain), = hp._target_shapes(case.model, problem, terms)
+    names = {case.model.body.shapes[s].name for s in chain}
+    assert np.array_equal(target, case.target)
+    assert {"right_hand_radial", "right_hand_ulnar", "right_forearm", "right_upper_arm"} <= names
+    assert not any(n.startswith(("left_", "head")) for n in names) and "right_hand" not in names
+    rest = case.result.path[0]
+    plain = near_pairs(checker, case.model.fk(rest[None]), problem.shapes, hp.PLANE_RANGE_M)
+    round_target = near_pairs(checker, case.model.fk(rest[None]), problem.shapes, hp.PLANE_RANGE_M,
+                              hp._target_shapes(case.model, problem, terms))
+    owner = [checker.obstacles[i].name for i in checker.part_owner]
+    added = round_target.pairs - plain.pairs
+    assert added and plain.pairs < round_target.pairs and {s for s, _ in added} <= set(chain)
+    assert {(case.model.body.shapes[s].name, owner[o]) for s, o, *_ in round_target.items} >= {
+        ("right_forearm", "keyboard"), ("right_hand_ulnar", "keyboard"), ("right_upper_arm", "desk_top")}

@@ -61,3 +61,25 @@ def test_near_pairs_are_fcls_near_pairs_with_dense_mesh_points():
             assert len(V) == 16 and rho == 0.0
             spacing = np.linalg.norm(V[:, None] - V[None], axis=-1) + np.eye(len(V))
             assert spacing.min(axis=1).max() <= MESH_SPACING_M * 1.5 + 1e-9
+
+
+def test_parts_round_a_target_are_paired_with_the_shapes_that_will_be_there():
+    # the hand's shapes at the rest posture are far from the box; a reach target 3 cm over its
+    # top pairs them with it (and with every part within range of the point) before any answer
+    # goes there, at the point's distance; the shapes not named get no pair from the target
+    m = kb.person("M50")
+    checker = CollisionChecker(_scene(), m.body)
+    T = m.fk(m.q_home[None])
+    names = [s.name for s in m.body.shapes]
+    hand = (names.index("right_hand_radial"), names.index("right_hand_ulnar"))
+    target = np.array([0.5, 0.0, 1.08])            # the box's top is at z 1.05
+    assert near_pairs(checker, T, hand, 0.15).items == ()
+    pairs = near_pairs(checker, T, hand, 0.15, targets=[(target, hand)])
+    owner = {o: checker.obstacles[i].name for o, i in enumerate(checker.part_owner)}
+    found = {(names[s], owner[o]): d for (s, o, *_), d in zip(pairs.items, pairs.gaps, strict=True)}
+    assert set(found) == {(n, "box") for n in ("right_hand_radial", "right_hand_ulnar")}
+    assert all(abs(d - 0.03) < 1e-6 for d in found.values())
+    (_, _, n, mid, V, rho), *_ = pairs.items
+    assert n[2] < -0.5 and len(V) == 8 and rho == 0.0      # the plane's guess: the box is below
+    everything = near_pairs(checker, T, hand, 10.0, targets=[(target, hand)])
+    assert {owner[o] for _, o, *_ in everything.items} == set(owner.values())
