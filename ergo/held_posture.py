@@ -63,7 +63,7 @@ from kinematics.model import Mannequin
 from kinematics.model.ik import symbolic_fk
 from kinematics.planning import Gaze, PlanResult, PlanStatus, Reach
 from kinematics.planning.connect import connect_postures
-from kinematics.planning.motion import interpolate
+from kinematics.planning.motion import segment, shortcut
 from kinematics.planning.objective import Objective
 from kinematics.scene.collision import CollisionChecker
 
@@ -92,7 +92,6 @@ _PROBLEMS: dict = {}     # by the mannequin's content and the task's shape, olde
 _OFFSET_BOUND = 100.0    # |c| [m]: keeps an unused plane's offset bounded
 ROUNDS = 4               # solves at most, each with the parts near the previous answer
 WAY_TRIES = 12           # path postures tried as the place to leave the plan for the held one
-SHORTCUT_TRIES = 8       # later postures tried for each straight move of the shortcut path
 # |e| and the gaze angle have a kink at 0, where an answer that gives the whole of eps to one
 # term lies, and IPOPT crawls there: they are rounded off, sqrt(|e|^2 + r^2) and the angle of
 # the sine sqrt(sin^2 + s^2), which only overstates D (by at most r and s).
@@ -346,13 +345,6 @@ def _problem(model: Mannequin, terms: Sequence, active: tuple, hand: str, pairs:
     return got
 
 
-def _segment(q0: np.ndarray, q1: np.ndarray, step: float) -> np.ndarray:
-    """Postures from q0 (excluded) to q1 (included), no joint moving more than ``step`` at once."""
-    out = interpolate(q0, q1, step)
-    out[-1] = q1                    # exactly: the posture scored is the one predicted
-    return out
-
-
 def _straight(model, checker: CollisionChecker, a: np.ndarray, q: np.ndarray, step: float,
               idle: Sequence[int] = ()) -> np.ndarray | None:
     """A collision-free move from a to q (the postures after a), straight, or with ``idle``
@@ -367,7 +359,7 @@ def _straight(model, checker: CollisionChecker, a: np.ndarray, q: np.ndarray, st
         task_first[idle] = a[idle]            # or the other way round
         stops += [[idle_first, q], [task_first, q]]
     for via in stops:
-        seg = np.vstack([_segment(p0, p1, step) for p0, p1 in zip([a, *via[:-1]], via, strict=True)])
+        seg = np.vstack([segment(p0, p1, step) for p0, p1 in zip([a, *via[:-1]], via, strict=True)])
         if not checker.check(model.fk(seg)).in_collision.any():
             return seg
     return None
@@ -400,23 +392,6 @@ def _way(model, checker: CollisionChecker, path: np.ndarray, q: np.ndarray, step
         if joined is not None:
             return M - 1, joined
     return None
-
-
-def _shortcut(model, checker: CollisionChecker, path: np.ndarray, step: float) -> np.ndarray:
-    """The path with its detours cut, the same every time: from each posture, a straight move to
-    the farthest of SHORTCUT_TRIES later postures (its end first) that is collision-free, in
-    steps of at most ``step``; a person moves straight where they can, and the motion's share
-    of the scores should not be the planner's wandering."""
-    out, i, M = [path[:1]], 0, len(path)
-    while i < M - 1:
-        later = np.unique(np.linspace(i + 1, M - 1, min(M - 1 - i, SHORTCUT_TRIES)).round().astype(int))[::-1]
-        for j in later:
-            seg = _segment(path[i], path[j], step) if j > i + 1 else path[j:j + 1]
-            if j == i + 1 or not checker.check(model.fk(seg)).in_collision.any():
-                out.append(seg)
-                i = int(j)
-                break
-    return np.vstack(out)
 
 
 def _target_shapes(model: Mannequin, problem: _Problem, terms: Sequence) -> list:
@@ -504,7 +479,7 @@ def predict_held_posture(model: Mannequin, checker: CollisionChecker, terms: Seq
     -------
     (HeldPosture, way): ``way`` (M', n) the trajectory to score, from the plan's start to the
     held posture, no joint moving more than ``step`` at once (the plan's own moves excepted),
-    its detours cut (:func:`_shortcut`); ``path`` itself when the planner's end is kept.
+    its detours cut (:func:`kinematics.planning.motion.shortcut`); ``path`` itself when the planner's end is kept.
     """
     if not isinstance(model, Mannequin):
         raise fail("model", type(model).__name__, "posture prediction needs a Mannequin")
@@ -540,7 +515,7 @@ def predict_held_posture(model: Mannequin, checker: CollisionChecker, terms: Seq
     if way is None:
         return HeldPosture(frozen_array(q_end), before, before, "way blocked", reached), path
     k, tail = way
-    direct = _shortcut(model, checker, np.vstack([path[:k + 1], tail]), step)
+    direct = shortcut(model, checker, np.vstack([path[:k + 1], tail]), step)
     return HeldPosture(frozen_array(best), after, before, "predicted", reached), direct
 
 

@@ -50,6 +50,7 @@ from kinematics.errors import (
 )
 from kinematics.model import ArticulatedModel, Mannequin
 from kinematics.planning import Gaze, PlannerSettings, PlanStatus, Reach, default_policy, plan
+from kinematics.planning.motion import shortcut
 from kinematics.planning.objective import Objective
 from kinematics.scene import CollisionChecker, Scene
 
@@ -516,10 +517,19 @@ def plan_case(study: Study, scene: Scene, member: ArticulatedModel, mi: int, tas
             result = rerouted(planned, model, Objective(model, terms), way)
         else:                 # the planner stopped short, and no posture or way was found either
             held = None
+    def attempt_from(q0: np.ndarray, rng: np.random.Generator) -> Any:
+        # an attempt's way is compared as the one scored is taken, its detours cut: two plans
+        # of one way in then differ by the way, not by where the greedy planner wandered
+        tried = plan_from(q0, rng)
+        if not (ev.predict_posture and isinstance(model, Mannequin) and tried.reached):
+            return tried
+        direct = shortcut(model, checker, tried.path, study.planner.step)
+        return rerouted(tried, model, Objective(model, plan_terms), direct)
+
     n_solutions = None
     if ev.accessibility_attempts > 1:
         probe = _kept(checkers, "probe", lambda: probe_checker(scene))
-        n_solutions = count_solutions(result, plan_from, model, checker, probe, active, [ATTEMPT_STREAM, 0, mi, ti],
+        n_solutions = count_solutions(result, attempt_from, model, checker, probe, active, [ATTEMPT_STREAM, 0, mi, ti],
                                       ev.accessibility_attempts, ev.start_spread_rad)
     return Case(label=model.label, task=task.name, model=model, result=result, effector=task.effector,
                 target=target, active=active, gaze_target=gaze, load_kg=task.load_kg, hold_s=task.hold_s,

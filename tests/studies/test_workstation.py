@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from moo.cli import DEFAULT_STUDY
+from moo.report.noise import nudged
 from moo.study import evaluate_design, plan_design
 from moo.view.design import DesignSession
 from studies.workstation import DESK_FRONT, STUDY, shared_desk
@@ -117,11 +118,11 @@ def test_cedo_design_shows_evaluate_designs_scores_for_the_main_job_move_after_m
 
 
 # A workstation design (bench.robustness's sample, --sample-seed 1, its 8th) where the F5's typing
-# has a second way in: planned once with the way to the held posture, once from a perturbed
-# start. N is the same on every planner seed. It is not yet the same 1 mm away: of the 5 cases
-# with N = 2 in two samples of 12 designs, none keeps it on both of two nudges (the second plan
-# takes another route, and whether that is another way is a borderline probe), so issue 23's
-# "N the same under a 1 mm rounding" stays open (docs/models.md).
+# counted a second way in: the probe took the detours of a plan from a perturbed start for
+# another way, while the way scored had its detours cut. The attempts' ways are now
+# compared with their detours cut, as the way scored is (kinematics.planning.motion.shortcut):
+# one way in, on every planner seed and 1 mm away (it was N = 2 on the seeds, and 1 or 2 under
+# nudges in the other cases: all 5 cases with N = 2 in two samples of 12 designs; now none has N = 2).
 TWO_WAYS = np.array([0.8049, 0.2645, 0.3255, -0.4329, 0.5308, 0.2317, 2.0388])
 
 
@@ -130,8 +131,10 @@ def _workstation_n(x: np.ndarray, seed: int) -> int:
     return case.n_solutions
 
 
-def test_n_is_the_designs_not_the_seeds():
+def test_n_is_the_designs_not_the_seeds_or_a_millimetre():
     # attempt 0 is the way to the held posture, the others draw from a stream no seed or design
-    # moves (moo.study.ATTEMPT_STREAM): the same N on every seed
+    # moves (moo.study.ATTEMPT_STREAM): the same N on every seed, and on the design 1 mm away
     x = STUDY.space.canonical(TWO_WAYS)
-    assert [_workstation_n(x, s) for s in (1, 2, 3)] == [2, 2, 2]
+    assert [_workstation_n(x, s) for s in (1, 2, 3)] == [1, 1, 1]
+    rng = np.random.default_rng(5)
+    assert [_workstation_n(nudged(STUDY, x, rng), 1) for _ in range(2)] == [1, 1]
