@@ -102,9 +102,12 @@ STUDY = Study(
     # accessibility is constant on the front (docs/models.md, "Accessibility as the number of
     # solutions N")
     evaluation=EvaluationSettings(accessibility_attempts=2),
-    # NSGA-II (the default): at this budget SMS-EMOA was ahead on 3 seeds of 5 and behind on 2,
-    # a tie (bench.front_quality, docs/benchmarks.md)
-    pop_size=24, n_gen=10, quick=(4, 2),
+    # NSGA-II (the default): at 24 x 10 SMS-EMOA was ahead on 3 seeds of 5 and behind on 2, a
+    # tie (bench.front_quality, docs/benchmarks.md). 12 generations: the run still ends well
+    # within 3 minutes on 2 cores now that a design evaluates in half the time, and more of the
+    # budget converges: a search after 2 x the budget of 10 had 0.87-0.96 of its hypervolume
+    # after 5 x, NSGA-II after 1 x 0.75-0.92 (bench.front_quality, before the held posture)
+    pop_size=24, n_gen=12, quick=(4, 2),
 )
 
 
