@@ -103,6 +103,20 @@ class Pairs:
         return {(s, o) for s, o, *_ in self.items}
 
 
+def part_boxes(checker: CollisionChecker) -> np.ndarray:
+    """(P, 2, 3) [m]: the world AABB of each of the checker's parts (``part_owner`` order)."""
+    key = ("ergo.separation.boxes", tuple(id(o) for o in checker.obstacles))
+    return checker.scene.derived(key, lambda: np.concatenate([o.part_aabbs() for o in checker.obstacles])
+                                 if checker.obstacles else np.zeros((0, 2, 3)))
+
+
+def _box_near(boxes: np.ndarray, lo: np.ndarray, hi: np.ndarray, within: float) -> np.ndarray:
+    """Indices of the parts whose AABB is nearer than ``within`` to the box lo-hi: the AABBs'
+    gap is a lower bound of the shapes' distance, so the others need no FCL query."""
+    gap = np.maximum(0.0, np.maximum(boxes[:, 0] - hi, lo - boxes[:, 1]))
+    return np.flatnonzero(np.sqrt((gap * gap).sum(axis=1)) < within)
+
+
 def _segment_distances(V: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Distances (k,) of points V (k, 3) from the segment a-b."""
     d = b - a
@@ -167,6 +181,7 @@ def near_pairs(checker: CollisionChecker, Ts: np.ndarray, shapes: tuple, within:
     hollow of the mesh, that problem has no solution, and the planner's end is kept)."""
     parts = checker.fcl_parts()
     supports = part_supports(checker)
+    boxes = part_boxes(checker)
     request = fcl.DistanceRequest()
     nearest: dict = {}
     for T in Ts:
@@ -174,7 +189,8 @@ def near_pairs(checker: CollisionChecker, Ts: np.ndarray, shapes: tuple, within:
             a = checker.posed_shape(T, s)
             shape = checker.body.shapes[s]
             ends = _world(T[shape.frame], np.array([shape.p0, shape.p1]))
-            for o, part in enumerate(parts):
+            for o in _box_near(boxes, ends.min(axis=0) - shape.radius, ends.max(axis=0) + shape.radius, within):
+                part = parts[o]
                 d = max(0.0, fcl.distance(a, part, request, fcl.DistanceResult()))
                 if d >= within or ((s, o) in nearest and nearest[s, o][0] <= d):
                     continue
@@ -183,8 +199,8 @@ def near_pairs(checker: CollisionChecker, Ts: np.ndarray, shapes: tuple, within:
         point = np.asarray(point, float)
         probe = fcl.CollisionObject(fcl.Sphere(1e-6), fcl.Transform(point))
         ends = np.array([point, point])
-        for o, part in enumerate(parts):
-            d = max(0.0, fcl.distance(probe, part, request, fcl.DistanceResult()))
+        for o in _box_near(boxes, point, point, within):
+            d = max(0.0, fcl.distance(probe, parts[o], request, fcl.DistanceResult()))
             if d >= within:
                 continue
             V, rho = _supports_near(checker, supports, o, ends)

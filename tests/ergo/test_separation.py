@@ -4,6 +4,7 @@ dense enough, and the pairs near a posture are the ones FCL finds near."""
 
 import math
 
+import fcl
 import numpy as np
 import trimesh
 
@@ -83,3 +84,24 @@ def test_parts_round_a_target_are_paired_with_the_shapes_that_will_be_there():
     assert n[2] < -0.5 and len(V) == 8 and rho == 0.0      # the plane's guess: the box is below
     everything = near_pairs(checker, T, hand, 10.0, targets=[(target, hand)])
     assert {owner[o] for _, o, *_ in everything.items} == set(owner.values())
+
+
+def test_the_box_screen_drops_no_pair_fcl_finds_near():
+    # near_pairs asks FCL only for the parts whose AABB is within range of the shape's: the AABB
+    # gap is a lower bound of the distance, so the pairs are FCL's own over every part
+    m = kb.person("M50")
+    checker = CollisionChecker(_scene(), m.body)
+    everything = tuple(range(len(m.body.shapes)))
+    rng = np.random.default_rng(4)
+    Q = np.repeat(m.q_home[None], 6, axis=0)
+    arm = list(m.joints(["right_arm", "left_arm"]))
+    Q[:, arm] = rng.uniform(m.tree.qlim[arm, 0], m.tree.qlim[arm, 1], (6, len(arm)))
+    for within in (0.05, 0.3):
+        for T in m.fk(Q):
+            got = near_pairs(checker, T[None], everything, within)
+            brute = {(s, o): max(0.0, fcl.distance(checker.posed_shape(T, s), part, fcl.DistanceRequest(),
+                                                   fcl.DistanceResult()))
+                     for s in everything for o, part in enumerate(checker.fcl_parts())}
+            near = {k for k, d in brute.items() if d < within}
+            assert got.pairs == near
+            assert all(abs(brute[s, o] - d) < 1e-12 for (s, o, *_), d in zip(got.items, got.gaps, strict=True))
