@@ -99,7 +99,7 @@ ROUND_REACH_M = 0.002
 ROUND_GAZE_RAD = 0.02
 # The monotone barrier from mu 1e-2: the adaptive one (kinematics.model.ik's) crawled on reach
 # and gaze together (20 of 34 maintenance solves converged in 150 iterations; monotone 33 of 34).
-_IPOPT = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 100,
+_IPOPT = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 150,
           "ipopt.tol": 1e-6, "ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-2,
           "ipopt.bound_push": 1e-2, "ipopt.bound_frac": 1e-2}
 
