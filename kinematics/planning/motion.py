@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from kinematics.model import ArticulatedModel
 from kinematics.planning.contracts import PlannerState
 from kinematics.scene.collision import CollisionChecker
 
@@ -46,7 +47,7 @@ def segment(q0: np.ndarray, q1: np.ndarray, step: float) -> np.ndarray:
     return out
 
 
-def shortcut(model, checker: CollisionChecker, path: np.ndarray, step: float) -> np.ndarray:
+def shortcut(model: ArticulatedModel, checker: CollisionChecker, path: np.ndarray, step: float) -> np.ndarray:
     """The path (M, n) with its detours cut, the same every time: from each posture, a straight
     move to the farthest of SHORTCUT_TRIES later postures (its end first) that is collision-free
     (``checker`` on ``model.fk``), in steps of at most ``step`` [rad]. A person moves straight
