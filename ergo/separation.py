@@ -103,7 +103,7 @@ class Pairs:
         return {(s, o) for s, o, *_ in self.items}
 
 
-def part_boxes(checker: CollisionChecker) -> np.ndarray:
+def _part_boxes(checker: CollisionChecker) -> np.ndarray:
     """(P, 2, 3) [m]: the world AABB of each of the checker's parts (``part_owner`` order)."""
     key = ("ergo.separation.boxes", tuple(id(o) for o in checker.obstacles))
     return checker.scene.derived(key, lambda: np.concatenate([o.part_aabbs() for o in checker.obstacles])
@@ -181,7 +181,7 @@ def near_pairs(checker: CollisionChecker, Ts: np.ndarray, shapes: tuple, within:
     hollow of the mesh, that problem has no solution, and the planner's end is kept)."""
     parts = checker.fcl_parts()
     supports = part_supports(checker)
-    boxes = part_boxes(checker)
+    boxes = _part_boxes(checker)
     request = fcl.DistanceRequest()
     nearest: dict = {}
     for T in Ts:

@@ -517,6 +517,7 @@ def plan_case(study: Study, scene: Scene, member: ArticulatedModel, mi: int, tas
             result = rerouted(planned, model, Objective(model, terms), way)
         else:                 # the planner stopped short, and no posture or way was found either
             held = None
+
     def attempt_from(q0: np.ndarray, rng: np.random.Generator) -> Any:
         # an attempt's way is compared as the one scored is taken, its detours cut: two plans
         # of one way in then differ by the way, not by where the greedy planner wandered

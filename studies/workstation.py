@@ -98,9 +98,10 @@ STUDY = Study(
     reach_constraint=0.75,
     planner=PlannerSettings(step=0.04, eps=0.02, max_steps=400, max_interventions=20),
     # The paper's accessibility: N ways in per case, from the trajectory scored and one seeded
-    # start. With one plan per case (the default) everyone reaches on every front design, and
-    # accessibility is constant on the front (docs/models.md, "Accessibility as the number of
-    # solutions N")
+    # start (docs/models.md, "Accessibility as the number of solutions N"). With the attempts'
+    # detours cut, this desk has one way in per task almost everywhere, so N is mostly the count
+    # of cases reached, and on seed 1 everyone reaches on every front design (accessibility is
+    # constant there; the report says so)
     evaluation=EvaluationSettings(accessibility_attempts=2),
     # NSGA-II (the default): at 24 x 10 SMS-EMOA was ahead on 3 seeds of 5 and behind on 2, a
     # tie (bench.front_quality, docs/benchmarks.md). 12 generations: the run still ends well
